@@ -1,0 +1,68 @@
+//! Commands an agent sends to its robot on `robots/<id>/cmd`.
+
+use crate::codec::{Check, Message};
+use crate::geometry::Twist2;
+use crate::ids::{DoorId, RobotId};
+use crate::{ProtocolError, PROTOCOL_VERSION};
+use serde::{Deserialize, Serialize};
+
+/// What the gripper should do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GripperCommand {
+    /// Open: releases (places) a held object.
+    Open,
+    /// Close: grasps the graspable object within reach, if any.
+    Close,
+}
+
+/// Open or close a door within reach.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorCommand {
+    pub door: DoorId,
+    pub open: bool,
+}
+
+/// One command to one robot. The velocity holds until the next command or
+/// until the world's command timeout (default 250 ms) stops the robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotCommand {
+    pub v: u32,
+    /// Must equal the robot named in the key the command was sent on.
+    pub robot: RobotId,
+    /// Sender's sequence number; the world ignores commands older than the
+    /// newest it applied for this robot.
+    pub seq: u64,
+    /// Body-frame velocity, clamped by the world to the robot's limits.
+    pub twist: Twist2,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gripper: Option<GripperCommand>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub door: Option<DoorCommand>,
+}
+
+impl RobotCommand {
+    /// A velocity-only command.
+    pub fn velocity(robot: RobotId, seq: u64, twist: Twist2) -> Self {
+        Self {
+            v: PROTOCOL_VERSION,
+            robot,
+            seq,
+            twist,
+            gripper: None,
+            door: None,
+        }
+    }
+}
+
+impl Message for RobotCommand {
+    const KIND: &'static str = "RobotCommand";
+    const MAX_BYTES: usize = 4 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        self.twist.check(&c, "twist")
+    }
+}

@@ -1,0 +1,36 @@
+//! The Flotilla wire protocol: the one place the network is defined.
+//!
+//! # Layout
+//! - [`keys`]: every Zenoh key expression of the system, built from a fleet
+//!   prefix (`flotilla/<fleet>/…`) and parsed back, never assembled elsewhere.
+//! - [`ids`]: validated identifier newtypes (`RobotId`, `MissionId`, …).
+//! - [`geometry`]: planar poses, twists and 3-D points used on the wire.
+//! - [`world`]: what `sim-world` publishes and answers (state, observation,
+//!   metrics, locations, objects).
+//! - [`command`]: what an agent sends to its robot.
+//! - [`event`]: collision and error events the world publishes.
+//! - [`scenario`]: the versioned scenario file format, shared by the world
+//!   (which builds physics from it) and the agents (which plan on it).
+//! - [`codec`]: the validating [`decode`] / [`encode`] entry points and the
+//!   [`Message`] trait every wire type implements.
+//! - [`error`]: [`ProtocolError`], what was wrong with an inbound message.
+//!
+//! Every message is JSON and carries `"v": PROTOCOL_VERSION` as a field; a
+//! message with another version is rejected, not guessed at. Field names are
+//! part of the protocol: renaming one is a version bump.
+
+pub mod codec;
+pub mod command;
+pub mod error;
+pub mod event;
+pub mod geometry;
+pub mod ids;
+pub mod keys;
+pub mod scenario;
+pub mod world;
+
+pub use codec::{decode, encode, Message};
+pub use error::ProtocolError;
+
+/// The protocol version every message carries in its `v` field.
+pub const PROTOCOL_VERSION: u32 = 1;

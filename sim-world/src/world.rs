@@ -1,0 +1,980 @@
+//! The world model: a rapier3d physics world built from a [`Scenario`].
+//!
+//! Robots are kinematic bodies driven by body-frame velocity commands (clamped
+//! to each robot's limits). Each step a robot's collider is swept along its
+//! motion: a robot stops at the first wall, shelf, closed door, person or
+//! robot in its way, and the contact is recorded as a collision. Humans are
+//! kinematic bodies walking their waypoint loops (they do not yield). Objects
+//! are dynamic bodies; a held object follows its gripper as a kinematic
+//! sensor and becomes dynamic again when placed.
+//!
+//! The model is pure: no clock, no I/O. The same scenario and the same
+//! command sequence give bit-identical [`WorldState`]s.
+
+use flotilla_protocol::command::{GripperCommand, RobotCommand};
+use flotilla_protocol::event::{Body, CollisionKind, EventKind, WorldEvent};
+use flotilla_protocol::geometry::{Point3, Pose2, Quat as WireQuat, Twist2};
+use flotilla_protocol::ids::{ObjectId, RobotId};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::{
+    CollisionCounts, DepthScan, DoorState, GripperState, HumanState, LocationInfo, ObjectInfo,
+    ObjectState, Observation, RobotState, WorldState,
+};
+use flotilla_protocol::PROTOCOL_VERSION;
+use rapier3d::parry::query::ShapeCastOptions;
+use rapier3d::prelude::*;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::f32::consts::{FRAC_PI_2, PI};
+
+/// Height of a robot's body (m).
+pub const ROBOT_HEIGHT: f32 = 0.5;
+/// Clearance between a robot's body and the floor (m).
+pub const ROBOT_GROUND_CLEARANCE: f32 = 0.02;
+/// Height of a human's body (m).
+pub const HUMAN_HEIGHT: f32 = 1.7;
+/// Gap a blocked robot keeps to what blocked it (m).
+pub const CONTACT_SKIN: f32 = 0.002;
+/// Height at which a held object is carried (m).
+pub const CARRY_HEIGHT: f32 = 0.7;
+/// How far from a door's centre a robot can operate it (m).
+pub const DOOR_REACH: f32 = 1.6;
+/// Highest surface a gripper reaches (m).
+pub const MAX_GRASP_HEIGHT: f32 = 1.5;
+/// A robot slower than this at the dock charges (m/s).
+pub const CHARGE_MAX_SPEED: f32 = 0.05;
+
+/// Why a world could not be built or a command not applied.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    #[error("unknown robot {0:?}: the scenario has no robot with that id")]
+    UnknownRobot(String),
+}
+
+/// What happened to a command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applied {
+    /// The command is now in force.
+    Yes,
+    /// A newer command (higher `seq`) is already in force; ignored.
+    Stale,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+enum Ent {
+    Robot(usize),
+    Human(usize),
+    Static(usize),
+    Door(usize),
+    Object(usize),
+    Floor,
+}
+
+struct Robot {
+    body: RigidBodyHandle,
+    id: RobotId,
+    radius: f32,
+    max_speed: f32,
+    max_yaw_rate: f32,
+    payload: f32,
+    reach: f32,
+    pose: Pose2,
+    cmd: Twist2,
+    applied: Twist2,
+    last_seq: Option<u64>,
+    gripper: GripperState,
+    held: Option<usize>,
+    battery: f32,
+    empty: bool,
+    charging: bool,
+    cmd_timed_out: bool,
+    odometer: f64,
+}
+
+struct Human {
+    body: RigidBodyHandle,
+    spec_speed: f32,
+    radius: f32,
+    waypoints: Vec<[f32; 2]>,
+    target: usize,
+    pose: Pose2,
+    vel: [f32; 2],
+}
+
+struct Object {
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    half_z: f32,
+    held_by: Option<usize>,
+}
+
+struct Door {
+    collider: ColliderHandle,
+    open: bool,
+}
+
+/// The shared physics world.
+pub struct World {
+    scenario: Scenario,
+    pw: PhysicsWorld,
+    robots: Vec<Robot>,
+    humans: Vec<Human>,
+    objects: Vec<Object>,
+    doors: Vec<Door>,
+    static_names: Vec<String>,
+    entities: HashMap<ColliderHandle, Ent>,
+    robot_shape: Vec<SharedShape>,
+    contacts: BTreeSet<(Ent, Ent)>,
+    step: u64,
+    dt: f32,
+    events: Vec<WorldEvent>,
+    next_event_seq: u64,
+    collisions: CollisionCounts,
+    min_separation: Option<f32>,
+    commands_applied: u64,
+    commands_rejected: u64,
+    command_timeouts: u64,
+}
+
+fn upright() -> Rotation {
+    Rotation::from_rotation_x(FRAC_PI_2)
+}
+
+fn yaw_rot(yaw: f32) -> Rotation {
+    Rotation::from_rotation_z(yaw)
+}
+
+fn wrap_angle(a: f32) -> f32 {
+    let mut a = a % (2.0 * PI);
+    if a > PI {
+        a -= 2.0 * PI;
+    } else if a < -PI {
+        a += 2.0 * PI;
+    }
+    a
+}
+
+impl World {
+    /// Builds the world of `scenario` (already validated by
+    /// [`Scenario::from_json`]).
+    pub fn new(scenario: Scenario) -> World {
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vector::new(0.0, 0.0, scenario.physics.gravity);
+        let dt = 1.0 / scenario.physics.step_hz as f32;
+        pw.integration_parameters.dt = dt;
+        let mut entities = HashMap::new();
+        let mut static_names = Vec::new();
+
+        // Floor: a thin slab whose top is z = 0, over the bounds plus a margin.
+        let b = &scenario.bounds;
+        let (cx, cy) = ((b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0);
+        let (hx, hy) = ((b.max[0] - b.min[0]) / 2.0 + 1.0, (b.max[1] - b.min[1]) / 2.0 + 1.0);
+        let floor = pw.insert_collider(
+            ColliderBuilder::cuboid(hx, hy, 0.05).translation(Vector::new(cx, cy, -0.05)),
+            None,
+        );
+        entities.insert(floor, Ent::Floor);
+
+        for w in &scenario.walls {
+            let (dx, dy) = (w.to[0] - w.from[0], w.to[1] - w.from[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            let c = Vector::new(
+                (w.from[0] + w.to[0]) / 2.0,
+                (w.from[1] + w.to[1]) / 2.0,
+                w.height / 2.0,
+            );
+            let h = pw.insert_collider(
+                ColliderBuilder::cuboid(
+                    len / 2.0 + w.thickness / 2.0,
+                    w.thickness / 2.0,
+                    w.height / 2.0,
+                )
+                .position(Pose::from_parts(c, yaw_rot(dy.atan2(dx)))),
+                None,
+            );
+            entities.insert(h, Ent::Static(static_names.len()));
+            static_names.push(w.name.clone());
+        }
+        for o in &scenario.obstacles {
+            let c = Vector::new(o.center[0], o.center[1], o.height / 2.0);
+            let h = pw.insert_collider(
+                ColliderBuilder::cuboid(o.size[0] / 2.0, o.size[1] / 2.0, o.height / 2.0)
+                    .position(Pose::from_parts(c, yaw_rot(o.yaw))),
+                None,
+            );
+            entities.insert(h, Ent::Static(static_names.len()));
+            static_names.push(o.name.clone());
+        }
+        let mut doors = Vec::new();
+        for (i, d) in scenario.doors.iter().enumerate() {
+            let h = pw.insert_collider(
+                ColliderBuilder::cuboid(d.size[0] / 2.0, d.size[1] / 2.0, 1.0)
+                    .translation(Vector::new(d.center[0], d.center[1], 1.0))
+                    .enabled(!d.open),
+                None,
+            );
+            entities.insert(h, Ent::Door(i));
+            doors.push(Door {
+                collider: h,
+                open: d.open,
+            });
+        }
+
+        let mut robots = Vec::new();
+        let mut robot_shape = Vec::new();
+        for (i, r) in scenario.robots.iter().enumerate() {
+            let pose = r.pose2();
+            let body = pw.insert_body(
+                RigidBodyBuilder::kinematic_position_based().pose(Pose::from_parts(
+                    Vector::new(pose.x, pose.y, 0.0),
+                    yaw_rot(pose.yaw),
+                )),
+            );
+            let shape = SharedShape::cylinder(ROBOT_HEIGHT / 2.0, r.radius);
+            let collider = pw.insert_collider(
+                ColliderBuilder::new(shape.clone())
+                    .position(Pose::from_parts(
+                        Vector::new(0.0, 0.0, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0),
+                        upright(),
+                    ))
+                    .active_collision_types(ActiveCollisionTypes::all()),
+                Some(body),
+            );
+            entities.insert(collider, Ent::Robot(i));
+            robot_shape.push(shape);
+            robots.push(Robot {
+                body,
+                id: r.id.clone(),
+                radius: r.radius,
+                max_speed: r.max_speed,
+                max_yaw_rate: r.max_yaw_rate,
+                payload: r.payload_kg,
+                reach: r.reach,
+                pose,
+                cmd: Twist2::ZERO,
+                applied: Twist2::ZERO,
+                last_seq: None,
+                gripper: GripperState::Open,
+                held: None,
+                battery: r.battery,
+                empty: false,
+                charging: false,
+                cmd_timed_out: false,
+                odometer: 0.0,
+            });
+        }
+
+        let mut humans = Vec::new();
+        for (i, h) in scenario.humans.iter().enumerate() {
+            let start = h.waypoints[0];
+            let body = pw.insert_body(
+                RigidBodyBuilder::kinematic_position_based()
+                    .translation(Vector::new(start[0], start[1], 0.0)),
+            );
+            let c = pw.insert_collider(
+                ColliderBuilder::cylinder(HUMAN_HEIGHT / 2.0, h.radius)
+                    .position(Pose::from_parts(
+                        Vector::new(0.0, 0.0, HUMAN_HEIGHT / 2.0 + ROBOT_GROUND_CLEARANCE),
+                        upright(),
+                    ))
+                    .active_collision_types(ActiveCollisionTypes::all()),
+                Some(body),
+            );
+            entities.insert(c, Ent::Human(i));
+            humans.push(Human {
+                body,
+                spec_speed: h.speed,
+                radius: h.radius,
+                waypoints: h.waypoints.clone(),
+                target: 1,
+                pose: Pose2::new(start[0], start[1], 0.0),
+                vel: [0.0, 0.0],
+            });
+        }
+
+        let mut objects = Vec::new();
+        for (i, o) in scenario.objects.iter().enumerate() {
+            let half = [o.size[0] / 2.0, o.size[1] / 2.0, o.size[2] / 2.0];
+            let body = pw.insert_body(RigidBodyBuilder::dynamic().translation(Vector::new(
+                o.position[0],
+                o.position[1],
+                o.surface + half[2],
+            )));
+            let c = pw.insert_collider(
+                ColliderBuilder::cuboid(half[0], half[1], half[2])
+                    .mass(o.mass)
+                    .friction(0.8),
+                Some(body),
+            );
+            entities.insert(c, Ent::Object(i));
+            objects.push(Object {
+                body,
+                collider: c,
+                half_z: half[2],
+                held_by: None,
+            });
+        }
+
+        World {
+            scenario,
+            pw,
+            robots,
+            humans,
+            objects,
+            doors,
+            static_names,
+            entities,
+            robot_shape,
+            contacts: BTreeSet::new(),
+            step: 0,
+            dt,
+            events: Vec::new(),
+            next_event_seq: 0,
+            collisions: CollisionCounts::default(),
+            min_separation: None,
+            commands_applied: 0,
+            commands_rejected: 0,
+            command_timeouts: 0,
+        }
+    }
+
+    /// The scenario this world was built from.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Simulated seconds per step.
+    pub fn dt(&self) -> f32 {
+        self.dt
+    }
+
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time in seconds.
+    pub fn sim_time(&self) -> f64 {
+        self.step as f64 * f64::from(self.dt)
+    }
+
+    fn robot_index(&self, id: &RobotId) -> Result<usize, WorldError> {
+        self.robots
+            .iter()
+            .position(|r| &r.id == id)
+            .ok_or_else(|| WorldError::UnknownRobot(id.to_string()))
+    }
+
+    /// Ids of the robots, in scenario order.
+    pub fn robot_ids(&self) -> impl Iterator<Item = &RobotId> {
+        self.robots.iter().map(|r| &r.id)
+    }
+
+    /// Records an event (stamped with this world's step and time).
+    pub fn push_event(&mut self, event: EventKind) {
+        if let EventKind::CommandRejected { .. } = event {
+            self.commands_rejected += 1;
+        }
+        self.events.push(WorldEvent {
+            v: PROTOCOL_VERSION,
+            seq: self.next_event_seq,
+            step: self.step,
+            sim_time: self.sim_time(),
+            event,
+        });
+        self.next_event_seq += 1;
+    }
+
+    /// Takes the events recorded since the last call.
+    pub fn take_events(&mut self) -> Vec<WorldEvent> {
+        std::mem::take(&mut self.events)
+    }
+
+    /// Applies a (decoded, validated) command. Velocities are clamped to the
+    /// robot's limits; gripper and door actions take effect at once.
+    pub fn apply_command(&mut self, cmd: &RobotCommand) -> Result<Applied, WorldError> {
+        let i = self.robot_index(&cmd.robot)?;
+        let r = &mut self.robots[i];
+        if r.last_seq.is_some_and(|s| cmd.seq <= s) {
+            return Ok(Applied::Stale);
+        }
+        r.last_seq = Some(cmd.seq);
+        let mut t = cmd.twist;
+        let speed = t.speed();
+        if speed > r.max_speed {
+            let k = r.max_speed / speed;
+            t.vx *= k;
+            t.vy *= k;
+        }
+        t.wz = t.wz.clamp(-r.max_yaw_rate, r.max_yaw_rate);
+        r.cmd = t;
+        r.cmd_timed_out = false;
+        self.commands_applied += 1;
+        if let Some(g) = cmd.gripper {
+            self.gripper(i, g);
+        }
+        if let Some(d) = &cmd.door {
+            self.door(i, d.door.as_str(), d.open);
+        }
+        Ok(Applied::Yes)
+    }
+
+    /// Stops robot `id` because its commands went stale.
+    pub fn command_timeout(&mut self, id: &RobotId, after_ms: u64) -> Result<(), WorldError> {
+        let i = self.robot_index(id)?;
+        let r = &mut self.robots[i];
+        if r.cmd_timed_out {
+            return Ok(());
+        }
+        let was_moving = !r.cmd.is_zero();
+        r.cmd = Twist2::ZERO;
+        r.cmd_timed_out = true;
+        if was_moving {
+            self.command_timeouts += 1;
+            self.push_event(EventKind::CommandTimeout {
+                robot: id.clone(),
+                after_ms,
+            });
+        }
+        Ok(())
+    }
+
+    fn front_point(&self, i: usize, extra: f32) -> (f32, f32) {
+        let r = &self.robots[i];
+        let d = r.radius + extra;
+        (r.pose.x + d * r.pose.yaw.cos(), r.pose.y + d * r.pose.yaw.sin())
+    }
+
+    fn object_xy(&self, o: usize) -> Vector {
+        self.pw.bodies[self.objects[o].body].translation()
+    }
+
+    /// The nearest graspable, free object within reach of robot `i`.
+    fn reachable_object(&self, i: usize) -> Option<usize> {
+        let r = &self.robots[i];
+        let mut best: Option<(f32, usize)> = None;
+        for (o, spec) in self.scenario.objects.iter().enumerate() {
+            if !spec.graspable || self.objects[o].held_by.is_some() {
+                continue;
+            }
+            let p = self.object_xy(o);
+            if p.z > MAX_GRASP_HEIGHT {
+                continue;
+            }
+            let d = ((p.x - r.pose.x).powi(2) + (p.y - r.pose.y).powi(2)).sqrt();
+            if d <= r.radius + r.reach && best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, o));
+            }
+        }
+        best.map(|(_, o)| o)
+    }
+
+    fn reachable_door(&self, i: usize) -> Option<usize> {
+        let r = &self.robots[i];
+        self.scenario
+            .doors
+            .iter()
+            .enumerate()
+            .map(|(k, d)| (k, (d.center[0] - r.pose.x).hypot(d.center[1] - r.pose.y)))
+            .filter(|(_, dist)| *dist <= DOOR_REACH)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k)
+    }
+
+    fn gripper(&mut self, i: usize, g: GripperCommand) {
+        let id = self.robots[i].id.clone();
+        match g {
+            GripperCommand::Close => {
+                if self.robots[i].gripper == GripperState::Closed {
+                    return;
+                }
+                self.robots[i].gripper = GripperState::Closed;
+                let Some(o) = self.reachable_object(i) else {
+                    self.push_event(EventKind::GraspFailed {
+                        robot: id,
+                        reason: "no graspable object within reach".into(),
+                    });
+                    return;
+                };
+                let spec = &self.scenario.objects[o];
+                if spec.mass > self.robots[i].payload {
+                    let reason = format!(
+                        "{} weighs {} kg, over this robot's payload of {} kg",
+                        spec.id, spec.mass, self.robots[i].payload
+                    );
+                    self.push_event(EventKind::GraspFailed { robot: id, reason });
+                    return;
+                }
+                let object = spec.id.clone();
+                let ob = &mut self.objects[o];
+                ob.held_by = Some(i);
+                let (body, collider) = (ob.body, ob.collider);
+                self.pw.bodies[body].set_body_type(RigidBodyType::KinematicPositionBased, true);
+                self.pw.colliders[collider].set_sensor(true);
+                self.robots[i].held = Some(o);
+                self.carry(i);
+                self.push_event(EventKind::Grasped { robot: id, object });
+            }
+            GripperCommand::Open => {
+                self.robots[i].gripper = GripperState::Open;
+                let Some(o) = self.robots[i].held.take() else {
+                    return;
+                };
+                let (x, y) = self.front_point(i, 0.15);
+                let surface = self.surface_height(x, y);
+                let ob = &mut self.objects[o];
+                ob.held_by = None;
+                let (body, collider, half_z) = (ob.body, ob.collider, ob.half_z);
+                let rb = &mut self.pw.bodies[body];
+                rb.set_body_type(RigidBodyType::Dynamic, true);
+                rb.set_position(
+                    Pose::from_parts(Vector::new(x, y, surface + half_z + 0.001), Rotation::IDENTITY),
+                    true,
+                );
+                rb.set_linvel(Vector::ZERO, true);
+                rb.set_angvel(Vector::ZERO, true);
+                self.pw.colliders[collider].set_sensor(false);
+                let object = self.scenario.objects[o].id.clone();
+                self.push_event(EventKind::Released { robot: id, object });
+            }
+        }
+    }
+
+    /// Height of the highest static surface under `(x, y)` (0 = floor).
+    fn surface_height(&self, x: f32, y: f32) -> f32 {
+        let q = self
+            .pw
+            .query_pipeline_with_filter(QueryFilter::only_fixed().exclude_sensors());
+        let ray = Ray::new(Vector::new(x, y, 3.0), Vector::new(0.0, 0.0, -1.0));
+        match q.cast_ray(&ray, 4.0, true) {
+            Some((_, toi)) => (3.0 - toi).max(0.0),
+            None => 0.0,
+        }
+    }
+
+    fn carry(&mut self, i: usize) {
+        let Some(o) = self.robots[i].held else { return };
+        let (x, y) = self.front_point(i, 0.05);
+        let yaw = self.robots[i].pose.yaw;
+        let body = self.objects[o].body;
+        self.pw.bodies[body]
+            .set_next_kinematic_position(Pose::from_parts(Vector::new(x, y, CARRY_HEIGHT), yaw_rot(yaw)));
+    }
+
+    fn door(&mut self, i: usize, door: &str, open: bool) {
+        let robot = self.robots[i].id.clone();
+        let Some(k) = self.scenario.doors.iter().position(|d| d.id.as_str() == door) else {
+            let door = flotilla_protocol::ids::DoorId::new(door).unwrap_or_else(|_| {
+                flotilla_protocol::ids::DoorId::new("unknown").expect("literal id is valid")
+            });
+            self.push_event(EventKind::DoorRefused {
+                robot,
+                door,
+                reason: "no such door in the scenario".into(),
+            });
+            return;
+        };
+        let id = self.scenario.doors[k].id.clone();
+        if self.reachable_door(i) != Some(k) {
+            self.push_event(EventKind::DoorRefused {
+                robot,
+                door: id,
+                reason: format!("the door is more than {DOOR_REACH} m away"),
+            });
+            return;
+        }
+        if self.doors[k].open == open {
+            return;
+        }
+        self.doors[k].open = open;
+        self.pw.colliders[self.doors[k].collider].set_enabled(!open);
+        self.push_event(EventKind::DoorChanged {
+            robot,
+            door: id,
+            open,
+        });
+    }
+
+    fn body_of(&self, e: Ent) -> Option<Body> {
+        Some(match e {
+            Ent::Robot(j) => Body::Robot(self.robots[j].id.clone()),
+            Ent::Human(j) => Body::Human(self.scenario.humans[j].id.clone()),
+            Ent::Static(j) => Body::Static(self.static_names[j].clone()),
+            Ent::Door(j) => Body::Static(self.scenario.doors[j].id.to_string()),
+            Ent::Object(_) | Ent::Floor => return None,
+        })
+    }
+
+    /// Advances the world by one fixed step.
+    pub fn step(&mut self) {
+        let dt = self.dt;
+        let mut touching: BTreeSet<(Ent, Ent)> = BTreeSet::new();
+
+        // Humans walk their loops.
+        for h in &mut self.humans {
+            let tgt = h.waypoints[h.target];
+            let (dx, dy) = (tgt[0] - h.pose.x, tgt[1] - h.pose.y);
+            let dist = (dx * dx + dy * dy).sqrt();
+            let stepd = h.spec_speed * dt;
+            if dist <= stepd {
+                h.pose.x = tgt[0];
+                h.pose.y = tgt[1];
+                h.target = (h.target + 1) % h.waypoints.len();
+            } else {
+                h.pose.x += dx / dist * stepd;
+                h.pose.y += dy / dist * stepd;
+                h.pose.yaw = dy.atan2(dx);
+            }
+            h.vel = if dist > 0.0 {
+                [dx / dist * h.spec_speed, dy / dist * h.spec_speed]
+            } else {
+                [0.0, 0.0]
+            };
+            self.pw.bodies[h.body].set_next_kinematic_position(Pose::from_parts(
+                Vector::new(h.pose.x, h.pose.y, 0.0),
+                yaw_rot(h.pose.yaw),
+            ));
+        }
+
+        // Robots drive, blocked by whatever is in their way.
+        for i in 0..self.robots.len() {
+            let r = &self.robots[i];
+            let t = if r.empty { Twist2::ZERO } else { r.cmd };
+            let (s, c) = r.pose.yaw.sin_cos();
+            let disp = Vector::new((t.vx * c - t.vy * s) * dt, (t.vx * s + t.vy * c) * dt, 0.0);
+            let len = disp.length();
+            let mut frac = 1.0;
+            if len > 0.0 {
+                let shape_pos = Pose::from_parts(
+                    Vector::new(r.pose.x, r.pose.y, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0),
+                    upright(),
+                );
+                let filter = QueryFilter::exclude_dynamic()
+                    .exclude_sensors()
+                    .exclude_rigid_body(r.body);
+                let q = self.pw.query_pipeline_with_filter(filter);
+                let opts = ShapeCastOptions {
+                    max_time_of_impact: 1.0,
+                    target_distance: 0.0,
+                    stop_at_penetration: false,
+                    compute_impact_geometry_on_penetration: false,
+                };
+                if let Some((h, hit)) =
+                    q.cast_shape(&shape_pos, disp, self.robot_shape[i].as_ref(), opts)
+                {
+                    frac = ((hit.time_of_impact * len - CONTACT_SKIN).max(0.0)) / len;
+                    if let Some(e) = self.entities.get(&h) {
+                        let pair = if Ent::Robot(i) < *e {
+                            (Ent::Robot(i), *e)
+                        } else {
+                            (*e, Ent::Robot(i))
+                        };
+                        touching.insert(pair);
+                    }
+                }
+            }
+            let r = &mut self.robots[i];
+            let moved = len * frac;
+            r.pose.x += disp.x * frac;
+            r.pose.y += disp.y * frac;
+            r.pose.yaw = wrap_angle(r.pose.yaw + t.wz * dt);
+            r.applied = if frac < 1.0 {
+                Twist2::new(t.vx * frac, t.vy * frac, t.wz)
+            } else {
+                t
+            };
+            r.odometer += f64::from(moved);
+            // Battery.
+            let bm = &self.scenario.battery;
+            r.battery = (r.battery - bm.idle_per_s * dt - bm.per_metre * moved).max(0.0);
+            let dock = self
+                .scenario
+                .location(bm.dock.as_str())
+                .map(|l| l.pose2())
+                .unwrap_or_default();
+            r.charging = r.pose.distance(&dock) <= bm.dock_radius
+                && r.applied.speed() < CHARGE_MAX_SPEED
+                && r.battery < 1.0;
+            if r.charging {
+                r.battery = (r.battery + bm.charge_per_s * dt).min(1.0);
+            }
+            let was_empty = r.empty;
+            r.empty = r.battery <= 0.0;
+            let pose = Pose::from_parts(Vector::new(r.pose.x, r.pose.y, 0.0), yaw_rot(r.pose.yaw));
+            let body = r.body;
+            self.pw.bodies[body].set_next_kinematic_position(pose);
+            if r.empty && !was_empty {
+                let robot = r.id.clone();
+                self.push_event(EventKind::BatteryEmpty { robot });
+            }
+            self.carry(i);
+        }
+
+        self.pw.step();
+        self.step += 1;
+
+        // Contacts: people walking into robots, robots overlapping anything.
+        for i in 0..self.robots.len() {
+            let r = &self.robots[i];
+            let pos = Pose::from_parts(
+                Vector::new(r.pose.x, r.pose.y, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0),
+                upright(),
+            );
+            let filter = QueryFilter::exclude_dynamic()
+                .exclude_sensors()
+                .exclude_rigid_body(r.body);
+            let q = self.pw.query_pipeline_with_filter(filter);
+            for (h, _) in q.intersect_shape(pos, self.robot_shape[i].as_ref()) {
+                if let Some(e) = self.entities.get(&h) {
+                    if *e == Ent::Floor {
+                        continue;
+                    }
+                    let pair = if Ent::Robot(i) < *e {
+                        (Ent::Robot(i), *e)
+                    } else {
+                        (*e, Ent::Robot(i))
+                    };
+                    touching.insert(pair);
+                }
+            }
+        }
+        let new: Vec<(Ent, Ent)> = touching.difference(&self.contacts).copied().collect();
+        for (a, b) in new {
+            let (robot_ent, other) = match (a, b) {
+                (Ent::Robot(_), o) => (a, o),
+                (o, Ent::Robot(_)) => (b, o),
+                _ => continue,
+            };
+            let Ent::Robot(ri) = robot_ent else { continue };
+            let kind = match other {
+                Ent::Human(_) => CollisionKind::RobotHuman,
+                Ent::Robot(_) => CollisionKind::RobotRobot,
+                _ => CollisionKind::RobotStatic,
+            };
+            let Some(other_body) = self.body_of(other) else {
+                continue;
+            };
+            match kind {
+                CollisionKind::RobotHuman => self.collisions.robot_human += 1,
+                CollisionKind::RobotRobot => self.collisions.robot_robot += 1,
+                CollisionKind::RobotStatic => self.collisions.robot_static += 1,
+            }
+            let robot = self.robots[ri].id.clone();
+            self.push_event(EventKind::Collision {
+                robot,
+                other: other_body,
+                kind,
+            });
+        }
+        self.contacts = touching;
+
+        // Human–robot separation.
+        for h in &self.humans {
+            for r in &self.robots {
+                let d = h.pose.distance(&r.pose) - h.radius - r.radius;
+                if self.min_separation.is_none_or(|m| d < m) {
+                    self.min_separation = Some(d);
+                }
+            }
+        }
+    }
+
+    fn robot_state(&self, i: usize) -> RobotState {
+        let r = &self.robots[i];
+        RobotState {
+            id: r.id.clone(),
+            pose: r.pose,
+            twist: r.applied,
+            gripper: r.gripper,
+            held: r.held.map(|o| self.scenario.objects[o].id.clone()),
+            battery: r.battery,
+            charging: r.charging,
+            cmd_timed_out: r.cmd_timed_out,
+            odometer: r.odometer,
+        }
+    }
+
+    /// The state of everything: also the world snapshot.
+    pub fn state(&self) -> WorldState {
+        let v3 = |v: Vector| Point3 {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        };
+        WorldState {
+            v: PROTOCOL_VERSION,
+            step: self.step,
+            sim_time: self.sim_time(),
+            robots: (0..self.robots.len()).map(|i| self.robot_state(i)).collect(),
+            humans: self
+                .humans
+                .iter()
+                .zip(&self.scenario.humans)
+                .map(|(h, s)| HumanState {
+                    id: s.id.clone(),
+                    pose: h.pose,
+                    vx: h.vel[0],
+                    vy: h.vel[1],
+                    radius: h.radius,
+                })
+                .collect(),
+            objects: self
+                .objects
+                .iter()
+                .zip(&self.scenario.objects)
+                .map(|(o, s)| {
+                    let b = &self.pw.bodies[o.body];
+                    let q = b.rotation();
+                    ObjectState {
+                        id: s.id.clone(),
+                        position: v3(b.translation()),
+                        rotation: WireQuat {
+                            w: q.w,
+                            x: q.x,
+                            y: q.y,
+                            z: q.z,
+                        },
+                        linvel: v3(b.linvel()),
+                        angvel: v3(b.angvel()),
+                        held_by: o.held_by.map(|r| self.robots[r].id.clone()),
+                    }
+                })
+                .collect(),
+            doors: self
+                .doors
+                .iter()
+                .zip(&self.scenario.doors)
+                .map(|(d, s)| DoorState {
+                    id: s.id.clone(),
+                    open: d.open,
+                })
+                .collect(),
+        }
+    }
+
+    /// A simulated depth scan of robot `i` in its own frame.
+    fn scan(&self, i: usize) -> DepthScan {
+        let r = &self.robots[i];
+        let s = &self.scenario.sensor;
+        let filter = QueryFilter::default()
+            .exclude_sensors()
+            .exclude_rigid_body(r.body);
+        let q = self.pw.query_pipeline_with_filter(filter);
+        let n = s.rays as usize;
+        let inc = 2.0 * PI / n as f32;
+        let origin = Vector::new(r.pose.x, r.pose.y, s.height);
+        let ranges = (0..n)
+            .map(|k| {
+                let a = r.pose.yaw - PI + inc * k as f32;
+                let ray = Ray::new(origin, Vector::new(a.cos(), a.sin(), 0.0));
+                q.cast_ray(&ray, s.range, true)
+                    .map(|(_, toi)| toi.clamp(0.0, s.range))
+                    .unwrap_or(s.range)
+            })
+            .collect();
+        DepthScan {
+            angle_min: -PI,
+            angle_increment: inc,
+            range_max: s.range,
+            height: s.height,
+            ranges,
+        }
+    }
+
+    /// What robot `id` senses now.
+    pub fn observation(&self, id: &RobotId) -> Result<Observation, WorldError> {
+        let i = self.robot_index(id)?;
+        Ok(Observation {
+            v: PROTOCOL_VERSION,
+            step: self.step,
+            sim_time: self.sim_time(),
+            robot: self.robot_state(i),
+            scan: self.scan(i),
+            reachable_object: self
+                .reachable_object(i)
+                .map(|o| self.scenario.objects[o].id.clone()),
+            reachable_door: self
+                .reachable_door(i)
+                .map(|d| self.scenario.doors[d].id.clone()),
+        })
+    }
+
+    /// The named locations.
+    pub fn locations(&self) -> Vec<LocationInfo> {
+        self.scenario
+            .locations
+            .iter()
+            .map(|l| LocationInfo {
+                name: l.name.clone(),
+                kind: l.kind.clone(),
+                pose: l.pose2(),
+                aliases: l.aliases.clone(),
+            })
+            .collect()
+    }
+
+    /// The objects with their current positions and nearest location.
+    pub fn objects(&self) -> Vec<ObjectInfo> {
+        self.scenario
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(o, s)| {
+                let p = self.object_xy(o);
+                let near = self
+                    .scenario
+                    .locations
+                    .iter()
+                    .map(|l| (l, (l.pose[0] - p.x).hypot(l.pose[1] - p.y)))
+                    .filter(|(_, d)| *d <= 3.0)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(l, _)| l.name.clone());
+                ObjectInfo {
+                    id: s.id.clone(),
+                    kind: s.kind.clone(),
+                    colour: s.colour.clone(),
+                    mass: s.mass,
+                    graspable: s.graspable,
+                    position: Point3 {
+                        x: p.x,
+                        y: p.y,
+                        z: p.z,
+                    },
+                    held_by: self.objects[o].held_by.map(|r| self.robots[r].id.clone()),
+                    near,
+                }
+            })
+            .collect()
+    }
+
+    /// Collision counts so far.
+    pub fn collisions(&self) -> CollisionCounts {
+        self.collisions
+    }
+
+    /// Smallest human–robot surface distance seen so far.
+    pub fn min_human_robot_separation(&self) -> Option<f32> {
+        self.min_separation
+    }
+
+    /// Distance travelled by each robot.
+    pub fn distance_travelled(&self) -> BTreeMap<RobotId, f64> {
+        self.robots
+            .iter()
+            .map(|r| (r.id.clone(), r.odometer))
+            .collect()
+    }
+
+    /// `(applied, rejected, timeouts)` command counters.
+    pub fn command_counters(&self) -> (u64, u64, u64) {
+        (
+            self.commands_applied,
+            self.commands_rejected,
+            self.command_timeouts,
+        )
+    }
+
+    /// Id of object index `o` (for tests and tools).
+    pub fn object_id(&self, o: usize) -> Option<&ObjectId> {
+        self.scenario.objects.get(o).map(|s| &s.id)
+    }
+}
