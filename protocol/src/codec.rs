@@ -55,7 +55,11 @@ pub fn decode<T: Message>(bytes: &[u8]) -> Result<T, ProtocolError> {
                     expected: PROTOCOL_VERSION,
                 })
             }
-            None => return Err(malformed(format!("field \"v\" must be an integer, got {v}"))),
+            None => {
+                return Err(malformed(format!(
+                    "field \"v\" must be an integer, got {v}"
+                )))
+            }
         },
     }
     let de = &mut serde_json::Deserializer::from_slice(bytes);

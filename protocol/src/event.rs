@@ -43,14 +43,36 @@ pub enum EventKind {
         reason: String,
     },
     /// No command for longer than the timeout: the robot was stopped.
-    CommandTimeout { robot: RobotId, after_ms: u64 },
-    Grasped { robot: RobotId, object: ObjectId },
-    GraspFailed { robot: RobotId, reason: String },
-    Released { robot: RobotId, object: ObjectId },
-    DoorChanged { robot: RobotId, door: DoorId, open: bool },
-    DoorRefused { robot: RobotId, door: DoorId, reason: String },
+    CommandTimeout {
+        robot: RobotId,
+        after_ms: u64,
+    },
+    Grasped {
+        robot: RobotId,
+        object: ObjectId,
+    },
+    GraspFailed {
+        robot: RobotId,
+        reason: String,
+    },
+    Released {
+        robot: RobotId,
+        object: ObjectId,
+    },
+    DoorChanged {
+        robot: RobotId,
+        door: DoorId,
+        open: bool,
+    },
+    DoorRefused {
+        robot: RobotId,
+        door: DoorId,
+        reason: String,
+    },
     /// The battery ran flat: the robot cannot move until charged.
-    BatteryEmpty { robot: RobotId },
+    BatteryEmpty {
+        robot: RobotId,
+    },
 }
 
 /// One world event.

@@ -29,8 +29,18 @@ impl Pose2 {
     }
 
     pub(crate) fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
-        c.range(&format!("{field}.x"), self.x.into(), -MAX_COORD_M, MAX_COORD_M)?;
-        c.range(&format!("{field}.y"), self.y.into(), -MAX_COORD_M, MAX_COORD_M)?;
+        c.range(
+            &format!("{field}.x"),
+            self.x.into(),
+            -MAX_COORD_M,
+            MAX_COORD_M,
+        )?;
+        c.range(
+            &format!("{field}.y"),
+            self.y.into(),
+            -MAX_COORD_M,
+            MAX_COORD_M,
+        )?;
         c.range(&format!("{field}.yaw"), self.yaw.into(), -100.0, 100.0)
     }
 }

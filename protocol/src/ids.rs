@@ -169,7 +169,17 @@ mod tests {
 
     #[test]
     fn rejects_ids_that_would_break_a_key() {
-        for bad in ["", "a/b", "*", "**", "a b", "$x", "é", "..", &"x".repeat(65)] {
+        for bad in [
+            "",
+            "a/b",
+            "*",
+            "**",
+            "a b",
+            "$x",
+            "é",
+            "..",
+            &"x".repeat(65),
+        ] {
             assert!(RobotId::new(bad).is_err(), "{bad:?} accepted");
         }
     }

@@ -237,7 +237,10 @@ mod tests {
     #[test]
     fn formats_documented_shapes() {
         let r = RobotId::new("scout-1").unwrap();
-        assert_eq!(keys().key(&Key::RobotCmd(r)), "flotilla/f1/robots/scout-1/cmd");
+        assert_eq!(
+            keys().key(&Key::RobotCmd(r)),
+            "flotilla/f1/robots/scout-1/cmd"
+        );
         assert_eq!(keys().all_robot_cmds(), "flotilla/f1/robots/*/cmd");
     }
 

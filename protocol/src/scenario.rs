@@ -67,7 +67,9 @@ fn unit<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
     if (0.0..=1.0).contains(&v) {
         Ok(v)
     } else {
-        Err(serde::de::Error::custom(format!("must be within [0, 1], got {v}")))
+        Err(serde::de::Error::custom(format!(
+            "must be within [0, 1], got {v}"
+        )))
     }
 }
 
@@ -76,7 +78,9 @@ fn point2<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 2], D::Error> {
     if v.iter().all(|c| c.is_finite() && c.abs() <= 10_000.0) {
         Ok(v)
     } else {
-        Err(serde::de::Error::custom("coordinates must be finite and within ±10000"))
+        Err(serde::de::Error::custom(
+            "coordinates must be finite and within ±10000",
+        ))
     }
 }
 
@@ -85,7 +89,9 @@ fn pose3<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
     if v.iter().all(|c| c.is_finite() && c.abs() <= 10_000.0) {
         Ok(v)
     } else {
-        Err(serde::de::Error::custom("pose [x, y, yaw] must be finite and within ±10000"))
+        Err(serde::de::Error::custom(
+            "pose [x, y, yaw] must be finite and within ±10000",
+        ))
     }
 }
 
@@ -110,10 +116,18 @@ fn size2<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 2], D::Error> {
 fn waypoints<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f32; 2]>, D::Error> {
     let v = Vec::<[f32; 2]>::deserialize(d)?;
     if v.len() < 2 {
-        return Err(serde::de::Error::custom("a human needs at least 2 waypoints"));
+        return Err(serde::de::Error::custom(
+            "a human needs at least 2 waypoints",
+        ));
     }
-    if !v.iter().flatten().all(|c| c.is_finite() && c.abs() <= 10_000.0) {
-        return Err(serde::de::Error::custom("waypoints must be finite and within ±10000"));
+    if !v
+        .iter()
+        .flatten()
+        .all(|c| c.is_finite() && c.abs() <= 10_000.0)
+    {
+        return Err(serde::de::Error::custom(
+            "waypoints must be finite and within ±10000",
+        ));
     }
     Ok(v)
 }
@@ -123,7 +137,9 @@ fn rays<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     if (1..=4096).contains(&v) {
         Ok(v)
     } else {
-        Err(serde::de::Error::custom(format!("must be within [1, 4096], got {v}")))
+        Err(serde::de::Error::custom(format!(
+            "must be within [1, 4096], got {v}"
+        )))
     }
 }
 
@@ -132,7 +148,9 @@ fn step_hz<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     if (10..=2000).contains(&v) {
         Ok(v)
     } else {
-        Err(serde::de::Error::custom(format!("must be within [10, 2000], got {v}")))
+        Err(serde::de::Error::custom(format!(
+            "must be within [10, 2000], got {v}"
+        )))
     }
 }
 
@@ -429,7 +447,11 @@ struct FormatProbe {
 
 /// 1-based line of byte offset `at` in `text`.
 fn line_at(text: &str, at: usize) -> usize {
-    text[..at.min(text.len())].bytes().filter(|b| *b == b'\n').count() + 1
+    text[..at.min(text.len())]
+        .bytes()
+        .filter(|b| *b == b'\n')
+        .count()
+        + 1
 }
 
 /// Line of the first occurrence of `needle` (after `from`), or 0.
@@ -449,7 +471,10 @@ impl Scenario {
             return Err(err(
                 "(file)",
                 0,
-                format!("file is {} bytes, over the limit of {MAX_SCENARIO_BYTES}", text.len()),
+                format!(
+                    "file is {} bytes, over the limit of {MAX_SCENARIO_BYTES}",
+                    text.len()
+                ),
             ));
         }
         let probe: FormatProbe =
@@ -539,17 +564,37 @@ impl Scenario {
             }
         };
         for (i, l) in self.locations.iter().enumerate() {
-            inside(format!("locations[{i}].pose"), l.name.as_str(), l.pose[0], l.pose[1])?;
+            inside(
+                format!("locations[{i}].pose"),
+                l.name.as_str(),
+                l.pose[0],
+                l.pose[1],
+            )?;
         }
         for (i, r) in self.robots.iter().enumerate() {
-            inside(format!("robots[{i}].pose"), r.id.as_str(), r.pose[0], r.pose[1])?;
+            inside(
+                format!("robots[{i}].pose"),
+                r.id.as_str(),
+                r.pose[0],
+                r.pose[1],
+            )?;
         }
         for (i, o) in self.objects.iter().enumerate() {
-            inside(format!("objects[{i}].position"), o.id.as_str(), o.position[0], o.position[1])?;
+            inside(
+                format!("objects[{i}].position"),
+                o.id.as_str(),
+                o.position[0],
+                o.position[1],
+            )?;
         }
         for (i, h) in self.humans.iter().enumerate() {
             for (j, w) in h.waypoints.iter().enumerate() {
-                inside(format!("humans[{i}].waypoints[{j}]"), h.id.as_str(), w[0], w[1])?;
+                inside(
+                    format!("humans[{i}].waypoints[{j}]"),
+                    h.id.as_str(),
+                    w[0],
+                    w[1],
+                )?;
             }
         }
         if !names.contains(self.battery.dock.as_str()) {
@@ -601,8 +646,8 @@ impl Message for ScenarioReply {
     const MAX_BYTES: usize = MAX_SCENARIO_BYTES;
 
     fn validate(&self) -> Result<(), ProtocolError> {
-        self.scenario
-            .check()
-            .map_err(|(field, _, reason)| Check::new(Self::KIND).invalid(format!("{field}: {reason}")))
+        self.scenario.check().map_err(|(field, _, reason)| {
+            Check::new(Self::KIND).invalid(format!("{field}: {reason}"))
+        })
     }
 }

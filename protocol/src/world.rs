@@ -133,10 +133,13 @@ impl Message for WorldState {
             c.range(&format!("humans[{i}].radius"), h.radius.into(), 0.0, 10.0)?;
         }
         for (i, o) in self.objects.iter().enumerate() {
-            o.position.check(&c, &format!("objects[{i}].position"), MAX_COORD_M)?;
+            o.position
+                .check(&c, &format!("objects[{i}].position"), MAX_COORD_M)?;
             o.rotation.check(&c, &format!("objects[{i}].rotation"))?;
-            o.linvel.check(&c, &format!("objects[{i}].linvel"), 1000.0)?;
-            o.angvel.check(&c, &format!("objects[{i}].angvel"), 1000.0)?;
+            o.linvel
+                .check(&c, &format!("objects[{i}].linvel"), 1000.0)?;
+            o.angvel
+                .check(&c, &format!("objects[{i}].angvel"), 1000.0)?;
         }
         Ok(())
     }
@@ -185,13 +188,21 @@ impl Message for Observation {
         self.robot.check(&c, "robot")?;
         let s = &self.scan;
         if s.ranges.len() > MAX_SCAN_RAYS {
-            return Err(c.invalid(format!("scan has {} rays, over {MAX_SCAN_RAYS}", s.ranges.len())));
+            return Err(c.invalid(format!(
+                "scan has {} rays, over {MAX_SCAN_RAYS}",
+                s.ranges.len()
+            )));
         }
         c.range("scan.range_max", s.range_max.into(), 0.0, 1000.0)?;
         c.range("scan.angle_min", s.angle_min.into(), -7.0, 7.0)?;
         c.range("scan.angle_increment", s.angle_increment.into(), 0.0, 7.0)?;
         for (i, r) in s.ranges.iter().enumerate() {
-            c.range(&format!("scan.ranges[{i}]"), (*r).into(), 0.0, s.range_max.into())?;
+            c.range(
+                &format!("scan.ranges[{i}]"),
+                (*r).into(),
+                0.0,
+                s.range_max.into(),
+            )?;
         }
         Ok(())
     }
@@ -261,7 +272,8 @@ impl Message for ObjectsReply {
         check_count(&c, "objects", self.objects.len())?;
         for (i, o) in self.objects.iter().enumerate() {
             c.range(&format!("objects[{i}].mass"), o.mass.into(), 0.0, 10_000.0)?;
-            o.position.check(&c, &format!("objects[{i}].position"), MAX_COORD_M)?;
+            o.position
+                .check(&c, &format!("objects[{i}].position"), MAX_COORD_M)?;
         }
         Ok(())
     }

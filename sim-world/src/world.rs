@@ -167,7 +167,10 @@ impl World {
         // Floor: a thin slab whose top is z = 0, over the bounds plus a margin.
         let b = &scenario.bounds;
         let (cx, cy) = ((b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0);
-        let (hx, hy) = ((b.max[0] - b.min[0]) / 2.0 + 1.0, (b.max[1] - b.min[1]) / 2.0 + 1.0);
+        let (hx, hy) = (
+            (b.max[0] - b.min[0]) / 2.0 + 1.0,
+            (b.max[1] - b.min[1]) / 2.0 + 1.0,
+        );
         let floor = pw.insert_collider(
             ColliderBuilder::cuboid(hx, hy, 0.05).translation(Vector::new(cx, cy, -0.05)),
             None,
@@ -223,12 +226,9 @@ impl World {
         let mut robot_shape = Vec::new();
         for (i, r) in scenario.robots.iter().enumerate() {
             let pose = r.pose2();
-            let body = pw.insert_body(
-                RigidBodyBuilder::kinematic_position_based().pose(Pose::from_parts(
-                    Vector::new(pose.x, pose.y, 0.0),
-                    yaw_rot(pose.yaw),
-                )),
-            );
+            let body = pw.insert_body(RigidBodyBuilder::kinematic_position_based().pose(
+                Pose::from_parts(Vector::new(pose.x, pose.y, 0.0), yaw_rot(pose.yaw)),
+            ));
             let shape = SharedShape::cylinder(ROBOT_HEIGHT / 2.0, r.radius);
             let collider = pw.insert_collider(
                 ColliderBuilder::new(shape.clone())
@@ -354,7 +354,7 @@ impl World {
 
     /// Simulated time in seconds.
     pub fn sim_time(&self) -> f64 {
-        self.step as f64 * f64::from(self.dt)
+        self.step as f64 / f64::from(self.scenario.physics.step_hz)
     }
 
     fn robot_index(&self, id: &RobotId) -> Result<usize, WorldError> {
@@ -441,7 +441,10 @@ impl World {
     fn front_point(&self, i: usize, extra: f32) -> (f32, f32) {
         let r = &self.robots[i];
         let d = r.radius + extra;
-        (r.pose.x + d * r.pose.yaw.cos(), r.pose.y + d * r.pose.yaw.sin())
+        (
+            r.pose.x + d * r.pose.yaw.cos(),
+            r.pose.y + d * r.pose.yaw.sin(),
+        )
     }
 
     fn object_xy(&self, o: usize) -> Vector {
@@ -527,7 +530,10 @@ impl World {
                 let rb = &mut self.pw.bodies[body];
                 rb.set_body_type(RigidBodyType::Dynamic, true);
                 rb.set_position(
-                    Pose::from_parts(Vector::new(x, y, surface + half_z + 0.001), Rotation::IDENTITY),
+                    Pose::from_parts(
+                        Vector::new(x, y, surface + half_z + 0.001),
+                        Rotation::IDENTITY,
+                    ),
                     true,
                 );
                 rb.set_linvel(Vector::ZERO, true);
@@ -556,13 +562,20 @@ impl World {
         let (x, y) = self.front_point(i, 0.05);
         let yaw = self.robots[i].pose.yaw;
         let body = self.objects[o].body;
-        self.pw.bodies[body]
-            .set_next_kinematic_position(Pose::from_parts(Vector::new(x, y, CARRY_HEIGHT), yaw_rot(yaw)));
+        self.pw.bodies[body].set_next_kinematic_position(Pose::from_parts(
+            Vector::new(x, y, CARRY_HEIGHT),
+            yaw_rot(yaw),
+        ));
     }
 
     fn door(&mut self, i: usize, door: &str, open: bool) {
         let robot = self.robots[i].id.clone();
-        let Some(k) = self.scenario.doors.iter().position(|d| d.id.as_str() == door) else {
+        let Some(k) = self
+            .scenario
+            .doors
+            .iter()
+            .position(|d| d.id.as_str() == door)
+        else {
             let door = flotilla_protocol::ids::DoorId::new(door).unwrap_or_else(|_| {
                 flotilla_protocol::ids::DoorId::new("unknown").expect("literal id is valid")
             });
@@ -645,7 +658,11 @@ impl World {
             let mut frac = 1.0;
             if len > 0.0 {
                 let shape_pos = Pose::from_parts(
-                    Vector::new(r.pose.x, r.pose.y, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0),
+                    Vector::new(
+                        r.pose.x,
+                        r.pose.y,
+                        ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0,
+                    ),
                     upright(),
                 );
                 let filter = QueryFilter::exclude_dynamic()
@@ -716,7 +733,11 @@ impl World {
         for i in 0..self.robots.len() {
             let r = &self.robots[i];
             let pos = Pose::from_parts(
-                Vector::new(r.pose.x, r.pose.y, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0),
+                Vector::new(
+                    r.pose.x,
+                    r.pose.y,
+                    ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0,
+                ),
                 upright(),
             );
             let filter = QueryFilter::exclude_dynamic()
@@ -804,7 +825,9 @@ impl World {
             v: PROTOCOL_VERSION,
             step: self.step,
             sim_time: self.sim_time(),
-            robots: (0..self.robots.len()).map(|i| self.robot_state(i)).collect(),
+            robots: (0..self.robots.len())
+                .map(|i| self.robot_state(i))
+                .collect(),
             humans: self
                 .humans
                 .iter()
