@@ -314,6 +314,8 @@ impl World {
             });
         }
 
+        // Build the broad phase now so queries work before the first step.
+        pw.detect_collisions(&(), &());
         World {
             scenario,
             pw,

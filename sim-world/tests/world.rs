@@ -1,0 +1,359 @@
+//! The world model on the tiny scenario: motion, limits, blocking and
+//! collisions, grasping, doors, batteries, sensing, determinism.
+
+use flotilla_protocol::command::{DoorCommand, GripperCommand, RobotCommand};
+use flotilla_protocol::event::{Body, CollisionKind, EventKind};
+use flotilla_protocol::geometry::Twist2;
+use flotilla_protocol::ids::{DoorId, RobotId};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::WorldState;
+use sim_world::{Applied, World};
+
+fn tiny() -> Scenario {
+    sim_world::scenario_file::load(&sim_world::scenario_file::shipped_dir().join("tiny.json"))
+        .unwrap()
+}
+
+fn rid(s: &str) -> RobotId {
+    RobotId::new(s).unwrap()
+}
+
+struct Driver {
+    seq: u64,
+}
+
+impl Driver {
+    fn new() -> Self {
+        Self { seq: 0 }
+    }
+
+    fn cmd(&mut self, w: &mut World, id: &str, t: Twist2) {
+        self.seq += 1;
+        let c = RobotCommand::velocity(rid(id), self.seq, t);
+        assert_eq!(w.apply_command(&c).unwrap(), Applied::Yes);
+    }
+
+    fn action(&mut self, w: &mut World, id: &str, g: Option<GripperCommand>, d: Option<DoorCommand>) {
+        self.seq += 1;
+        let mut c = RobotCommand::velocity(rid(id), self.seq, Twist2::ZERO);
+        c.gripper = g;
+        c.door = d;
+        w.apply_command(&c).unwrap();
+    }
+
+    /// Drives `id` in a straight line to (x, y) with a P-controller.
+    fn drive_to(&mut self, w: &mut World, id: &str, x: f32, y: f32) {
+        for _ in 0..3000 {
+            let r = w.state().robot(&rid(id)).unwrap().clone();
+            let (ex, ey) = (x - r.pose.x, y - r.pose.y);
+            let d = (ex * ex + ey * ey).sqrt();
+            if d < 0.02 {
+                break;
+            }
+            let k = (2.0 * d).min(0.8) / d;
+            let (s, c) = r.pose.yaw.sin_cos();
+            let (bx, by) = (c * ex + s * ey, -s * ex + c * ey);
+            self.cmd(w, id, Twist2::new(bx * k, by * k, 0.0));
+            w.step();
+        }
+        self.cmd(w, id, Twist2::ZERO);
+        let r = w.state().robot(&rid(id)).unwrap().clone();
+        assert!(
+            ((r.pose.x - x).powi(2) + (r.pose.y - y).powi(2)).sqrt() < 0.05,
+            "{id} did not reach ({x}, {y}): at {:?}",
+            r.pose
+        );
+    }
+}
+
+fn steps(w: &mut World, n: usize) {
+    for _ in 0..n {
+        w.step();
+    }
+}
+
+fn events(w: &mut World) -> Vec<EventKind> {
+    w.take_events().into_iter().map(|e| e.event).collect()
+}
+
+#[test]
+fn a_velocity_command_moves_the_robot() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    let before = w.state().robot(&rid("worker-1")).unwrap().clone();
+    d.cmd(&mut w, "worker-1", Twist2::new(0.5, 0.0, 0.0));
+    steps(&mut w, 100);
+    let after = w.state().robot(&rid("worker-1")).unwrap().clone();
+    assert!((after.pose.x - before.pose.x - 0.5).abs() < 0.01, "{after:?}");
+    assert!((after.odometer - 0.5).abs() < 0.01);
+    assert!(after.battery < before.battery);
+    assert_eq!(w.collisions().total(), 0);
+}
+
+#[test]
+fn commands_are_clamped_to_the_robots_limits() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.cmd(&mut w, "worker-3", Twist2::new(0.0, 0.0, 15.0));
+    steps(&mut w, 1);
+    let r = w.state().robot(&rid("worker-3")).unwrap().clone();
+    assert!((r.twist.wz - 2.0).abs() < 1e-6, "{:?}", r.twist);
+    d.cmd(&mut w, "worker-3", Twist2::new(10.0, 10.0, 0.0));
+    steps(&mut w, 1);
+    let r = w.state().robot(&rid("worker-3")).unwrap().clone();
+    assert!((r.twist.speed() - 1.0).abs() < 1e-5, "{:?}", r.twist);
+}
+
+#[test]
+fn stale_commands_are_ignored() {
+    let mut w = World::new(tiny());
+    let go = RobotCommand::velocity(rid("worker-1"), 5, Twist2::new(0.5, 0.0, 0.0));
+    let old = RobotCommand::velocity(rid("worker-1"), 4, Twist2::ZERO);
+    assert_eq!(w.apply_command(&go).unwrap(), Applied::Yes);
+    assert_eq!(w.apply_command(&old).unwrap(), Applied::Stale);
+    assert_eq!(w.apply_command(&go).unwrap(), Applied::Stale);
+    let unknown = RobotCommand::velocity(rid("ghost"), 1, Twist2::ZERO);
+    assert!(w.apply_command(&unknown).is_err());
+}
+
+#[test]
+fn a_wall_stops_the_robot_and_counts_one_collision() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.cmd(&mut w, "leader-1", Twist2::new(-1.0, 0.0, 0.0));
+    steps(&mut w, 300);
+    let r = w.state().robot(&rid("leader-1")).unwrap().clone();
+    // West wall face at x = 0.1, robot radius 0.3.
+    assert!(r.pose.x >= 0.39 && r.pose.x < 0.45, "{:?}", r.pose);
+    assert_eq!(w.collisions().robot_static, 1);
+    let evs = events(&mut w);
+    assert!(evs.iter().any(|e| matches!(e,
+        EventKind::Collision { other: Body::Static(n), kind: CollisionKind::RobotStatic, .. } if n == "west-wall")),
+        "{evs:?}");
+}
+
+#[test]
+fn robots_block_each_other_and_it_counts() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.cmd(&mut w, "worker-1", Twist2::new(1.0, 0.0, 0.0));
+    steps(&mut w, 150);
+    let a = w.state().robot(&rid("worker-1")).unwrap().clone();
+    let b = w.state().robot(&rid("worker-2")).unwrap().clone();
+    assert!(b.pose.x - a.pose.x >= 0.59, "{:?} {:?}", a.pose, b.pose);
+    assert_eq!(w.collisions().robot_robot, 1);
+}
+
+#[test]
+fn a_walking_human_hits_a_parked_robot() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    // worker-4 drives into the path of human-1, who walks along y = 6.5.
+    d.cmd(&mut w, "worker-4", Twist2::new(0.0, 0.5, 0.0));
+    steps(&mut w, 1500);
+    assert!(w.collisions().robot_human >= 1, "{:?}", w.collisions());
+    assert!(w.min_human_robot_separation().unwrap() < 0.01);
+    let evs = events(&mut w);
+    assert!(evs.iter().any(|e| matches!(e, EventKind::Collision { other: Body::Human(_), .. })), "{evs:?}");
+}
+
+#[test]
+fn grasp_carry_and_place() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.drive_to(&mut w, "worker-2", 4.7, 2.35);
+    d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
+    steps(&mut w, 5);
+    let evs = events(&mut w);
+    assert!(evs.iter().any(|e| matches!(e, EventKind::Grasped { object, .. } if object.as_str() == "cup-1")), "{evs:?}");
+    let st = w.state();
+    assert_eq!(st.robot(&rid("worker-2")).unwrap().held.as_ref().unwrap().as_str(), "cup-1");
+    d.drive_to(&mut w, "worker-2", 7.0, 2.35);
+    let cup = w.state().objects.iter().find(|o| o.id.as_str() == "cup-1").unwrap().clone();
+    assert!(cup.position.z > 0.6 && (cup.position.x - 7.0).abs() < 0.5, "{cup:?}");
+    d.action(&mut w, "worker-2", Some(GripperCommand::Open), None);
+    steps(&mut w, 200);
+    let cup = w.state().objects.iter().find(|o| o.id.as_str() == "cup-1").unwrap().clone();
+    assert!(cup.held_by.is_none());
+    assert!(cup.position.z < 0.1, "{cup:?}");
+    assert!(cup.position.x > 7.2, "{cup:?}");
+    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::Released { .. })));
+}
+
+#[test]
+fn an_overweight_object_is_not_lifted() {
+    let mut s = tiny();
+    s.objects[2].mass = 50.0;
+    let mut w = World::new(s);
+    let mut d = Driver::new();
+    d.drive_to(&mut w, "worker-2", 9.0, 1.5);
+    d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
+    let evs = events(&mut w);
+    assert!(evs.iter().any(|e| matches!(e, EventKind::GraspFailed { reason, .. } if reason.contains("payload"))), "{evs:?}");
+    assert!(w.state().robot(&rid("worker-2")).unwrap().held.is_none());
+}
+
+#[test]
+fn a_closed_door_blocks_until_opened() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.drive_to(&mut w, "worker-2", 11.2, 4.0);
+    d.cmd(&mut w, "worker-2", Twist2::new(0.5, 0.0, 0.0));
+    steps(&mut w, 200);
+    let x = w.state().robot(&rid("worker-2")).unwrap().pose.x;
+    assert!(x < 11.61, "drove through a closed door: x = {x}");
+    assert_eq!(w.collisions().robot_static, 1);
+    let door = DoorCommand {
+        door: DoorId::new("door-exit").unwrap(),
+        open: true,
+    };
+    d.action(&mut w, "worker-2", None, Some(door));
+    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::DoorChanged { open: true, .. })));
+    d.cmd(&mut w, "worker-2", Twist2::new(0.5, 0.0, 0.0));
+    steps(&mut w, 400);
+    let x = w.state().robot(&rid("worker-2")).unwrap().pose.x;
+    assert!(x > 12.5, "door open but robot stuck at {x}");
+}
+
+#[test]
+fn a_far_door_refuses() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    let door = DoorCommand {
+        door: DoorId::new("door-exit").unwrap(),
+        open: true,
+    };
+    d.action(&mut w, "leader-1", None, Some(door));
+    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::DoorRefused { .. })));
+    assert!(!w.state().doors[0].open);
+}
+
+#[test]
+fn batteries_drain_with_motion_and_charge_at_the_dock() {
+    let mut s = tiny();
+    s.robots[0].battery = 0.5; // leader-1 spawns on the dock
+    let mut w = World::new(s);
+    let mut d = Driver::new();
+    steps(&mut w, 100);
+    let r = w.state().robot(&rid("leader-1")).unwrap().clone();
+    assert!(r.charging && r.battery > 0.5, "{r:?}");
+    let before = w.state().robot(&rid("worker-1")).unwrap().battery;
+    d.drive_to(&mut w, "worker-1", 3.9, 2.9);
+    let after = w.state().robot(&rid("worker-1")).unwrap().clone();
+    assert!(!after.charging && after.battery < before);
+}
+
+#[test]
+fn a_flat_battery_stops_the_robot() {
+    let mut s = tiny();
+    s.robots[2].battery = 0.0002;
+    let mut w = World::new(s);
+    let mut d = Driver::new();
+    d.cmd(&mut w, "worker-1", Twist2::new(1.0, 0.0, 0.0));
+    steps(&mut w, 200);
+    let r = w.state().robot(&rid("worker-1")).unwrap().clone();
+    assert!(r.odometer < 0.3, "{r:?}");
+    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::BatteryEmpty { .. })));
+}
+
+#[test]
+fn a_command_timeout_stops_the_robot() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.cmd(&mut w, "worker-1", Twist2::new(0.5, 0.0, 0.0));
+    steps(&mut w, 10);
+    w.command_timeout(&rid("worker-1"), 300).unwrap();
+    steps(&mut w, 1);
+    let x = w.state().robot(&rid("worker-1")).unwrap().pose.x;
+    steps(&mut w, 50);
+    let r = w.state().robot(&rid("worker-1")).unwrap().clone();
+    assert_eq!(r.pose.x, x);
+    assert!(r.cmd_timed_out);
+    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::CommandTimeout { .. })));
+}
+
+#[test]
+fn the_scan_sees_the_wall_behind() {
+    let w = World::new(tiny());
+    let obs = w.observation(&rid("leader-1")).unwrap();
+    assert_eq!(obs.scan.ranges.len(), 64);
+    // Ray 0 points backwards (-x): the west wall's face is at x = 0.1.
+    assert!((obs.scan.ranges[0] - 1.4).abs() < 0.02, "{:?}", obs.scan.ranges[0]);
+    // Ray 48 points left (+y): worker-3 stands at (1.5, 5.5), radius 0.3.
+    assert!((obs.scan.ranges[48] - 4.0).abs() < 0.02, "{}", obs.scan.ranges[48]);
+    // Ray 56 points 45° back-left: the west wall at x = 0.1, 1.4 / cos 45°.
+    assert!((obs.scan.ranges[56] - 1.98).abs() < 0.02, "{}", obs.scan.ranges[56]);
+    // Ray 40 points 45° front-left: the rack's face at y = 3.6, 2.4 / cos 45°.
+    assert!((obs.scan.ranges[40] - 3.394).abs() < 0.02, "{}", obs.scan.ranges[40]);
+    // Ray 16 points right (-y): the south wall face at 0.1, 1.1 m away.
+    assert!((obs.scan.ranges[16] - 1.1).abs() < 0.02, "{}", obs.scan.ranges[16]);
+    flotilla_protocol::encode(&obs).expect("observation is valid on the wire");
+}
+
+fn scripted_run(w: &mut World) -> Vec<Vec<u8>> {
+    let ids = ["leader-1", "worker-1", "worker-3", "scout-1", "specialist-1"];
+    let mut lcg: u64 = 42;
+    let mut rnd = || {
+        lcg = lcg.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((lcg >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
+    };
+    let mut out = Vec::new();
+    for step in 0..600u64 {
+        if step % 25 == 0 {
+            for (k, id) in ids.iter().enumerate() {
+                let c = RobotCommand::velocity(
+                    rid(id),
+                    step * 10 + k as u64,
+                    Twist2::new(rnd(), rnd(), rnd()),
+                );
+                w.apply_command(&c).unwrap();
+            }
+        }
+        w.step();
+        out.push(serde_json::to_vec(&w.state()).unwrap());
+    }
+    out
+}
+
+#[test]
+fn same_scenario_and_commands_give_bit_identical_states() {
+    let a = scripted_run(&mut World::new(tiny()));
+    let b = scripted_run(&mut World::new(tiny()));
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(x == y, "states differ at step {i}");
+    }
+    // And the run did something.
+    assert_ne!(a.first(), a.last());
+}
+
+#[test]
+fn a_snapshot_round_trips() {
+    let mut w = World::new(tiny());
+    scripted_run(&mut w);
+    let st = w.state();
+    let bytes = flotilla_protocol::encode(&st).unwrap();
+    let back: WorldState = flotilla_protocol::decode(&bytes).unwrap();
+    assert_eq!(back, st);
+    assert_eq!(serde_json::to_vec(&back).unwrap(), bytes);
+}
+
+#[test]
+fn the_warehouse_builds_and_steps_without_collisions() {
+    let s = sim_world::scenario_file::load(
+        &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
+    )
+    .unwrap();
+    let mut w = World::new(s);
+    steps(&mut w, 500);
+    assert_eq!(w.collisions().total(), 0, "{:?}", w.take_events());
+    let objects = w.objects();
+    assert!(objects.len() >= 12);
+    // Nothing fell through the floor or off its table.
+    for o in &objects {
+        assert!(o.position.z > 0.0, "{o:?}");
+    }
+    let cup = objects.iter().find(|o| o.id.as_str() == "cup-red").unwrap();
+    assert!(cup.position.z > 0.75, "{cup:?}");
+    assert_eq!(cup.near.as_ref().unwrap().as_str(), "table");
+}
