@@ -28,13 +28,19 @@ fn check_family<T: Message + PartialEq + Debug>(sample: T, bad: &[(&str, Value)]
     assert_eq!(back, sample, "{} round trip", T::KIND);
 
     let big = vec![b' '; T::MAX_BYTES + 1];
-    assert!(matches!(decode::<T>(&big), Err(ProtocolError::TooLarge { .. })));
+    assert!(matches!(
+        decode::<T>(&big),
+        Err(ProtocolError::TooLarge { .. })
+    ));
 
     let value: Value = serde_json::from_slice(&bytes).unwrap();
     let mut wrong = value.clone();
     set(&mut wrong, "/v", json!(PROTOCOL_VERSION + 1));
     let e = decode::<T>(&serde_json::to_vec(&wrong).unwrap()).unwrap_err();
-    assert!(matches!(e, ProtocolError::WrongVersion { got: 2, .. }), "{e}");
+    assert!(
+        matches!(e, ProtocolError::WrongVersion { got: 2, .. }),
+        "{e}"
+    );
 
     let mut missing = value.clone();
     missing.as_object_mut().unwrap().remove("v");
@@ -45,7 +51,10 @@ fn check_family<T: Message + PartialEq + Debug>(sample: T, bad: &[(&str, Value)]
     assert!(matches!(e, ProtocolError::Malformed { .. }), "{e}");
 
     let mut extra = value.clone();
-    extra.as_object_mut().unwrap().insert("bogus".into(), json!(1));
+    extra
+        .as_object_mut()
+        .unwrap()
+        .insert("bogus".into(), json!(1));
     let e = decode::<T>(&serde_json::to_vec(&extra).unwrap()).unwrap_err();
     assert!(e.to_string().contains("bogus"), "{e}");
 

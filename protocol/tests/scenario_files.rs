@@ -34,8 +34,14 @@ fn warehouse_has_what_missions_talk_about() {
     for kind in ["cup", "book", "box"] {
         assert!(s.objects.iter().any(|o| o.kind == kind), "no {kind}");
     }
-    assert!(s.objects.iter().any(|o| o.kind == "cube" && o.colour == "red"));
-    assert!(s.objects.iter().any(|o| o.kind == "box" && o.colour == "blue"));
+    assert!(s
+        .objects
+        .iter()
+        .any(|o| o.kind == "cube" && o.colour == "red"));
+    assert!(s
+        .objects
+        .iter()
+        .any(|o| o.kind == "box" && o.colour == "blue"));
 }
 
 #[test]
@@ -85,7 +91,13 @@ fn dangling_dock_is_refused() {
 
 #[test]
 fn outside_bounds_is_refused() {
-    let e = error_for(|t| t.replacen("\"position\": [\n        4.7", "\"position\": [\n        400.7", 1));
+    let e = error_for(|t| {
+        t.replacen(
+            "\"position\": [\n        4.7",
+            "\"position\": [\n        400.7",
+            1,
+        )
+    });
     assert!(e.field.starts_with("objects[0]"), "{e}");
 }
 

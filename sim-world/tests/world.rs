@@ -33,7 +33,13 @@ impl Driver {
         assert_eq!(w.apply_command(&c).unwrap(), Applied::Yes);
     }
 
-    fn action(&mut self, w: &mut World, id: &str, g: Option<GripperCommand>, d: Option<DoorCommand>) {
+    fn action(
+        &mut self,
+        w: &mut World,
+        id: &str,
+        g: Option<GripperCommand>,
+        d: Option<DoorCommand>,
+    ) {
         self.seq += 1;
         let mut c = RobotCommand::velocity(rid(id), self.seq, Twist2::ZERO);
         c.gripper = g;
@@ -84,7 +90,10 @@ fn a_velocity_command_moves_the_robot() {
     d.cmd(&mut w, "worker-1", Twist2::new(0.5, 0.0, 0.0));
     steps(&mut w, 100);
     let after = w.state().robot(&rid("worker-1")).unwrap().clone();
-    assert!((after.pose.x - before.pose.x - 0.5).abs() < 0.01, "{after:?}");
+    assert!(
+        (after.pose.x - before.pose.x - 0.5).abs() < 0.01,
+        "{after:?}"
+    );
     assert!((after.odometer - 0.5).abs() < 0.01);
     assert!(after.battery < before.battery);
     assert_eq!(w.collisions().total(), 0);
@@ -154,7 +163,16 @@ fn a_walking_human_hits_a_parked_robot() {
     assert!(w.collisions().robot_human >= 1, "{:?}", w.collisions());
     assert!(w.min_human_robot_separation().unwrap() < 0.01);
     let evs = events(&mut w);
-    assert!(evs.iter().any(|e| matches!(e, EventKind::Collision { other: Body::Human(_), .. })), "{evs:?}");
+    assert!(
+        evs.iter().any(|e| matches!(
+            e,
+            EventKind::Collision {
+                other: Body::Human(_),
+                ..
+            }
+        )),
+        "{evs:?}"
+    );
 }
 
 #[test]
@@ -165,19 +183,48 @@ fn grasp_carry_and_place() {
     d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
     steps(&mut w, 5);
     let evs = events(&mut w);
-    assert!(evs.iter().any(|e| matches!(e, EventKind::Grasped { object, .. } if object.as_str() == "cup-1")), "{evs:?}");
+    assert!(
+        evs.iter()
+            .any(|e| matches!(e, EventKind::Grasped { object, .. } if object.as_str() == "cup-1")),
+        "{evs:?}"
+    );
     let st = w.state();
-    assert_eq!(st.robot(&rid("worker-2")).unwrap().held.as_ref().unwrap().as_str(), "cup-1");
+    assert_eq!(
+        st.robot(&rid("worker-2"))
+            .unwrap()
+            .held
+            .as_ref()
+            .unwrap()
+            .as_str(),
+        "cup-1"
+    );
     d.drive_to(&mut w, "worker-2", 7.0, 2.35);
-    let cup = w.state().objects.iter().find(|o| o.id.as_str() == "cup-1").unwrap().clone();
-    assert!(cup.position.z > 0.6 && (cup.position.x - 7.0).abs() < 0.5, "{cup:?}");
+    let cup = w
+        .state()
+        .objects
+        .iter()
+        .find(|o| o.id.as_str() == "cup-1")
+        .unwrap()
+        .clone();
+    assert!(
+        cup.position.z > 0.6 && (cup.position.x - 7.0).abs() < 0.5,
+        "{cup:?}"
+    );
     d.action(&mut w, "worker-2", Some(GripperCommand::Open), None);
     steps(&mut w, 200);
-    let cup = w.state().objects.iter().find(|o| o.id.as_str() == "cup-1").unwrap().clone();
+    let cup = w
+        .state()
+        .objects
+        .iter()
+        .find(|o| o.id.as_str() == "cup-1")
+        .unwrap()
+        .clone();
     assert!(cup.held_by.is_none());
     assert!(cup.position.z < 0.1, "{cup:?}");
     assert!(cup.position.x > 7.2, "{cup:?}");
-    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::Released { .. })));
+    assert!(events(&mut w)
+        .iter()
+        .any(|e| matches!(e, EventKind::Released { .. })));
 }
 
 #[test]
@@ -189,7 +236,12 @@ fn an_overweight_object_is_not_lifted() {
     d.drive_to(&mut w, "worker-2", 9.0, 1.5);
     d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
     let evs = events(&mut w);
-    assert!(evs.iter().any(|e| matches!(e, EventKind::GraspFailed { reason, .. } if reason.contains("payload"))), "{evs:?}");
+    assert!(
+        evs.iter().any(
+            |e| matches!(e, EventKind::GraspFailed { reason, .. } if reason.contains("payload"))
+        ),
+        "{evs:?}"
+    );
     assert!(w.state().robot(&rid("worker-2")).unwrap().held.is_none());
 }
 
@@ -208,7 +260,9 @@ fn a_closed_door_blocks_until_opened() {
         open: true,
     };
     d.action(&mut w, "worker-2", None, Some(door));
-    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::DoorChanged { open: true, .. })));
+    assert!(events(&mut w)
+        .iter()
+        .any(|e| matches!(e, EventKind::DoorChanged { open: true, .. })));
     d.cmd(&mut w, "worker-2", Twist2::new(0.5, 0.0, 0.0));
     steps(&mut w, 400);
     let x = w.state().robot(&rid("worker-2")).unwrap().pose.x;
@@ -224,7 +278,9 @@ fn a_far_door_refuses() {
         open: true,
     };
     d.action(&mut w, "leader-1", None, Some(door));
-    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::DoorRefused { .. })));
+    assert!(events(&mut w)
+        .iter()
+        .any(|e| matches!(e, EventKind::DoorRefused { .. })));
     assert!(!w.state().doors[0].open);
 }
 
@@ -253,7 +309,9 @@ fn a_flat_battery_stops_the_robot() {
     steps(&mut w, 200);
     let r = w.state().robot(&rid("worker-1")).unwrap().clone();
     assert!(r.odometer < 0.3, "{r:?}");
-    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::BatteryEmpty { .. })));
+    assert!(events(&mut w)
+        .iter()
+        .any(|e| matches!(e, EventKind::BatteryEmpty { .. })));
 }
 
 #[test]
@@ -269,7 +327,9 @@ fn a_command_timeout_stops_the_robot() {
     let r = w.state().robot(&rid("worker-1")).unwrap().clone();
     assert_eq!(r.pose.x, x);
     assert!(r.cmd_timed_out);
-    assert!(events(&mut w).iter().any(|e| matches!(e, EventKind::CommandTimeout { .. })));
+    assert!(events(&mut w)
+        .iter()
+        .any(|e| matches!(e, EventKind::CommandTimeout { .. })));
 }
 
 #[test]
@@ -278,23 +338,51 @@ fn the_scan_sees_the_wall_behind() {
     let obs = w.observation(&rid("leader-1")).unwrap();
     assert_eq!(obs.scan.ranges.len(), 64);
     // Ray 0 points backwards (-x): the west wall's face is at x = 0.1.
-    assert!((obs.scan.ranges[0] - 1.4).abs() < 0.02, "{:?}", obs.scan.ranges[0]);
+    assert!(
+        (obs.scan.ranges[0] - 1.4).abs() < 0.02,
+        "{:?}",
+        obs.scan.ranges[0]
+    );
     // Ray 48 points left (+y): worker-3 stands at (1.5, 5.5), radius 0.3.
-    assert!((obs.scan.ranges[48] - 4.0).abs() < 0.02, "{}", obs.scan.ranges[48]);
+    assert!(
+        (obs.scan.ranges[48] - 4.0).abs() < 0.02,
+        "{}",
+        obs.scan.ranges[48]
+    );
     // Ray 56 points 45° back-left: the west wall at x = 0.1, 1.4 / cos 45°.
-    assert!((obs.scan.ranges[56] - 1.98).abs() < 0.02, "{}", obs.scan.ranges[56]);
+    assert!(
+        (obs.scan.ranges[56] - 1.98).abs() < 0.02,
+        "{}",
+        obs.scan.ranges[56]
+    );
     // Ray 40 points 45° front-left: the rack's face at y = 3.6, 2.4 / cos 45°.
-    assert!((obs.scan.ranges[40] - 3.394).abs() < 0.02, "{}", obs.scan.ranges[40]);
+    assert!(
+        (obs.scan.ranges[40] - 3.394).abs() < 0.02,
+        "{}",
+        obs.scan.ranges[40]
+    );
     // Ray 16 points right (-y): the south wall face at 0.1, 1.1 m away.
-    assert!((obs.scan.ranges[16] - 1.1).abs() < 0.02, "{}", obs.scan.ranges[16]);
+    assert!(
+        (obs.scan.ranges[16] - 1.1).abs() < 0.02,
+        "{}",
+        obs.scan.ranges[16]
+    );
     flotilla_protocol::encode(&obs).expect("observation is valid on the wire");
 }
 
 fn scripted_run(w: &mut World) -> Vec<Vec<u8>> {
-    let ids = ["leader-1", "worker-1", "worker-3", "scout-1", "specialist-1"];
+    let ids = [
+        "leader-1",
+        "worker-1",
+        "worker-3",
+        "scout-1",
+        "specialist-1",
+    ];
     let mut lcg: u64 = 42;
     let mut rnd = || {
-        lcg = lcg.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        lcg = lcg
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((lcg >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
     };
     let mut out = Vec::new();

@@ -1,1 +1,276 @@
-//! placeholder
+//! Helpers for Flotilla's multi-process tests: find the built binaries,
+//! start them on free loopback ports, wait for conditions under deadlines,
+//! and clean up (every child is killed when its guard drops).
+//!
+//! The binaries are those of the workspace build in the same profile as the
+//! test (`cargo test --release --workspace` builds them all).
+
+use anyhow::{bail, Context, Result};
+use flotilla_net::CommonArgs;
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// Path of workspace binary `name`, next to the running test executable.
+pub fn bin(name: &str) -> Result<PathBuf> {
+    let exe = std::env::current_exe()?;
+    // target/<profile>/deps/<test> → target/<profile>/<name>
+    let dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .context("test executable has no target dir")?;
+    let path = dir.join(name);
+    if !path.exists() {
+        bail!(
+            "binary {} not built; run `cargo build --release --workspace` (or the README's test command)",
+            path.display()
+        );
+    }
+    Ok(path)
+}
+
+/// The workspace root.
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_default()
+}
+
+/// A shipped scenario file.
+pub fn scenario(name: &str) -> PathBuf {
+    workspace_root().join("sim-world/scenarios").join(name)
+}
+
+/// A free TCP port on 127.0.0.1 (bound and released; the caller retries if
+/// someone takes it in between).
+pub fn free_port() -> Result<u16> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0")?;
+    Ok(l.local_addr()?.port())
+}
+
+/// A unique fleet name, so concurrent tests never hear each other.
+pub fn unique_fleet(tag: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    format!("{tag}-{}-{nanos}", std::process::id())
+}
+
+/// A child process that is killed when dropped.
+pub struct Proc {
+    pub name: String,
+    child: Child,
+    pub log: PathBuf,
+    lines: mpsc::Receiver<String>,
+}
+
+impl Proc {
+    /// Starts `bin` with `args`; stdout lines are collected, stderr goes to a
+    /// log file under `target/test-logs/`.
+    pub fn spawn(name: &str, bin: &std::path::Path, args: &[String]) -> Result<Proc> {
+        let logs = workspace_root().join("target/test-logs");
+        std::fs::create_dir_all(&logs)?;
+        let log = logs.join(format!("{name}-{}.log", unique_fleet("p")));
+        let stderr = std::fs::File::create(&log)?;
+        let mut child = Command::new(bin)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(stderr)
+            .spawn()
+            .with_context(|| format!("starting {}", bin.display()))?;
+        let stdout = child.stdout.take().context("no stdout")?;
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(|l| l.ok()) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        println!(
+            "--- started {name} (pid {}), log {}",
+            child.id(),
+            log.display()
+        );
+        Ok(Proc {
+            name: name.to_string(),
+            child,
+            log,
+            lines: rx,
+        })
+    }
+
+    /// Waits for a stdout line containing `needle`.
+    pub fn wait_line(&mut self, needle: &str, timeout: Duration) -> Result<String> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                bail!(
+                    "{}: no line with {needle:?} within {timeout:?}; log: {}",
+                    self.name,
+                    self.tail_log()
+                );
+            }
+            match self.lines.recv_timeout(left) {
+                Ok(line) if line.contains(needle) => return Ok(line),
+                Ok(_) => {}
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    bail!(
+                        "{} closed stdout (exited?); log: {}",
+                        self.name,
+                        self.tail_log()
+                    )
+                }
+            }
+        }
+    }
+
+    /// The process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// True while the process runs.
+    pub fn running(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
+    /// Sends `signal` (e.g. "TERM", "KILL", "STOP", "CONT").
+    pub fn signal(&self, signal: &str) -> Result<()> {
+        let ok = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(self.child.id().to_string())
+            .status()?
+            .success();
+        if !ok {
+            bail!("kill -{signal} {} failed", self.child.id());
+        }
+        Ok(())
+    }
+
+    /// Waits for the process to exit; returns its exit code.
+    pub fn wait_exit(&mut self, timeout: Duration) -> Result<Option<i32>> {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if let Some(status) = self.child.try_wait()? {
+                return Ok(status.code());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        bail!("{} did not exit within {timeout:?}", self.name)
+    }
+
+    /// The last lines of the log, for failure messages.
+    pub fn tail_log(&self) -> String {
+        let text = std::fs::read_to_string(&self.log).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().collect();
+        lines[lines.len().saturating_sub(30)..].join("\n")
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A running `sim-world` and the endpoint it listens on.
+pub struct SimWorld {
+    pub proc: Proc,
+    pub endpoint: String,
+    pub fleet: String,
+}
+
+/// Starts `sim-world` on a free loopback port with `scenario` and extra
+/// flags; returns once it has printed its ready line.
+pub fn start_sim_world(scenario_file: &str, fleet: &str, extra: &[&str]) -> Result<SimWorld> {
+    let bin = bin("sim-world")?;
+    let mut last_err = None;
+    for _ in 0..3 {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+        let mut args: Vec<String> = vec![
+            "--scenario".into(),
+            scenario(scenario_file).display().to_string(),
+            "--fleet".into(),
+            fleet.into(),
+            "--listen".into(),
+            endpoint.clone(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let mut proc = Proc::spawn("sim-world", &bin, &args)?;
+        match proc.wait_line("\"ready\"", Duration::from_secs(20)) {
+            Ok(_) => {
+                return Ok(SimWorld {
+                    proc,
+                    endpoint,
+                    fleet: fleet.to_string(),
+                })
+            }
+            Err(e) => last_err = Some(e),
+        }
+    }
+    Err(last_err.unwrap_or_else(|| anyhow::anyhow!("sim-world did not start")))
+}
+
+/// A Zenoh peer session connected to `endpoint` (no scouting).
+pub async fn session(endpoint: &str, fleet: &str) -> Result<zenoh::Session> {
+    let args = CommonArgs {
+        fleet: fleet.to_string(),
+        connect: vec![endpoint.to_string()],
+        ..CommonArgs::default()
+    };
+    Ok(flotilla_net::open(&args).await?)
+}
+
+/// Polls `f` every 10 ms until it returns `Some`, or fails after `timeout`
+/// saying `what` was awaited.
+pub async fn wait_for<T>(
+    what: &str,
+    timeout: Duration,
+    mut f: impl FnMut() -> Option<T>,
+) -> Result<T> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(v) = f() {
+            return Ok(v);
+        }
+        if Instant::now() >= deadline {
+            bail!("timed out after {timeout:?} waiting for {what}");
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+/// Sends a query and returns the payload of the first OK reply, retrying
+/// (a queryable that just appeared may answer nothing) until `timeout`.
+pub async fn query(session: &zenoh::Session, key: &str, timeout: Duration) -> Result<Vec<u8>> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let replies = session
+            .get(key)
+            .timeout(Duration::from_secs(2))
+            .await
+            .map_err(|e| anyhow::anyhow!("get {key}: {e}"))?;
+        while let Ok(reply) = replies.recv_async().await {
+            match reply.result() {
+                Ok(sample) => return Ok(sample.payload().to_bytes().to_vec()),
+                Err(err) => bail!(
+                    "{key} answered with an error: {}",
+                    String::from_utf8_lossy(&err.payload().to_bytes())
+                ),
+            }
+        }
+        if Instant::now() >= deadline {
+            bail!("no reply on {key} within {timeout:?}");
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
