@@ -36,10 +36,20 @@ pub enum Key {
     AgentState(RobotId),
     /// `alive/<id>`: an agent's liveliness token.
     Alive(RobotId),
-    /// `alloc/<rest>`: the allocation protocol (bids, proposals, votes,
-    /// commits, task table); `<rest>` is owned by the agent crate's
-    /// protocol module and validated there.
-    Alloc(String),
+    /// `alloc/tasks`: new tasks for the fleet (`TaskAnnounce`).
+    AllocTasks,
+    /// `alloc/bids/<id>`: an agent's bids.
+    AllocBid(RobotId),
+    /// `alloc/proposal`: the proposer's proposals.
+    AllocProposal,
+    /// `alloc/votes/<id>`: an agent's votes.
+    AllocVote(RobotId),
+    /// `alloc/commit`: committed allocations.
+    AllocCommit,
+    /// `alloc/done`: finished and failed tasks.
+    AllocDone,
+    /// `alloc/table/<id>`: queryable, an agent's copy of the task table.
+    AllocTable(RobotId),
     /// `estop`: fleet-wide emergency stop.
     EStop,
     /// `mission`: queryable, mission intake.
@@ -109,7 +119,13 @@ impl FleetKeys {
             Key::RobotObs(id) => self.join(&["robots", id.as_str(), "obs"]),
             Key::AgentState(id) => self.join(&["agents", id.as_str(), "state"]),
             Key::Alive(id) => self.join(&["alive", id.as_str()]),
-            Key::Alloc(rest) => self.join(&["alloc", rest]),
+            Key::AllocTasks => self.join(&["alloc", "tasks"]),
+            Key::AllocBid(id) => self.join(&["alloc", "bids", id.as_str()]),
+            Key::AllocProposal => self.join(&["alloc", "proposal"]),
+            Key::AllocVote(id) => self.join(&["alloc", "votes", id.as_str()]),
+            Key::AllocCommit => self.join(&["alloc", "commit"]),
+            Key::AllocDone => self.join(&["alloc", "done"]),
+            Key::AllocTable(id) => self.join(&["alloc", "table", id.as_str()]),
             Key::EStop => self.join(&["estop"]),
             Key::Mission => self.join(&["mission"]),
             Key::MissionStatus(id) => self.join(&["missions", &id.to_string()]),
@@ -144,7 +160,13 @@ impl FleetKeys {
             ["robots", id, "obs"] => Key::RobotObs(robot(id)?),
             ["agents", id, "state"] => Key::AgentState(robot(id)?),
             ["alive", id] => Key::Alive(robot(id)?),
-            ["alloc", ..] if parts.len() > 1 => Key::Alloc(parts[1..].join("/")),
+            ["alloc", "tasks"] => Key::AllocTasks,
+            ["alloc", "bids", id] => Key::AllocBid(robot(id)?),
+            ["alloc", "proposal"] => Key::AllocProposal,
+            ["alloc", "votes", id] => Key::AllocVote(robot(id)?),
+            ["alloc", "commit"] => Key::AllocCommit,
+            ["alloc", "done"] => Key::AllocDone,
+            ["alloc", "table", id] => Key::AllocTable(robot(id)?),
             ["estop"] => Key::EStop,
             ["mission"] => Key::Mission,
             ["missions", id] => Key::MissionStatus(mission(id)?),
@@ -178,6 +200,21 @@ impl FleetKeys {
     /// `alloc/**`.
     pub fn all_alloc(&self) -> String {
         self.join(&["alloc", "**"])
+    }
+
+    /// `alloc/bids/*`.
+    pub fn all_bids(&self) -> String {
+        self.join(&["alloc", "bids", "*"])
+    }
+
+    /// `alloc/votes/*`.
+    pub fn all_votes(&self) -> String {
+        self.join(&["alloc", "votes", "*"])
+    }
+
+    /// `alloc/table/*`: every agent's task table.
+    pub fn all_tables(&self) -> String {
+        self.join(&["alloc", "table", "*"])
     }
 
     /// `missions/**`: status list and all mission events.
@@ -219,7 +256,13 @@ mod tests {
             Key::RobotObs(r.clone()),
             Key::AgentState(r.clone()),
             Key::Alive(r.clone()),
-            Key::Alloc("proposals".into()),
+            Key::AllocTasks,
+            Key::AllocBid(r.clone()),
+            Key::AllocProposal,
+            Key::AllocVote(r.clone()),
+            Key::AllocCommit,
+            Key::AllocDone,
+            Key::AllocTable(r.clone()),
             Key::EStop,
             Key::Mission,
             Key::MissionStatus(m),

@@ -11,6 +11,8 @@
 //! - [`event`]: collision and error events the world publishes.
 //! - [`scenario`]: the versioned scenario file format, shared by the world
 //!   (which builds physics from it) and the agents (which plan on it).
+//! - [`alloc`]: the allocation protocol (tasks, bids, proposals, votes,
+//!   commits, task tables), agent states and the e-stop.
 //! - [`codec`]: the validating [`decode`] / [`encode`] entry points and the
 //!   [`Message`] trait every wire type implements.
 //! - [`error`]: [`ProtocolError`], what was wrong with an inbound message.
@@ -19,6 +21,7 @@
 //! message with another version is rejected, not guessed at. Field names are
 //! part of the protocol: renaming one is a version bump.
 
+pub mod alloc;
 pub mod codec;
 pub mod command;
 pub mod error;

@@ -1,0 +1,309 @@
+//! The allocation protocol's rules, free of I/O (see `docs/consensus.md`):
+//! who proposes, how a proposal is built from bids (an optimal assignment),
+//! how an agent validates it, and when votes make a commit.
+
+use crate::config::{AgentConfig, FleetConfig};
+use crate::hungarian;
+use crate::table::Table;
+use flotilla_protocol::alloc::{
+    Assignment, Ballot, Commit, Proposal, TaskState, Unassignable, Vote,
+};
+use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::PROTOCOL_VERSION;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Share of the live membership's weight that must accept.
+pub const COMMIT_FRACTION: f64 = 0.7;
+
+/// True when `accepted` weight commits: at least 0.7 of the live weight AND
+/// more than half of the configured fleet's weight (so the two sides of a
+/// partition can never both commit).
+pub fn commit_quorum(accepted: f64, live: f64, fleet: f64) -> bool {
+    accepted + 1e-9 >= COMMIT_FRACTION * live && accepted > 0.5 * fleet + 1e-9
+}
+
+/// True when `weight` alive is enough to commit at all.
+pub fn membership_quorum(weight: f64, fleet: f64) -> bool {
+    weight > 0.5 * fleet + 1e-9
+}
+
+/// The proposer: the first agent of `order` that is live.
+pub fn proposer(order: &[RobotId], live: &BTreeSet<RobotId>) -> Option<RobotId> {
+    order.iter().find(|id| live.contains(*id)).cloned()
+}
+
+/// One agent's bid as the proposer sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BidView {
+    pub agent: RobotId,
+    pub busy: bool,
+    pub costs: BTreeMap<TaskId, f64>,
+}
+
+/// Builds the proposal for `ready` tasks: tasks no live agent is able to do
+/// are unassignable (the missing capability named); the rest are assigned
+/// by the Hungarian method over the free agents' bids, honouring
+/// exclusions (recent rejections) and same-robot constraints. `None` when
+/// there is nothing to propose.
+pub fn build_proposal(
+    ballot: Ballot,
+    table: &Table,
+    fleet: &FleetConfig,
+    live: &BTreeSet<RobotId>,
+    bids: &[BidView],
+    ready: &[TaskId],
+    excluded: &BTreeSet<(TaskId, RobotId)>,
+) -> Option<Proposal> {
+    let mut unassignable = Vec::new();
+    let mut tasks = Vec::new();
+    for t in ready {
+        let Some(e) = table.get(t) else { continue };
+        let cap = e.spec.capability;
+        let capable = live
+            .iter()
+            .filter_map(|id| fleet.agent(id))
+            .any(|a| a.proficiency(cap).is_some());
+        if capable {
+            tasks.push(e);
+        } else if matches!(e.state, TaskState::Pending) {
+            unassignable.push(Unassignable {
+                task: *t,
+                reason: format!("no live agent has {cap}"),
+            });
+        }
+    }
+    let free: Vec<&BidView> = bids
+        .iter()
+        .filter(|b| !b.busy && live.contains(&b.agent))
+        .collect();
+    let costs: Vec<Vec<Option<f64>>> = free
+        .iter()
+        .map(|b| {
+            tasks
+                .iter()
+                .map(|e| {
+                    let id = e.spec.id;
+                    if excluded.contains(&(id, b.agent.clone())) {
+                        return None;
+                    }
+                    if e.spec.same_robot_as_dep {
+                        if let Some(dep) = e.spec.deps.first() {
+                            if let Some(who) = table.done_by(dep) {
+                                if live.contains(who) && who != &b.agent {
+                                    return None;
+                                }
+                            }
+                        }
+                    }
+                    b.costs.get(&id).copied()
+                })
+                .collect()
+        })
+        .collect();
+    let priorities: Vec<u8> = tasks.iter().map(|e| e.spec.priority).collect();
+    let solution = hungarian::assign(&costs, &priorities);
+    let assignments: Vec<Assignment> = solution
+        .iter()
+        .enumerate()
+        .filter_map(|(r, c)| {
+            c.and_then(|c| {
+                costs[r][c].map(|cost| Assignment {
+                    task: tasks[c].spec.id,
+                    agent: free[r].agent.clone(),
+                    cost,
+                })
+            })
+        })
+        .collect();
+    if assignments.is_empty() && unassignable.is_empty() {
+        return None;
+    }
+    Some(Proposal {
+        v: PROTOCOL_VERSION,
+        ballot,
+        assignments,
+        unassignable,
+        members: live.iter().cloned().collect(),
+    })
+}
+
+/// What a voter knows about itself.
+#[derive(Debug, Clone)]
+pub struct Voter<'a> {
+    pub me: &'a AgentConfig,
+    /// Executing, charging, low or e-stopped.
+    pub busy: bool,
+    pub battery: f64,
+    /// Battery a task would use, including the way back to the dock.
+    pub battery_need: &'a BTreeMap<TaskId, f64>,
+    pub reserve: f64,
+    pub live: &'a BTreeSet<RobotId>,
+}
+
+/// Checks `p` against the voter's own constraints and its copy of the table.
+pub fn validate(v: &Voter<'_>, table: &Table, p: &Proposal) -> Vote {
+    let mut rejected = Vec::new();
+    let mut reasons = Vec::new();
+    let tasks: Vec<TaskId> = p
+        .assignments
+        .iter()
+        .map(|a| a.task)
+        .chain(p.unassignable.iter().map(|u| u.task))
+        .collect();
+    if let Some(promised) = table.max_promised(tasks.iter()) {
+        if promised > p.ballot {
+            return Vote {
+                v: PROTOCOL_VERSION,
+                ballot: p.ballot.clone(),
+                voter: v.me.id.clone(),
+                accept: false,
+                reason: Some(format!(
+                    "already promised ballot {promised}, higher than {}",
+                    p.ballot
+                )),
+                rejected_tasks: vec![],
+            };
+        }
+    }
+    let mine = p.assignments.iter().filter(|a| a.agent == v.me.id).count();
+    if mine > 1 {
+        reasons.push(format!("{mine} tasks for one agent"));
+    }
+    for a in &p.assignments {
+        let Some(e) = table.get(&a.task) else {
+            rejected.push(a.task);
+            reasons.push(format!("task {} unknown here", a.task));
+            continue;
+        };
+        match &e.state {
+            TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Unassignable { .. } => {
+                rejected.push(a.task);
+                reasons.push(format!("task {} is already finished", a.task));
+                continue;
+            }
+            TaskState::Assigned { agent, .. } if v.live.contains(agent) && agent != &a.agent => {
+                rejected.push(a.task);
+                reasons.push(format!("task {} is held by live agent {agent}", a.task));
+                continue;
+            }
+            _ => {}
+        }
+        if a.agent == v.me.id {
+            if v.me.proficiency(e.spec.capability).is_none() {
+                rejected.push(a.task);
+                reasons.push(format!("I lack {}", e.spec.capability));
+            } else if v.busy || mine > 1 {
+                rejected.push(a.task);
+                reasons.push("I am already committed".to_string());
+            } else {
+                let need = v.battery_need.get(&a.task).copied().unwrap_or(0.0);
+                if v.battery - need < v.reserve {
+                    rejected.push(a.task);
+                    reasons.push(format!(
+                        "battery {:.2} minus {:.3} for the task and the way to the dock is under the reserve {:.2}",
+                        v.battery, need, v.reserve
+                    ));
+                }
+            }
+        }
+    }
+    Vote {
+        v: PROTOCOL_VERSION,
+        ballot: p.ballot.clone(),
+        voter: v.me.id.clone(),
+        accept: rejected.is_empty() && reasons.is_empty(),
+        reason: if reasons.is_empty() {
+            None
+        } else {
+            Some(reasons.join("; "))
+        },
+        rejected_tasks: rejected,
+    }
+}
+
+/// The outcome of counting votes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tally {
+    /// Enough weight accepted: commit this.
+    Commit(Commit),
+    /// Not (yet) enough weight.
+    Short { accepted: f64, needed: f64 },
+}
+
+/// Counts `votes` on `p`. A voter that rejects some assignments accepts the
+/// rest; rejected assignments are left out of the commit.
+pub fn tally(p: &Proposal, votes: &BTreeMap<RobotId, Vote>, fleet: &FleetConfig) -> Tally {
+    let members: BTreeSet<&RobotId> = p.members.iter().collect();
+    let live_weight = fleet.weight_of(p.members.iter());
+    let fleet_weight = fleet.total_weight();
+    let mut accepted = 0.0;
+    let mut rejected: BTreeSet<TaskId> = BTreeSet::new();
+    for (voter, vote) in votes {
+        if vote.ballot != p.ballot || !members.contains(voter) {
+            continue;
+        }
+        if vote.accept || !vote.rejected_tasks.is_empty() {
+            accepted += fleet.agent(voter).map(|a| a.weight()).unwrap_or(0.0);
+            rejected.extend(vote.rejected_tasks.iter().copied());
+        }
+    }
+    if !commit_quorum(accepted, live_weight, fleet_weight) {
+        let needed = (COMMIT_FRACTION * live_weight).max(0.5 * fleet_weight);
+        return Tally::Short { accepted, needed };
+    }
+    Tally::Commit(Commit {
+        v: PROTOCOL_VERSION,
+        ballot: p.ballot.clone(),
+        assignments: p
+            .assignments
+            .iter()
+            .filter(|a| !rejected.contains(&a.task))
+            .cloned()
+            .collect(),
+        unassignable: p
+            .unassignable
+            .iter()
+            .filter(|u| !rejected.contains(&u.task))
+            .cloned()
+            .collect(),
+        accepted_weight: accepted,
+        live_weight,
+        fleet_weight,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quorum_rules_match_the_brief() {
+        let fleet = 9.5;
+        assert!(commit_quorum(9.5, 9.5, fleet));
+        assert!(commit_quorum(6.65, 9.5, fleet));
+        assert!(!commit_quorum(6.6, 9.5, fleet));
+        // Any three dead (worst case leader + coordinator + one): 5.0 live.
+        assert!(commit_quorum(5.0, 5.0, fleet));
+        // The worst four dead: 4.0 live can never commit.
+        assert!(!commit_quorum(4.0, 4.0, fleet));
+        assert!(!membership_quorum(4.0, fleet));
+        assert!(membership_quorum(5.0, fleet));
+        // Two halves of a partition cannot both commit.
+        for a in [0.0, 1.0, 2.0, 3.5, 4.5, 4.75, 5.0, 6.0, 9.5] {
+            let b: f64 = fleet - a;
+            assert!(!(commit_quorum(a, a, fleet) && commit_quorum(b, b, fleet)));
+        }
+    }
+
+    #[test]
+    fn the_proposer_is_the_first_live_in_order() {
+        let f = FleetConfig::load(None).unwrap();
+        let order = f.proposer_order();
+        let mut live: BTreeSet<RobotId> = order.iter().cloned().collect();
+        assert_eq!(proposer(&order, &live).unwrap().as_str(), "leader-1");
+        live.remove(&order[0]);
+        assert_eq!(proposer(&order, &live).unwrap().as_str(), "coordinator-1");
+        live.remove(&order[1]);
+        assert_eq!(proposer(&order, &live).unwrap().as_str(), "worker-1");
+    }
+}

@@ -1,0 +1,416 @@
+//! Controllers turn a committed task into robot commands, tick by tick.
+//!
+//! [`Controller`] is the seam: this module ships the scripted experts
+//! (navigate, look_for, pick_up, place, open/close, inspect, charge,
+//! return); a learned policy can stand behind the same trait later, with
+//! these as its teacher and fallback. A controller sees only what the world
+//! provides ([`ControlInput`]: the world state and the scenario) and keeps
+//! nothing else.
+
+use crate::planner::{Grid, Path};
+use flotilla_protocol::alloc::{Action, TaskSpec};
+use flotilla_protocol::command::{DoorCommand, GripperCommand};
+use flotilla_protocol::geometry::{Pose2, Twist2};
+use flotilla_protocol::ids::{DoorId, RobotId};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::{RobotState, WorldState};
+
+/// Cruise speed of the scripted navigator (m/s).
+pub const CRUISE_SPEED: f32 = 0.8;
+/// Distance at which a goal counts as reached (m).
+pub const GOAL_TOLERANCE: f32 = 0.12;
+/// Sim seconds without progress before replanning.
+pub const STUCK_AFTER_S: f64 = 3.0;
+/// Battery level at which charging is complete.
+pub const CHARGED: f32 = 0.95;
+
+/// What a controller sees each tick.
+pub struct ControlInput<'a> {
+    pub world: &'a WorldState,
+    pub me: &'a RobotState,
+    pub scenario: &'a Scenario,
+    pub radius: f32,
+    pub reach: f32,
+}
+
+/// What a controller asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControlOutput {
+    Drive {
+        twist: Twist2,
+        gripper: Option<GripperCommand>,
+        door: Option<DoorCommand>,
+    },
+    Done(String),
+    Failed(String),
+}
+
+impl ControlOutput {
+    fn drive(twist: Twist2) -> Self {
+        ControlOutput::Drive {
+            twist,
+            gripper: None,
+            door: None,
+        }
+    }
+}
+
+/// Executes one task.
+pub trait Controller: Send {
+    /// A short name for logs.
+    fn name(&self) -> &'static str;
+    /// One control tick.
+    fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput;
+}
+
+fn closed_doors(world: &WorldState) -> Vec<&str> {
+    world
+        .doors
+        .iter()
+        .filter(|d| !d.open)
+        .map(|d| d.id.as_str())
+        .collect()
+}
+
+/// Follows a planned path to a goal point; replans when stuck or when the
+/// doors change.
+#[derive(Debug, Clone)]
+pub struct Navigator {
+    goal: [f32; 2],
+    path: Option<Path>,
+    doors: Vec<String>,
+    best: f32,
+    best_at: f64,
+}
+
+impl Navigator {
+    /// A navigator to `goal`.
+    pub fn new(goal: [f32; 2]) -> Self {
+        Self {
+            goal,
+            path: None,
+            doors: Vec::new(),
+            best: f32::INFINITY,
+            best_at: 0.0,
+        }
+    }
+
+    /// Distance left to the goal (straight line).
+    pub fn remaining(&self, pose: &Pose2) -> f32 {
+        (self.goal[0] - pose.x).hypot(self.goal[1] - pose.y)
+    }
+
+    /// Steps toward the goal: `Ok(None)` when arrived.
+    pub fn step(&mut self, input: &ControlInput<'_>) -> Result<Option<Twist2>, String> {
+        let p = input.me.pose;
+        let d = self.remaining(&p);
+        if d <= GOAL_TOLERANCE {
+            return Ok(None);
+        }
+        let doors: Vec<String> = closed_doors(input.world)
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let now = input.world.sim_time;
+        if d < self.best - 0.05 {
+            self.best = d;
+            self.best_at = now;
+        }
+        let stuck = now - self.best_at > STUCK_AFTER_S;
+        if self.path.is_none() || doors != self.doors || stuck {
+            let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
+            let grid = Grid::new(input.scenario, input.radius, &refs);
+            self.path = grid.plan([p.x, p.y], self.goal);
+            self.doors = doors;
+            self.best_at = now;
+            self.best = d;
+            if self.path.is_none() {
+                return Err(format!(
+                    "no path from ({:.1}, {:.1}) to ({:.1}, {:.1})",
+                    p.x, p.y, self.goal[0], self.goal[1]
+                ));
+            }
+        }
+        let Some(path) = &self.path else {
+            return Err("no path".into());
+        };
+        // Pure pursuit on the polyline: aim at the first point further than
+        // the look-ahead, or the goal.
+        let look = 0.5f32;
+        let mut target = *path.points.last().unwrap_or(&self.goal);
+        let mut best_seg = (f32::INFINITY, 0usize);
+        for (i, w) in path.points.windows(2).enumerate() {
+            let dist = seg_dist([p.x, p.y], w[0], w[1]);
+            if dist < best_seg.0 {
+                best_seg = (dist, i);
+            }
+        }
+        for pt in &path.points[best_seg.1 + 1..] {
+            if (pt[0] - p.x).hypot(pt[1] - p.y) > look {
+                target = *pt;
+                break;
+            }
+        }
+        let (ex, ey) = (target[0] - p.x, target[1] - p.y);
+        let n = ex.hypot(ey).max(1e-6);
+        let speed = CRUISE_SPEED.min(0.2 + 1.2 * d);
+        let (wx, wy) = (ex / n * speed, ey / n * speed);
+        let (s, c) = p.yaw.sin_cos();
+        let heading_err = wrap(ey.atan2(ex) - p.yaw);
+        Ok(Some(Twist2::new(
+            c * wx + s * wy,
+            -s * wx + c * wy,
+            (2.0 * heading_err).clamp(-1.5, 1.5),
+        )))
+    }
+}
+
+fn wrap(a: f32) -> f32 {
+    let mut a = a;
+    while a > std::f32::consts::PI {
+        a -= 2.0 * std::f32::consts::PI;
+    }
+    while a < -std::f32::consts::PI {
+        a += 2.0 * std::f32::consts::PI;
+    }
+    a
+}
+
+fn seg_dist(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
+    let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = abx * abx + aby * aby;
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * abx).hypot(p[1] - a[1] - t * aby)
+}
+
+/// A free point at distance `r` from `target`, nearest to `from`.
+pub fn approach_point(grid: &Grid, target: [f32; 2], r: f32, from: [f32; 2]) -> Option<[f32; 2]> {
+    (0..24)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / 24.0;
+            [target[0] + r * a.cos(), target[1] + r * a.sin()]
+        })
+        .filter(|p| grid.is_free(*p))
+        .min_by(|a, b| {
+            let da = (a[0] - from[0]).hypot(a[1] - from[1]);
+            let db = (b[0] - from[0]).hypot(b[1] - from[1]);
+            da.total_cmp(&db)
+        })
+}
+
+/// Where a task happens (for bids and navigation).
+pub fn task_site(
+    spec: &TaskSpec,
+    scenario: &Scenario,
+    world: &WorldState,
+) -> Result<[f32; 2], String> {
+    let loc = |name: &str| {
+        scenario
+            .location(name)
+            .map(|l| [l.pose[0], l.pose[1]])
+            .ok_or_else(|| format!("unknown location {name:?}"))
+    };
+    let target = spec.target.as_deref();
+    match spec.action {
+        Action::Navigate | Action::Inspect => loc(target.ok_or("navigate needs a target")?),
+        Action::Charge | Action::Return => loc(scenario.battery.dock.as_str()),
+        Action::Place => loc(spec
+            .destination
+            .as_deref()
+            .or(target)
+            .ok_or("place needs a destination")?),
+        Action::LookFor | Action::PickUp => {
+            let id = target.ok_or("this task needs an object")?;
+            world
+                .objects
+                .iter()
+                .find(|o| o.id.as_str() == id)
+                .map(|o| [o.position.x, o.position.y])
+                .ok_or_else(|| format!("unknown object {id:?}"))
+        }
+        Action::Open | Action::Close => {
+            let id = target.ok_or("this task needs a door")?;
+            scenario
+                .doors
+                .iter()
+                .find(|d| d.id.as_str() == id)
+                .map(|d| d.center)
+                .ok_or_else(|| format!("unknown door {id:?}"))
+        }
+    }
+}
+
+/// Goes to a point, then does what its kind says.
+struct Scripted {
+    name: &'static str,
+    spec: TaskSpec,
+    nav: Option<Navigator>,
+    phase: u8,
+    since: f64,
+    turned: f32,
+}
+
+impl Scripted {
+    fn plan_goal(&mut self, input: &ControlInput<'_>) -> Result<(), String> {
+        if self.nav.is_some() {
+            return Ok(());
+        }
+        let site = task_site(&self.spec, input.scenario, input.world)?;
+        let me = [input.me.pose.x, input.me.pose.y];
+        let goal = match self.spec.action {
+            Action::LookFor | Action::PickUp => {
+                let grid = Grid::new(input.scenario, input.radius, &closed_doors(input.world));
+                approach_point(&grid, site, input.radius + input.reach * 0.6, me)
+                    .ok_or("no free spot next to the object")?
+            }
+            Action::Open | Action::Close => {
+                let grid = Grid::new(input.scenario, input.radius, &closed_doors(input.world));
+                approach_point(&grid, site, 0.9, me).ok_or("no free spot next to the door")?
+            }
+            _ => site,
+        };
+        self.nav = Some(Navigator::new(goal));
+        Ok(())
+    }
+
+    fn object_id(&self) -> &str {
+        self.spec.target.as_deref().unwrap_or("")
+    }
+}
+
+impl Controller for Scripted {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput {
+        let now = input.world.sim_time;
+        if self.phase == 0 {
+            if self.spec.action == Action::Place
+                && input.me.held.as_ref().map(|h| h.as_str()) != Some(self.object_id())
+                && !self.object_id().is_empty()
+                && self.spec.destination.is_some()
+            {
+                return ControlOutput::Failed(format!("not holding {}", self.object_id()));
+            }
+            if let Err(e) = self.plan_goal(input) {
+                return ControlOutput::Failed(e);
+            }
+            let Some(nav) = self.nav.as_mut() else {
+                return ControlOutput::Failed("no goal".into());
+            };
+            match nav.step(input) {
+                Ok(Some(t)) => return ControlOutput::drive(t),
+                Ok(None) => {
+                    self.phase = 1;
+                    self.since = now;
+                }
+                Err(e) => return ControlOutput::Failed(e),
+            }
+        }
+        let waited = now - self.since;
+        match self.spec.action {
+            Action::Navigate | Action::Return => ControlOutput::Done("arrived".into()),
+            Action::LookFor => ControlOutput::Done(format!("found {}", self.object_id())),
+            Action::Inspect => {
+                // One full turn on the spot at 1 rad/s, looking around.
+                self.turned = waited as f32;
+                if self.turned >= std::f32::consts::TAU {
+                    ControlOutput::Done("inspected".into())
+                } else {
+                    ControlOutput::drive(Twist2::new(0.0, 0.0, 1.0))
+                }
+            }
+            Action::Charge => {
+                if input.me.battery >= CHARGED {
+                    ControlOutput::Done(format!("charged to {:.2}", input.me.battery))
+                } else if waited > 600.0 {
+                    ControlOutput::Failed("not charging at the dock".into())
+                } else {
+                    ControlOutput::drive(Twist2::ZERO)
+                }
+            }
+            Action::PickUp => {
+                if input.me.held.as_ref().map(|h| h.as_str()) == Some(self.object_id()) {
+                    ControlOutput::Done(format!("holding {}", self.object_id()))
+                } else if waited > 1.0 {
+                    ControlOutput::Failed(format!("could not grasp {}", self.object_id()))
+                } else {
+                    ControlOutput::Drive {
+                        twist: Twist2::ZERO,
+                        gripper: Some(GripperCommand::Close),
+                        door: None,
+                    }
+                }
+            }
+            Action::Place => {
+                if input.me.held.is_none() {
+                    ControlOutput::Done("placed".into())
+                } else if waited > 1.0 {
+                    ControlOutput::Failed("could not release".into())
+                } else {
+                    ControlOutput::Drive {
+                        twist: Twist2::ZERO,
+                        gripper: Some(GripperCommand::Open),
+                        door: None,
+                    }
+                }
+            }
+            Action::Open | Action::Close => {
+                let want_open = self.spec.action == Action::Open;
+                let id = self.object_id();
+                let state = input.world.doors.iter().find(|d| d.id.as_str() == id);
+                match state {
+                    Some(d) if d.open == want_open => ControlOutput::Done("door done".into()),
+                    Some(_) if waited > 2.0 => {
+                        ControlOutput::Failed(format!("door {id} did not move"))
+                    }
+                    Some(_) => match DoorId::new(id) {
+                        Ok(door) => ControlOutput::Drive {
+                            twist: Twist2::ZERO,
+                            gripper: None,
+                            door: Some(DoorCommand {
+                                door,
+                                open: want_open,
+                            }),
+                        },
+                        Err(e) => ControlOutput::Failed(e.to_string()),
+                    },
+                    None => ControlOutput::Failed(format!("unknown door {id}")),
+                }
+            }
+        }
+    }
+}
+
+/// The scripted expert for `spec`.
+pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
+    let name = match spec.action {
+        Action::Navigate => "navigate",
+        Action::LookFor => "look_for",
+        Action::PickUp => "pick_up",
+        Action::Place => "place",
+        Action::Open => "open",
+        Action::Close => "close",
+        Action::Inspect => "inspect",
+        Action::Charge => "charge",
+        Action::Return => "return",
+    };
+    Box::new(Scripted {
+        name,
+        spec: spec.clone(),
+        nav: None,
+        phase: 0,
+        since: 0.0,
+        turned: 0.0,
+    })
+}
+
+/// Finds robot `id` in the world state.
+pub fn my_state<'a>(world: &'a WorldState, id: &RobotId) -> Option<&'a RobotState> {
+    world.robot(id)
+}

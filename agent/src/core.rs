@@ -1,0 +1,788 @@
+//! The agent's brain, free of I/O: it takes inbound messages and clock
+//! ticks (the clock is passed in, never read), keeps the agent's copy of
+//! the task table, runs the allocation protocol (bidding, proposing when it
+//! is the proposer, voting, committing) and executes its committed task
+//! through a [`Controller`]. Everything it wants sent lands in an outbox
+//! that the Zenoh adapter (`node`) drains.
+
+use crate::config::{AgentConfig, FleetConfig};
+use crate::consensus::{self, BidView, Tally, Voter};
+use crate::controller::{self, ControlInput, ControlOutput, Controller, Navigator};
+use crate::planner::Grid;
+use crate::table::Table;
+use flotilla_protocol::alloc::{
+    AgentState, AgentStatus, Ballot, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone,
+    TaskState, TaskTable, Vote,
+};
+use flotilla_protocol::command::RobotCommand;
+use flotilla_protocol::geometry::Twist2;
+use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::WorldState;
+use flotilla_protocol::PROTOCOL_VERSION;
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+/// Tunables of the agent, with their documented defaults.
+#[derive(Debug, Clone)]
+pub struct Params {
+    /// A peer not heard from for this long does not count toward the
+    /// quorum this agent needs to keep moving.
+    pub sight_window: Duration,
+    /// How long the proposer waits for every live agent's bid.
+    pub bid_wait: Duration,
+    /// How long the proposer waits for every member's vote.
+    pub vote_wait: Duration,
+    /// Bids are re-sent this often while tasks wait.
+    pub bid_refresh: Duration,
+    /// A rejected (task, agent) pair is not proposed again for this long.
+    pub exclusion: Duration,
+    /// Battery reserve: below it the agent takes nothing new and charges.
+    pub reserve: f32,
+    /// Cost of zero proficiency, in seconds of travel.
+    pub proficiency_s: f64,
+    /// Cost of an empty battery, in seconds of travel.
+    pub battery_s: f64,
+    /// A world state older than this stops the robot.
+    pub world_timeout: Duration,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            sight_window: Duration::from_millis(500),
+            bid_wait: Duration::from_millis(150),
+            vote_wait: Duration::from_millis(300),
+            bid_refresh: Duration::from_millis(500),
+            exclusion: Duration::from_secs(5),
+            reserve: 0.2,
+            proficiency_s: 30.0,
+            battery_s: 20.0,
+            world_timeout: Duration::from_millis(500),
+        }
+    }
+}
+
+/// Messages the agent reacts to (already decoded and validated).
+#[derive(Debug, Clone)]
+pub enum Inbound {
+    World(Box<WorldState>),
+    Scenario(Box<Scenario>),
+    /// A liveliness token appeared (true) or vanished (false).
+    Alive(RobotId, bool),
+    PeerState(Box<AgentState>),
+    Tasks(TaskAnnounce),
+    Bid(Bid),
+    Proposal(Proposal),
+    Vote(Vote),
+    Commit(Commit),
+    Done(TaskDone),
+    EStop(EStop),
+    Table(Box<TaskTable>),
+}
+
+/// Messages the agent wants sent.
+#[derive(Debug, Clone)]
+pub enum Outbound {
+    Bid(Bid),
+    Proposal(Proposal),
+    Vote(Vote),
+    Commit(Commit),
+    Done(TaskDone),
+    Command(RobotCommand),
+}
+
+enum Round {
+    Idle,
+    Voting {
+        proposal: Proposal,
+        started: Instant,
+        votes: BTreeMap<RobotId, Vote>,
+    },
+}
+
+struct Exec {
+    task: TaskId,
+    ballot: Ballot,
+    controller: Box<dyn Controller>,
+}
+
+/// One agent's state machine.
+pub struct Core {
+    me: AgentConfig,
+    fleet: FleetConfig,
+    order: Vec<RobotId>,
+    params: Params,
+    epoch: u64,
+    scenario: Option<Scenario>,
+    grid: Option<(Vec<String>, Grid)>,
+    world: Option<(WorldState, Instant)>,
+    live: BTreeSet<RobotId>,
+    last_heard: BTreeMap<RobotId, Instant>,
+    table: Table,
+    round: Round,
+    ready_since: Option<(Vec<TaskId>, Instant)>,
+    bids: BTreeMap<RobotId, Bid>,
+    excluded: BTreeMap<(TaskId, RobotId), Instant>,
+    last_bid: Option<(Vec<TaskId>, bool, Instant)>,
+    exec: Option<Exec>,
+    charger: Option<Navigator>,
+    estop: bool,
+    cmd_seq: u64,
+    state_seq: u64,
+    tasks_done: u64,
+    status: AgentStatus,
+    out: Vec<Outbound>,
+}
+
+impl Core {
+    /// A new agent `me` of `fleet`; `epoch` identifies this incarnation and
+    /// `seq_base` starts its command sequence (use wall-clock micros, so a
+    /// restarted agent's commands are newer than its predecessor's).
+    pub fn new(
+        me: AgentConfig,
+        fleet: FleetConfig,
+        params: Params,
+        epoch: u64,
+        seq_base: u64,
+    ) -> Core {
+        let order = fleet.proposer_order();
+        let mut live = BTreeSet::new();
+        live.insert(me.id.clone());
+        Core {
+            me,
+            fleet,
+            order,
+            params,
+            epoch,
+            scenario: None,
+            grid: None,
+            world: None,
+            live,
+            last_heard: BTreeMap::new(),
+            table: Table::new(),
+            round: Round::Idle,
+            ready_since: None,
+            bids: BTreeMap::new(),
+            excluded: BTreeMap::new(),
+            last_bid: None,
+            exec: None,
+            charger: None,
+            estop: false,
+            cmd_seq: seq_base,
+            state_seq: 0,
+            tasks_done: 0,
+            status: AgentStatus::NoQuorum,
+            out: Vec::new(),
+        }
+    }
+
+    /// This agent's id.
+    pub fn id(&self) -> &RobotId {
+        &self.me.id
+    }
+
+    /// Drains what should be sent.
+    pub fn take_outbox(&mut self) -> Vec<Outbound> {
+        std::mem::take(&mut self.out)
+    }
+
+    /// True once the scenario is known.
+    pub fn has_scenario(&self) -> bool {
+        self.scenario.is_some()
+    }
+
+    fn live_weight(&self) -> f64 {
+        self.fleet.weight_of(self.live.iter())
+    }
+
+    fn has_membership_quorum(&self) -> bool {
+        consensus::membership_quorum(self.live_weight(), self.fleet.total_weight())
+    }
+
+    /// Peers heard from within the sight window, plus this agent.
+    fn sees_quorum(&self, now: Instant) -> bool {
+        let w = self.me.weight()
+            + self
+                .last_heard
+                .iter()
+                .filter(|(id, t)| {
+                    *id != &self.me.id
+                        && self.live.contains(*id)
+                        && now.saturating_duration_since(**t) <= self.params.sight_window
+                })
+                .filter_map(|(id, _)| self.fleet.agent(id))
+                .map(|a| a.weight())
+                .sum::<f64>();
+        consensus::membership_quorum(w, self.fleet.total_weight())
+    }
+
+    fn proposer(&self) -> Option<RobotId> {
+        consensus::proposer(&self.order, &self.live)
+    }
+
+    fn busy(&self) -> bool {
+        self.exec.is_some()
+            || self.charger.is_some()
+            || self.estop
+            || self.my_battery().is_some_and(|b| b < self.params.reserve)
+    }
+
+    fn my_battery(&self) -> Option<f32> {
+        self.world
+            .as_ref()
+            .and_then(|(w, _)| w.robot(&self.me.id))
+            .map(|r| r.battery)
+    }
+
+    /// Handles one inbound message.
+    pub fn handle(&mut self, now: Instant, msg: Inbound) {
+        match msg {
+            Inbound::World(w) => self.world = Some((*w, now)),
+            Inbound::Scenario(s) => {
+                if self.scenario.is_none() {
+                    self.scenario = Some(*s);
+                }
+            }
+            Inbound::Alive(id, up) => {
+                if id == self.me.id {
+                    return;
+                }
+                if up {
+                    self.live.insert(id);
+                } else {
+                    tracing::info!(agent = %self.me.id, peer = %id, "peer gone");
+                    self.live.remove(&id);
+                    self.bids.remove(&id);
+                }
+            }
+            Inbound::PeerState(s) => {
+                if s.id != self.me.id && self.fleet.agent(&s.id).is_some() {
+                    self.last_heard.insert(s.id.clone(), now);
+                }
+            }
+            Inbound::Tasks(t) => {
+                let n = self.table.announce(&t.tasks);
+                if n > 0 {
+                    tracing::debug!(agent = %self.me.id, added = n, "tasks announced");
+                }
+            }
+            Inbound::Bid(b) => {
+                if self.fleet.agent(&b.agent).is_some() {
+                    self.bids.insert(b.agent.clone(), b);
+                }
+            }
+            Inbound::Proposal(p) => self.on_proposal(p),
+            Inbound::Vote(v) => {
+                if let Round::Voting {
+                    proposal, votes, ..
+                } = &mut self.round
+                {
+                    if v.ballot == proposal.ballot {
+                        votes.insert(v.voter.clone(), v);
+                    }
+                }
+            }
+            Inbound::Commit(c) => self.on_commit(&c),
+            Inbound::Done(d) => {
+                if self.table.apply_done(&d) {
+                    tracing::debug!(agent = %self.me.id, task = %d.task, by = %d.agent, ok = d.success, "task finished");
+                }
+            }
+            Inbound::EStop(e) => {
+                if e.engaged != self.estop {
+                    tracing::warn!(agent = %self.me.id, engaged = e.engaged, by = %e.by, "e-stop");
+                }
+                self.estop = e.engaged;
+                if self.estop {
+                    // Within the same tick the message arrived in.
+                    self.command(Twist2::ZERO, None, None);
+                }
+            }
+            Inbound::Table(t) => self.table.merge(&t.tasks, t.highest_round),
+        }
+    }
+
+    fn on_proposal(&mut self, p: Proposal) {
+        self.table.saw_round(p.ballot.round);
+        let mine: Vec<TaskId> = p
+            .assignments
+            .iter()
+            .filter(|a| a.agent == self.me.id)
+            .map(|a| a.task)
+            .collect();
+        let need = self.battery_needs(mine.into_iter());
+        let battery = f64::from(self.my_battery().unwrap_or(0.0));
+        let voter = Voter {
+            me: &self.me,
+            busy: self.busy(),
+            battery,
+            battery_need: &need,
+            reserve: f64::from(self.params.reserve),
+            live: &self.live,
+        };
+        let vote = consensus::validate(&voter, &self.table, &p);
+        if vote.accept || !vote.rejected_tasks.is_empty() {
+            for a in &p.assignments {
+                if !vote.rejected_tasks.contains(&a.task) {
+                    self.table.promise(&a.task, &p.ballot);
+                }
+            }
+            for u in &p.unassignable {
+                self.table.promise(&u.task, &p.ballot);
+            }
+        }
+        if !vote.accept {
+            tracing::info!(agent = %self.me.id, ballot = %p.ballot, reason = ?vote.reason, "rejecting");
+        }
+        if let Round::Voting {
+            proposal, votes, ..
+        } = &mut self.round
+        {
+            if proposal.ballot == vote.ballot {
+                votes.insert(vote.voter.clone(), vote.clone());
+            }
+        }
+        self.out.push(Outbound::Vote(vote));
+    }
+
+    fn on_commit(&mut self, c: &Commit) {
+        let eff = self.table.apply_commit(c);
+        if !eff.assigned.is_empty() {
+            tracing::debug!(agent = %self.me.id, ballot = %c.ballot, assigned = eff.assigned.len(), "commit applied");
+        }
+        // Fencing: stop executing a task now held under a newer ballot.
+        if let Some(ex) = &self.exec {
+            let still_mine = matches!(
+                self.table.assignment(&ex.task),
+                Some((agent, ballot)) if agent == &self.me.id && ballot == &ex.ballot
+            );
+            if !still_mine {
+                tracing::warn!(agent = %self.me.id, task = %ex.task, "task moved to a newer ballot: stopping");
+                self.exec = None;
+                self.command(Twist2::ZERO, None, None);
+            }
+        }
+    }
+
+    fn grid(&mut self) -> Option<&Grid> {
+        let scenario = self.scenario.as_ref()?;
+        let radius = scenario.robot(&self.me.id).map(|r| r.radius).unwrap_or(0.3);
+        let closed: Vec<String> = self
+            .world
+            .as_ref()
+            .map(|(w, _)| {
+                w.doors
+                    .iter()
+                    .filter(|d| !d.open)
+                    .map(|d| d.id.to_string())
+                    .collect()
+            })
+            .unwrap_or_default();
+        let stale = self.grid.as_ref().is_none_or(|(c, _)| c != &closed);
+        if stale {
+            let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
+            self.grid = Some((closed.clone(), Grid::new(scenario, radius, &refs)));
+        }
+        self.grid.as_ref().map(|(_, g)| g)
+    }
+
+    /// Path length from here to each task's site.
+    fn path_lengths(&mut self, tasks: &[TaskId]) -> BTreeMap<TaskId, (f64, [f32; 2])> {
+        let mut out = BTreeMap::new();
+        let Some((world, _)) = self.world.clone() else {
+            return out;
+        };
+        let Some(me) = world.robot(&self.me.id).cloned() else {
+            return out;
+        };
+        let Some(scenario) = self.scenario.clone() else {
+            return out;
+        };
+        let specs: Vec<_> = tasks
+            .iter()
+            .filter_map(|t| self.table.get(t).map(|e| e.spec.clone()))
+            .collect();
+        let Some(grid) = self.grid() else { return out };
+        for spec in specs {
+            let Ok(site) = controller::task_site(&spec, &scenario, &world) else {
+                continue;
+            };
+            if let Some(path) = grid.plan([me.pose.x, me.pose.y], site) {
+                out.insert(spec.id, (f64::from(path.length), site));
+            }
+        }
+        out
+    }
+
+    fn battery_needs(&mut self, tasks: impl Iterator<Item = TaskId>) -> BTreeMap<TaskId, f64> {
+        let tasks: Vec<TaskId> = tasks.collect();
+        let lengths = self.path_lengths(&tasks);
+        let Some(s) = self.scenario.as_ref() else {
+            return BTreeMap::new();
+        };
+        let dock = s
+            .location(s.battery.dock.as_str())
+            .map(|l| [l.pose[0], l.pose[1]])
+            .unwrap_or([0.0, 0.0]);
+        let per_m = f64::from(s.battery.per_metre);
+        let idle = f64::from(s.battery.idle_per_s);
+        lengths
+            .into_iter()
+            .map(|(t, (len, site))| {
+                let back = f64::from((site[0] - dock[0]).hypot(site[1] - dock[1])) * 1.5;
+                let dist = len + back;
+                (
+                    t,
+                    per_m * dist + idle * (dist / f64::from(controller::CRUISE_SPEED) + 60.0),
+                )
+            })
+            .collect()
+    }
+
+    fn make_bid(&mut self, ready: &[TaskId]) -> Bid {
+        let busy = self.busy();
+        let mut costs = Vec::new();
+        if !busy {
+            let battery = f64::from(self.my_battery().unwrap_or(0.0));
+            let speed = self
+                .scenario
+                .as_ref()
+                .and_then(|s| s.robot(&self.me.id))
+                .map(|r| f64::from(r.max_speed.min(controller::CRUISE_SPEED)))
+                .unwrap_or(0.8);
+            let caps: Vec<(TaskId, f64)> = ready
+                .iter()
+                .filter_map(|t| {
+                    let e = self.table.get(t)?;
+                    Some((*t, self.me.proficiency(e.spec.capability)?))
+                })
+                .collect();
+            let ids: Vec<TaskId> = caps.iter().map(|(t, _)| *t).collect();
+            let lengths = self.path_lengths(&ids);
+            let needs = self.battery_needs(ids.iter().copied());
+            for (t, prof) in caps {
+                let Some((len, _)) = lengths.get(&t) else {
+                    continue;
+                };
+                let need = needs.get(&t).copied().unwrap_or(0.0);
+                if battery - need < f64::from(self.params.reserve) {
+                    continue;
+                }
+                let cost = len / speed
+                    + self.params.proficiency_s * (1.0 - prof)
+                    + self.params.battery_s * (1.0 - battery);
+                costs.push((t, (cost * 1000.0).round() / 1000.0));
+            }
+        }
+        Bid {
+            v: PROTOCOL_VERSION,
+            agent: self.me.id.clone(),
+            epoch: self.epoch,
+            ready: ready.to_vec(),
+            busy,
+            costs,
+        }
+    }
+
+    fn command(
+        &mut self,
+        twist: Twist2,
+        gripper: Option<flotilla_protocol::command::GripperCommand>,
+        door: Option<flotilla_protocol::command::DoorCommand>,
+    ) {
+        self.cmd_seq += 1;
+        let mut c = RobotCommand::velocity(self.me.id.clone(), self.cmd_seq, twist);
+        c.gripper = gripper;
+        c.door = door;
+        self.out.push(Outbound::Command(c));
+    }
+
+    /// One control tick: allocation duties, then execution.
+    pub fn tick(&mut self, now: Instant) {
+        self.excluded
+            .retain(|_, t| now.saturating_duration_since(*t) < self.params.exclusion);
+        let quorum = self.has_membership_quorum();
+        let ready = if quorum {
+            self.table.ready(&self.live)
+        } else {
+            Vec::new()
+        };
+        if self.scenario.is_some() && self.world.is_some() {
+            self.bidding(now, &ready);
+            if self.proposer().as_ref() == Some(&self.me.id) && quorum {
+                self.proposing(now, &ready);
+            } else {
+                self.round = Round::Idle;
+            }
+        }
+        self.execute(now, quorum);
+    }
+
+    fn bidding(&mut self, now: Instant, ready: &[TaskId]) {
+        let busy = self.busy();
+        let due = match &self.last_bid {
+            None => true,
+            Some((r, b, at)) => {
+                r.as_slice() != ready
+                    || *b != busy
+                    || (!ready.is_empty()
+                        && now.saturating_duration_since(*at) >= self.params.bid_refresh)
+            }
+        };
+        if !due {
+            return;
+        }
+        let bid = self.make_bid(ready);
+        self.last_bid = Some((ready.to_vec(), busy, now));
+        self.bids.insert(self.me.id.clone(), bid.clone());
+        self.out.push(Outbound::Bid(bid));
+    }
+
+    fn proposing(&mut self, now: Instant, ready: &[TaskId]) {
+        match &self.round {
+            Round::Voting {
+                proposal,
+                started,
+                votes,
+            } => {
+                let all_in = proposal.members.iter().all(|m| votes.contains_key(m));
+                if !all_in && now.saturating_duration_since(*started) < self.params.vote_wait {
+                    return;
+                }
+                let result = consensus::tally(proposal, votes, &self.fleet);
+                let proposal = proposal.clone();
+                let votes = votes.clone();
+                self.round = Round::Idle;
+                match result {
+                    Tally::Commit(c) => {
+                        for v in votes.values() {
+                            for t in &v.rejected_tasks {
+                                if let Some(a) = proposal.assignments.iter().find(|a| &a.task == t)
+                                {
+                                    self.excluded.insert((*t, a.agent.clone()), now);
+                                }
+                            }
+                        }
+                        tracing::info!(
+                            agent = %self.me.id,
+                            ballot = %c.ballot,
+                            tasks = c.assignments.len(),
+                            unassignable = c.unassignable.len(),
+                            accepted = c.accepted_weight,
+                            "commit"
+                        );
+                        self.on_commit(&c);
+                        self.out.push(Outbound::Commit(c));
+                    }
+                    Tally::Short { accepted, needed } => {
+                        tracing::warn!(agent = %self.me.id, ballot = %proposal.ballot, accepted, needed, "not enough votes; will retry");
+                        self.ready_since = Some((ready.to_vec(), now));
+                    }
+                }
+            }
+            Round::Idle => {
+                if ready.is_empty() {
+                    self.ready_since = None;
+                    return;
+                }
+                let since = match &self.ready_since {
+                    Some((r, t)) if r.as_slice() == ready => *t,
+                    _ => {
+                        self.ready_since = Some((ready.to_vec(), now));
+                        now
+                    }
+                };
+                let fresh: Vec<BidView> = self
+                    .live
+                    .iter()
+                    .filter_map(|id| self.bids.get(id))
+                    .filter(|b| b.ready.as_slice() == ready)
+                    .map(|b| BidView {
+                        agent: b.agent.clone(),
+                        busy: b.busy,
+                        costs: b.costs.iter().copied().collect(),
+                    })
+                    .collect();
+                let all_bid = fresh.len() == self.live.len();
+                if !all_bid && now.saturating_duration_since(since) < self.params.bid_wait {
+                    return;
+                }
+                let ballot = Ballot {
+                    round: self.table.highest_round() + 1,
+                    proposer: self.me.id.clone(),
+                };
+                let excluded: BTreeSet<(TaskId, RobotId)> = self.excluded.keys().cloned().collect();
+                let Some(p) = consensus::build_proposal(
+                    ballot,
+                    &self.table,
+                    &self.fleet,
+                    &self.live,
+                    &fresh,
+                    ready,
+                    &excluded,
+                ) else {
+                    return;
+                };
+                self.table.saw_round(p.ballot.round);
+                tracing::debug!(agent = %self.me.id, ballot = %p.ballot, assignments = p.assignments.len(), "propose");
+                self.round = Round::Voting {
+                    proposal: p.clone(),
+                    started: now,
+                    votes: BTreeMap::new(),
+                };
+                self.out.push(Outbound::Proposal(p.clone()));
+                self.on_proposal(p);
+            }
+        }
+    }
+
+    fn execute(&mut self, now: Instant, quorum: bool) {
+        let world_fresh = self
+            .world
+            .as_ref()
+            .is_some_and(|(_, t)| now.saturating_duration_since(*t) <= self.params.world_timeout);
+        let sight = self.sees_quorum(now);
+        // Pick up a committed task.
+        if self.exec.is_none() && self.charger.is_none() {
+            let mine = self.table.entries().find_map(|e| match &e.state {
+                TaskState::Assigned { agent, ballot } if agent == &self.me.id => {
+                    Some((e.spec.clone(), ballot.clone()))
+                }
+                _ => None,
+            });
+            if let Some((spec, ballot)) = mine {
+                tracing::info!(agent = %self.me.id, task = %spec.id, action = ?spec.action, ballot = %ballot, "executing");
+                self.exec = Some(Exec {
+                    task: spec.id,
+                    controller: controller::scripted(&spec),
+                    ballot,
+                });
+            }
+        }
+        self.status = if self.estop {
+            AgentStatus::EStopped
+        } else if !quorum || !sight {
+            AgentStatus::NoQuorum
+        } else if self.exec.is_some() {
+            AgentStatus::Executing
+        } else if self.charger.is_some()
+            || self.my_battery().is_some_and(|b| b < self.params.reserve)
+        {
+            AgentStatus::LowBattery
+        } else {
+            AgentStatus::Idle
+        };
+        let hold = self.estop || !sight || !world_fresh;
+        let (Some((world, _)), Some(scenario)) = (self.world.clone(), self.scenario.clone()) else {
+            self.command(Twist2::ZERO, None, None);
+            return;
+        };
+        let Some(me) = world.robot(&self.me.id).cloned() else {
+            return;
+        };
+        if hold {
+            self.command(Twist2::ZERO, None, None);
+            return;
+        }
+        let spec = scenario.robot(&self.me.id);
+        let input = ControlInput {
+            world: &world,
+            me: &me,
+            scenario: &scenario,
+            radius: spec.map(|r| r.radius).unwrap_or(0.3),
+            reach: spec.map(|r| r.reach).unwrap_or(0.5),
+        };
+        if let Some(ex) = self.exec.as_mut() {
+            match ex.controller.tick(&input) {
+                ControlOutput::Drive {
+                    twist,
+                    gripper,
+                    door,
+                } => self.command(twist, gripper, door),
+                out => {
+                    let (success, detail) = match out {
+                        ControlOutput::Done(d) => (true, d),
+                        ControlOutput::Failed(d) => (false, d),
+                        ControlOutput::Drive { .. } => (true, String::new()),
+                    };
+                    let done = TaskDone {
+                        v: PROTOCOL_VERSION,
+                        task: ex.task,
+                        agent: self.me.id.clone(),
+                        ballot: ex.ballot.clone(),
+                        success,
+                        detail: detail.clone(),
+                    };
+                    tracing::info!(agent = %self.me.id, task = %ex.task, success, detail, "task finished");
+                    self.exec = None;
+                    self.tasks_done += 1;
+                    self.table.apply_done(&done);
+                    self.out.push(Outbound::Done(done));
+                    self.command(Twist2::ZERO, None, None);
+                }
+            }
+            return;
+        }
+        // Low battery: go charge, take nothing new.
+        if me.battery < self.params.reserve || self.charger.is_some() {
+            let dock = scenario
+                .location(scenario.battery.dock.as_str())
+                .map(|l| [l.pose[0], l.pose[1]])
+                .unwrap_or([me.pose.x, me.pose.y]);
+            let nav = self.charger.get_or_insert_with(|| Navigator::new(dock));
+            let twist = match nav.step(&input) {
+                Ok(Some(t)) => t,
+                Ok(None) => Twist2::ZERO,
+                Err(e) => {
+                    tracing::warn!(agent = %self.me.id, error = %e, "cannot reach the dock");
+                    Twist2::ZERO
+                }
+            };
+            if me.battery >= controller::CHARGED {
+                self.charger = None;
+            }
+            if me.charging {
+                self.status = AgentStatus::Charging;
+            }
+            self.command(twist, None, None);
+            return;
+        }
+        self.command(Twist2::ZERO, None, None);
+    }
+
+    /// The state this agent publishes.
+    pub fn state(&mut self) -> AgentState {
+        self.state_seq += 1;
+        let me = self
+            .world
+            .as_ref()
+            .and_then(|(w, _)| w.robot(&self.me.id).cloned());
+        AgentState {
+            v: PROTOCOL_VERSION,
+            id: self.me.id.clone(),
+            role: self.me.role,
+            epoch: self.epoch,
+            seq: self.state_seq,
+            pose: me.as_ref().map(|r| r.pose).unwrap_or_default(),
+            battery: me.as_ref().map(|r| r.battery).unwrap_or(0.0),
+            status: self.status,
+            current_task: self.exec.as_ref().map(|e| e.task),
+            ballot: self.exec.as_ref().map(|e| e.ballot.clone()),
+            quorum: self.status != AgentStatus::NoQuorum,
+            live: self.live.iter().cloned().collect(),
+            proposer: self.proposer(),
+            tasks_done: self.tasks_done,
+        }
+    }
+
+    /// This agent's copy of the task table.
+    pub fn table(&self) -> TaskTable {
+        TaskTable {
+            v: PROTOCOL_VERSION,
+            agent: self.me.id.clone(),
+            highest_round: self.table.highest_round(),
+            tasks: self.table.snapshot(),
+        }
+    }
+}

@@ -1,0 +1,355 @@
+//! Path planning on the scenario's free space: an occupancy grid (walls,
+//! shelves, closed doors, keep-out zones) inflated by the robot's radius,
+//! searched with A* (8-connected, octile heuristic), then shortened by
+//! line-of-sight. Path length, not straight-line distance, is what bids use.
+
+use flotilla_protocol::scenario::Scenario;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Grid cell size (m).
+pub const RESOLUTION: f32 = 0.1;
+/// Clearance kept beyond the robot's radius (m).
+pub const MARGIN: f32 = 0.05;
+
+/// An occupancy grid of one scenario for one robot size.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    origin: [f32; 2],
+    w: usize,
+    h: usize,
+    blocked: Vec<bool>,
+}
+
+/// A planned path: waypoints from start to goal, and its length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    pub points: Vec<[f32; 2]>,
+    pub length: f32,
+}
+
+#[derive(Copy, Clone, PartialEq)]
+struct Node {
+    f: f32,
+    idx: usize,
+}
+impl Eq for Node {}
+impl Ord for Node {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.total_cmp(&self.f).then_with(|| o.idx.cmp(&self.idx))
+    }
+}
+impl PartialOrd for Node {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// A rectangle `(center, half extents, yaw)` to rasterise.
+fn mark_box(grid: &mut Grid, c: [f32; 2], half: [f32; 2], yaw: f32, inflate: f32) {
+    let (s, co) = yaw.sin_cos();
+    let (hx, hy) = (half[0] + inflate, half[1] + inflate);
+    let r = (hx * hx + hy * hy).sqrt();
+    let (x0, y0) = grid.cell_of([c[0] - r, c[1] - r]);
+    let (x1, y1) = grid.cell_of([c[0] + r, c[1] + r]);
+    for gy in y0..=y1 {
+        for gx in x0..=x1 {
+            let p = grid.center(gx, gy);
+            let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+            let (lx, ly) = (co * dx + s * dy, -s * dx + co * dy);
+            if lx.abs() <= hx && ly.abs() <= hy {
+                let i = gy * grid.w + gx;
+                grid.blocked[i] = true;
+            }
+        }
+    }
+}
+
+impl Grid {
+    /// The grid of `scenario` for a robot of `radius`, with the doors whose
+    /// ids are in `closed_doors` blocking.
+    pub fn new(scenario: &Scenario, radius: f32, closed_doors: &[&str]) -> Grid {
+        let b = &scenario.bounds;
+        let w = (((b.max[0] - b.min[0]) / RESOLUTION).ceil() as usize).max(1);
+        let h = (((b.max[1] - b.min[1]) / RESOLUTION).ceil() as usize).max(1);
+        let mut g = Grid {
+            origin: b.min,
+            w,
+            h,
+            blocked: vec![false; w * h],
+        };
+        let inf = radius + MARGIN;
+        for wall in &scenario.walls {
+            let (dx, dy) = (wall.to[0] - wall.from[0], wall.to[1] - wall.from[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            let c = [
+                (wall.from[0] + wall.to[0]) / 2.0,
+                (wall.from[1] + wall.to[1]) / 2.0,
+            ];
+            mark_box(
+                &mut g,
+                c,
+                [len / 2.0 + wall.thickness / 2.0, wall.thickness / 2.0],
+                dy.atan2(dx),
+                inf,
+            );
+        }
+        for o in &scenario.obstacles {
+            mark_box(
+                &mut g,
+                o.center,
+                [o.size[0] / 2.0, o.size[1] / 2.0],
+                o.yaw,
+                inf,
+            );
+        }
+        for d in &scenario.doors {
+            if closed_doors.contains(&d.id.as_str()) {
+                mark_box(
+                    &mut g,
+                    d.center,
+                    [d.size[0] / 2.0, d.size[1] / 2.0],
+                    0.0,
+                    inf,
+                );
+            }
+        }
+        for z in &scenario.keep_out {
+            let c = [(z.min[0] + z.max[0]) / 2.0, (z.min[1] + z.max[1]) / 2.0];
+            let half = [(z.max[0] - z.min[0]) / 2.0, (z.max[1] - z.min[1]) / 2.0];
+            mark_box(&mut g, c, half, 0.0, inf);
+        }
+        // The bounds themselves.
+        for gy in 0..h {
+            for gx in 0..w {
+                let p = g.center(gx, gy);
+                if p[0] < b.min[0] + radius
+                    || p[1] < b.min[1] + radius
+                    || p[0] > b.max[0] - radius
+                    || p[1] > b.max[1] - radius
+                {
+                    g.blocked[gy * w + gx] = true;
+                }
+            }
+        }
+        g
+    }
+
+    fn cell_of(&self, p: [f32; 2]) -> (usize, usize) {
+        let x = ((p[0] - self.origin[0]) / RESOLUTION).floor();
+        let y = ((p[1] - self.origin[1]) / RESOLUTION).floor();
+        (
+            (x.max(0.0) as usize).min(self.w - 1),
+            (y.max(0.0) as usize).min(self.h - 1),
+        )
+    }
+
+    fn center(&self, gx: usize, gy: usize) -> [f32; 2] {
+        [
+            self.origin[0] + (gx as f32 + 0.5) * RESOLUTION,
+            self.origin[1] + (gy as f32 + 0.5) * RESOLUTION,
+        ]
+    }
+
+    /// True when a robot centred at `p` is clear of everything.
+    pub fn is_free(&self, p: [f32; 2]) -> bool {
+        let (x, y) = self.cell_of(p);
+        !self.blocked[y * self.w + x]
+    }
+
+    /// The free cell nearest to `p` (within 1.5 m), for starts and goals
+    /// that sit inside an inflated obstacle.
+    fn nearest_free(&self, p: [f32; 2]) -> Option<(usize, usize)> {
+        let (cx, cy) = self.cell_of(p);
+        if !self.blocked[cy * self.w + cx] {
+            return Some((cx, cy));
+        }
+        let max_r = (1.5 / RESOLUTION) as isize;
+        let mut best: Option<(f32, (usize, usize))> = None;
+        for dy in -max_r..=max_r {
+            for dx in -max_r..=max_r {
+                let (x, y) = (cx as isize + dx, cy as isize + dy);
+                if x < 0 || y < 0 || x >= self.w as isize || y >= self.h as isize {
+                    continue;
+                }
+                let (x, y) = (x as usize, y as usize);
+                if self.blocked[y * self.w + x] {
+                    continue;
+                }
+                let d = (dx * dx + dy * dy) as f32;
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, (x, y)));
+                }
+            }
+        }
+        best.map(|(_, c)| c)
+    }
+
+    fn line_free(&self, a: [f32; 2], b: [f32; 2]) -> bool {
+        let d = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let n = (d / (RESOLUTION * 0.5)).ceil().max(1.0) as usize;
+        (0..=n).all(|i| {
+            let t = i as f32 / n as f32;
+            self.is_free([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t])
+        })
+    }
+
+    /// Plans from `start` to `goal`; `None` when no path exists.
+    pub fn plan(&self, start: [f32; 2], goal: [f32; 2]) -> Option<Path> {
+        let s = self.nearest_free(start)?;
+        let g = self.nearest_free(goal)?;
+        let idx = |c: (usize, usize)| c.1 * self.w + c.0;
+        let (si, gi) = (idx(s), idx(g));
+        let n = self.w * self.h;
+        let mut cost = vec![f32::INFINITY; n];
+        let mut prev = vec![usize::MAX; n];
+        let mut open = BinaryHeap::new();
+        let hfun = |i: usize| {
+            let (x, y) = ((i % self.w) as f32, (i / self.w) as f32);
+            let (dx, dy) = ((x - g.0 as f32).abs(), (y - g.1 as f32).abs());
+            (dx.max(dy) + (std::f32::consts::SQRT_2 - 1.0) * dx.min(dy)) * RESOLUTION
+        };
+        cost[si] = 0.0;
+        open.push(Node {
+            f: hfun(si),
+            idx: si,
+        });
+        while let Some(Node { idx: i, .. }) = open.pop() {
+            if i == gi {
+                break;
+            }
+            let (x, y) = ((i % self.w) as isize, (i / self.w) as isize);
+            for (dx, dy) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= self.w as isize || ny >= self.h as isize {
+                    continue;
+                }
+                let j = ny as usize * self.w + nx as usize;
+                if self.blocked[j] {
+                    continue;
+                }
+                if dx != 0 && dy != 0 {
+                    // No corner cutting.
+                    let a = y as usize * self.w + nx as usize;
+                    let b = ny as usize * self.w + x as usize;
+                    if self.blocked[a] || self.blocked[b] {
+                        continue;
+                    }
+                }
+                let step = if dx != 0 && dy != 0 {
+                    std::f32::consts::SQRT_2 * RESOLUTION
+                } else {
+                    RESOLUTION
+                };
+                let c = cost[i] + step;
+                if c < cost[j] {
+                    cost[j] = c;
+                    prev[j] = i;
+                    open.push(Node {
+                        f: c + hfun(j),
+                        idx: j,
+                    });
+                }
+            }
+        }
+        if !cost[gi].is_finite() {
+            return None;
+        }
+        let mut cells = vec![gi];
+        let mut cur = gi;
+        while cur != si {
+            cur = prev[cur];
+            cells.push(cur);
+        }
+        cells.reverse();
+        let mut raw: Vec<[f32; 2]> = cells
+            .iter()
+            .map(|&i| self.center(i % self.w, i / self.w))
+            .collect();
+        raw[0] = if self.is_free(start) { start } else { raw[0] };
+        let last = raw.len() - 1;
+        if self.is_free(goal) {
+            raw[last] = goal;
+        }
+        // Line-of-sight shortcut.
+        let mut pts = vec![raw[0]];
+        let mut k = 0;
+        while k < raw.len() - 1 {
+            let mut far = k + 1;
+            for j in (k + 1..raw.len()).rev() {
+                if self.line_free(raw[k], raw[j]) {
+                    far = j;
+                    break;
+                }
+            }
+            pts.push(raw[far]);
+            k = far;
+        }
+        let length = pts
+            .windows(2)
+            .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+            .sum();
+        Some(Path {
+            points: pts,
+            length,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Scenario {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/tiny.json"
+        ))
+        .unwrap();
+        Scenario::from_json(&text).unwrap()
+    }
+
+    #[test]
+    fn goes_around_the_rack_not_through_it() {
+        let s = tiny();
+        let g = Grid::new(&s, 0.3, &["door-exit"]);
+        // Below the rack (y 3.6..4.4) to above it.
+        let p = g.plan([4.0, 2.5], [4.0, 5.5]).unwrap();
+        assert!(p.length > 3.0 + 0.5, "{p:?}");
+        for w in p.points.windows(2) {
+            assert!(g.line_free(w[0], w[1]));
+        }
+    }
+
+    #[test]
+    fn a_closed_door_closes_the_way_out() {
+        let s = tiny();
+        let closed = Grid::new(&s, 0.3, &["door-exit"]);
+        let open = Grid::new(&s, 0.3, &[]);
+        let start = [11.0, 4.0];
+        let outside = [13.2, 4.0];
+        // The closed door snaps the goal to the nearest free cell inside.
+        let p = closed.plan(start, outside);
+        assert!(p.is_none_or(|p| p.points.last().unwrap()[0] < 12.0));
+        let p = open.plan(start, outside).unwrap();
+        assert!((p.points.last().unwrap()[0] - 13.2).abs() < 1e-3);
+    }
+
+    #[test]
+    fn straight_line_when_clear() {
+        let s = tiny();
+        let g = Grid::new(&s, 0.3, &[]);
+        let p = g.plan([1.5, 1.2], [9.0, 1.5]).unwrap();
+        assert_eq!(p.points.len(), 2, "{p:?}");
+        assert!((p.length - 7.506).abs() < 0.01);
+    }
+}

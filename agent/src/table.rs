@@ -1,0 +1,368 @@
+//! One agent's copy of the fleet's task table, and the rules that keep every
+//! copy converging: commits apply only upward in ballot order (fencing),
+//! promises never go down, a task is done only when its current executor
+//! says so under its current ballot.
+
+use flotilla_protocol::alloc::{Ballot, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
+use flotilla_protocol::ids::{RobotId, TaskId};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The task table.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    tasks: BTreeMap<TaskId, TaskEntry>,
+    /// Order tasks were first seen, for stable iteration.
+    order: Vec<TaskId>,
+    highest_round: u64,
+}
+
+/// What applying a commit changed for one agent.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CommitEffect {
+    /// Tasks newly assigned (task, agent).
+    pub assigned: Vec<(TaskId, RobotId)>,
+    /// Assignments ignored because a newer ballot already holds the task.
+    pub stale: Vec<TaskId>,
+}
+
+impl Table {
+    /// An empty table.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Highest ballot round seen in any proposal or commit.
+    pub fn highest_round(&self) -> u64 {
+        self.highest_round
+    }
+
+    /// Records that a ballot of `round` was seen.
+    pub fn saw_round(&mut self, round: u64) {
+        self.highest_round = self.highest_round.max(round);
+    }
+
+    /// Adds tasks not yet known (announces are idempotent).
+    pub fn announce(&mut self, tasks: &[TaskSpec]) -> usize {
+        let mut added = 0;
+        for t in tasks {
+            if !self.tasks.contains_key(&t.id) {
+                self.order.push(t.id);
+                self.tasks.insert(
+                    t.id,
+                    TaskEntry {
+                        spec: t.clone(),
+                        state: TaskState::Pending,
+                        promised: None,
+                    },
+                );
+                added += 1;
+            }
+        }
+        added
+    }
+
+    /// The entry of `id`.
+    pub fn get(&self, id: &TaskId) -> Option<&TaskEntry> {
+        self.tasks.get(id)
+    }
+
+    /// All entries in announce order.
+    pub fn entries(&self) -> impl Iterator<Item = &TaskEntry> {
+        self.order.iter().filter_map(|id| self.tasks.get(id))
+    }
+
+    fn deps_done(&self, spec: &TaskSpec) -> bool {
+        spec.deps.iter().all(|d| {
+            matches!(
+                self.tasks.get(d).map(|e| &e.state),
+                Some(TaskState::Done { .. })
+            )
+        })
+    }
+
+    /// Tasks that need an allocation now: pending (or held by an agent not
+    /// in `live`) with every dependency done. Sorted by id.
+    pub fn ready(&self, live: &BTreeSet<RobotId>) -> Vec<TaskId> {
+        let mut out: Vec<TaskId> = self
+            .entries()
+            .filter(|e| match &e.state {
+                TaskState::Pending => true,
+                TaskState::Assigned { agent, .. } => !live.contains(agent),
+                _ => false,
+            })
+            .filter(|e| self.deps_done(&e.spec))
+            .map(|e| e.spec.id)
+            .collect();
+        out.sort();
+        out
+    }
+
+    /// The agent that completed `id`, if it is done.
+    pub fn done_by(&self, id: &TaskId) -> Option<&RobotId> {
+        match self.tasks.get(id).map(|e| &e.state) {
+            Some(TaskState::Done { agent }) => Some(agent),
+            _ => None,
+        }
+    }
+
+    /// The highest ballot promised for any of `tasks`.
+    pub fn max_promised<'a>(&self, tasks: impl IntoIterator<Item = &'a TaskId>) -> Option<Ballot> {
+        tasks
+            .into_iter()
+            .filter_map(|t| self.tasks.get(t).and_then(|e| e.promised.clone()))
+            .max()
+    }
+
+    /// Promises `ballot` for `task` (never lowers a promise).
+    pub fn promise(&mut self, task: &TaskId, ballot: &Ballot) {
+        if let Some(e) = self.tasks.get_mut(task) {
+            if e.promised.as_ref().is_none_or(|p| p < ballot) {
+                e.promised = Some(ballot.clone());
+            }
+        }
+    }
+
+    /// The committed assignment of `task`, if any.
+    pub fn assignment(&self, task: &TaskId) -> Option<(&RobotId, &Ballot)> {
+        match self.tasks.get(task).map(|e| &e.state) {
+            Some(TaskState::Assigned { agent, ballot }) => Some((agent, ballot)),
+            _ => None,
+        }
+    }
+
+    /// Applies a commit: each assignment takes effect only if its ballot is
+    /// higher than the one the task is held under; done tasks never move.
+    pub fn apply_commit(&mut self, c: &Commit) -> CommitEffect {
+        self.saw_round(c.ballot.round);
+        let mut eff = CommitEffect::default();
+        for a in &c.assignments {
+            let Some(e) = self.tasks.get_mut(&a.task) else {
+                eff.stale.push(a.task);
+                continue;
+            };
+            let newer = match &e.state {
+                TaskState::Pending => true,
+                TaskState::Assigned { ballot, .. } => ballot < &c.ballot,
+                TaskState::Unassignable { .. }
+                | TaskState::Done { .. }
+                | TaskState::Failed { .. } => false,
+            };
+            if newer {
+                e.state = TaskState::Assigned {
+                    agent: a.agent.clone(),
+                    ballot: c.ballot.clone(),
+                };
+                if e.promised.as_ref().is_none_or(|p| p < &c.ballot) {
+                    e.promised = Some(c.ballot.clone());
+                }
+                eff.assigned.push((a.task, a.agent.clone()));
+            } else {
+                eff.stale.push(a.task);
+            }
+        }
+        for u in &c.unassignable {
+            if let Some(e) = self.tasks.get_mut(&u.task) {
+                if matches!(e.state, TaskState::Pending) {
+                    e.state = TaskState::Unassignable {
+                        reason: u.reason.clone(),
+                    };
+                }
+            }
+        }
+        eff
+    }
+
+    /// Applies a completion report if it comes from the task's current
+    /// executor under its current ballot. Returns true when it applied.
+    pub fn apply_done(&mut self, d: &TaskDone) -> bool {
+        let Some(e) = self.tasks.get_mut(&d.task) else {
+            return false;
+        };
+        match &e.state {
+            TaskState::Assigned { agent, ballot } if agent == &d.agent && ballot == &d.ballot => {
+                e.state = if d.success {
+                    TaskState::Done {
+                        agent: d.agent.clone(),
+                    }
+                } else {
+                    TaskState::Failed {
+                        agent: d.agent.clone(),
+                        reason: d.detail.clone(),
+                    }
+                };
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Merges a peer's table (used when joining): unknown tasks are added,
+    /// and each known task takes whichever state is further along
+    /// (terminal beats assigned, a higher ballot beats a lower one).
+    pub fn merge(&mut self, peer: &[TaskEntry], peer_round: u64) {
+        self.saw_round(peer_round);
+        for pe in peer {
+            let id = pe.spec.id;
+            if !self.tasks.contains_key(&id) {
+                self.order.push(id);
+                let mut e = pe.clone();
+                e.promised = None;
+                self.tasks.insert(id, e);
+                continue;
+            }
+            let Some(e) = self.tasks.get_mut(&id) else {
+                continue;
+            };
+            let rank = |s: &TaskState| match s {
+                TaskState::Pending => 0,
+                TaskState::Assigned { .. } => 1,
+                TaskState::Unassignable { .. }
+                | TaskState::Done { .. }
+                | TaskState::Failed { .. } => 2,
+            };
+            let take = match (&e.state, &pe.state) {
+                (TaskState::Assigned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. }) => {
+                    b > a
+                }
+                (mine, theirs) => rank(theirs) > rank(mine),
+            };
+            if take {
+                e.state = pe.state.clone();
+            }
+        }
+    }
+
+    /// Every entry, for the table query.
+    pub fn snapshot(&self) -> Vec<TaskEntry> {
+        self.entries().cloned().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flotilla_protocol::alloc::{Action, Assignment, Capability};
+    use flotilla_protocol::PROTOCOL_VERSION;
+
+    fn rid(s: &str) -> RobotId {
+        RobotId::new(s).unwrap()
+    }
+
+    fn task(deps: Vec<TaskId>) -> TaskSpec {
+        TaskSpec {
+            id: TaskId::new_random(),
+            mission: None,
+            action: Action::Navigate,
+            target: Some("kitchen".into()),
+            destination: None,
+            capability: Capability::Mobility,
+            priority: 5,
+            deps,
+            same_robot_as_dep: false,
+        }
+    }
+
+    fn ballot(round: u64, p: &str) -> Ballot {
+        Ballot {
+            round,
+            proposer: rid(p),
+        }
+    }
+
+    fn commit(b: Ballot, t: TaskId, agent: &str) -> Commit {
+        Commit {
+            v: PROTOCOL_VERSION,
+            ballot: b,
+            assignments: vec![Assignment {
+                task: t,
+                agent: rid(agent),
+                cost: 1.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        }
+    }
+
+    #[test]
+    fn dependencies_gate_readiness() {
+        let mut t = Table::new();
+        let a = task(vec![]);
+        let b = task(vec![a.id]);
+        t.announce(&[a.clone(), b.clone()]);
+        let live: BTreeSet<RobotId> = [rid("w1")].into();
+        assert_eq!(t.ready(&live), vec![a.id]);
+        t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        assert!(t.ready(&live).is_empty());
+        let done = TaskDone {
+            v: PROTOCOL_VERSION,
+            task: a.id,
+            agent: rid("w1"),
+            ballot: ballot(1, "l"),
+            success: true,
+            detail: String::new(),
+        };
+        assert!(t.apply_done(&done));
+        assert_eq!(t.ready(&live), vec![b.id]);
+    }
+
+    #[test]
+    fn lower_or_replayed_commits_never_move_a_task() {
+        let mut t = Table::new();
+        let a = task(vec![]);
+        t.announce(&[a.clone()]);
+        t.apply_commit(&commit(ballot(5, "l"), a.id, "w1"));
+        let eff = t.apply_commit(&commit(ballot(4, "c"), a.id, "w2"));
+        assert_eq!(eff.stale, vec![a.id]);
+        assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w1"));
+        let eff = t.apply_commit(&commit(ballot(5, "l"), a.id, "w1"));
+        assert!(eff.assigned.is_empty());
+        t.apply_commit(&commit(ballot(6, "c"), a.id, "w2"));
+        assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w2"));
+    }
+
+    #[test]
+    fn a_task_of_a_dead_agent_is_ready_again() {
+        let mut t = Table::new();
+        let a = task(vec![]);
+        t.announce(&[a.clone()]);
+        t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        let live: BTreeSet<RobotId> = [rid("w2")].into();
+        assert_eq!(t.ready(&live), vec![a.id]);
+    }
+
+    #[test]
+    fn stale_done_reports_are_ignored() {
+        let mut t = Table::new();
+        let a = task(vec![]);
+        t.announce(&[a.clone()]);
+        t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        t.apply_commit(&commit(ballot(2, "l"), a.id, "w2"));
+        let old = TaskDone {
+            v: PROTOCOL_VERSION,
+            task: a.id,
+            agent: rid("w1"),
+            ballot: ballot(1, "l"),
+            success: true,
+            detail: String::new(),
+        };
+        assert!(!t.apply_done(&old));
+    }
+
+    #[test]
+    fn promises_never_go_down_and_merge_takes_the_newer_state() {
+        let mut t = Table::new();
+        let a = task(vec![]);
+        t.announce(&[a.clone()]);
+        t.promise(&a.id, &ballot(3, "l"));
+        t.promise(&a.id, &ballot(2, "l"));
+        assert_eq!(t.max_promised([&a.id]).unwrap().round, 3);
+        let mut peer = Table::new();
+        peer.announce(&[a.clone()]);
+        peer.apply_commit(&commit(ballot(7, "c"), a.id, "w3"));
+        t.merge(&peer.snapshot(), peer.highest_round());
+        assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w3"));
+        assert_eq!(t.highest_round(), 7);
+    }
+}

@@ -1,0 +1,476 @@
+//! The allocation protocol on `alloc/**`, agent states on `agents/<id>/state`
+//! and the fleet e-stop on `estop`. The protocol itself (who sends what,
+//! when, and why it is safe) is described in `docs/consensus.md`.
+
+use crate::codec::{Check, Message};
+use crate::geometry::Pose2;
+use crate::ids::{MissionId, RobotId, TaskId};
+use crate::{ProtocolError, PROTOCOL_VERSION};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Most tasks one message may carry.
+pub const MAX_TASKS: usize = 1024;
+
+/// A robot's role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    Leader,
+    Coordinator,
+    Worker,
+    Scout,
+    Specialist,
+}
+
+impl Role {
+    /// Vote weight of the role (BRIEF.md: leader 2.0, coordinator 1.5, others 1.0).
+    pub fn weight(self) -> f64 {
+        match self {
+            Role::Leader => 2.0,
+            Role::Coordinator => 1.5,
+            Role::Worker | Role::Scout | Role::Specialist => 1.0,
+        }
+    }
+}
+
+impl fmt::Display for Role {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self {
+            Role::Leader => "leader",
+            Role::Coordinator => "coordinator",
+            Role::Worker => "worker",
+            Role::Scout => "scout",
+            Role::Specialist => "specialist",
+        };
+        f.write_str(s)
+    }
+}
+
+/// A capability a task can require (BRIEF.md's vocabulary).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Capability {
+    MissionPlanning,
+    ResourceAllocation,
+    ConflictResolution,
+    PerformanceMonitoring,
+    StrategicDecisionMaking,
+    TaskScheduling,
+    CommunicationHub,
+    LoadBalancing,
+    StatusAggregation,
+    WorkflowOptimization,
+    ObjectManipulation,
+    Mobility,
+    TaskExecution,
+    StatusReporting,
+    AdaptiveBehavior,
+    EnvironmentMapping,
+    Pathfinding,
+    AnomalyDetection,
+    PerimeterMonitoring,
+    Reconnaissance,
+    PrecisionManipulation,
+    QualityAssessment,
+    TechnicalAnalysis,
+    SpecializedTools,
+    ComplexProblemSolving,
+}
+
+impl fmt::Display for Capability {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = serde_json::to_string(self).unwrap_or_default();
+        f.write_str(s.trim_matches('"'))
+    }
+}
+
+/// What a task does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Action {
+    Navigate,
+    LookFor,
+    PickUp,
+    Place,
+    Open,
+    Close,
+    Inspect,
+    Charge,
+    Return,
+}
+
+/// One task of a mission's DAG.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    pub id: TaskId,
+    #[serde(default)]
+    pub mission: Option<MissionId>,
+    pub action: Action,
+    /// A location name, object id or door id, depending on `action`.
+    #[serde(default)]
+    pub target: Option<String>,
+    /// Where to put an object (`place`), or the last waypoint.
+    #[serde(default)]
+    pub destination: Option<String>,
+    /// Capability the executor must have.
+    pub capability: Capability,
+    /// 1 (lowest) to 10 (highest).
+    pub priority: u8,
+    /// Tasks that must complete before this one may start.
+    #[serde(default)]
+    pub deps: Vec<TaskId>,
+    /// Tasks that must run on the same robot as this one's dependency
+    /// (e.g. `place` after `pick_up`): the executor of `deps[0]`.
+    #[serde(default)]
+    pub same_robot_as_dep: bool,
+}
+
+impl TaskSpec {
+    fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
+        c.range(
+            &format!("{field}.priority"),
+            self.priority.into(),
+            1.0,
+            10.0,
+        )?;
+        if self.deps.len() > 64 {
+            return Err(c.invalid(format!("{field}.deps has more than 64 entries")));
+        }
+        if self.deps.contains(&self.id) {
+            return Err(c.invalid(format!("{field} depends on itself")));
+        }
+        for s in [&self.target, &self.destination].into_iter().flatten() {
+            if s.len() > 128 {
+                return Err(c.invalid(format!("{field} has a target over 128 characters")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// New tasks for the fleet, on `alloc/tasks` (from the gateway or a test).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskAnnounce {
+    pub v: u32,
+    pub tasks: Vec<TaskSpec>,
+}
+
+impl Message for TaskAnnounce {
+    const KIND: &'static str = "TaskAnnounce";
+    const MAX_BYTES: usize = 1024 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        if self.tasks.len() > MAX_TASKS {
+            return Err(c.invalid(format!("{} tasks, over {MAX_TASKS}", self.tasks.len())));
+        }
+        for (i, t) in self.tasks.iter().enumerate() {
+            t.check(&c, &format!("tasks[{i}]"))?;
+        }
+        Ok(())
+    }
+}
+
+/// A proposal number: higher rounds win, ties broken by proposer id.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ballot {
+    pub round: u64,
+    pub proposer: RobotId,
+}
+
+impl fmt::Display for Ballot {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.round, self.proposer)
+    }
+}
+
+/// One agent's costs for the ready tasks it can do, on `alloc/bids/<id>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bid {
+    pub v: u32,
+    pub agent: RobotId,
+    /// The agent's incarnation (random per process start).
+    pub epoch: u64,
+    /// The ready tasks this bid was made for (sorted).
+    pub ready: Vec<TaskId>,
+    /// True when the agent cannot take a task now (executing, charging,
+    /// low battery, e-stopped); `costs` is then empty.
+    pub busy: bool,
+    /// `(task, cost in seconds)`; ready tasks the agent cannot do are absent.
+    pub costs: Vec<(TaskId, f64)>,
+}
+
+impl Message for Bid {
+    const KIND: &'static str = "Bid";
+    const MAX_BYTES: usize = 256 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        if self.costs.len() > MAX_TASKS || self.ready.len() > MAX_TASKS {
+            return Err(c.invalid("too many tasks"));
+        }
+        for (i, (_, cost)) in self.costs.iter().enumerate() {
+            c.range(&format!("costs[{i}]"), *cost, 0.0, 1e9)?;
+        }
+        Ok(())
+    }
+}
+
+/// A task given to an agent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Assignment {
+    pub task: TaskId,
+    pub agent: RobotId,
+    pub cost: f64,
+}
+
+/// A task nobody live can do, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Unassignable {
+    pub task: TaskId,
+    pub reason: String,
+}
+
+/// A proposed allocation of ready tasks, on `alloc/proposal`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Proposal {
+    pub v: u32,
+    pub ballot: Ballot,
+    pub assignments: Vec<Assignment>,
+    pub unassignable: Vec<Unassignable>,
+    /// Live members the proposer counted (their weight is the denominator).
+    pub members: Vec<RobotId>,
+}
+
+fn check_assignments(c: &Check, a: &[Assignment]) -> Result<(), ProtocolError> {
+    if a.len() > MAX_TASKS {
+        return Err(c.invalid("too many assignments"));
+    }
+    for (i, x) in a.iter().enumerate() {
+        c.range(&format!("assignments[{i}].cost"), x.cost, 0.0, 1e9)?;
+    }
+    Ok(())
+}
+
+impl Message for Proposal {
+    const KIND: &'static str = "Proposal";
+    const MAX_BYTES: usize = 256 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        check_assignments(&Check::new(Self::KIND), &self.assignments)
+    }
+}
+
+/// An agent's vote on a proposal, on `alloc/votes/<id>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vote {
+    pub v: u32,
+    pub ballot: Ballot,
+    pub voter: RobotId,
+    pub accept: bool,
+    /// Why not, in words, when rejecting.
+    pub reason: Option<String>,
+    /// The assignments this voter objects to (the proposer drops them).
+    pub rejected_tasks: Vec<TaskId>,
+}
+
+impl Message for Vote {
+    const KIND: &'static str = "Vote";
+    const MAX_BYTES: usize = 64 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        Ok(())
+    }
+}
+
+/// A committed allocation, on `alloc/commit`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Commit {
+    pub v: u32,
+    pub ballot: Ballot,
+    pub assignments: Vec<Assignment>,
+    pub unassignable: Vec<Unassignable>,
+    /// Weight that accepted, and the weights it was measured against.
+    pub accepted_weight: f64,
+    pub live_weight: f64,
+    pub fleet_weight: f64,
+}
+
+impl Message for Commit {
+    const KIND: &'static str = "Commit";
+    const MAX_BYTES: usize = 256 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        check_assignments(&c, &self.assignments)?;
+        c.range("accepted_weight", self.accepted_weight, 0.0, 1e6)?;
+        c.range("live_weight", self.live_weight, 0.0, 1e6)?;
+        c.range("fleet_weight", self.fleet_weight, 0.0, 1e6)
+    }
+}
+
+/// A task finished (or failed) on its executor, on `alloc/done`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskDone {
+    pub v: u32,
+    pub task: TaskId,
+    pub agent: RobotId,
+    pub ballot: Ballot,
+    pub success: bool,
+    pub detail: String,
+}
+
+impl Message for TaskDone {
+    const KIND: &'static str = "TaskDone";
+    const MAX_BYTES: usize = 16 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        Ok(())
+    }
+}
+
+/// Where a task stands in an agent's copy of the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "state")]
+pub enum TaskState {
+    /// Waiting for dependencies or an allocation.
+    Pending,
+    /// Nobody live can do it.
+    Unassignable {
+        reason: String,
+    },
+    /// Committed to `agent` under `ballot`.
+    Assigned {
+        agent: RobotId,
+        ballot: Ballot,
+    },
+    Done {
+        agent: RobotId,
+    },
+    Failed {
+        agent: RobotId,
+        reason: String,
+    },
+}
+
+/// One row of the task table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskEntry {
+    pub spec: TaskSpec,
+    pub state: TaskState,
+    /// Highest ballot this agent has accepted for the task.
+    pub promised: Option<Ballot>,
+}
+
+/// An agent's copy of the task table, answered on `alloc/table/<id>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskTable {
+    pub v: u32,
+    pub agent: RobotId,
+    pub highest_round: u64,
+    pub tasks: Vec<TaskEntry>,
+}
+
+impl Message for TaskTable {
+    const KIND: &'static str = "TaskTable";
+    const MAX_BYTES: usize = 4 * 1024 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        for (i, t) in self.tasks.iter().enumerate() {
+            t.spec.check(&c, &format!("tasks[{i}].spec"))?;
+        }
+        Ok(())
+    }
+}
+
+/// What an agent is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AgentStatus {
+    Idle,
+    Executing,
+    /// Battery below the reserve: finishing nothing new, going to charge.
+    LowBattery,
+    Charging,
+    /// Cannot see a quorum: holding still, committing nothing.
+    NoQuorum,
+    EStopped,
+}
+
+/// An agent's state, on `agents/<id>/state` (≥ 5 Hz).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentState {
+    pub v: u32,
+    pub id: RobotId,
+    pub role: Role,
+    pub epoch: u64,
+    pub seq: u64,
+    pub pose: Pose2,
+    pub battery: f32,
+    pub status: AgentStatus,
+    pub current_task: Option<TaskId>,
+    pub ballot: Option<Ballot>,
+    /// True while this agent sees a quorum.
+    pub quorum: bool,
+    /// Live members this agent counts, itself included.
+    pub live: Vec<RobotId>,
+    /// The proposer this agent believes in.
+    pub proposer: Option<RobotId>,
+    pub tasks_done: u64,
+}
+
+impl Message for AgentState {
+    const KIND: &'static str = "AgentState";
+    const MAX_BYTES: usize = 64 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        self.pose.check(&c, "pose")?;
+        c.range("battery", self.battery.into(), 0.0, 1.0)
+    }
+}
+
+/// Fleet-wide emergency stop on `estop`: engaged until a put with
+/// `engaged: false`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EStop {
+    pub v: u32,
+    pub engaged: bool,
+    pub by: String,
+}
+
+impl EStop {
+    /// An e-stop (or release) message.
+    pub fn new(engaged: bool, by: impl Into<String>) -> Self {
+        Self {
+            v: PROTOCOL_VERSION,
+            engaged,
+            by: by.into(),
+        }
+    }
+}
+
+impl Message for EStop {
+    const KIND: &'static str = "EStop";
+    const MAX_BYTES: usize = 4 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        Ok(())
+    }
+}
