@@ -118,9 +118,19 @@ pub fn build_proposal(
     if assignments.is_empty() && unassignable.is_empty() {
         return None;
     }
+    let involved: BTreeSet<TaskId> = assignments
+        .iter()
+        .map(|a| a.task)
+        .chain(unassignable.iter().map(|u| u.task))
+        .collect();
+    let specs = involved
+        .iter()
+        .filter_map(|t| table.get(t).map(|e| e.spec.clone()))
+        .collect();
     Some(Proposal {
         v: PROTOCOL_VERSION,
         ballot,
+        tasks: specs,
         assignments,
         unassignable,
         members: live.iter().cloned().collect(),
@@ -254,6 +264,7 @@ pub fn tally(p: &Proposal, votes: &BTreeMap<RobotId, Vote>, fleet: &FleetConfig)
     Tally::Commit(Commit {
         v: PROTOCOL_VERSION,
         ballot: p.ballot.clone(),
+        tasks: p.tasks.clone(),
         assignments: p
             .assignments
             .iter()

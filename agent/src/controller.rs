@@ -20,7 +20,10 @@ pub const CRUISE_SPEED: f32 = 0.8;
 /// Distance at which a goal counts as reached (m).
 pub const GOAL_TOLERANCE: f32 = 0.12;
 /// Sim seconds without progress before replanning.
-pub const STUCK_AFTER_S: f64 = 3.0;
+pub const STUCK_AFTER_S: f64 = 1.5;
+/// A stuck robot this close to its goal (blocked by a robot on it) counts
+/// as arrived (m).
+pub const CLOSE_ENOUGH: f32 = 0.6;
 /// Battery level at which charging is complete.
 pub const CHARGED: f32 = 0.95;
 
@@ -78,6 +81,7 @@ fn closed_doors(world: &WorldState) -> Vec<&str> {
 pub struct Navigator {
     goal: [f32; 2],
     path: Option<Path>,
+    next: usize,
     doors: Vec<String>,
     best: f32,
     best_at: f64,
@@ -89,6 +93,7 @@ impl Navigator {
         Self {
             goal,
             path: None,
+            next: 1,
             doors: Vec::new(),
             best: f32::INFINITY,
             best_at: 0.0,
@@ -117,11 +122,30 @@ impl Navigator {
             self.best_at = now;
         }
         let stuck = now - self.best_at > STUCK_AFTER_S;
+        if stuck && d < CLOSE_ENOUGH {
+            return Ok(None);
+        }
         if self.path.is_none() || doors != self.doors || stuck {
             let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
-            let grid = Grid::new(input.scenario, input.radius, &refs);
+            let mut grid = Grid::new(input.scenario, input.radius, &refs);
+            // Other robots are obstacles where they stand now; a blocked
+            // robot replans around them.
+            for r in &input.world.robots {
+                if r.id != input.me.id {
+                    let other = input
+                        .scenario
+                        .robot(&r.id)
+                        .map(|s| s.radius)
+                        .unwrap_or(0.3);
+                    grid.block_disc([r.pose.x, r.pose.y], other + input.radius + 0.05);
+                }
+            }
+            for h in &input.world.humans {
+                grid.block_disc([h.pose.x, h.pose.y], h.radius + input.radius + 0.3);
+            }
             self.path = grid.plan([p.x, p.y], self.goal);
             self.doors = doors;
+            self.next = 1;
             self.best_at = now;
             self.best = d;
             if self.path.is_none() {
@@ -134,26 +158,19 @@ impl Navigator {
         let Some(path) = &self.path else {
             return Err("no path".into());
         };
-        // Pure pursuit on the polyline: aim at the first point further than
-        // the look-ahead, or the goal.
-        let look = 0.5f32;
-        let mut target = *path.points.last().unwrap_or(&self.goal);
-        let mut best_seg = (f32::INFINITY, 0usize);
-        for (i, w) in path.points.windows(2).enumerate() {
-            let dist = seg_dist([p.x, p.y], w[0], w[1]);
-            if dist < best_seg.0 {
-                best_seg = (dist, i);
-            }
-        }
-        for pt in &path.points[best_seg.1 + 1..] {
-            if (pt[0] - p.x).hypot(pt[1] - p.y) > look {
-                target = *pt;
+        // Follow the polyline vertex by vertex: its segments are clear of
+        // every inflated obstacle, so staying on them stays clear.
+        while self.next + 1 < path.points.len() {
+            let v = path.points[self.next];
+            if (v[0] - p.x).hypot(v[1] - p.y) > 0.15 {
                 break;
             }
+            self.next += 1;
         }
+        let target = path.points[self.next.min(path.points.len() - 1)];
         let (ex, ey) = (target[0] - p.x, target[1] - p.y);
         let n = ex.hypot(ey).max(1e-6);
-        let speed = CRUISE_SPEED.min(0.2 + 1.2 * d);
+        let speed = CRUISE_SPEED.min(0.2 + 1.2 * d).min(0.15 + 1.5 * n);
         let (wx, wy) = (ex / n * speed, ey / n * speed);
         let (s, c) = p.yaw.sin_cos();
         let heading_err = wrap(ey.atan2(ex) - p.yaw);
@@ -174,17 +191,6 @@ fn wrap(a: f32) -> f32 {
         a += 2.0 * std::f32::consts::PI;
     }
     a
-}
-
-fn seg_dist(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
-    let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = abx * abx + aby * aby;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * abx).hypot(p[1] - a[1] - t * aby)
 }
 
 /// A free point at distance `r` from `target`, nearest to `from`.

@@ -305,6 +305,7 @@ impl Core {
 
     fn on_proposal(&mut self, p: Proposal) {
         self.table.saw_round(p.ballot.round);
+        self.table.announce(&p.tasks);
         let mine: Vec<TaskId> = p
             .assignments
             .iter()
@@ -347,6 +348,7 @@ impl Core {
     }
 
     fn on_commit(&mut self, c: &Commit) {
+        self.table.announce(&c.tasks);
         let eff = self.table.apply_commit(c);
         if !eff.assigned.is_empty() {
             tracing::debug!(agent = %self.me.id, ballot = %c.ballot, assigned = eff.assigned.len(), "commit applied");

@@ -135,6 +135,21 @@ impl Grid {
         g
     }
 
+    /// Marks a disc of radius `r` around `c` as blocked (e.g. another
+    /// robot, already inflated by the caller).
+    pub fn block_disc(&mut self, c: [f32; 2], r: f32) {
+        let (x0, y0) = self.cell_of([c[0] - r, c[1] - r]);
+        let (x1, y1) = self.cell_of([c[0] + r, c[1] + r]);
+        for gy in y0..=y1 {
+            for gx in x0..=x1 {
+                let p = self.center(gx, gy);
+                if (p[0] - c[0]).hypot(p[1] - c[1]) <= r {
+                    self.blocked[gy * self.w + gx] = true;
+                }
+            }
+        }
+    }
+
     fn cell_of(&self, p: [f32; 2]) -> (usize, usize) {
         let x = ((p[0] - self.origin[0]) / RESOLUTION).floor();
         let y = ((p[1] - self.origin[1]) / RESOLUTION).floor();
@@ -351,5 +366,28 @@ mod tests {
         let p = g.plan([1.5, 1.2], [9.0, 1.5]).unwrap();
         assert_eq!(p.points.len(), 2, "{p:?}");
         assert!((p.length - 7.506).abs() < 0.01);
+    }
+}
+
+#[cfg(test)]
+mod robot_tests {
+    use super::*;
+
+    #[test]
+    fn a_blocked_disc_is_avoided() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/tiny.json"
+        ))
+        .unwrap();
+        let s = Scenario::from_json(&text).unwrap();
+        let mut g = Grid::new(&s, 0.3, &["door-exit"]);
+        g.block_disc([5.1, 5.5], 0.65);
+        let p = g.plan([3.9, 5.5], [10.0, 5.5]).unwrap();
+        println!("{p:?}");
+        for pt in &p.points {
+            assert!((pt[0] - 5.1).hypot(pt[1] - 5.5) >= 0.6, "{p:?}");
+        }
+        assert!(p.points.len() > 2, "{p:?}");
     }
 }

@@ -273,6 +273,7 @@ mod tests {
         Commit {
             v: PROTOCOL_VERSION,
             ballot: b,
+            tasks: vec![],
             assignments: vec![Assignment {
                 task: t,
                 agent: rid(agent),

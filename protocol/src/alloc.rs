@@ -244,6 +244,9 @@ pub struct Unassignable {
 pub struct Proposal {
     pub v: u32,
     pub ballot: Ballot,
+    /// The specs of the tasks involved, so an agent that missed an
+    /// announce still learns them.
+    pub tasks: Vec<TaskSpec>,
     pub assignments: Vec<Assignment>,
     pub unassignable: Vec<Unassignable>,
     /// Live members the proposer counted (their weight is the denominator).
@@ -265,7 +268,11 @@ impl Message for Proposal {
     const MAX_BYTES: usize = 256 * 1024;
 
     fn validate(&self) -> Result<(), ProtocolError> {
-        check_assignments(&Check::new(Self::KIND), &self.assignments)
+        let c = Check::new(Self::KIND);
+        for (i, t) in self.tasks.iter().enumerate() {
+            t.check(&c, &format!("tasks[{i}]"))?;
+        }
+        check_assignments(&c, &self.assignments)
     }
 }
 
@@ -298,6 +305,8 @@ impl Message for Vote {
 pub struct Commit {
     pub v: u32,
     pub ballot: Ballot,
+    /// The specs of the tasks involved (see [`Proposal::tasks`]).
+    pub tasks: Vec<TaskSpec>,
     pub assignments: Vec<Assignment>,
     pub unassignable: Vec<Unassignable>,
     /// Weight that accepted, and the weights it was measured against.
@@ -312,6 +321,9 @@ impl Message for Commit {
 
     fn validate(&self) -> Result<(), ProtocolError> {
         let c = Check::new(Self::KIND);
+        for (i, t) in self.tasks.iter().enumerate() {
+            t.check(&c, &format!("tasks[{i}]"))?;
+        }
         check_assignments(&c, &self.assignments)?;
         c.range("accepted_weight", self.accepted_weight, 0.0, 1e6)?;
         c.range("live_weight", self.live_weight, 0.0, 1e6)?;

@@ -656,17 +656,17 @@ impl World {
             let t = if r.empty { Twist2::ZERO } else { r.cmd };
             let (s, c) = r.pose.yaw.sin_cos();
             let disp = Vector::new((t.vx * c - t.vy * s) * dt, (t.vx * s + t.vy * c) * dt, 0.0);
-            let len = disp.length();
-            let mut frac = 1.0;
-            if len > 0.0 {
-                let shape_pos = Pose::from_parts(
-                    Vector::new(
-                        r.pose.x,
-                        r.pose.y,
-                        ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0,
-                    ),
-                    upright(),
-                );
+            // Sweep along the motion; on contact, stop at the skin and slide
+            // the rest along the contact (a bumper does not push through,
+            // but motion along a wall or another robot is free).
+            let mut moved_vec = Vector::ZERO;
+            let mut rem = disp;
+            let mut pos = Vector::new(r.pose.x, r.pose.y, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0);
+            for _ in 0..2 {
+                let len = rem.length();
+                if len <= 1e-7 {
+                    break;
+                }
                 let filter = QueryFilter::exclude_dynamic()
                     .exclude_sensors()
                     .exclude_rigid_body(r.body);
@@ -675,29 +675,50 @@ impl World {
                     max_time_of_impact: 1.0,
                     target_distance: 0.0,
                     stop_at_penetration: false,
-                    compute_impact_geometry_on_penetration: false,
+                    compute_impact_geometry_on_penetration: true,
                 };
-                if let Some((h, hit)) =
-                    q.cast_shape(&shape_pos, disp, self.robot_shape[i].as_ref(), opts)
-                {
-                    frac = ((hit.time_of_impact * len - CONTACT_SKIN).max(0.0)) / len;
-                    if let Some(e) = self.entities.get(&h) {
-                        let pair = if Ent::Robot(i) < *e {
-                            (Ent::Robot(i), *e)
-                        } else {
-                            (*e, Ent::Robot(i))
-                        };
-                        touching.insert(pair);
-                    }
+                let shape_pos = Pose::from_parts(pos, upright());
+                let Some((h, hit)) =
+                    q.cast_shape(&shape_pos, rem, self.robot_shape[i].as_ref(), opts)
+                else {
+                    moved_vec += rem;
+                    break;
+                };
+                if let Some(e) = self.entities.get(&h) {
+                    let pair = if Ent::Robot(i) < *e {
+                        (Ent::Robot(i), *e)
+                    } else {
+                        (*e, Ent::Robot(i))
+                    };
+                    touching.insert(pair);
                 }
+                let frac = ((hit.time_of_impact * len - CONTACT_SKIN).max(0.0)) / len;
+                let step = rem * frac;
+                moved_vec += step;
+                pos += step;
+                // Slide: keep what is left of the motion along the contact.
+                // The contact normal is taken from our centre (at the time
+                // of impact) toward the contact point on our shape.
+                let at_impact = pos + rem * hit.time_of_impact;
+                let mut n = hit.witness1 - at_impact;
+                n.z = 0.0;
+                let nl = n.length();
+                if nl < 1e-6 {
+                    break;
+                }
+                n /= nl;
+                let left = rem - step;
+                let into = left.dot(n);
+                rem = if into > 0.0 { left - n * into } else { left };
             }
             let r = &mut self.robots[i];
-            let moved = len * frac;
-            r.pose.x += disp.x * frac;
-            r.pose.y += disp.y * frac;
+            let moved = moved_vec.length();
+            r.pose.x += moved_vec.x;
+            r.pose.y += moved_vec.y;
             r.pose.yaw = wrap_angle(r.pose.yaw + t.wz * dt);
-            r.applied = if frac < 1.0 {
-                Twist2::new(t.vx * frac, t.vy * frac, t.wz)
+            let (wx, wy) = (moved_vec.x / dt, moved_vec.y / dt);
+            r.applied = if (moved_vec - disp).length() > 1e-7 {
+                Twist2::new(c * wx + s * wy, -s * wx + c * wy, t.wz)
             } else {
                 t
             };

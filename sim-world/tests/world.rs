@@ -157,7 +157,7 @@ fn robots_block_each_other_and_it_counts() {
 fn a_walking_human_hits_a_parked_robot() {
     let mut w = World::new(tiny());
     let mut d = Driver::new();
-    // worker-4 drives into the path of human-1, who walks along y = 6.5.
+    // worker-4 drives into the path of human-1, who walks along y = 7.4.
     d.cmd(&mut w, "worker-4", Twist2::new(0.0, 0.5, 0.0));
     steps(&mut w, 1500);
     assert!(w.collisions().robot_human >= 1, "{:?}", w.collisions());
@@ -444,4 +444,21 @@ fn the_warehouse_builds_and_steps_without_collisions() {
     let cup = objects.iter().find(|o| o.id.as_str() == "cup-red").unwrap();
     assert!(cup.position.z > 0.75, "{cup:?}");
     assert_eq!(cup.near.as_ref().unwrap().as_str(), "table");
+}
+
+#[test]
+fn a_blocked_robot_slides_along_what_blocks_it() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    // worker-1 (3.9, 1.2) drives into worker-2 (5.1, 1.2) until touching.
+    d.cmd(&mut w, "worker-1", Twist2::new(1.0, 0.0, 0.0));
+    steps(&mut w, 150);
+    let a = w.state().robot(&rid("worker-1")).unwrap().pose;
+    // Now push diagonally into worker-2: the along-contact part must move it.
+    d.cmd(&mut w, "worker-1", Twist2::new(0.5, 0.5, 0.0));
+    steps(&mut w, 50);
+    let b = w.state().robot(&rid("worker-1")).unwrap().pose;
+    assert!(b.y - a.y > 0.1, "did not slide: {a:?} -> {b:?}");
+    let other = w.state().robot(&rid("worker-2")).unwrap().pose;
+    assert!(b.distance(&other) >= 0.599, "went through: {b:?} vs {other:?}");
 }

@@ -274,3 +274,229 @@ pub async fn query(session: &zenoh::Session, key: &str, timeout: Duration) -> Re
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
 }
+
+/// The eight agents of the default fleet file: (id, role).
+pub const FLEET: [(&str, &str); 8] = [
+    ("leader-1", "leader"),
+    ("coordinator-1", "coordinator"),
+    ("worker-1", "worker"),
+    ("worker-2", "worker"),
+    ("worker-3", "worker"),
+    ("worker-4", "worker"),
+    ("scout-1", "scout"),
+    ("specialist-1", "specialist"),
+];
+
+/// A running world and its agents.
+pub struct Fleet {
+    pub sim: SimWorld,
+    pub agents: std::collections::BTreeMap<String, Proc>,
+}
+
+impl Fleet {
+    /// Starts `sim-world` with `scenario` and the eight agents.
+    pub fn start(scenario_file: &str, fleet: &str) -> Result<Fleet> {
+        let sim = start_sim_world(scenario_file, fleet, &[])?;
+        let mut f = Fleet {
+            sim,
+            agents: Default::default(),
+        };
+        for (id, _) in FLEET {
+            f.start_agent(id)?;
+        }
+        Ok(f)
+    }
+
+    /// Starts (or restarts) agent `id`.
+    pub fn start_agent(&mut self, id: &str) -> Result<()> {
+        let role = FLEET
+            .iter()
+            .find(|(i, _)| *i == id)
+            .map(|(_, r)| *r)
+            .context("unknown agent")?;
+        let bin = bin("agent")?;
+        let args: Vec<String> = vec![
+            "--id".into(),
+            id.into(),
+            "--role".into(),
+            role.into(),
+            "--fleet".into(),
+            self.sim.fleet.clone(),
+            "--connect".into(),
+            self.sim.endpoint.clone(),
+            "--listen".into(),
+            format!("tcp/127.0.0.1:{}", free_port()?),
+        ];
+        let p = Proc::spawn(id, &bin, &args)?;
+        self.agents.insert(id.to_string(), p);
+        Ok(())
+    }
+
+    /// kill -9 agent `id`.
+    pub fn kill(&mut self, id: &str) -> Result<()> {
+        println!("--- kill -9 {id}");
+        let mut p = self.agents.remove(id).context("no such running agent")?;
+        p.signal("KILL")?;
+        p.wait_exit(Duration::from_secs(5))?;
+        Ok(())
+    }
+}
+
+/// What a test sees of the fleet: agent states, bids, commits, completions,
+/// and a running check that no task is ever claimed by two live agents.
+pub mod observer {
+    use flotilla_protocol::alloc::{AgentState, Bid, Commit, TaskDone};
+    use flotilla_protocol::decode;
+    use flotilla_protocol::ids::{RobotId, TaskId};
+    use flotilla_protocol::keys::{FleetKeys, Key};
+    use flotilla_protocol::world::WorldState;
+    use std::collections::BTreeMap;
+    use std::sync::{Arc, Mutex};
+    use std::time::Instant;
+
+    /// Everything recorded.
+    #[derive(Default)]
+    pub struct Seen {
+        pub states: BTreeMap<RobotId, AgentState>,
+        pub bids: BTreeMap<RobotId, Bid>,
+        /// Every bid received, in order.
+        pub bid_log: Vec<Bid>,
+        pub commits: Vec<(Instant, Commit)>,
+        pub dones: Vec<(Instant, TaskDone)>,
+        pub world: Option<WorldState>,
+        /// The task each live agent currently says it executes.
+        pub claims: BTreeMap<RobotId, TaskId>,
+        /// Moments two live agents claimed the same task.
+        pub double_claims: Vec<(TaskId, RobotId, RobotId)>,
+    }
+
+    impl Seen {
+        fn claim(&mut self, id: &RobotId, task: Option<TaskId>) {
+            match task {
+                Some(t) => {
+                    if let Some((other, _)) = self.claims.iter().find(|(o, c)| *o != id && **c == t) {
+                        self.double_claims.push((t, id.clone(), other.clone()));
+                    }
+                    self.claims.insert(id.clone(), t);
+                }
+                None => {
+                    self.claims.remove(id);
+                }
+            }
+        }
+
+        /// True when `agent`'s state says it sees a quorum.
+        pub fn quorum(&self, agent: &str) -> bool {
+            self.states
+                .iter()
+                .any(|(id, s)| id.as_str() == agent && s.quorum)
+        }
+    }
+
+    /// A subscription set; drop it to stop observing.
+    pub struct Observer {
+        pub seen: Arc<Mutex<Seen>>,
+        _subs: Vec<zenoh::pubsub::Subscriber<()>>,
+        _alive: zenoh::pubsub::Subscriber<()>,
+    }
+
+    fn err(e: impl std::fmt::Display) -> anyhow::Error {
+        anyhow::anyhow!("{e}")
+    }
+
+    impl Observer {
+        /// Starts observing fleet `keys` on `session`.
+        pub async fn new(session: &zenoh::Session, keys: &FleetKeys) -> anyhow::Result<Observer> {
+            let seen: Arc<Mutex<Seen>> = Arc::default();
+            let mut subs = Vec::new();
+            let s = seen.clone();
+            subs.push(
+                session
+                    .declare_subscriber(keys.all_agent_states())
+                    .callback(move |x| {
+                        if let Ok(st) = decode::<AgentState>(&x.payload().to_bytes()) {
+                            let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                            g.claim(&st.id, st.current_task);
+                            g.states.insert(st.id.clone(), st);
+                        }
+                    })
+                    .await
+                    .map_err(err)?,
+            );
+            let s = seen.clone();
+            subs.push(
+                session
+                    .declare_subscriber(keys.all_bids())
+                    .callback(move |x| {
+                        if let Ok(b) = decode::<Bid>(&x.payload().to_bytes()) {
+                            let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                            g.bid_log.push(b.clone());
+                            g.bids.insert(b.agent.clone(), b);
+                        }
+                    })
+                    .await
+                    .map_err(err)?,
+            );
+            let s = seen.clone();
+            subs.push(
+                session
+                    .declare_subscriber(keys.key(&Key::AllocCommit))
+                    .callback(move |x| {
+                        if let Ok(c) = decode::<Commit>(&x.payload().to_bytes()) {
+                            s.lock().unwrap_or_else(|e| e.into_inner()).commits.push((Instant::now(), c));
+                        }
+                    })
+                    .await
+                    .map_err(err)?,
+            );
+            let s = seen.clone();
+            subs.push(
+                session
+                    .declare_subscriber(keys.key(&Key::AllocDone))
+                    .callback(move |x| {
+                        if let Ok(d) = decode::<TaskDone>(&x.payload().to_bytes()) {
+                            s.lock().unwrap_or_else(|e| e.into_inner()).dones.push((Instant::now(), d));
+                        }
+                    })
+                    .await
+                    .map_err(err)?,
+            );
+            let s = seen.clone();
+            subs.push(
+                session
+                    .declare_subscriber(keys.key(&Key::WorldState))
+                    .callback(move |x| {
+                        if let Ok(w) = decode::<WorldState>(&x.payload().to_bytes()) {
+                            s.lock().unwrap_or_else(|e| e.into_inner()).world = Some(w);
+                        }
+                    })
+                    .await
+                    .map_err(err)?,
+            );
+            let s = seen.clone();
+            let k = keys.clone();
+            let alive = session
+                .liveliness()
+                .declare_subscriber(keys.all_alive())
+                .callback(move |x| {
+                    if x.kind() == zenoh::sample::SampleKind::Delete {
+                        if let Ok(Key::Alive(id)) = k.parse(x.key_expr().as_str()) {
+                            s.lock().unwrap_or_else(|e| e.into_inner()).claim(&id, None);
+                        }
+                    }
+                })
+                .await
+                .map_err(err)?;
+            Ok(Observer {
+                seen,
+                _subs: subs,
+                _alive: alive,
+            })
+        }
+
+        /// Runs `f` on what has been seen.
+        pub fn with<T>(&self, f: impl FnOnce(&Seen) -> T) -> T {
+            f(&self.seen.lock().unwrap_or_else(|e| e.into_inner()))
+        }
+    }
+}

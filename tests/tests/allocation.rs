@@ -1,0 +1,219 @@
+//! Eight real agent processes and sim-world over real Zenoh (tiny
+//! scenario): batches are committed at the optimal total cost, capability
+//! rules hold, dependencies order execution, tasks complete, the e-stop
+//! stops every robot.
+
+use flotilla_protocol::alloc::{Action, Capability, EStop, TaskAnnounce, TaskSpec, TaskState};
+use flotilla_protocol::encode;
+use flotilla_protocol::ids::{FleetName, RobotId, TaskId};
+use flotilla_protocol::keys::{FleetKeys, Key};
+use flotilla_protocol::PROTOCOL_VERSION;
+use flotilla_tests::observer::Observer;
+use flotilla_tests::{session, unique_fleet, wait_for, Fleet, FLEET};
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+fn task(action: Action, target: &str, cap: Capability, deps: Vec<TaskId>) -> TaskSpec {
+    TaskSpec {
+        id: TaskId::new_random(),
+        mission: None,
+        action,
+        target: Some(target.to_string()),
+        destination: None,
+        capability: cap,
+        priority: 5,
+        deps,
+        same_robot_as_dep: false,
+    }
+}
+
+async fn announce(s: &zenoh::Session, keys: &FleetKeys, tasks: &[TaskSpec]) -> anyhow::Result<()> {
+    let msg = TaskAnnounce {
+        v: PROTOCOL_VERSION,
+        tasks: tasks.to_vec(),
+    };
+    s.put(keys.key(&Key::AllocTasks), encode(&msg)?)
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// Exhaustive optimum of the batch from the bids the agents published.
+fn brute_optimum(costs: &[Vec<Option<f64>>]) -> (usize, f64) {
+    fn go(r: usize, c: &[Vec<Option<f64>>], used: &mut Vec<bool>, n: usize, acc: f64, best: &mut (usize, f64)) {
+        if r == c.len() {
+            if n > best.0 || (n == best.0 && acc < best.1) {
+                *best = (n, acc);
+            }
+            return;
+        }
+        go(r + 1, c, used, n, acc, best);
+        for j in 0..used.len() {
+            if let Some(x) = c[r][j] {
+                if !used[j] {
+                    used[j] = true;
+                    go(r + 1, c, used, n + 1, acc + x, best);
+                    used[j] = false;
+                }
+            }
+        }
+    }
+    let m = costs.first().map(|r| r.len()).unwrap_or(0);
+    let mut best = (0, f64::INFINITY);
+    go(0, costs, &mut vec![false; m], 0, 0.0, &mut best);
+    best
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result<()> {
+    let fleet_name = unique_fleet("alloc");
+    let fleet = Fleet::start("tiny.json", &fleet_name)?;
+    let keys = FleetKeys::new(FleetName::new(fleet_name.clone())?);
+    let s = session(&fleet.sim.endpoint, &fleet_name).await?;
+    let obs = Observer::new(&s, &keys).await?;
+
+    println!("--- wait until all eight agents see a quorum");
+    wait_for("all agents with quorum", Duration::from_secs(40), || {
+        obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
+    })
+    .await?;
+
+    println!("--- a batch of four navigation tasks");
+    let batch: Vec<TaskSpec> = ["kitchen", "table", "inspection-bay", "packing-station"]
+        .iter()
+        .map(|loc| task(Action::Navigate, loc, Capability::Mobility, vec![]))
+        .collect();
+    let ids: BTreeSet<TaskId> = batch.iter().map(|t| t.id).collect();
+    let t0 = Instant::now();
+    announce(&s, &keys, &batch).await?;
+    let commit = wait_for("a commit of the batch", Duration::from_secs(10), || {
+        obs.with(|seen| {
+            seen.commits
+                .iter()
+                .find(|(_, c)| c.assignments.iter().any(|a| ids.contains(&a.task)))
+                .map(|(t, c)| (*t, c.clone()))
+        })
+    })
+    .await?;
+    println!("    committed in {:?}: {:?}", commit.0 - t0, commit.1.assignments);
+    assert_eq!(commit.1.assignments.len(), 4, "all four in one commit");
+    let agents: BTreeSet<&RobotId> = commit.1.assignments.iter().map(|a| &a.agent).collect();
+    assert_eq!(agents.len(), 4, "one task per agent");
+    // The optimum from the agents' own bids for this ready set.
+    let ready: Vec<TaskId> = ids.iter().copied().collect();
+    let (costs, bidders) = obs.with(|seen| {
+        let mut rows = Vec::new();
+        let mut who = Vec::new();
+        // The last bid each agent made for exactly this ready set.
+        let mut last: BTreeMap<&RobotId, &flotilla_protocol::alloc::Bid> = BTreeMap::new();
+        for b in &seen.bid_log {
+            if b.ready == ready {
+                last.insert(&b.agent, b);
+            }
+        }
+        for (id, b) in last {
+            if !b.busy {
+                let m: BTreeMap<TaskId, f64> = b.costs.iter().copied().collect();
+                rows.push(ready.iter().map(|t| m.get(t).copied()).collect::<Vec<_>>());
+                who.push(id.clone());
+            }
+        }
+        (rows, who)
+    });
+    assert_eq!(bidders.len(), 8, "every agent bid: {bidders:?}");
+    let (n, best) = brute_optimum(&costs);
+    let got: f64 = commit.1.assignments.iter().map(|a| a.cost).sum();
+    println!("    total cost {got:.3} s, brute-force optimum {best:.3} s over {n} tasks");
+    assert_eq!(n, 4);
+    assert!((got - best).abs() < 1e-6, "committed {got}, optimum {best}");
+
+    println!("--- the batch completes");
+    let r = wait_for("all four done", Duration::from_secs(60), || {
+        obs.with(|seen| {
+            let done: BTreeSet<TaskId> = seen.dones.iter().filter(|(_, d)| d.success).map(|(_, d)| d.task).collect();
+            ids.is_subset(&done).then_some(())
+        })
+    })
+    .await;
+    if r.is_err() {
+        obs.with(|seen| {
+            for r in seen.world.as_ref().map(|w| w.robots.clone()).unwrap_or_default() {
+                println!("    {} at {:?} twist {:?}", r.id, r.pose, r.twist);
+            }
+        });
+    }
+    r?;
+
+    println!("--- precision work goes to the specialist; a dependent task waits");
+    let precise = task(Action::Inspect, "inspection-bay", Capability::PrecisionManipulation, vec![]);
+    let after = task(Action::Navigate, "kitchen", Capability::Mobility, vec![precise.id]);
+    announce(&s, &keys, &[precise.clone(), after.clone()]).await?;
+    let spec_commit = wait_for("precision task committed", Duration::from_secs(10), || {
+        obs.with(|seen| {
+            seen.commits.iter().find_map(|(_, c)| {
+                c.assignments.iter().find(|a| a.task == precise.id).map(|a| a.agent.clone())
+            })
+        })
+    })
+    .await?;
+    assert_eq!(spec_commit.as_str(), "specialist-1");
+    wait_for("dependent task done", Duration::from_secs(60), || {
+        obs.with(|seen| seen.dones.iter().any(|(_, d)| d.task == after.id && d.success).then_some(()))
+    })
+    .await?;
+    obs.with(|seen| {
+        let done_at = seen.dones.iter().find(|(_, d)| d.task == precise.id).map(|(t, _)| *t);
+        let committed_at = seen
+            .commits
+            .iter()
+            .find(|(_, c)| c.assignments.iter().any(|a| a.task == after.id))
+            .map(|(t, _)| *t);
+        let (Some(d), Some(c)) = (done_at, committed_at) else {
+            panic!("missing done or commit");
+        };
+        assert!(c >= d, "dependent task committed before its dependency completed");
+    });
+
+    println!("--- e-stop: every robot stops within 100 ms");
+    let far = task(Action::Navigate, "outside", Capability::Mobility, vec![]);
+    let far2 = task(Action::Navigate, "charging-dock", Capability::Mobility, vec![]);
+    announce(&s, &keys, &[far.clone(), far2.clone()]).await?;
+    wait_for("a robot moving", Duration::from_secs(10), || {
+        obs.with(|seen| {
+            seen.world
+                .as_ref()
+                .filter(|w| w.robots.iter().any(|r| !r.twist.is_zero()))
+                .map(|_| ())
+        })
+    })
+    .await?;
+    let t_stop = Instant::now();
+    s.put(keys.key(&Key::EStop), encode(&EStop::new(true, "test"))?)
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    wait_for("all robots still", Duration::from_secs(2), || {
+        obs.with(|seen| {
+            seen.world
+                .as_ref()
+                .filter(|w| w.robots.iter().all(|r| r.twist.is_zero()))
+                .map(|_| ())
+        })
+    })
+    .await?;
+    let stop_ms = t_stop.elapsed().as_secs_f64() * 1e3;
+    println!("    all robots stopped {stop_ms:.0} ms after the e-stop");
+    assert!(stop_ms < 100.0 + 20.0, "e-stop took {stop_ms} ms (world publishes every 20 ms)");
+    s.put(keys.key(&Key::EStop), encode(&EStop::new(false, "test"))?)
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    wait_for("the far tasks done after release", Duration::from_secs(60), || {
+        obs.with(|seen| {
+            let ok = |t: &TaskId| seen.dones.iter().any(|(_, d)| &d.task == t && d.success);
+            (ok(&far.id) && ok(&far2.id)).then_some(())
+        })
+    })
+    .await?;
+
+    obs.with(|seen| assert!(seen.double_claims.is_empty(), "double claims: {:?}", seen.double_claims));
+    let _ = TaskState::Pending;
+    Ok(())
+}
