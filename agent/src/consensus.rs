@@ -63,7 +63,30 @@ pub fn build_proposal(
             .iter()
             .filter_map(|id| fleet.agent(id))
             .any(|a| a.proficiency(cap).is_some());
-        if capable {
+        // Every capable live agent bid (free, for this ready set) and none
+        // can do it: out of reach (a closed door) or out of battery.
+        let capable_ids: Vec<&RobotId> = live
+            .iter()
+            .filter(|id| {
+                fleet
+                    .agent(id)
+                    .is_some_and(|a| a.proficiency(cap).is_some())
+            })
+            .collect();
+        let nobody_can = capable
+            && capable_ids.iter().all(|id| {
+                bids.iter()
+                    .any(|b| &b.agent == *id && !b.busy && !b.costs.contains_key(t))
+            });
+        if nobody_can && matches!(e.state, TaskState::Pending) {
+            unassignable.push(Unassignable {
+                task: *t,
+                reason: format!(
+                    "no live agent with {cap} can reach {} with the battery it has (is a door closed?)",
+                    e.spec.target.as_deref().unwrap_or("the task")
+                ),
+            });
+        } else if capable {
             tasks.push(e);
         } else if matches!(e.state, TaskState::Pending) {
             unassignable.push(Unassignable {

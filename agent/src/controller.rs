@@ -23,7 +23,7 @@ pub const GOAL_TOLERANCE: f32 = 0.12;
 pub const STUCK_AFTER_S: f64 = 1.5;
 /// A stuck robot this close to its goal (blocked by a robot on it) counts
 /// as arrived (m).
-pub const CLOSE_ENOUGH: f32 = 0.6;
+pub const CLOSE_ENOUGH: f32 = 1.0;
 /// Battery level at which charging is complete.
 pub const CHARGED: f32 = 0.95;
 
@@ -127,33 +127,38 @@ impl Navigator {
         }
         if self.path.is_none() || doors != self.doors || stuck {
             let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
-            let mut grid = Grid::new(input.scenario, input.radius, &refs);
-            // Other robots are obstacles where they stand now; a blocked
-            // robot replans around them.
+            let base = Grid::new(input.scenario, input.radius, &refs);
+            // Reachable at all (walls, shelves, closed doors)?
+            let Some(static_path) = base.plan([p.x, p.y], self.goal) else {
+                return Err(format!(
+                    "no path from ({:.1}, {:.1}) to ({:.1}, {:.1})",
+                    p.x, p.y, self.goal[0], self.goal[1]
+                ));
+            };
+            let end = static_path.points.last().copied().unwrap_or(self.goal);
+            if (end[0] - self.goal[0]).hypot(end[1] - self.goal[1]) > 0.3 {
+                return Err(format!(
+                    "({:.1}, {:.1}) cannot be reached from here (a closed door or an obstacle is in the way)",
+                    self.goal[0], self.goal[1]
+                ));
+            }
+            // Other robots are obstacles where they stand now, people with a
+            // wider berth; a blocked robot replans around them.
+            let mut grid = base;
             for r in &input.world.robots {
                 if r.id != input.me.id {
-                    let other = input
-                        .scenario
-                        .robot(&r.id)
-                        .map(|s| s.radius)
-                        .unwrap_or(0.3);
-                    grid.block_disc([r.pose.x, r.pose.y], other + input.radius + 0.05);
+                    let other = input.scenario.robot(&r.id).map(|s| s.radius).unwrap_or(0.3);
+                    grid.block_disc([r.pose.x, r.pose.y], other + input.radius + 0.1);
                 }
             }
             for h in &input.world.humans {
                 grid.block_disc([h.pose.x, h.pose.y], h.radius + input.radius + 0.3);
             }
-            self.path = grid.plan([p.x, p.y], self.goal);
+            self.path = grid.plan([p.x, p.y], self.goal).or(Some(static_path));
             self.doors = doors;
             self.next = 1;
             self.best_at = now;
             self.best = d;
-            if self.path.is_none() {
-                return Err(format!(
-                    "no path from ({:.1}, {:.1}) to ({:.1}, {:.1})",
-                    p.x, p.y, self.goal[0], self.goal[1]
-                ));
-            }
         }
         let Some(path) = &self.path else {
             return Err("no path".into());

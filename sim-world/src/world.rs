@@ -661,7 +661,11 @@ impl World {
             // but motion along a wall or another robot is free).
             let mut moved_vec = Vector::ZERO;
             let mut rem = disp;
-            let mut pos = Vector::new(r.pose.x, r.pose.y, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0);
+            let mut pos = Vector::new(
+                r.pose.x,
+                r.pose.y,
+                ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0,
+            );
             for _ in 0..2 {
                 let len = rem.length();
                 if len <= 1e-7 {

@@ -460,5 +460,8 @@ fn a_blocked_robot_slides_along_what_blocks_it() {
     let b = w.state().robot(&rid("worker-1")).unwrap().pose;
     assert!(b.y - a.y > 0.1, "did not slide: {a:?} -> {b:?}");
     let other = w.state().robot(&rid("worker-2")).unwrap().pose;
-    assert!(b.distance(&other) >= 0.599, "went through: {b:?} vs {other:?}");
+    assert!(
+        b.distance(&other) >= 0.599,
+        "went through: {b:?} vs {other:?}"
+    );
 }

@@ -374,7 +374,8 @@ pub mod observer {
         fn claim(&mut self, id: &RobotId, task: Option<TaskId>) {
             match task {
                 Some(t) => {
-                    if let Some((other, _)) = self.claims.iter().find(|(o, c)| *o != id && **c == t) {
+                    if let Some((other, _)) = self.claims.iter().find(|(o, c)| *o != id && **c == t)
+                    {
                         self.double_claims.push((t, id.clone(), other.clone()));
                     }
                     self.claims.insert(id.clone(), t);
@@ -443,7 +444,10 @@ pub mod observer {
                     .declare_subscriber(keys.key(&Key::AllocCommit))
                     .callback(move |x| {
                         if let Ok(c) = decode::<Commit>(&x.payload().to_bytes()) {
-                            s.lock().unwrap_or_else(|e| e.into_inner()).commits.push((Instant::now(), c));
+                            s.lock()
+                                .unwrap_or_else(|e| e.into_inner())
+                                .commits
+                                .push((Instant::now(), c));
                         }
                     })
                     .await
@@ -455,7 +459,10 @@ pub mod observer {
                     .declare_subscriber(keys.key(&Key::AllocDone))
                     .callback(move |x| {
                         if let Ok(d) = decode::<TaskDone>(&x.payload().to_bytes()) {
-                            s.lock().unwrap_or_else(|e| e.into_inner()).dones.push((Instant::now(), d));
+                            s.lock()
+                                .unwrap_or_else(|e| e.into_inner())
+                                .dones
+                                .push((Instant::now(), d));
                         }
                     })
                     .await

@@ -39,7 +39,14 @@ async fn announce(s: &zenoh::Session, keys: &FleetKeys, tasks: &[TaskSpec]) -> a
 
 /// Exhaustive optimum of the batch from the bids the agents published.
 fn brute_optimum(costs: &[Vec<Option<f64>>]) -> (usize, f64) {
-    fn go(r: usize, c: &[Vec<Option<f64>>], used: &mut Vec<bool>, n: usize, acc: f64, best: &mut (usize, f64)) {
+    fn go(
+        r: usize,
+        c: &[Vec<Option<f64>>],
+        used: &mut Vec<bool>,
+        n: usize,
+        acc: f64,
+        best: &mut (usize, f64),
+    ) {
         if r == c.len() {
             if n > best.0 || (n == best.0 && acc < best.1) {
                 *best = (n, acc);
@@ -94,7 +101,11 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
         })
     })
     .await?;
-    println!("    committed in {:?}: {:?}", commit.0 - t0, commit.1.assignments);
+    println!(
+        "    committed in {:?}: {:?}",
+        commit.0 - t0,
+        commit.1.assignments
+    );
     assert_eq!(commit.1.assignments.len(), 4, "all four in one commit");
     let agents: BTreeSet<&RobotId> = commit.1.assignments.iter().map(|a| &a.agent).collect();
     assert_eq!(agents.len(), 4, "one task per agent");
@@ -129,14 +140,24 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     println!("--- the batch completes");
     let r = wait_for("all four done", Duration::from_secs(60), || {
         obs.with(|seen| {
-            let done: BTreeSet<TaskId> = seen.dones.iter().filter(|(_, d)| d.success).map(|(_, d)| d.task).collect();
+            let done: BTreeSet<TaskId> = seen
+                .dones
+                .iter()
+                .filter(|(_, d)| d.success)
+                .map(|(_, d)| d.task)
+                .collect();
             ids.is_subset(&done).then_some(())
         })
     })
     .await;
     if r.is_err() {
         obs.with(|seen| {
-            for r in seen.world.as_ref().map(|w| w.robots.clone()).unwrap_or_default() {
+            for r in seen
+                .world
+                .as_ref()
+                .map(|w| w.robots.clone())
+                .unwrap_or_default()
+            {
                 println!("    {} at {:?} twist {:?}", r.id, r.pose, r.twist);
             }
         });
@@ -144,24 +165,46 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     r?;
 
     println!("--- precision work goes to the specialist; a dependent task waits");
-    let precise = task(Action::Inspect, "inspection-bay", Capability::PrecisionManipulation, vec![]);
-    let after = task(Action::Navigate, "kitchen", Capability::Mobility, vec![precise.id]);
+    let precise = task(
+        Action::Inspect,
+        "inspection-bay",
+        Capability::PrecisionManipulation,
+        vec![],
+    );
+    let after = task(
+        Action::Navigate,
+        "kitchen",
+        Capability::Mobility,
+        vec![precise.id],
+    );
     announce(&s, &keys, &[precise.clone(), after.clone()]).await?;
     let spec_commit = wait_for("precision task committed", Duration::from_secs(10), || {
         obs.with(|seen| {
             seen.commits.iter().find_map(|(_, c)| {
-                c.assignments.iter().find(|a| a.task == precise.id).map(|a| a.agent.clone())
+                c.assignments
+                    .iter()
+                    .find(|a| a.task == precise.id)
+                    .map(|a| a.agent.clone())
             })
         })
     })
     .await?;
     assert_eq!(spec_commit.as_str(), "specialist-1");
     wait_for("dependent task done", Duration::from_secs(60), || {
-        obs.with(|seen| seen.dones.iter().any(|(_, d)| d.task == after.id && d.success).then_some(()))
+        obs.with(|seen| {
+            seen.dones
+                .iter()
+                .any(|(_, d)| d.task == after.id && d.success)
+                .then_some(())
+        })
     })
     .await?;
     obs.with(|seen| {
-        let done_at = seen.dones.iter().find(|(_, d)| d.task == precise.id).map(|(t, _)| *t);
+        let done_at = seen
+            .dones
+            .iter()
+            .find(|(_, d)| d.task == precise.id)
+            .map(|(t, _)| *t);
         let committed_at = seen
             .commits
             .iter()
@@ -170,12 +213,20 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
         let (Some(d), Some(c)) = (done_at, committed_at) else {
             panic!("missing done or commit");
         };
-        assert!(c >= d, "dependent task committed before its dependency completed");
+        assert!(
+            c >= d,
+            "dependent task committed before its dependency completed"
+        );
     });
 
     println!("--- e-stop: every robot stops within 100 ms");
-    let far = task(Action::Navigate, "outside", Capability::Mobility, vec![]);
-    let far2 = task(Action::Navigate, "charging-dock", Capability::Mobility, vec![]);
+    let far = task(Action::Navigate, "exit", Capability::Mobility, vec![]);
+    let far2 = task(
+        Action::Navigate,
+        "charging-dock",
+        Capability::Mobility,
+        vec![],
+    );
     announce(&s, &keys, &[far.clone(), far2.clone()]).await?;
     wait_for("a robot moving", Duration::from_secs(10), || {
         obs.with(|seen| {
@@ -201,19 +252,53 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     .await?;
     let stop_ms = t_stop.elapsed().as_secs_f64() * 1e3;
     println!("    all robots stopped {stop_ms:.0} ms after the e-stop");
-    assert!(stop_ms < 100.0 + 20.0, "e-stop took {stop_ms} ms (world publishes every 20 ms)");
+    assert!(
+        stop_ms < 100.0 + 20.0,
+        "e-stop took {stop_ms} ms (world publishes every 20 ms)"
+    );
     s.put(keys.key(&Key::EStop), encode(&EStop::new(false, "test"))?)
         .await
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    wait_for("the far tasks done after release", Duration::from_secs(60), || {
-        obs.with(|seen| {
-            let ok = |t: &TaskId| seen.dones.iter().any(|(_, d)| &d.task == t && d.success);
-            (ok(&far.id) && ok(&far2.id)).then_some(())
-        })
-    })
+    wait_for(
+        "the far tasks done after release",
+        Duration::from_secs(60),
+        || {
+            obs.with(|seen| {
+                let ok = |t: &TaskId| seen.dones.iter().any(|(_, d)| &d.task == t && d.success);
+                (ok(&far.id) && ok(&far2.id)).then_some(())
+            })
+        },
+    )
     .await?;
 
-    obs.with(|seen| assert!(seen.double_claims.is_empty(), "double claims: {:?}", seen.double_claims));
+    println!("--- a place behind a closed door is reported unassignable with a reason");
+    let behind = task(Action::Navigate, "outside", Capability::Mobility, vec![]);
+    announce(&s, &keys, &[behind.clone()]).await?;
+    let why = wait_for(
+        "the task behind the door reported",
+        Duration::from_secs(20),
+        || {
+            obs.with(|seen| {
+                seen.commits.iter().find_map(|(_, c)| {
+                    c.unassignable
+                        .iter()
+                        .find(|u| u.task == behind.id)
+                        .map(|u| u.reason.clone())
+                })
+            })
+        },
+    )
+    .await?;
+    println!("    unassignable: {why}");
+    assert!(why.contains("door"), "{why}");
+
+    obs.with(|seen| {
+        assert!(
+            seen.double_claims.is_empty(),
+            "double claims: {:?}",
+            seen.double_claims
+        )
+    });
     let _ = TaskState::Pending;
     Ok(())
 }

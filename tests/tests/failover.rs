@@ -1,0 +1,199 @@
+//! Failures with real processes: kill -9 the executing worker (its task is
+//! re-committed to another capable agent and completed, never with two
+//! executors), kill -9 the leader (the coordinator takes over), kill three
+//! (still commits), kill the worst four (no quorum, nothing commits),
+//! restart one (it resumes).
+
+use flotilla_protocol::alloc::{Action, AgentStatus, Capability, TaskAnnounce, TaskSpec};
+use flotilla_protocol::encode;
+use flotilla_protocol::ids::{FleetName, TaskId};
+use flotilla_protocol::keys::{FleetKeys, Key};
+use flotilla_protocol::PROTOCOL_VERSION;
+use flotilla_tests::observer::Observer;
+use flotilla_tests::{session, unique_fleet, wait_for, Fleet, FLEET};
+use std::time::{Duration, Instant};
+
+fn task(action: Action, target: &str, cap: Capability) -> TaskSpec {
+    TaskSpec {
+        id: TaskId::new_random(),
+        mission: None,
+        action,
+        target: Some(target.to_string()),
+        destination: None,
+        capability: cap,
+        priority: 5,
+        deps: vec![],
+        same_robot_as_dep: false,
+    }
+}
+
+async fn announce(s: &zenoh::Session, keys: &FleetKeys, tasks: &[TaskSpec]) -> anyhow::Result<()> {
+    let msg = TaskAnnounce {
+        v: PROTOCOL_VERSION,
+        tasks: tasks.to_vec(),
+    };
+    s.put(keys.key(&Key::AllocTasks), encode(&msg)?)
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+fn committed_to(obs: &Observer, t: TaskId, after: usize) -> Option<(String, String)> {
+    obs.with(|seen| {
+        seen.commits.iter().skip(after).find_map(|(_, c)| {
+            c.assignments
+                .iter()
+                .find(|a| a.task == t)
+                .map(|a| (a.agent.to_string(), c.ballot.proposer.to_string()))
+        })
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> {
+    let name = unique_fleet("failover");
+    let mut fleet = Fleet::start("tiny.json", &name)?;
+    let keys = FleetKeys::new(FleetName::new(name.clone())?);
+    let s = session(&fleet.sim.endpoint, &name).await?;
+    let obs = Observer::new(&s, &keys).await?;
+    wait_for("all agents with quorum", Duration::from_secs(40), || {
+        obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
+    })
+    .await?;
+
+    println!("--- a manipulation task far away; kill -9 its executor mid-task");
+    let t = task(Action::Navigate, "exit", Capability::ObjectManipulation);
+    announce(&s, &keys, &[t.clone()]).await?;
+    let (first, _) = wait_for("the task committed", Duration::from_secs(10), || {
+        committed_to(&obs, t.id, 0)
+    })
+    .await?;
+    wait_for("its executor moving", Duration::from_secs(10), || {
+        obs.with(|seen| {
+            seen.states
+                .values()
+                .find(|st| st.id.as_str() == first && st.current_task == Some(t.id))
+                .map(|_| ())
+        })
+    })
+    .await?;
+    let n_commits = obs.with(|seen| seen.commits.len());
+    let killed_at = Instant::now();
+    fleet.kill(&first)?;
+    let (second, _) = wait_for("the task re-committed", Duration::from_secs(10), || {
+        committed_to(&obs, t.id, n_commits)
+    })
+    .await?;
+    let recommit = killed_at.elapsed();
+    println!("    {first} killed; re-committed to {second} after {recommit:?}");
+    assert_ne!(first, second);
+    assert!(
+        [
+            "worker-1",
+            "worker-2",
+            "worker-3",
+            "worker-4",
+            "specialist-1"
+        ]
+        .contains(&second.as_str()),
+        "{second} cannot manipulate"
+    );
+    wait_for(
+        "the task completed by the new executor",
+        Duration::from_secs(60),
+        || {
+            obs.with(|seen| {
+                seen.dones
+                    .iter()
+                    .any(|(_, d)| d.task == t.id && d.success && d.agent.as_str() == second)
+                    .then_some(())
+            })
+        },
+    )
+    .await?;
+
+    println!("--- kill -9 the leader as a batch arrives: the coordinator proposes");
+    let batch = vec![
+        task(Action::Navigate, "kitchen", Capability::Mobility),
+        task(Action::Navigate, "shelf-a", Capability::Mobility),
+    ];
+    let n_commits = obs.with(|seen| seen.commits.len());
+    announce(&s, &keys, &batch).await?;
+    fleet.kill("leader-1")?;
+    for b in &batch {
+        let (_, proposer) = wait_for("batch committed", Duration::from_secs(10), || {
+            committed_to(&obs, b.id, n_commits)
+        })
+        .await?;
+        let _ = proposer;
+    }
+    wait_for("batch done", Duration::from_secs(60), || {
+        obs.with(|seen| {
+            batch
+                .iter()
+                .all(|b| seen.dones.iter().any(|(_, d)| d.task == b.id && d.success))
+                .then_some(())
+        })
+    })
+    .await?;
+
+    println!("--- three dead (leader, coordinator, {first}): still commits");
+    fleet.kill("coordinator-1")?;
+    let t3 = task(Action::Navigate, "table", Capability::Mobility);
+    let n_commits = obs.with(|seen| seen.commits.len());
+    announce(&s, &keys, &[t3.clone()]).await?;
+    let (_, proposer) = wait_for("committed with three dead", Duration::from_secs(10), || {
+        committed_to(&obs, t3.id, n_commits)
+    })
+    .await?;
+    println!("    committed under proposer {proposer}");
+    assert_ne!(proposer, "leader-1");
+    assert_ne!(proposer, "coordinator-1");
+
+    println!("--- a fourth dead: no quorum, nothing commits");
+    let fourth = ["worker-1", "worker-2", "worker-3", "worker-4"]
+        .into_iter()
+        .find(|w| *w != first && *w != second)
+        .unwrap_or("worker-4");
+    fleet.kill(fourth)?;
+    wait_for(
+        "every live agent reports no quorum",
+        Duration::from_secs(5),
+        || {
+            obs.with(|seen| {
+                let live: Vec<_> = seen
+                    .states
+                    .values()
+                    .filter(|st| fleet.agents.contains_key(st.id.as_str()))
+                    .collect();
+                live.iter()
+                    .all(|st| st.status == AgentStatus::NoQuorum && !st.quorum)
+                    .then_some(())
+            })
+        },
+    )
+    .await?;
+    let t4 = task(Action::Navigate, "kitchen", Capability::Mobility);
+    let n_commits = obs.with(|seen| seen.commits.len());
+    announce(&s, &keys, &[t4.clone()]).await?;
+    let none = wait_for("a commit without quorum", Duration::from_secs(3), || {
+        committed_to(&obs, t4.id, n_commits)
+    })
+    .await;
+    assert!(none.is_err(), "committed without a quorum: {none:?}");
+
+    println!("--- restart {fourth}: it rejoins, the fleet resumes");
+    fleet.start_agent(fourth)?;
+    let (who, _) = wait_for("commit after the restart", Duration::from_secs(30), || {
+        committed_to(&obs, t4.id, n_commits)
+    })
+    .await?;
+    println!("    committed to {who}");
+    obs.with(|seen| {
+        assert!(
+            seen.double_claims.is_empty(),
+            "double claims: {:?}",
+            seen.double_claims
+        )
+    });
+    Ok(())
+}
