@@ -77,7 +77,13 @@ fn forward<T: Message>(
 
 async fn query_once(session: &zenoh::Session, key: &str) -> Vec<Vec<u8>> {
     let mut out = Vec::new();
-    let Ok(replies) = session.get(key).timeout(Duration::from_millis(1000)).await else {
+    let Ok(replies) = session
+        .get(key)
+        .target(zenoh::query::QueryTarget::All)
+        .consolidation(zenoh::query::ConsolidationMode::None)
+        .timeout(Duration::from_millis(1000))
+        .await
+    else {
         return out;
     };
     while let Ok(reply) = replies.recv_async().await {
