@@ -341,3 +341,150 @@ mod tests {
         assert_eq!(proposer(&order, &live).unwrap().as_str(), "worker-1");
     }
 }
+
+#[cfg(test)]
+mod proposal_tests {
+    use super::*;
+    use flotilla_protocol::alloc::{Action, Capability, TaskSpec};
+
+    fn spec(cap: Capability) -> TaskSpec {
+        TaskSpec {
+            id: TaskId::new_random(),
+            mission: None,
+            action: Action::Inspect,
+            target: Some("inspection-bay".into()),
+            destination: None,
+            capability: cap,
+            priority: 5,
+            deps: vec![],
+            same_robot_as_dep: false,
+        }
+    }
+
+    fn bid(agent: &str, costs: &[(TaskId, f64)]) -> BidView {
+        BidView {
+            agent: RobotId::new(agent).unwrap(),
+            busy: false,
+            costs: costs.iter().copied().collect(),
+        }
+    }
+
+    #[test]
+    fn a_capability_nobody_live_has_is_named() {
+        let fleet = FleetConfig::load(None).unwrap();
+        let precise = spec(Capability::PrecisionManipulation);
+        let walk = spec(Capability::Mobility);
+        let mut table = Table::new();
+        table.announce(&[precise.clone(), walk.clone()]);
+        // The specialist is dead.
+        let live: BTreeSet<RobotId> = ["leader-1", "worker-1"]
+            .iter()
+            .map(|s| RobotId::new(*s).unwrap())
+            .collect();
+        let bids = vec![
+            bid("leader-1", &[(walk.id, 9.0)]),
+            bid("worker-1", &[(walk.id, 4.0)]),
+        ];
+        let ballot = Ballot {
+            round: 1,
+            proposer: RobotId::new("leader-1").unwrap(),
+        };
+        let ready = vec![precise.id, walk.id];
+        let p = build_proposal(
+            ballot,
+            &table,
+            &fleet,
+            &live,
+            &bids,
+            &ready,
+            &BTreeSet::new(),
+        )
+        .unwrap();
+        assert_eq!(p.unassignable.len(), 1);
+        assert_eq!(p.unassignable[0].task, precise.id);
+        assert!(p.unassignable[0].reason.contains("precision_manipulation"));
+        assert_eq!(p.assignments.len(), 1);
+        assert_eq!(p.assignments[0].agent.as_str(), "worker-1");
+        assert_eq!(p.assignments[0].cost, 4.0);
+    }
+
+    #[test]
+    fn validation_rejects_with_reasons_and_tally_leaves_rejected_out() {
+        let fleet = FleetConfig::load(None).unwrap();
+        let t = spec(Capability::PrecisionManipulation);
+        let mut table = Table::new();
+        table.announce(std::slice::from_ref(&t));
+        let live: BTreeSet<RobotId> = fleet.agents.iter().map(|a| a.id.clone()).collect();
+        let ballot = Ballot {
+            round: 2,
+            proposer: RobotId::new("leader-1").unwrap(),
+        };
+        let p = Proposal {
+            v: PROTOCOL_VERSION,
+            ballot: ballot.clone(),
+            tasks: vec![t.clone()],
+            assignments: vec![Assignment {
+                task: t.id,
+                agent: RobotId::new("worker-1").unwrap(),
+                cost: 1.0,
+            }],
+            unassignable: vec![],
+            members: live.iter().cloned().collect(),
+        };
+        let w1 = fleet.agent(&RobotId::new("worker-1").unwrap()).unwrap();
+        let needs = BTreeMap::new();
+        let v = validate(
+            &Voter {
+                me: w1,
+                busy: false,
+                battery: 1.0,
+                battery_need: &needs,
+                reserve: 0.2,
+                live: &live,
+            },
+            &table,
+            &p,
+        );
+        assert!(!v.accept);
+        assert!(v
+            .reason
+            .as_deref()
+            .unwrap()
+            .contains("lack precision_manipulation"));
+        let mut votes = BTreeMap::new();
+        for a in &fleet.agents {
+            let mut vote = v.clone();
+            vote.voter = a.id.clone();
+            if a.id.as_str() != "worker-1" {
+                vote.accept = true;
+                vote.rejected_tasks.clear();
+            }
+            votes.insert(a.id.clone(), vote);
+        }
+        match tally(&p, &votes, &fleet) {
+            Tally::Commit(c) => assert!(c.assignments.is_empty()),
+            other => panic!("{other:?}"),
+        }
+        // A lower ballot than one promised is refused outright.
+        table.promise(
+            &t.id,
+            &Ballot {
+                round: 9,
+                proposer: ballot.proposer.clone(),
+            },
+        );
+        let v = validate(
+            &Voter {
+                me: w1,
+                busy: false,
+                battery: 1.0,
+                battery_need: &needs,
+                reserve: 0.2,
+                live: &live,
+            },
+            &table,
+            &p,
+        );
+        assert!(!v.accept && v.reason.unwrap().contains("promised"));
+    }
+}

@@ -8,6 +8,9 @@
 //! square with a "leave unassigned" cost of `UNASSIGNED * (1 + priority)`
 //! per task, far above any real cost.
 
+// The potentials formulation reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 /// Cost of leaving a task unassigned, per unit of (1 + priority).
 pub const UNASSIGNED: f64 = 1e7;
 /// Cost standing for "cannot".

@@ -312,7 +312,7 @@ mod tests {
     fn lower_or_replayed_commits_never_move_a_task() {
         let mut t = Table::new();
         let a = task(vec![]);
-        t.announce(&[a.clone()]);
+        t.announce(std::slice::from_ref(&a));
         t.apply_commit(&commit(ballot(5, "l"), a.id, "w1"));
         let eff = t.apply_commit(&commit(ballot(4, "c"), a.id, "w2"));
         assert_eq!(eff.stale, vec![a.id]);
@@ -327,7 +327,7 @@ mod tests {
     fn a_task_of_a_dead_agent_is_ready_again() {
         let mut t = Table::new();
         let a = task(vec![]);
-        t.announce(&[a.clone()]);
+        t.announce(std::slice::from_ref(&a));
         t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
         let live: BTreeSet<RobotId> = [rid("w2")].into();
         assert_eq!(t.ready(&live), vec![a.id]);
@@ -337,7 +337,7 @@ mod tests {
     fn stale_done_reports_are_ignored() {
         let mut t = Table::new();
         let a = task(vec![]);
-        t.announce(&[a.clone()]);
+        t.announce(std::slice::from_ref(&a));
         t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
         t.apply_commit(&commit(ballot(2, "l"), a.id, "w2"));
         let old = TaskDone {
@@ -355,12 +355,12 @@ mod tests {
     fn promises_never_go_down_and_merge_takes_the_newer_state() {
         let mut t = Table::new();
         let a = task(vec![]);
-        t.announce(&[a.clone()]);
+        t.announce(std::slice::from_ref(&a));
         t.promise(&a.id, &ballot(3, "l"));
         t.promise(&a.id, &ballot(2, "l"));
         assert_eq!(t.max_promised([&a.id]).unwrap().round, 3);
         let mut peer = Table::new();
-        peer.announce(&[a.clone()]);
+        peer.announce(std::slice::from_ref(&a));
         peer.apply_commit(&commit(ballot(7, "c"), a.id, "w3"));
         t.merge(&peer.snapshot(), peer.highest_round());
         assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w3"));

@@ -319,3 +319,179 @@ fn non_utf8_is_described() {
     let e = decode::<RobotCommand>(b"\xff\xfe\x00").unwrap_err();
     assert!(e.to_string().contains("UTF-8"), "{e}");
 }
+
+mod alloc_families {
+    use super::*;
+    use flotilla_protocol::alloc::*;
+
+    fn spec() -> TaskSpec {
+        TaskSpec {
+            id: TaskId::new_random(),
+            mission: Some(MissionId::new_random()),
+            action: Action::PickUp,
+            target: Some("cup-1".into()),
+            destination: None,
+            capability: Capability::ObjectManipulation,
+            priority: 7,
+            deps: vec![TaskId::new_random()],
+            same_robot_as_dep: false,
+        }
+    }
+
+    fn ballot() -> Ballot {
+        Ballot {
+            round: 3,
+            proposer: rid("leader-1"),
+        }
+    }
+
+    fn assignment(t: &TaskSpec) -> Assignment {
+        Assignment {
+            task: t.id,
+            agent: rid("worker-1"),
+            cost: 12.5,
+        }
+    }
+
+    #[test]
+    fn task_announce() {
+        let msg = TaskAnnounce {
+            v: PROTOCOL_VERSION,
+            tasks: vec![spec()],
+        };
+        check_family(
+            msg,
+            &[
+                ("/tasks/0/priority", json!(11)),
+                ("/tasks/0/priority", json!(0)),
+                ("/tasks/0/capability", json!("flying")),
+                ("/tasks/0/action", json!("teleport")),
+            ],
+        );
+    }
+
+    #[test]
+    fn bid() {
+        let t = spec();
+        let msg = Bid {
+            v: PROTOCOL_VERSION,
+            agent: rid("worker-1"),
+            epoch: 42,
+            ready: vec![t.id],
+            busy: false,
+            costs: vec![(t.id, 3.5)],
+        };
+        check_family(
+            msg,
+            &[("/costs/0/1", json!(-1.0)), ("/agent", json!("x/y"))],
+        );
+    }
+
+    #[test]
+    fn proposal_vote_commit_done() {
+        let t = spec();
+        check_family(
+            Proposal {
+                v: PROTOCOL_VERSION,
+                ballot: ballot(),
+                tasks: vec![t.clone()],
+                assignments: vec![assignment(&t)],
+                unassignable: vec![],
+                members: vec![rid("leader-1"), rid("worker-1")],
+            },
+            &[
+                ("/assignments/0/cost", json!(-3.0)),
+                ("/ballot/round", json!(-1)),
+            ],
+        );
+        check_family(
+            Vote {
+                v: PROTOCOL_VERSION,
+                ballot: ballot(),
+                voter: rid("worker-1"),
+                accept: false,
+                reason: Some("battery".into()),
+                rejected_tasks: vec![t.id],
+            },
+            &[("/accept", json!("yes"))],
+        );
+        check_family(
+            Commit {
+                v: PROTOCOL_VERSION,
+                ballot: ballot(),
+                tasks: vec![t.clone()],
+                assignments: vec![assignment(&t)],
+                unassignable: vec![Unassignable {
+                    task: TaskId::new_random(),
+                    reason: "no live agent has precision_manipulation".into(),
+                }],
+                accepted_weight: 7.0,
+                live_weight: 9.5,
+                fleet_weight: 9.5,
+            },
+            &[
+                ("/accepted_weight", json!(-1.0)),
+                ("/live_weight", json!(1e9)),
+            ],
+        );
+        check_family(
+            TaskDone {
+                v: PROTOCOL_VERSION,
+                task: t.id,
+                agent: rid("worker-1"),
+                ballot: ballot(),
+                success: true,
+                detail: "arrived".into(),
+            },
+            &[("/task", json!("not-a-uuid"))],
+        );
+    }
+
+    #[test]
+    fn table_state_estop() {
+        let t = spec();
+        check_family(
+            TaskTable {
+                v: PROTOCOL_VERSION,
+                agent: rid("worker-1"),
+                highest_round: 3,
+                tasks: vec![TaskEntry {
+                    spec: t,
+                    state: TaskState::Assigned {
+                        agent: rid("worker-1"),
+                        ballot: ballot(),
+                    },
+                    promised: Some(ballot()),
+                }],
+            },
+            &[
+                ("/tasks/0/spec/priority", json!(99)),
+                ("/tasks/0/state/state", json!("lost")),
+            ],
+        );
+        check_family(
+            AgentState {
+                v: PROTOCOL_VERSION,
+                id: rid("worker-1"),
+                role: Role::Worker,
+                epoch: 1,
+                seq: 2,
+                pose: Pose2::new(1.0, 1.0, 0.0),
+                battery: 0.9,
+                status: AgentStatus::Executing,
+                current_task: Some(TaskId::new_random()),
+                ballot: Some(ballot()),
+                quorum: true,
+                live: vec![rid("worker-1")],
+                proposer: Some(rid("leader-1")),
+                tasks_done: 4,
+            },
+            &[
+                ("/battery", json!(2.0)),
+                ("/role", json!("king")),
+                ("/pose/x", json!(1e7)),
+            ],
+        );
+        check_family(EStop::new(true, "operator"), &[("/engaged", json!(1))]);
+    }
+}

@@ -259,7 +259,7 @@ pub async fn query(session: &zenoh::Session, key: &str, timeout: Duration) -> Re
             .timeout(Duration::from_secs(2))
             .await
             .map_err(|e| anyhow::anyhow!("get {key}: {e}"))?;
-        while let Ok(reply) = replies.recv_async().await {
+        if let Ok(reply) = replies.recv_async().await {
             match reply.result() {
                 Ok(sample) => return Ok(sample.payload().to_bytes().to_vec()),
                 Err(err) => bail!(

@@ -273,7 +273,7 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
 
     println!("--- a place behind a closed door is reported unassignable with a reason");
     let behind = task(Action::Navigate, "outside", Capability::Mobility, vec![]);
-    announce(&s, &keys, &[behind.clone()]).await?;
+    announce(&s, &keys, std::slice::from_ref(&behind)).await?;
     let why = wait_for(
         "the task behind the door reported",
         Duration::from_secs(20),

@@ -62,7 +62,7 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
 
     println!("--- a manipulation task far away; kill -9 its executor mid-task");
     let t = task(Action::Navigate, "exit", Capability::ObjectManipulation);
-    announce(&s, &keys, &[t.clone()]).await?;
+    announce(&s, &keys, std::slice::from_ref(&t)).await?;
     let (first, _) = wait_for("the task committed", Duration::from_secs(10), || {
         committed_to(&obs, t.id, 0)
     })
@@ -140,7 +140,7 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     fleet.kill("coordinator-1")?;
     let t3 = task(Action::Navigate, "table", Capability::Mobility);
     let n_commits = obs.with(|seen| seen.commits.len());
-    announce(&s, &keys, &[t3.clone()]).await?;
+    announce(&s, &keys, std::slice::from_ref(&t3)).await?;
     let (_, proposer) = wait_for("committed with three dead", Duration::from_secs(10), || {
         committed_to(&obs, t3.id, n_commits)
     })
@@ -174,7 +174,7 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     .await?;
     let t4 = task(Action::Navigate, "kitchen", Capability::Mobility);
     let n_commits = obs.with(|seen| seen.commits.len());
-    announce(&s, &keys, &[t4.clone()]).await?;
+    announce(&s, &keys, std::slice::from_ref(&t4)).await?;
     let none = wait_for("a commit without quorum", Duration::from_secs(3), || {
         committed_to(&obs, t4.id, n_commits)
     })

@@ -54,7 +54,7 @@ async fn replayed_and_forged_messages_cause_no_double_commit() -> anyhow::Result
         .await
         .map_err(err)?;
     wait_for("first tasks committed", Duration::from_secs(10), || {
-        obs.with(|seen| (seen.commits.len() >= 1).then_some(()))
+        obs.with(|seen| (!seen.commits.is_empty()).then_some(()))
     })
     .await?;
     s.put(keys.key(&Key::AllocTasks), announce(vec![x.clone()])?)
