@@ -226,9 +226,14 @@ impl World {
         let mut robot_shape = Vec::new();
         for (i, r) in scenario.robots.iter().enumerate() {
             let pose = r.pose2();
-            let body = pw.insert_body(RigidBodyBuilder::kinematic_position_based().pose(
-                Pose::from_parts(Vector::new(pose.x, pose.y, 0.0), yaw_rot(pose.yaw)),
-            ));
+            let body = pw.insert_body(
+                RigidBodyBuilder::kinematic_position_based()
+                    .can_sleep(false)
+                    .pose(Pose::from_parts(
+                        Vector::new(pose.x, pose.y, 0.0),
+                        yaw_rot(pose.yaw),
+                    )),
+            );
             let shape = SharedShape::cylinder(ROBOT_HEIGHT / 2.0, r.radius);
             let collider = pw.insert_collider(
                 ColliderBuilder::new(shape.clone())
@@ -268,6 +273,7 @@ impl World {
             let start = h.waypoints[0];
             let body = pw.insert_body(
                 RigidBodyBuilder::kinematic_position_based()
+                    .can_sleep(false)
                     .translation(Vector::new(start[0], start[1], 0.0)),
             );
             let c = pw.insert_collider(
@@ -291,14 +297,16 @@ impl World {
             });
         }
 
+        // No body ever sleeps: rapier 0.36.1's island manager can panic
+        // (island.rs:54, "note, new id") when it puts to sleep an island
+        // that a kinematic robot touched; seen in a fleet test run. With 14
+        // objects the cost of keeping them awake is negligible.
         let mut objects = Vec::new();
         for (i, o) in scenario.objects.iter().enumerate() {
             let half = [o.size[0] / 2.0, o.size[1] / 2.0, o.size[2] / 2.0];
-            let body = pw.insert_body(RigidBodyBuilder::dynamic().translation(Vector::new(
-                o.position[0],
-                o.position[1],
-                o.surface + half[2],
-            )));
+            let body = pw.insert_body(RigidBodyBuilder::dynamic().can_sleep(false).translation(
+                Vector::new(o.position[0], o.position[1], o.surface + half[2]),
+            ));
             let c = pw.insert_collider(
                 ColliderBuilder::cuboid(half[0], half[1], half[2])
                     .mass(o.mass)
