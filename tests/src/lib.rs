@@ -507,3 +507,50 @@ pub mod observer {
         }
     }
 }
+
+/// A task for tests.
+pub fn task(
+    action: flotilla_protocol::alloc::Action,
+    target: &str,
+    capability: flotilla_protocol::alloc::Capability,
+    deps: Vec<flotilla_protocol::ids::TaskId>,
+) -> flotilla_protocol::alloc::TaskSpec {
+    flotilla_protocol::alloc::TaskSpec {
+        id: flotilla_protocol::ids::TaskId::new_random(),
+        mission: None,
+        action,
+        target: Some(target.to_string()),
+        destination: None,
+        capability,
+        priority: 5,
+        deps,
+        same_robot_as_dep: false,
+    }
+}
+
+/// Announces `tasks` to the fleet on `alloc/tasks`.
+pub async fn announce(
+    s: &zenoh::Session,
+    keys: &flotilla_protocol::keys::FleetKeys,
+    tasks: &[flotilla_protocol::alloc::TaskSpec],
+) -> Result<()> {
+    let msg = flotilla_protocol::alloc::TaskAnnounce {
+        v: flotilla_protocol::PROTOCOL_VERSION,
+        tasks: tasks.to_vec(),
+    };
+    s.put(
+        keys.key(&flotilla_protocol::keys::Key::AllocTasks),
+        flotilla_protocol::encode(&msg)?,
+    )
+    .await
+    .map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// Waits until all eight agents report that they see a quorum.
+pub async fn wait_all_quorum(obs: &observer::Observer) -> Result<()> {
+    println!("--- wait until all eight agents see a quorum");
+    wait_for("all agents with quorum", Duration::from_secs(40), || {
+        obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
+    })
+    .await
+}

@@ -3,39 +3,14 @@
 //! rules hold, dependencies order execution, tasks complete, the e-stop
 //! stops every robot.
 
-use flotilla_protocol::alloc::{Action, Capability, EStop, TaskAnnounce, TaskSpec, TaskState};
+use flotilla_protocol::alloc::{Action, Capability, EStop, TaskSpec};
 use flotilla_protocol::encode;
 use flotilla_protocol::ids::{FleetName, RobotId, TaskId};
 use flotilla_protocol::keys::{FleetKeys, Key};
-use flotilla_protocol::PROTOCOL_VERSION;
 use flotilla_tests::observer::Observer;
-use flotilla_tests::{session, unique_fleet, wait_for, Fleet, FLEET};
+use flotilla_tests::{announce, session, task, unique_fleet, wait_all_quorum, wait_for, Fleet};
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
-
-fn task(action: Action, target: &str, cap: Capability, deps: Vec<TaskId>) -> TaskSpec {
-    TaskSpec {
-        id: TaskId::new_random(),
-        mission: None,
-        action,
-        target: Some(target.to_string()),
-        destination: None,
-        capability: cap,
-        priority: 5,
-        deps,
-        same_robot_as_dep: false,
-    }
-}
-
-async fn announce(s: &zenoh::Session, keys: &FleetKeys, tasks: &[TaskSpec]) -> anyhow::Result<()> {
-    let msg = TaskAnnounce {
-        v: PROTOCOL_VERSION,
-        tasks: tasks.to_vec(),
-    };
-    s.put(keys.key(&Key::AllocTasks), encode(&msg)?)
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))
-}
 
 /// Exhaustive optimum of the batch from the bids the agents published.
 fn brute_optimum(costs: &[Vec<Option<f64>>]) -> (usize, f64) {
@@ -78,11 +53,7 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     let s = session(&fleet.sim.endpoint, &fleet_name).await?;
     let obs = Observer::new(&s, &keys).await?;
 
-    println!("--- wait until all eight agents see a quorum");
-    wait_for("all agents with quorum", Duration::from_secs(40), || {
-        obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
-    })
-    .await?;
+    wait_all_quorum(&obs).await?;
 
     println!("--- a batch of four navigation tasks");
     let batch: Vec<TaskSpec> = ["kitchen", "table", "inspection-bay", "packing-station"]
@@ -299,6 +270,5 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
             seen.double_claims
         )
     });
-    let _ = TaskState::Pending;
     Ok(())
 }

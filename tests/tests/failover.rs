@@ -4,38 +4,12 @@
 //! (still commits), kill the worst four (no quorum, nothing commits),
 //! restart one (it resumes).
 
-use flotilla_protocol::alloc::{Action, AgentStatus, Capability, TaskAnnounce, TaskSpec};
-use flotilla_protocol::encode;
+use flotilla_protocol::alloc::{Action, AgentStatus, Capability};
 use flotilla_protocol::ids::{FleetName, TaskId};
-use flotilla_protocol::keys::{FleetKeys, Key};
-use flotilla_protocol::PROTOCOL_VERSION;
+use flotilla_protocol::keys::FleetKeys;
 use flotilla_tests::observer::Observer;
-use flotilla_tests::{session, unique_fleet, wait_for, Fleet, FLEET};
+use flotilla_tests::{announce, session, task, unique_fleet, wait_all_quorum, wait_for, Fleet};
 use std::time::{Duration, Instant};
-
-fn task(action: Action, target: &str, cap: Capability) -> TaskSpec {
-    TaskSpec {
-        id: TaskId::new_random(),
-        mission: None,
-        action,
-        target: Some(target.to_string()),
-        destination: None,
-        capability: cap,
-        priority: 5,
-        deps: vec![],
-        same_robot_as_dep: false,
-    }
-}
-
-async fn announce(s: &zenoh::Session, keys: &FleetKeys, tasks: &[TaskSpec]) -> anyhow::Result<()> {
-    let msg = TaskAnnounce {
-        v: PROTOCOL_VERSION,
-        tasks: tasks.to_vec(),
-    };
-    s.put(keys.key(&Key::AllocTasks), encode(&msg)?)
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))
-}
 
 fn committed_to(obs: &Observer, t: TaskId, after: usize) -> Option<(String, String)> {
     obs.with(|seen| {
@@ -55,13 +29,15 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     let keys = FleetKeys::new(FleetName::new(name.clone())?);
     let s = session(&fleet.sim.endpoint, &name).await?;
     let obs = Observer::new(&s, &keys).await?;
-    wait_for("all agents with quorum", Duration::from_secs(40), || {
-        obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
-    })
-    .await?;
+    wait_all_quorum(&obs).await?;
 
     println!("--- a manipulation task far away; kill -9 its executor mid-task");
-    let t = task(Action::Navigate, "exit", Capability::ObjectManipulation);
+    let t = task(
+        Action::Navigate,
+        "exit",
+        Capability::ObjectManipulation,
+        vec![],
+    );
     announce(&s, &keys, std::slice::from_ref(&t)).await?;
     let (first, _) = wait_for("the task committed", Duration::from_secs(10), || {
         committed_to(&obs, t.id, 0)
@@ -113,8 +89,8 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
 
     println!("--- kill -9 the leader as a batch arrives: the coordinator proposes");
     let batch = vec![
-        task(Action::Navigate, "kitchen", Capability::Mobility),
-        task(Action::Navigate, "shelf-a", Capability::Mobility),
+        task(Action::Navigate, "kitchen", Capability::Mobility, vec![]),
+        task(Action::Navigate, "shelf-a", Capability::Mobility, vec![]),
     ];
     let n_commits = obs.with(|seen| seen.commits.len());
     announce(&s, &keys, &batch).await?;
@@ -138,7 +114,7 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
 
     println!("--- three dead (leader, coordinator, {first}): still commits");
     fleet.kill("coordinator-1")?;
-    let t3 = task(Action::Navigate, "table", Capability::Mobility);
+    let t3 = task(Action::Navigate, "table", Capability::Mobility, vec![]);
     let n_commits = obs.with(|seen| seen.commits.len());
     announce(&s, &keys, std::slice::from_ref(&t3)).await?;
     let (_, proposer) = wait_for("committed with three dead", Duration::from_secs(10), || {
@@ -172,7 +148,7 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
         },
     )
     .await?;
-    let t4 = task(Action::Navigate, "kitchen", Capability::Mobility);
+    let t4 = task(Action::Navigate, "kitchen", Capability::Mobility, vec![]);
     let n_commits = obs.with(|seen| seen.commits.len());
     announce(&s, &keys, std::slice::from_ref(&t4)).await?;
     let none = wait_for("a commit without quorum", Duration::from_secs(3), || {

@@ -5,26 +5,12 @@
 use flotilla_protocol::alloc::{
     Action, Assignment, Ballot, Capability, Proposal, TaskAnnounce, TaskSpec, TaskState, TaskTable,
 };
-use flotilla_protocol::ids::{FleetName, RobotId, TaskId};
+use flotilla_protocol::ids::{FleetName, RobotId};
 use flotilla_protocol::keys::{FleetKeys, Key};
 use flotilla_protocol::{decode, encode, PROTOCOL_VERSION};
 use flotilla_tests::observer::Observer;
-use flotilla_tests::{session, unique_fleet, wait_for, Fleet, FLEET};
+use flotilla_tests::{session, task, unique_fleet, wait_all_quorum, wait_for, Fleet, FLEET};
 use std::time::Duration;
-
-fn task(target: &str) -> TaskSpec {
-    TaskSpec {
-        id: TaskId::new_random(),
-        mission: None,
-        action: Action::Navigate,
-        target: Some(target.to_string()),
-        destination: None,
-        capability: Capability::Mobility,
-        priority: 5,
-        deps: vec![],
-        same_robot_as_dep: false,
-    }
-}
 
 fn err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("{e}")
@@ -37,13 +23,13 @@ async fn replayed_and_forged_messages_cause_no_double_commit() -> anyhow::Result
     let keys = FleetKeys::new(FleetName::new(name.clone())?);
     let s = session(&fleet.sim.endpoint, &name).await?;
     let obs = Observer::new(&s, &keys).await?;
-    wait_for("all agents with quorum", Duration::from_secs(40), || {
-        obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
-    })
-    .await?;
+    wait_all_quorum(&obs).await?;
 
-    let first: Vec<TaskSpec> = ["kitchen", "shelf-a"].iter().map(|l| task(l)).collect();
-    let x = task("exit");
+    let first: Vec<TaskSpec> = ["kitchen", "shelf-a"]
+        .iter()
+        .map(|l| task(Action::Navigate, l, Capability::Mobility, vec![]))
+        .collect();
+    let x = task(Action::Navigate, "exit", Capability::Mobility, vec![]);
     let announce = |tasks: Vec<TaskSpec>| {
         encode(&TaskAnnounce {
             v: PROTOCOL_VERSION,
