@@ -90,6 +90,8 @@ pub enum Outbound {
     Commit(Commit),
     Done(TaskDone),
     Command(RobotCommand),
+    /// Ask the peers for their task tables (answered as `Inbound::Table`).
+    SyncTable,
 }
 
 enum Round {
@@ -132,6 +134,12 @@ pub struct Core {
     state_seq: u64,
     tasks_done: u64,
     status: AgentStatus,
+    /// Whether the last tick saw a quorum.
+    had_sight: bool,
+    /// Since when a table re-sync has been awaited (after regaining sight):
+    /// the agent holds still until a peer's table has been merged, so a
+    /// commit it missed while frozen or cut off fences it first.
+    resync: Option<Instant>,
     out: Vec<Outbound>,
 }
 
@@ -173,6 +181,8 @@ impl Core {
             state_seq: 0,
             tasks_done: 0,
             status: AgentStatus::NoQuorum,
+            had_sight: false,
+            resync: None,
             out: Vec::new(),
         }
     }
@@ -299,7 +309,13 @@ impl Core {
                     self.command(Twist2::ZERO, None, None);
                 }
             }
-            Inbound::Table(t) => self.table.merge(&t.tasks, t.highest_round),
+            Inbound::Table(t) => {
+                if t.agent != self.me.id {
+                    self.table.merge(&t.tasks, t.highest_round);
+                    self.resync = None;
+                    self.fence();
+                }
+            }
         }
     }
 
@@ -353,7 +369,12 @@ impl Core {
         if !eff.assigned.is_empty() {
             tracing::debug!(agent = %self.me.id, ballot = %c.ballot, assigned = eff.assigned.len(), "commit applied");
         }
-        // Fencing: stop executing a task now held under a newer ballot.
+        self.fence();
+    }
+
+    /// Fencing: stop executing a task now held under a newer ballot (or
+    /// finished by someone else).
+    fn fence(&mut self) {
         if let Some(ex) = &self.exec {
             let still_mine = matches!(
                 self.table.assignment(&ex.task),
@@ -645,6 +666,17 @@ impl Core {
             .as_ref()
             .is_some_and(|(_, t)| now.saturating_duration_since(*t) <= self.params.world_timeout);
         let sight = self.sees_quorum(now);
+        if sight && !self.had_sight {
+            tracing::info!(agent = %self.me.id, "quorum in sight: re-syncing the task table before moving");
+            self.resync = Some(now);
+            self.out.push(Outbound::SyncTable);
+        } else if let Some(t) = self.resync {
+            if now.saturating_duration_since(t) > Duration::from_secs(1) {
+                self.resync = Some(now);
+                self.out.push(Outbound::SyncTable);
+            }
+        }
+        self.had_sight = sight;
         // Pick up a committed task.
         if self.exec.is_none() && self.charger.is_none() {
             let mine = self.table.entries().find_map(|e| match &e.state {
@@ -664,7 +696,7 @@ impl Core {
         }
         self.status = if self.estop {
             AgentStatus::EStopped
-        } else if !quorum || !sight {
+        } else if !quorum || !sight || self.resync.is_some() {
             AgentStatus::NoQuorum
         } else if self.exec.is_some() {
             AgentStatus::Executing
@@ -675,7 +707,7 @@ impl Core {
         } else {
             AgentStatus::Idle
         };
-        let hold = self.estop || !sight || !world_fresh;
+        let hold = self.estop || !sight || !world_fresh || self.resync.is_some();
         let (Some((world, _)), Some(scenario)) = (self.world.clone(), self.scenario.clone()) else {
             self.command(Twist2::ZERO, None, None);
             return;
@@ -769,7 +801,12 @@ impl Core {
             pose: me.as_ref().map(|r| r.pose).unwrap_or_default(),
             battery: me.as_ref().map(|r| r.battery).unwrap_or(0.0),
             status: self.status,
-            current_task: self.exec.as_ref().map(|e| e.task),
+            // Holding (no sight of a quorum, e-stop) is not executing.
+            current_task: self
+                .exec
+                .as_ref()
+                .filter(|_| self.status == AgentStatus::Executing)
+                .map(|e| e.task),
             ballot: self.exec.as_ref().map(|e| e.ballot.clone()),
             quorum: self.status != AgentStatus::NoQuorum,
             live: self.live.iter().cloned().collect(),

@@ -212,6 +212,7 @@ pub async fn run(
     let proposal_key = keys.key(&Key::AllocProposal);
     let commit_key = keys.key(&Key::AllocCommit);
     let done_key = keys.key(&Key::AllocDone);
+    let sync_tx = tx.clone();
     drop(tx);
 
     let mut control = tokio::time::interval(Duration::from_secs_f64(1.0 / config.control_hz));
@@ -260,6 +261,25 @@ pub async fn run(
                 Outbound::Proposal(p) => put_key(&session, &proposal_key, &p).await,
                 Outbound::Commit(c) => put_key(&session, &commit_key, &c).await,
                 Outbound::Done(d) => put_key(&session, &done_key, &d).await,
+                Outbound::SyncTable => {
+                    let (session, key, tx, me) = (
+                        session.clone(),
+                        keys.all_tables(),
+                        sync_tx.clone(),
+                        me.clone(),
+                    );
+                    tokio::spawn(async move {
+                        for bytes in query_once(&session, &key).await {
+                            match decode::<TaskTable>(&bytes) {
+                                Ok(t) if t.agent != me => {
+                                    let _ = tx.try_send(Event::Msg(Inbound::Table(Box::new(t))));
+                                }
+                                Ok(_) => {}
+                                Err(e) => tracing::warn!(error = %e, "bad task table reply"),
+                            }
+                        }
+                    });
+                }
             }
         }
     }

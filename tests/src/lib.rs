@@ -364,8 +364,11 @@ pub mod observer {
         pub commits: Vec<(Instant, Commit)>,
         pub dones: Vec<(Instant, TaskDone)>,
         pub world: Option<WorldState>,
-        /// The task each live agent currently says it executes.
-        pub claims: BTreeMap<RobotId, TaskId>,
+        /// The task each live agent currently says it executes, and when it
+        /// last said so. A claim older than three state periods (300 ms)
+        /// does not count: the agent's control loop, which publishes its
+        /// state, has stopped too (killed or frozen).
+        pub claims: BTreeMap<RobotId, (TaskId, Instant)>,
         /// Moments two live agents claimed the same task.
         pub double_claims: Vec<(TaskId, RobotId, RobotId)>,
     }
@@ -374,11 +377,13 @@ pub mod observer {
         fn claim(&mut self, id: &RobotId, task: Option<TaskId>) {
             match task {
                 Some(t) => {
-                    if let Some((other, _)) = self.claims.iter().find(|(o, c)| *o != id && **c == t)
-                    {
+                    let now = Instant::now();
+                    if let Some((other, _)) = self.claims.iter().find(|(o, (c, at))| {
+                        *o != id && *c == t && now.duration_since(*at).as_millis() <= 300
+                    }) {
                         self.double_claims.push((t, id.clone(), other.clone()));
                     }
-                    self.claims.insert(id.clone(), t);
+                    self.claims.insert(id.clone(), (t, now));
                 }
                 None => {
                     self.claims.remove(id);
