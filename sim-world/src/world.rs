@@ -297,10 +297,10 @@ impl World {
             });
         }
 
-        // No body ever sleeps: rapier 0.36.1's island manager can panic
-        // (island.rs:54, "note, new id") when it puts to sleep an island
-        // that a kinematic robot touched; seen in a fleet test run. With 14
-        // objects the cost of keeping them awake is negligible.
+        // No body sleeps (kept from an attempt to avoid a rapier 0.36.1
+        // island-manager panic, island.rs:54 "note, new id"; the panic was
+        // seen again with it, so `step` also recovers from it, see
+        // `rebuild_physics`).
         let mut objects = Vec::new();
         for (i, o) in scenario.objects.iter().enumerate() {
             let half = [o.size[0] / 2.0, o.size[1] / 2.0, o.size[2] / 2.0];
@@ -761,7 +761,14 @@ impl World {
             self.carry(i);
         }
 
-        self.pw.step();
+        let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.pw.step()));
+        if stepped.is_err() {
+            tracing::error!(
+                step = self.step,
+                "rapier panicked in a step: rebuilding the physics world"
+            );
+            self.rebuild_physics();
+        }
         self.step += 1;
 
         // Contacts: people walking into robots, robots overlapping anything.
@@ -832,6 +839,45 @@ impl World {
                 }
             }
         }
+    }
+
+    /// Rebuilds rapier's world from the scenario and puts every body back
+    /// where it was. Bodies are inserted in the same order as at start, so
+    /// every handle stays valid.
+    pub fn rebuild_physics(&mut self) {
+        let objects: Vec<(Pose, Vector, Vector)> = self
+            .objects
+            .iter()
+            .map(|o| {
+                let b = &self.pw.bodies[o.body];
+                (*b.position(), b.linvel(), b.angvel())
+            })
+            .collect();
+        let fresh = World::new(self.scenario.clone());
+        self.pw = fresh.pw;
+        for r in &self.robots {
+            let pose = Pose::from_parts(Vector::new(r.pose.x, r.pose.y, 0.0), yaw_rot(r.pose.yaw));
+            self.pw.bodies[r.body].set_position(pose, true);
+        }
+        for h in &self.humans {
+            let pose = Pose::from_parts(Vector::new(h.pose.x, h.pose.y, 0.0), yaw_rot(h.pose.yaw));
+            self.pw.bodies[h.body].set_position(pose, true);
+        }
+        for (o, (pose, lin, ang)) in self.objects.iter().zip(objects) {
+            let b = &mut self.pw.bodies[o.body];
+            if o.held_by.is_some() {
+                b.set_body_type(RigidBodyType::KinematicPositionBased, true);
+                self.pw.colliders[o.collider].set_sensor(true);
+            }
+            let b = &mut self.pw.bodies[o.body];
+            b.set_position(pose, true);
+            b.set_linvel(lin, true);
+            b.set_angvel(ang, true);
+        }
+        for d in &self.doors {
+            self.pw.colliders[d.collider].set_enabled(!d.open);
+        }
+        self.pw.detect_collisions(&(), &());
     }
 
     fn robot_state(&self, i: usize) -> RobotState {

@@ -465,3 +465,33 @@ fn a_blocked_robot_slides_along_what_blocks_it() {
         "went through: {b:?} vs {other:?}"
     );
 }
+
+#[test]
+fn rebuilding_the_physics_keeps_the_state() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.drive_to(&mut w, "worker-2", 4.7, 2.35);
+    d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
+    steps(&mut w, 50);
+    let before = w.state();
+    w.rebuild_physics();
+    let after = w.state();
+    assert_eq!(before.robots, after.robots);
+    for (a, b) in before.objects.iter().zip(&after.objects) {
+        assert_eq!(a.position, b.position, "{}", a.id);
+        assert_eq!(a.held_by, b.held_by);
+    }
+    // And it keeps working: the held cup follows, the robot is blocked by walls.
+    d.drive_to(&mut w, "worker-2", 7.0, 2.35);
+    let cup = w
+        .state()
+        .objects
+        .iter()
+        .find(|o| o.id.as_str() == "cup-1")
+        .unwrap()
+        .clone();
+    assert!(
+        (cup.position.x - 7.0).abs() < 0.5 && cup.position.z > 0.6,
+        "{cup:?}"
+    );
+}

@@ -391,6 +391,24 @@ pub mod observer {
             }
         }
 
+        /// The agent (and proposer) of the first commit after the first
+        /// `after` commits that assigns `task`.
+        pub fn committed_to(&self, task: TaskId, after: usize) -> Option<(String, String)> {
+            self.commits.iter().skip(after).find_map(|(_, c)| {
+                c.assignments
+                    .iter()
+                    .find(|a| a.task == task)
+                    .map(|a| (a.agent.to_string(), c.ballot.proposer.to_string()))
+            })
+        }
+
+        /// True when `agent` reported `task` completed successfully.
+        pub fn done_by(&self, task: TaskId, agent: &str) -> bool {
+            self.dones
+                .iter()
+                .any(|(_, d)| d.task == task && d.success && d.agent.as_str() == agent)
+        }
+
         /// True when `agent`'s state says it sees a quorum.
         pub fn quorum(&self, agent: &str) -> bool {
             self.states
@@ -503,6 +521,18 @@ pub mod observer {
                 seen,
                 _subs: subs,
                 _alive: alive,
+            })
+        }
+
+        /// Fails the test if two live agents ever claimed the same task.
+        pub fn assert_no_double_claims(&self) {
+            self.with(|seen| {
+                assert!(
+                    seen.double_claims.is_empty(),
+                    "{} double claims, first {:?}",
+                    seen.double_claims.len(),
+                    seen.double_claims.first()
+                )
             })
         }
 

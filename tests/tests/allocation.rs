@@ -263,12 +263,6 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     println!("    unassignable: {why}");
     assert!(why.contains("door"), "{why}");
 
-    obs.with(|seen| {
-        assert!(
-            seen.double_claims.is_empty(),
-            "double claims: {:?}",
-            seen.double_claims
-        )
-    });
+    obs.assert_no_double_claims();
     Ok(())
 }

@@ -12,14 +12,7 @@ use flotilla_tests::{announce, session, task, unique_fleet, wait_all_quorum, wai
 use std::time::{Duration, Instant};
 
 fn committed_to(obs: &Observer, t: TaskId, after: usize) -> Option<(String, String)> {
-    obs.with(|seen| {
-        seen.commits.iter().skip(after).find_map(|(_, c)| {
-            c.assignments
-                .iter()
-                .find(|a| a.task == t)
-                .map(|a| (a.agent.to_string(), c.ballot.proposer.to_string()))
-        })
-    })
+    obs.with(|seen| seen.committed_to(t, after))
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -76,14 +69,7 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     wait_for(
         "the task completed by the new executor",
         Duration::from_secs(60),
-        || {
-            obs.with(|seen| {
-                seen.dones
-                    .iter()
-                    .any(|(_, d)| d.task == t.id && d.success && d.agent.as_str() == second)
-                    .then_some(())
-            })
-        },
+        || obs.with(|seen| seen.done_by(t.id, &second).then_some(())),
     )
     .await?;
 
@@ -164,12 +150,6 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     })
     .await?;
     println!("    committed to {who}");
-    obs.with(|seen| {
-        assert!(
-            seen.double_claims.is_empty(),
-            "double claims: {:?}",
-            seen.double_claims
-        )
-    });
+    obs.assert_no_double_claims();
     Ok(())
 }

@@ -11,14 +11,7 @@ use flotilla_tests::{announce, session, task, unique_fleet, wait_all_quorum, wai
 use std::time::{Duration, Instant};
 
 fn holder(obs: &Observer, t: TaskId, after: usize) -> Option<String> {
-    obs.with(|seen| {
-        seen.commits.iter().skip(after).find_map(|(_, c)| {
-            c.assignments
-                .iter()
-                .find(|a| a.task == t)
-                .map(|a| a.agent.to_string())
-        })
-    })
+    obs.with(|seen| seen.committed_to(t, after).map(|(agent, _)| agent))
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -61,12 +54,7 @@ async fn a_frozen_executor_is_replaced_and_fenced() -> anyhow::Result<()> {
     println!("--- kill -CONT {first}");
     fleet.agents[&first].signal("CONT")?;
     wait_for("done by the new holder", Duration::from_secs(60), || {
-        obs.with(|seen| {
-            seen.dones
-                .iter()
-                .any(|(_, d)| d.task == t.id && d.success && d.agent.as_str() == second)
-                .then_some(())
-        })
+        obs.with(|seen| seen.done_by(t.id, &second).then_some(()))
     })
     .await?;
     obs.with(|seen| {
@@ -77,12 +65,7 @@ async fn a_frozen_executor_is_replaced_and_fenced() -> anyhow::Result<()> {
                 .any(|(_, d)| d.task == t.id && d.agent.as_str() == first),
             "the thawed agent finished the task too"
         );
-        assert!(
-            seen.double_claims.is_empty(),
-            "{} double claims, first {:?}",
-            seen.double_claims.len(),
-            seen.double_claims.first()
-        );
     });
+    obs.assert_no_double_claims();
     Ok(())
 }

@@ -123,11 +123,6 @@ async fn replayed_and_forged_messages_cause_no_double_commit() -> anyhow::Result
             .map(|(_, d)| &d.agent)
             .collect();
         assert_eq!(doers, vec![&holder], "x completed by {doers:?}");
-        assert!(
-            seen.double_claims.is_empty(),
-            "double claims: {:?}",
-            seen.double_claims
-        );
         for (id, st) in &seen.states {
             assert!(
                 st.current_task != Some(x.id) || id == &holder,
@@ -135,6 +130,7 @@ async fn replayed_and_forged_messages_cause_no_double_commit() -> anyhow::Result
             );
         }
     });
+    obs.assert_no_double_claims();
     // Every agent's table agrees: x done by its holder.
     let replies = s
         .get(keys.all_tables())
