@@ -50,7 +50,7 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Self {
-            sight_window: Duration::from_millis(500),
+            sight_window: Duration::from_millis(400),
             bid_wait: Duration::from_millis(150),
             vote_wait: Duration::from_millis(300),
             bid_refresh: Duration::from_millis(500),

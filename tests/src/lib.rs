@@ -16,11 +16,12 @@ use std::time::{Duration, Instant};
 /// Path of workspace binary `name`, next to the running test executable.
 pub fn bin(name: &str) -> Result<PathBuf> {
     let exe = std::env::current_exe()?;
-    // target/<profile>/deps/<test> → target/<profile>/<name>
-    let dir = exe
-        .parent()
-        .and_then(|d| d.parent())
-        .context("test executable has no target dir")?;
+    // target/<profile>/deps/<test> → target/<profile>/<name>; a binary of
+    // this crate (the bench) lives in target/<profile>/ itself.
+    let mut dir = exe.parent().context("executable has no directory")?;
+    if dir.file_name().is_some_and(|n| n == "deps") {
+        dir = dir.parent().context("test executable has no target dir")?;
+    }
     let path = dir.join(name);
     if !path.exists() {
         bail!(
@@ -291,42 +292,63 @@ pub const FLEET: [(&str, &str); 8] = [
 pub struct Fleet {
     pub sim: SimWorld,
     pub agents: std::collections::BTreeMap<String, Proc>,
+    /// Each agent's listen endpoint (agents started by `start_agent`).
+    pub listen: std::collections::BTreeMap<String, String>,
 }
 
 impl Fleet {
     /// Starts `sim-world` with `scenario` and the eight agents.
     pub fn start(scenario_file: &str, fleet: &str) -> Result<Fleet> {
         let sim = start_sim_world(scenario_file, fleet, &[])?;
+        Self::start_some(sim, FLEET.iter().map(|(id, _)| *id))
+    }
+
+    /// Starts the agents `ids` with their default flags around `sim`.
+    pub fn start_some<'a>(sim: SimWorld, ids: impl IntoIterator<Item = &'a str>) -> Result<Fleet> {
         let mut f = Fleet {
             sim,
             agents: Default::default(),
+            listen: Default::default(),
         };
-        for (id, _) in FLEET {
+        for id in ids {
             f.start_agent(id)?;
         }
         Ok(f)
     }
 
-    /// Starts (or restarts) agent `id`.
+    /// Starts (or restarts) agent `id`, connected to sim-world and
+    /// listening on a free loopback port (recorded in `listen`).
     pub fn start_agent(&mut self, id: &str) -> Result<()> {
+        let listen = format!("tcp/127.0.0.1:{}", free_port()?);
+        let args = vec![
+            "--connect".into(),
+            self.sim.endpoint.clone(),
+            "--listen".into(),
+            listen.clone(),
+        ];
+        self.start_agent_with(id, args)?;
+        self.listen.insert(id.to_string(), listen);
+        Ok(())
+    }
+
+    /// Starts agent `id` with `net_args` (its Zenoh flags) instead of the
+    /// defaults; `--id`, `--role` and `--fleet` are added here.
+    pub fn start_agent_with(&mut self, id: &str, net_args: Vec<String>) -> Result<()> {
         let role = FLEET
             .iter()
             .find(|(i, _)| *i == id)
             .map(|(_, r)| *r)
             .context("unknown agent")?;
         let bin = bin("agent")?;
-        let args: Vec<String> = vec![
+        let mut args: Vec<String> = vec![
             "--id".into(),
             id.into(),
             "--role".into(),
             role.into(),
             "--fleet".into(),
             self.sim.fleet.clone(),
-            "--connect".into(),
-            self.sim.endpoint.clone(),
-            "--listen".into(),
-            format!("tcp/127.0.0.1:{}", free_port()?),
         ];
+        args.extend(net_args);
         let p = Proc::spawn(id, &bin, &args)?;
         self.agents.insert(id.to_string(), p);
         Ok(())
@@ -407,6 +429,28 @@ pub mod observer {
             self.dones
                 .iter()
                 .any(|(_, d)| d.task == task && d.success && d.agent.as_str() == agent)
+        }
+
+        /// The cost matrix of the free agents' last bids for exactly the
+        /// ready set `ready` (sorted ids, as the agents publish it): one row
+        /// per free bidder, one column per task, `None` where it cannot.
+        pub fn bid_costs(&self, ready: &[TaskId]) -> (Vec<Vec<Option<f64>>>, Vec<RobotId>) {
+            let mut last: BTreeMap<&RobotId, &Bid> = BTreeMap::new();
+            for b in &self.bid_log {
+                if b.ready == ready {
+                    last.insert(&b.agent, b);
+                }
+            }
+            let mut rows = Vec::new();
+            let mut who = Vec::new();
+            for (id, b) in last {
+                if !b.busy {
+                    let m: BTreeMap<TaskId, f64> = b.costs.iter().copied().collect();
+                    rows.push(ready.iter().map(|t| m.get(t).copied()).collect());
+                    who.push(id.clone());
+                }
+            }
+            (rows, who)
         }
 
         /// True when `agent`'s state says it sees a quorum.
@@ -588,4 +632,254 @@ pub async fn wait_all_quorum(obs: &observer::Observer) -> Result<()> {
         obs.with(|seen| FLEET.iter().all(|(id, _)| seen.quorum(id)).then_some(()))
     })
     .await
+}
+
+/// Exhaustive optimum of an assignment problem: `costs[agent][task]`
+/// (`None` = cannot). Returns (tasks assigned, total cost), maximising the
+/// number assigned, then minimising the cost — the proposer's objective
+/// when all tasks share one priority. Exponential: for ≤ 8 × 8.
+pub fn brute_optimum(costs: &[Vec<Option<f64>>]) -> (usize, f64) {
+    fn go(
+        r: usize,
+        c: &[Vec<Option<f64>>],
+        used: &mut Vec<bool>,
+        n: usize,
+        acc: f64,
+        best: &mut (usize, f64),
+    ) {
+        if r == c.len() {
+            if n > best.0 || (n == best.0 && acc < best.1) {
+                *best = (n, acc);
+            }
+            return;
+        }
+        go(r + 1, c, used, n, acc, best);
+        for j in 0..used.len() {
+            if let Some(x) = c[r][j] {
+                if !used[j] {
+                    used[j] = true;
+                    go(r + 1, c, used, n + 1, acc + x, best);
+                    used[j] = false;
+                }
+            }
+        }
+    }
+    let m = costs.first().map(|r| r.len()).unwrap_or(0);
+    let mut best = (0, f64::INFINITY);
+    go(0, costs, &mut vec![false; m], 0, 0.0, &mut best);
+    best
+}
+
+/// Percentile `p` (0–100) of `xs` by nearest rank; NaN when empty.
+pub fn percentile(xs: &[f64], p: f64) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
+    v[rank.clamp(1, v.len()) - 1]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brute_optimum_prefers_more_tasks_then_lower_cost() {
+        let c = vec![vec![Some(1.0), Some(5.0)], vec![Some(2.0), None]];
+        // a0→t1 (5) + a1→t0 (2) = 7 assigns two; a0→t0 alone costs 1.
+        assert_eq!(brute_optimum(&c), (2, 7.0));
+        assert_eq!(brute_optimum(&[]), (0, f64::INFINITY));
+    }
+
+    #[test]
+    fn percentile_by_nearest_rank() {
+        let xs: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(percentile(&xs, 50.0), 50.0);
+        assert_eq!(percentile(&xs, 99.0), 99.0);
+        assert_eq!(percentile(&xs, 100.0), 100.0);
+        assert_eq!(percentile(&[3.0], 99.0), 3.0);
+        assert!(percentile(&[], 50.0).is_nan());
+    }
+}
+
+/// A TCP relay on loopback that a test can cut and heal: the network
+/// partition of the chaos tests. While cut, established connections are
+/// black-holed (nothing is forwarded either way and the sockets stay open,
+/// as with a pulled cable: the peers notice only by their leases) and new
+/// connections are dropped at once. `heal` closes the black-holed
+/// connections and forwards again, so the peers reconnect.
+pub mod relay {
+    use anyhow::Result;
+    use std::net::SocketAddr;
+    use tokio::net::{TcpListener, TcpStream};
+    use tokio::sync::watch;
+
+    /// One relay; stops when dropped.
+    pub struct Relay {
+        /// `tcp/127.0.0.1:<port>`: connect here instead of to the target.
+        pub endpoint: String,
+        cut: watch::Sender<bool>,
+        task: tokio::task::JoinHandle<()>,
+    }
+
+    impl Relay {
+        /// Starts relaying a free loopback port to `target` (`host:port`).
+        pub async fn start(target: SocketAddr) -> Result<Relay> {
+            let listener = TcpListener::bind("127.0.0.1:0").await?;
+            let endpoint = format!("tcp/{}", listener.local_addr()?);
+            let (cut, rx) = watch::channel(false);
+            let task = tokio::spawn(async move {
+                while let Ok((inbound, _)) = listener.accept().await {
+                    let rx = rx.clone();
+                    tokio::spawn(relay(inbound, target, rx));
+                }
+            });
+            Ok(Relay {
+                endpoint,
+                cut,
+                task,
+            })
+        }
+
+        /// Cuts the link.
+        pub fn cut(&self) {
+            self.cut.send_replace(true);
+        }
+
+        /// Heals it.
+        pub fn heal(&self) {
+            self.cut.send_replace(false);
+        }
+    }
+
+    impl Drop for Relay {
+        fn drop(&mut self) {
+            self.task.abort();
+        }
+    }
+
+    async fn relay(mut inbound: TcpStream, target: SocketAddr, mut cut: watch::Receiver<bool>) {
+        if *cut.borrow() {
+            return;
+        }
+        let Ok(mut outbound) = TcpStream::connect(target).await else {
+            return;
+        };
+        let _ = inbound.set_nodelay(true);
+        let _ = outbound.set_nodelay(true);
+        let copy = tokio::io::copy_bidirectional(&mut inbound, &mut outbound);
+        tokio::pin!(copy);
+        tokio::select! {
+            _ = &mut copy => return,
+            r = cut.wait_for(|c| *c) => if r.is_err() { return },
+        }
+        // Cut: stop forwarding (the copy is no longer polled), keep the
+        // sockets open until healed.
+        let _ = cut.wait_for(|c| !*c).await;
+    }
+}
+
+/// Parses `tcp/host:port` into a socket address.
+pub fn endpoint_addr(endpoint: &str) -> Result<std::net::SocketAddr> {
+    let addr = endpoint
+        .strip_prefix("tcp/")
+        .with_context(|| format!("{endpoint} is not a tcp/ endpoint"))?;
+    addr.parse()
+        .with_context(|| format!("{endpoint}: not host:port"))
+}
+
+/// The eight agents wired so that any set of them can be cut off from the
+/// rest: every agent pair talks through its own [`relay::Relay`] (the
+/// lower-ordered agent dials the other's listener through it), gossip is
+/// off so nobody learns a direct path, and each agent keeps a direct link
+/// to sim-world (its robot still obeys it) and to the test's observer
+/// session (which sees every agent's state throughout).
+pub struct Mesh {
+    pub fleet: Fleet,
+    /// The test's session: connected to sim-world and to every agent.
+    pub session: zenoh::Session,
+    relays: Vec<((String, String), relay::Relay)>,
+}
+
+impl Mesh {
+    /// Starts sim-world with `scenario_file`, the relays, the eight agents
+    /// and the observer session.
+    pub async fn start(scenario_file: &str, fleet: &str) -> Result<Mesh> {
+        let sim = start_sim_world(scenario_file, fleet, &[])?;
+        let mut f = Fleet {
+            sim,
+            agents: Default::default(),
+            listen: Default::default(),
+        };
+        for (id, _) in FLEET {
+            f.listen
+                .insert(id.to_string(), format!("tcp/127.0.0.1:{}", free_port()?));
+        }
+        let config = workspace_root()
+            .join("target/test-logs")
+            .join(format!("{fleet}-mesh.json5"));
+        std::fs::create_dir_all(config.parent().context("no parent")?)?;
+        std::fs::write(
+            &config,
+            "{ scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }\n",
+        )?;
+        let mut relays = Vec::new();
+        for (i, (a, _)) in FLEET.iter().enumerate() {
+            for (b, _) in FLEET.iter().skip(i + 1) {
+                let r = relay::Relay::start(endpoint_addr(&f.listen[*b])?).await?;
+                relays.push(((a.to_string(), b.to_string()), r));
+            }
+        }
+        for (id, _) in FLEET {
+            let mut args = vec![
+                "--zenoh-config".to_string(),
+                config.display().to_string(),
+                "--listen".into(),
+                f.listen[id].clone(),
+                "--connect".into(),
+                f.sim.endpoint.clone(),
+            ];
+            for ((a, _), r) in &relays {
+                if a == id {
+                    args.push("--connect".into());
+                    args.push(r.endpoint.clone());
+                }
+            }
+            f.start_agent_with(id, args)?;
+        }
+        let mut connect = vec![f.sim.endpoint.clone()];
+        connect.extend(f.listen.values().cloned());
+        let args = CommonArgs {
+            fleet: fleet.to_string(),
+            zenoh_config: Some(config),
+            connect,
+            ..CommonArgs::default()
+        };
+        let session = flotilla_net::open(&args).await?;
+        Ok(Mesh {
+            fleet: f,
+            session,
+            relays,
+        })
+    }
+
+    /// Cuts every link between `side` and the other agents.
+    pub fn cut(&self, side: &[&str]) {
+        println!("--- partition: {side:?} | the rest");
+        for ((a, b), r) in &self.relays {
+            if side.contains(&a.as_str()) != side.contains(&b.as_str()) {
+                r.cut();
+            }
+        }
+    }
+
+    /// Heals every link.
+    pub fn heal(&self) {
+        println!("--- heal the partition");
+        for (_, r) in &self.relays {
+            r.heal();
+        }
+    }
 }

@@ -8,47 +8,16 @@ use flotilla_protocol::encode;
 use flotilla_protocol::ids::{FleetName, RobotId, TaskId};
 use flotilla_protocol::keys::{FleetKeys, Key};
 use flotilla_tests::observer::Observer;
-use flotilla_tests::{announce, session, task, unique_fleet, wait_all_quorum, wait_for, Fleet};
-use std::collections::{BTreeMap, BTreeSet};
+use flotilla_tests::{
+    announce, brute_optimum, session, task, unique_fleet, wait_all_quorum, wait_for, Fleet,
+};
+use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
-
-/// Exhaustive optimum of the batch from the bids the agents published.
-fn brute_optimum(costs: &[Vec<Option<f64>>]) -> (usize, f64) {
-    fn go(
-        r: usize,
-        c: &[Vec<Option<f64>>],
-        used: &mut Vec<bool>,
-        n: usize,
-        acc: f64,
-        best: &mut (usize, f64),
-    ) {
-        if r == c.len() {
-            if n > best.0 || (n == best.0 && acc < best.1) {
-                *best = (n, acc);
-            }
-            return;
-        }
-        go(r + 1, c, used, n, acc, best);
-        for j in 0..used.len() {
-            if let Some(x) = c[r][j] {
-                if !used[j] {
-                    used[j] = true;
-                    go(r + 1, c, used, n + 1, acc + x, best);
-                    used[j] = false;
-                }
-            }
-        }
-    }
-    let m = costs.first().map(|r| r.len()).unwrap_or(0);
-    let mut best = (0, f64::INFINITY);
-    go(0, costs, &mut vec![false; m], 0, 0.0, &mut best);
-    best
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result<()> {
     let fleet_name = unique_fleet("alloc");
-    let fleet = Fleet::start("tiny.json", &fleet_name)?;
+    let mut fleet = Fleet::start("tiny.json", &fleet_name)?;
     let keys = FleetKeys::new(FleetName::new(fleet_name.clone())?);
     let s = session(&fleet.sim.endpoint, &fleet_name).await?;
     let obs = Observer::new(&s, &keys).await?;
@@ -82,25 +51,7 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     assert_eq!(agents.len(), 4, "one task per agent");
     // The optimum from the agents' own bids for this ready set.
     let ready: Vec<TaskId> = ids.iter().copied().collect();
-    let (costs, bidders) = obs.with(|seen| {
-        let mut rows = Vec::new();
-        let mut who = Vec::new();
-        // The last bid each agent made for exactly this ready set.
-        let mut last: BTreeMap<&RobotId, &flotilla_protocol::alloc::Bid> = BTreeMap::new();
-        for b in &seen.bid_log {
-            if b.ready == ready {
-                last.insert(&b.agent, b);
-            }
-        }
-        for (id, b) in last {
-            if !b.busy {
-                let m: BTreeMap<TaskId, f64> = b.costs.iter().copied().collect();
-                rows.push(ready.iter().map(|t| m.get(t).copied()).collect::<Vec<_>>());
-                who.push(id.clone());
-            }
-        }
-        (rows, who)
-    });
+    let (costs, bidders) = obs.with(|seen| seen.bid_costs(&ready));
     assert_eq!(bidders.len(), 8, "every agent bid: {bidders:?}");
     let (n, best) = brute_optimum(&costs);
     let got: f64 = commit.1.assignments.iter().map(|a| a.cost).sum();
@@ -262,6 +213,46 @@ async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result
     .await?;
     println!("    unassignable: {why}");
     assert!(why.contains("door"), "{why}");
+
+    println!("--- the specialist dies: precision work is unassignable, the capability named");
+    fleet.kill("specialist-1")?;
+    wait_for(
+        "the leader no longer sees the specialist",
+        Duration::from_secs(5),
+        || {
+            obs.with(|seen| {
+                seen.states
+                    .get(&RobotId::new("leader-1".to_string()).ok()?)
+                    .filter(|st| !st.live.iter().any(|id| id.as_str() == "specialist-1"))
+                    .map(|_| ())
+            })
+        },
+    )
+    .await?;
+    let precise = task(
+        Action::Inspect,
+        "inspection-bay",
+        Capability::PrecisionManipulation,
+        vec![],
+    );
+    announce(&s, &keys, std::slice::from_ref(&precise)).await?;
+    let why = wait_for(
+        "the precision task reported",
+        Duration::from_secs(10),
+        || {
+            obs.with(|seen| {
+                seen.commits.iter().find_map(|(_, c)| {
+                    c.unassignable
+                        .iter()
+                        .find(|u| u.task == precise.id)
+                        .map(|u| u.reason.clone())
+                })
+            })
+        },
+    )
+    .await?;
+    println!("    unassignable: {why}");
+    assert_eq!(why, "no live agent has precision_manipulation");
 
     obs.assert_no_double_claims();
     Ok(())

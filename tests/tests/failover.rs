@@ -73,20 +73,26 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     )
     .await?;
 
-    println!("--- kill -9 the leader as a batch arrives: the coordinator proposes");
+    println!("--- kill -9 the leader as the round starts: the coordinator proposes");
     let batch = vec![
         task(Action::Navigate, "kitchen", Capability::Mobility, vec![]),
         task(Action::Navigate, "shelf-a", Capability::Mobility, vec![]),
     ];
     let n_commits = obs.with(|seen| seen.commits.len());
     announce(&s, &keys, &batch).await?;
+    // Killed as the round starts: the announce is out, the leader cannot
+    // have proposed yet (it waits for the others' bids).
     fleet.kill("leader-1")?;
     for b in &batch {
         let (_, proposer) = wait_for("batch committed", Duration::from_secs(10), || {
             committed_to(&obs, b.id, n_commits)
         })
         .await?;
-        let _ = proposer;
+        println!("    {} committed under proposer {proposer}", b.id);
+        assert_eq!(
+            proposer, "coordinator-1",
+            "the next proposer after the leader"
+        );
     }
     wait_for("batch done", Duration::from_secs(60), || {
         obs.with(|seen| {
