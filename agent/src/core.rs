@@ -15,6 +15,7 @@ use flotilla_protocol::alloc::{
     TaskState, TaskTable, Vote,
 };
 use flotilla_protocol::command::RobotCommand;
+use flotilla_protocol::mission::TaskCancel;
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::{RobotId, TaskId};
 use flotilla_protocol::scenario::Scenario;
@@ -79,6 +80,8 @@ pub enum Inbound {
     Done(TaskDone),
     EStop(EStop),
     Table(Box<TaskTable>),
+    /// Tasks cancelled by the gateway.
+    Cancel(TaskCancel),
 }
 
 /// Messages the agent wants sent.
@@ -309,6 +312,24 @@ impl Core {
                     self.command(Twist2::ZERO, None, None);
                 }
             }
+            Inbound::Cancel(c) => {
+                let cancelled = self.table.cancel(&c.tasks, &c.reason);
+                if let Some(ex) = &self.exec {
+                    if c.tasks.contains(&ex.task) {
+                        // Stop where it stands and let go of what it holds.
+                        tracing::warn!(agent = %self.me.id, task = %ex.task, reason = %c.reason, "task cancelled: stopping and releasing");
+                        self.exec = None;
+                        self.command(
+                            Twist2::ZERO,
+                            Some(flotilla_protocol::command::GripperCommand::Open),
+                            None,
+                        );
+                    }
+                }
+                if !cancelled.is_empty() {
+                    tracing::info!(agent = %self.me.id, tasks = cancelled.len(), "tasks cancelled");
+                }
+            }
             Inbound::Table(t) => {
                 if t.agent != self.me.id {
                     self.table.merge(&t.tasks, t.highest_round);
@@ -523,6 +544,16 @@ impl Core {
 
     /// One control tick: allocation duties, then execution.
     pub fn tick(&mut self, now: Instant) {
+        let quorum = self.allocate(now);
+        self.execute(now, quorum);
+    }
+
+    /// The allocation half of a tick: bid when the ready set changed,
+    /// propose and tally when this agent is the proposer. The adapter also
+    /// runs it right after every protocol message, so a round moves as fast
+    /// as messages arrive instead of waiting for control ticks. Returns
+    /// whether the live membership holds a quorum.
+    pub fn allocate(&mut self, now: Instant) -> bool {
         self.excluded
             .retain(|_, t| now.saturating_duration_since(*t) < self.params.exclusion);
         let quorum = self.has_membership_quorum();
@@ -539,7 +570,7 @@ impl Core {
                 self.round = Round::Idle;
             }
         }
-        self.execute(now, quorum);
+        quorum
     }
 
     fn bidding(&mut self, now: Instant, ready: &[TaskId]) {

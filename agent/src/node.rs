@@ -8,6 +8,7 @@ use flotilla_protocol::alloc::{
     AgentState, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskTable, Vote,
 };
 use flotilla_protocol::keys::{FleetKeys, Key};
+use flotilla_protocol::mission::TaskCancel;
 use flotilla_protocol::scenario::ScenarioReply;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::{decode, encode, Message};
@@ -157,6 +158,7 @@ pub async fn run(
     sub!(keys.key(&Key::AllocCommit), Commit, Inbound::Commit);
     sub!(keys.key(&Key::AllocDone), TaskDone, Inbound::Done);
     sub!(keys.key(&Key::EStop), EStop, Inbound::EStop);
+    sub!(keys.key(&Key::AllocCancel), TaskCancel, Inbound::Cancel);
 
     let ltx = tx.clone();
     let lkeys = keys.clone();
@@ -233,7 +235,17 @@ pub async fn run(
             ev = rx.recv() => {
                 let Some(ev) = ev else { break };
                 match ev {
-                    Event::Msg(m) => core.handle(Instant::now(), m),
+                    Event::Msg(m) => {
+                        // World and peer-state messages stream at 10–50 Hz
+                        // and only feed the control loop; every other
+                        // message may move an allocation round on.
+                        let moves_round = !matches!(m, Inbound::World(_) | Inbound::PeerState(_) | Inbound::Scenario(_));
+                        let now = Instant::now();
+                        core.handle(now, m);
+                        if moves_round {
+                            core.allocate(now);
+                        }
+                    }
                     Event::TableQuery(q) => {
                         match encode(&core.table()) {
                             Ok(bytes) => {

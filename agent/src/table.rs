@@ -145,7 +145,8 @@ impl Table {
                 TaskState::Assigned { ballot, .. } => ballot < &c.ballot,
                 TaskState::Unassignable { .. }
                 | TaskState::Done { .. }
-                | TaskState::Failed { .. } => false,
+                | TaskState::Failed { .. }
+                | TaskState::Cancelled { .. } => false,
             };
             if newer {
                 e.state = TaskState::Assigned {
@@ -170,6 +171,26 @@ impl Table {
             }
         }
         eff
+    }
+
+    /// Cancels the tasks among `ids` that are not finished. Returns those
+    /// it cancelled.
+    pub fn cancel(&mut self, ids: &[TaskId], reason: &str) -> Vec<TaskId> {
+        let mut out = Vec::new();
+        for id in ids {
+            if let Some(e) = self.tasks.get_mut(id) {
+                if matches!(
+                    e.state,
+                    TaskState::Pending | TaskState::Assigned { .. } | TaskState::Unassignable { .. }
+                ) {
+                    e.state = TaskState::Cancelled {
+                        reason: reason.to_string(),
+                    };
+                    out.push(*id);
+                }
+            }
+        }
+        out
     }
 
     /// Applies a completion report if it comes from the task's current
@@ -216,9 +237,8 @@ impl Table {
             let rank = |s: &TaskState| match s {
                 TaskState::Pending => 0,
                 TaskState::Assigned { .. } => 1,
-                TaskState::Unassignable { .. }
-                | TaskState::Done { .. }
-                | TaskState::Failed { .. } => 2,
+                TaskState::Unassignable { .. } => 2,
+                TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => 3,
             };
             let take = match (&e.state, &pe.state) {
                 (TaskState::Assigned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. }) => {

@@ -207,10 +207,15 @@ pub async fn shutdown_signal() {
     tracing::info!("shutdown requested");
 }
 
-/// Logs to stderr with `RUST_LOG` (default `info`).
+/// Logs to stderr with `RUST_LOG` (default `info,zenoh=error`).
 pub fn init_tracing() {
+    init_tracing_with("info,zenoh=error");
+}
+
+/// Logs to stderr with `RUST_LOG`, else `default` (a tracing filter).
+pub fn init_tracing_with(default: &str) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,zenoh=error"));
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -128,7 +128,7 @@ pub struct TaskSpec {
 }
 
 impl TaskSpec {
-    fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
+    pub(crate) fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
         c.range(
             &format!("{field}.priority"),
             self.priority.into(),
@@ -372,6 +372,10 @@ pub enum TaskState {
     },
     Failed {
         agent: RobotId,
+        reason: String,
+    },
+    /// Cancelled (its mission was): nobody takes it.
+    Cancelled {
         reason: String,
     },
 }

@@ -50,10 +50,15 @@ pub enum Key {
     AllocDone,
     /// `alloc/table/<id>`: queryable, an agent's copy of the task table.
     AllocTable(RobotId),
+    /// `alloc/cancel`: tasks cancelled (gateway → agents).
+    AllocCancel,
     /// `estop`: fleet-wide emergency stop.
     EStop,
     /// `mission`: queryable, mission intake.
     Mission,
+    /// `missions/list`: the key the gateway answers wildcard mission
+    /// queries (`missions/**`) on, with the list of missions.
+    MissionList,
     /// `missions/<id>`: queryable, one mission's status.
     MissionStatus(MissionId),
     /// `missions/<id>/events`: a mission's progress events.
@@ -126,8 +131,10 @@ impl FleetKeys {
             Key::AllocCommit => self.join(&["alloc", "commit"]),
             Key::AllocDone => self.join(&["alloc", "done"]),
             Key::AllocTable(id) => self.join(&["alloc", "table", id.as_str()]),
+            Key::AllocCancel => self.join(&["alloc", "cancel"]),
             Key::EStop => self.join(&["estop"]),
             Key::Mission => self.join(&["mission"]),
+            Key::MissionList => self.join(&["missions", "list"]),
             Key::MissionStatus(id) => self.join(&["missions", &id.to_string()]),
             Key::MissionEvents(id) => self.join(&["missions", &id.to_string(), "events"]),
             Key::MissionCancel(id) => self.join(&["missions", &id.to_string(), "cancel"]),
@@ -167,8 +174,10 @@ impl FleetKeys {
             ["alloc", "commit"] => Key::AllocCommit,
             ["alloc", "done"] => Key::AllocDone,
             ["alloc", "table", id] => Key::AllocTable(robot(id)?),
+            ["alloc", "cancel"] => Key::AllocCancel,
             ["estop"] => Key::EStop,
             ["mission"] => Key::Mission,
+            ["missions", "list"] => Key::MissionList,
             ["missions", id] => Key::MissionStatus(mission(id)?),
             ["missions", id, "events"] => Key::MissionEvents(mission(id)?),
             ["missions", id, "cancel"] => Key::MissionCancel(mission(id)?),
@@ -263,8 +272,10 @@ mod tests {
             Key::AllocCommit,
             Key::AllocDone,
             Key::AllocTable(r.clone()),
+            Key::AllocCancel,
             Key::EStop,
             Key::Mission,
+            Key::MissionList,
             Key::MissionStatus(m),
             Key::MissionEvents(m),
             Key::MissionCancel(m),

@@ -13,6 +13,8 @@
 //!   (which builds physics from it) and the agents (which plan on it).
 //! - [`alloc`]: the allocation protocol (tasks, bids, proposals, votes,
 //!   commits, task tables), agent states and the e-stop.
+//! - [`mission`]: mission requests, views, lists, events, error replies and
+//!   the task cancel.
 //! - [`codec`]: the validating [`decode`] / [`encode`] entry points and the
 //!   [`Message`] trait every wire type implements.
 //! - [`error`]: [`ProtocolError`], what was wrong with an inbound message.
@@ -28,6 +30,7 @@ pub mod error;
 pub mod event;
 pub mod geometry;
 pub mod ids;
+pub mod mission;
 pub mod keys;
 pub mod scenario;
 pub mod world;

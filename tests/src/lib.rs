@@ -883,3 +883,172 @@ impl Mesh {
         }
     }
 }
+
+/// A running gateway (`fleet-coordinator`) and its data directory.
+pub struct Gateway {
+    pub proc: Proc,
+    pub data_dir: PathBuf,
+}
+
+/// Starts the gateway against sim-world at `endpoint`, storing missions in
+/// `data_dir`; returns once it has printed its ready line.
+pub fn start_gateway(endpoint: &str, fleet: &str, data_dir: &std::path::Path) -> Result<Gateway> {
+    let bin = bin("fleet-coordinator")?;
+    let args: Vec<String> = vec![
+        "--fleet".into(),
+        fleet.into(),
+        "--connect".into(),
+        endpoint.into(),
+        "--listen".into(),
+        format!("tcp/127.0.0.1:{}", free_port()?),
+        "--data-dir".into(),
+        data_dir.display().to_string(),
+    ];
+    let mut proc = Proc::spawn("fleet-coordinator", &bin, &args)?;
+    proc.wait_line("\"ready\"", Duration::from_secs(60))?;
+    Ok(Gateway {
+        proc,
+        data_dir: data_dir.to_path_buf(),
+    })
+}
+
+/// A fresh data directory under `target/test-data/`.
+pub fn data_dir(tag: &str) -> Result<PathBuf> {
+    let d = workspace_root()
+        .join("target/test-data")
+        .join(unique_fleet(tag));
+    std::fs::create_dir_all(&d)?;
+    Ok(d)
+}
+
+/// Talking to the gateway as a user would.
+pub mod missions {
+    use anyhow::{bail, Result};
+    use flotilla_protocol::decode;
+    use flotilla_protocol::ids::MissionId;
+    use flotilla_protocol::keys::{FleetKeys, Key};
+    use flotilla_protocol::mission::{MissionError, MissionList, MissionView};
+    use std::time::{Duration, Instant};
+
+    /// A reply: the payload of an OK reply, or the decoded error reply.
+    pub type Reply<T> = std::result::Result<T, MissionError>;
+
+    async fn get_raw(
+        s: &zenoh::Session,
+        key: &str,
+        payload: Option<Vec<u8>>,
+    ) -> Result<Option<std::result::Result<Vec<u8>, Vec<u8>>>> {
+        let mut g = s.get(key).timeout(Duration::from_secs(5));
+        if let Some(p) = payload {
+            g = g.payload(p);
+        }
+        let replies = g.await.map_err(|e| anyhow::anyhow!("get {key}: {e}"))?;
+        Ok(match replies.recv_async().await {
+            Ok(reply) => Some(match reply.result() {
+                Ok(s) => Ok(s.payload().to_bytes().to_vec()),
+                Err(e) => Err(e.payload().to_bytes().to_vec()),
+            }),
+            Err(_) => None,
+        })
+    }
+
+    /// Sends `payload` to the `mission` queryable; retries while nobody
+    /// answers (the gateway may be starting) until `timeout`.
+    pub async fn send_raw(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        payload: &[u8],
+        timeout: Duration,
+    ) -> Result<Reply<MissionView>> {
+        let deadline = Instant::now() + timeout;
+        let key = keys.key(&Key::Mission);
+        loop {
+            match get_raw(s, &key, Some(payload.to_vec())).await? {
+                Some(Ok(b)) => return Ok(Ok(decode::<MissionView>(&b)?)),
+                Some(Err(b)) => return Ok(Err(decode::<MissionError>(&b)?)),
+                None if Instant::now() < deadline => {
+                    tokio::time::sleep(Duration::from_millis(100)).await
+                }
+                None => bail!("no reply on {key} within {timeout:?}"),
+            }
+        }
+    }
+
+    /// Sends a mission in plain text.
+    pub async fn send(s: &zenoh::Session, keys: &FleetKeys, text: &str) -> Result<MissionView> {
+        match send_raw(s, keys, text.as_bytes(), Duration::from_secs(20)).await? {
+            Ok(v) => Ok(v),
+            Err(e) => bail!("mission {text:?} refused: {} ({})", e.message, e.error),
+        }
+    }
+
+    /// One mission's status (None: nobody answered).
+    pub async fn status(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        id: MissionId,
+    ) -> Result<Option<Reply<MissionView>>> {
+        Ok(
+            match get_raw(s, &keys.key(&Key::MissionStatus(id)), None).await? {
+                Some(Ok(b)) => Some(Ok(decode::<MissionView>(&b)?)),
+                Some(Err(b)) => Some(Err(decode::<MissionError>(&b)?)),
+                None => None,
+            },
+        )
+    }
+
+    /// Cancels mission `id`.
+    pub async fn cancel(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        id: MissionId,
+    ) -> Result<Reply<MissionView>> {
+        match get_raw(s, &keys.key(&Key::MissionCancel(id)), None).await? {
+            Some(Ok(b)) => Ok(Ok(decode::<MissionView>(&b)?)),
+            Some(Err(b)) => Ok(Err(decode::<MissionError>(&b)?)),
+            None => bail!("no reply to the cancel"),
+        }
+    }
+
+    /// The mission list.
+    pub async fn list(s: &zenoh::Session, keys: &FleetKeys) -> Result<MissionList> {
+        match get_raw(s, &keys.all_missions(), None).await? {
+            Some(Ok(b)) => Ok(decode::<MissionList>(&b)?),
+            Some(Err(b)) => bail!("list refused: {}", String::from_utf8_lossy(&b)),
+            None => bail!("no reply to the mission list"),
+        }
+    }
+
+    /// Polls mission `id` until it is finished; returns its final view.
+    pub async fn wait_finished(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        id: MissionId,
+        timeout: Duration,
+    ) -> Result<MissionView> {
+        let deadline = Instant::now() + timeout;
+        let mut last = None;
+        loop {
+            if let Ok(Some(Ok(v))) = status(s, keys, id).await {
+                if v.state.is_terminal() {
+                    return Ok(v);
+                }
+                last = Some(v);
+            }
+            if Instant::now() >= deadline {
+                let state = last
+                    .map(|v| {
+                        let tasks: Vec<String> = v
+                            .tasks
+                            .iter()
+                            .map(|t| format!("{:?}/{:?}/{:?}", t.spec.action, t.progress, t.agent))
+                            .collect();
+                        format!("{} [{}]", v.state, tasks.join(", "))
+                    })
+                    .unwrap_or_else(|| "never answered".into());
+                bail!("mission {id} not finished within {timeout:?}: {state}");
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    }
+}

@@ -1,15 +1,16 @@
 //! `fleet-bench`: the allocation benchmark. Starts sim-world (tiny
 //! scenario) and the eight agents as real processes on loopback, then
 //!
-//! 1. runs `--rounds` allocation rounds: each announces a batch of 1..=3
+//! 1. runs `--kills` failovers: a manipulation task is committed, its
+//!    executor is killed with SIGKILL while driving, and the time to the
+//!    task's re-commit to another agent is measured; the killed agent is
+//!    restarted and the task completed before the next kill (a task that
+//!    finishes before its executor could be killed is tried again);
+//! 2. runs `--rounds` allocation rounds: each announces a batch of 1..=3
 //!    navigation tasks to distinct places once enough agents are idle, and
 //!    measures announce → commit latency (at this observer), the committed
 //!    total cost against the brute-force optimum of the agents' own bids,
-//!    and the protocol messages (`alloc/**`) per committed task;
-//! 2. runs `--kills` failovers: a manipulation task is committed, its
-//!    executor is killed with SIGKILL while driving, and the time to the
-//!    task's re-commit to another agent is measured; the killed agent is
-//!    restarted and the task completed before the next kill.
+//!    and the protocol messages (`alloc/**`) per committed task.
 //!
 //! Prints a table and `figure: <name> <value> <unit>` lines. Needs the
 //! release binaries: `cargo build --release --workspace` first.
@@ -19,6 +20,7 @@ use clap::Parser;
 use flotilla_protocol::alloc::{Action, AgentStatus, Capability, TaskSpec};
 use flotilla_protocol::ids::{FleetName, TaskId};
 use flotilla_protocol::keys::{FleetKeys, Key};
+use flotilla_protocol::scenario::Scenario;
 use flotilla_tests::observer::{Observer, Seen};
 use flotilla_tests::{
     announce, brute_optimum, percentile, session, task, unique_fleet, wait_all_quorum, wait_for,
@@ -59,7 +61,7 @@ const PLACES: [&str; 7] = [
 
 /// Places for the failover tasks (far enough that the executor is still
 /// driving when it is killed).
-const FAR: [&str; 3] = ["exit", "kitchen", "packing-station"];
+const FAR: [&str; 5] = ["exit", "kitchen", "packing-station", "charging-dock", "table"];
 
 struct Lcg(u64);
 impl Lcg {
@@ -128,7 +130,111 @@ async fn main() -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     wait_all_quorum(&obs).await?;
 
-    // 1. Allocation rounds.
+    // 1. kill -9 → re-commit.
+    eprintln!("{} kill -9 failovers", cli.kills);
+    let mut recommit_ms = Vec::new();
+    let mut skipped = 0usize;
+    let scenario = Scenario::from_json(&std::fs::read_to_string(
+        flotilla_tests::scenario("tiny.json"),
+    )?)?;
+    let mut i = 0;
+    while recommit_ms.len() < cli.kills && skipped < cli.kills {
+        i += 1;
+        wait_for("two idle agents", Duration::from_secs(120), || {
+            obs.with(|seen| (idle(seen, &fleet) >= 2).then_some(()))
+        })
+        .await?;
+        // The far place farthest from every robot, so the executor is
+        // still driving when it is killed.
+        let place = obs.with(|seen| {
+            let robots: Vec<[f32; 2]> = seen
+                .world
+                .as_ref()
+                .map(|w| w.robots.iter().map(|r| [r.pose.x, r.pose.y]).collect())
+                .unwrap_or_default();
+            FAR.iter()
+                .filter_map(|name| scenario.location(name).map(|l| (*name, l.pose)))
+                .map(|(name, p)| {
+                    let near = robots
+                        .iter()
+                        .map(|r| (r[0] - p[0]).hypot(r[1] - p[1]))
+                        .fold(f32::INFINITY, f32::min);
+                    (name, near)
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(name, _)| name)
+                .unwrap_or(FAR[i % FAR.len()])
+        });
+        let t = task(
+            Action::Navigate,
+            place,
+            Capability::ObjectManipulation,
+            vec![],
+        );
+        let n0 = obs.with(|seen| seen.commits.len());
+        announce(&s, &keys, std::slice::from_ref(&t)).await?;
+        let (_, victim) = wait_for("the task committed", Duration::from_secs(10), || {
+            obs.with(|seen| commits_of(seen, t.id, n0))
+        })
+        .await?;
+        let driving = wait_for("its executor driving", Duration::from_secs(10), || {
+            obs.with(|seen| {
+                if seen.dones.iter().any(|(_, d)| d.task == t.id) {
+                    return Some(false);
+                }
+                seen.states
+                    .values()
+                    .any(|st| st.id.as_str() == victim && st.current_task == Some(t.id))
+                    .then_some(true)
+            })
+        })
+        .await;
+        match driving {
+            Ok(true) => {}
+            Ok(false) => {
+                eprintln!("  kill {:>2}: {victim} finished before it could be killed; again", i + 1);
+                skipped += 1;
+                continue;
+            }
+            Err(e) => {
+                let st = obs.with(|seen| {
+                    seen.states
+                        .values()
+                        .find(|st| st.id.as_str() == victim)
+                        .map(|st| format!("{:?} task {:?} battery {:.2}", st.status, st.current_task, st.battery))
+                });
+                bail!("{e}: {victim} is {st:?}");
+            }
+        }
+        let n1 = obs.with(|seen| seen.commits.len());
+        let t0 = Instant::now();
+        fleet.kill(&victim)?;
+        let (at, heir) = wait_for("the re-commit", Duration::from_secs(10), || {
+            obs.with(|seen| commits_of(seen, t.id, n1))
+        })
+        .await?;
+        if heir == victim {
+            bail!("{victim} re-committed to itself while dead");
+        }
+        recommit_ms.push((at - t0).as_secs_f64() * 1e3);
+        eprintln!(
+            "  kill {:>2}/{}: {victim} → {heir} in {:.0} ms",
+            recommit_ms.len(),
+            cli.kills,
+            recommit_ms.last().copied().unwrap_or_default()
+        );
+        fleet.start_agent(&victim)?;
+        wait_for("the task done", Duration::from_secs(90), || {
+            obs.with(|seen| seen.done_by(t.id, &heir).then_some(()))
+        })
+        .await
+        .context("the re-committed task did not complete")?;
+        wait_for("the restarted agent back", Duration::from_secs(30), || {
+            obs.with(|seen| seen.quorum(&victim).then_some(()))
+        })
+        .await?;
+    }
+    // 2. Allocation rounds.
     eprintln!("{} allocation rounds", cli.rounds);
     let mut rng = Lcg(cli.seed);
     let mut latency_ms = Vec::new();
@@ -206,63 +312,6 @@ async fn main() -> Result<()> {
     let msgs = counts.lock().unwrap_or_else(|e| e.into_inner()).clone();
     let total_msgs: u64 = msgs.values().sum();
 
-    // 2. kill -9 → re-commit.
-    eprintln!("{} kill -9 failovers", cli.kills);
-    let mut recommit_ms = Vec::new();
-    for i in 0..cli.kills {
-        wait_for("two idle agents", Duration::from_secs(120), || {
-            obs.with(|seen| (idle(seen, &fleet) >= 2).then_some(()))
-        })
-        .await?;
-        let t = task(
-            Action::Navigate,
-            FAR[i % FAR.len()],
-            Capability::ObjectManipulation,
-            vec![],
-        );
-        let n0 = obs.with(|seen| seen.commits.len());
-        announce(&s, &keys, std::slice::from_ref(&t)).await?;
-        let (_, victim) = wait_for("the task committed", Duration::from_secs(10), || {
-            obs.with(|seen| commits_of(seen, t.id, n0))
-        })
-        .await?;
-        wait_for("its executor driving", Duration::from_secs(10), || {
-            obs.with(|seen| {
-                seen.states
-                    .values()
-                    .any(|st| st.id.as_str() == victim && st.current_task == Some(t.id))
-                    .then_some(())
-            })
-        })
-        .await?;
-        let n1 = obs.with(|seen| seen.commits.len());
-        let t0 = Instant::now();
-        fleet.kill(&victim)?;
-        let (at, heir) = wait_for("the re-commit", Duration::from_secs(10), || {
-            obs.with(|seen| commits_of(seen, t.id, n1))
-        })
-        .await?;
-        if heir == victim {
-            bail!("{victim} re-committed to itself while dead");
-        }
-        recommit_ms.push((at - t0).as_secs_f64() * 1e3);
-        eprintln!(
-            "  kill {:>2}/{}: {victim} → {heir} in {:.0} ms",
-            i + 1,
-            cli.kills,
-            recommit_ms.last().copied().unwrap_or_default()
-        );
-        fleet.start_agent(&victim)?;
-        wait_for("the task done", Duration::from_secs(90), || {
-            obs.with(|seen| seen.done_by(t.id, &heir).then_some(()))
-        })
-        .await
-        .context("the re-committed task did not complete")?;
-        wait_for("the restarted agent back", Duration::from_secs(30), || {
-            obs.with(|seen| seen.quorum(&victim).then_some(()))
-        })
-        .await?;
-    }
     let doubles = obs.with(|seen| seen.double_claims.len());
 
     println!();
