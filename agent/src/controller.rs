@@ -213,6 +213,30 @@ pub fn approach_point(grid: &Grid, target: [f32; 2], r: f32, from: [f32; 2]) -> 
         })
 }
 
+/// Where the robot must stand to do `spec`, coming from `from`: next to
+/// the object (`grasp_r` from it) or the door (0.9 m, on the near side),
+/// else the task's site. Bids measure the path to this point, the
+/// controllers drive to it.
+pub fn goal_point(
+    spec: &TaskSpec,
+    scenario: &Scenario,
+    world: &WorldState,
+    grid: &Grid,
+    grasp_r: f32,
+    from: [f32; 2],
+) -> Result<[f32; 2], String> {
+    let site = task_site(spec, scenario, world)?;
+    Ok(match spec.action {
+        Action::LookFor | Action::PickUp => {
+            approach_point(grid, site, grasp_r, from).ok_or("no free spot next to the object")?
+        }
+        Action::Open | Action::Close => {
+            approach_point(grid, site, 0.9, from).ok_or("no free spot next to the door")?
+        }
+        _ => site,
+    })
+}
+
 /// Where a task happens (for bids and navigation).
 pub fn task_site(
     spec: &TaskSpec,
@@ -270,20 +294,16 @@ impl Scripted {
         if self.nav.is_some() {
             return Ok(());
         }
-        let site = task_site(&self.spec, input.scenario, input.world)?;
         let me = [input.me.pose.x, input.me.pose.y];
-        let goal = match self.spec.action {
-            Action::LookFor | Action::PickUp => {
-                let grid = Grid::new(input.scenario, input.radius, &closed_doors(input.world));
-                approach_point(&grid, site, input.radius + input.reach * 0.6, me)
-                    .ok_or("no free spot next to the object")?
-            }
-            Action::Open | Action::Close => {
-                let grid = Grid::new(input.scenario, input.radius, &closed_doors(input.world));
-                approach_point(&grid, site, 0.9, me).ok_or("no free spot next to the door")?
-            }
-            _ => site,
-        };
+        let grid = Grid::new(input.scenario, input.radius, &closed_doors(input.world));
+        let goal = goal_point(
+            &self.spec,
+            input.scenario,
+            input.world,
+            &grid,
+            input.radius + input.reach * 0.6,
+            me,
+        )?;
         self.nav = Some(Navigator::new(goal));
         Ok(())
     }

@@ -15,9 +15,9 @@ use flotilla_protocol::alloc::{
     TaskState, TaskTable, Vote,
 };
 use flotilla_protocol::command::RobotCommand;
-use flotilla_protocol::mission::TaskCancel;
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::mission::TaskCancel;
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::PROTOCOL_VERSION;
@@ -447,9 +447,16 @@ impl Core {
             .iter()
             .filter_map(|t| self.table.get(t).map(|e| e.spec.clone()))
             .collect();
+        let (radius, reach) = scenario
+            .robot(&self.me.id)
+            .map(|r| (r.radius, r.reach))
+            .unwrap_or((0.3, 0.5));
         let Some(grid) = self.grid() else { return out };
         for spec in specs {
-            let Ok(site) = controller::task_site(&spec, &scenario, &world) else {
+            let from = [me.pose.x, me.pose.y];
+            let Ok(site) =
+                controller::goal_point(&spec, &scenario, &world, grid, radius + reach * 0.6, from)
+            else {
                 continue;
             };
             if let Some(path) = grid.plan([me.pose.x, me.pose.y], site) {

@@ -181,7 +181,9 @@ impl Table {
             if let Some(e) = self.tasks.get_mut(id) {
                 if matches!(
                     e.state,
-                    TaskState::Pending | TaskState::Assigned { .. } | TaskState::Unassignable { .. }
+                    TaskState::Pending
+                        | TaskState::Assigned { .. }
+                        | TaskState::Unassignable { .. }
                 ) {
                     e.state = TaskState::Cancelled {
                         reason: reason.to_string(),
@@ -238,7 +240,9 @@ impl Table {
                 TaskState::Pending => 0,
                 TaskState::Assigned { .. } => 1,
                 TaskState::Unassignable { .. } => 2,
-                TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => 3,
+                TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => {
+                    3
+                }
             };
             let take = match (&e.state, &pe.state) {
                 (TaskState::Assigned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. }) => {

@@ -1,1 +1,13 @@
-//! placeholder
+//! `fleet-coordinator`, Flotilla's mission gateway: users send missions in
+//! plain language through a Zenoh query; the gateway parses them (with
+//! `flotilla-mission`), stores them durably, announces their tasks to the
+//! agents, follows the fleet's commits and completions, and answers status,
+//! list and cancel queries while publishing progress events.
+//!
+//! - [`intake`]: the gateway's logic, no I/O.
+//! - [`store`]: the redb mission store.
+//! - [`node`]: the Zenoh adapter.
+
+pub mod intake;
+pub mod node;
+pub mod store;

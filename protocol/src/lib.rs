@@ -30,8 +30,8 @@ pub mod error;
 pub mod event;
 pub mod geometry;
 pub mod ids;
-pub mod mission;
 pub mod keys;
+pub mod mission;
 pub mod scenario;
 pub mod world;
 

@@ -136,17 +136,16 @@ impl MissionRequest {
         })?;
         let req = if text.trim_start().starts_with('{') {
             let de = &mut serde_json::Deserializer::from_str(text);
-            let req: MissionRequest =
-                serde_path_to_error::deserialize(&mut *de).map_err(|e| {
-                    let path = e.path().to_string();
-                    RequestError::BadJson {
-                        detail: if path.is_empty() || path == "." {
-                            e.inner().to_string()
-                        } else {
-                            format!("at {path}: {}", e.inner())
-                        },
-                    }
-                })?;
+            let req: MissionRequest = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+                let path = e.path().to_string();
+                RequestError::BadJson {
+                    detail: if path.is_empty() || path == "." {
+                        e.inner().to_string()
+                    } else {
+                        format!("at {path}: {}", e.inner())
+                    },
+                }
+            })?;
             de.end().map_err(|e| RequestError::BadJson {
                 detail: format!("trailing bytes: {e}"),
             })?;
@@ -305,7 +304,10 @@ impl Message for MissionView {
     fn validate(&self) -> Result<(), ProtocolError> {
         let c = Check::new(Self::KIND);
         if self.tasks.len() > MAX_MISSION_TASKS {
-            return Err(c.invalid(format!("{} tasks, over {MAX_MISSION_TASKS}", self.tasks.len())));
+            return Err(c.invalid(format!(
+                "{} tasks, over {MAX_MISSION_TASKS}",
+                self.tasks.len()
+            )));
         }
         if self.text.len() > MAX_MISSION_TEXT {
             return Err(c.invalid("text too long"));
@@ -501,9 +503,15 @@ mod tests {
         assert_eq!(err(&[0xff, 0xfe, 0x00]), "not_utf8");
         assert_eq!(err(b"{\"text\": "), "bad_json");
         assert_eq!(err(br#"{"text": "go", "colour": 1}"#), "bad_json");
-        assert_eq!(err(br#"{"text": "go", "priority": "whenever"}"#), "bad_json");
+        assert_eq!(
+            err(br#"{"text": "go", "priority": "whenever"}"#),
+            "bad_json"
+        );
         assert_eq!(err(br#"{"text": "go", "v": 9}"#), "wrong_version");
-        assert_eq!(err(br#"{"text": "go", "request_id": ""}"#), "bad_request_id");
+        assert_eq!(
+            err(br#"{"text": "go", "request_id": ""}"#),
+            "bad_request_id"
+        );
         assert_eq!(err(br#"{"text": ""}"#), "empty");
         assert_eq!(err(&vec![b'a'; MAX_MISSION_TEXT + 1]), "too_long");
         assert_eq!(err(&vec![b'a'; MAX_MISSION_QUERY + 1]), "too_large");

@@ -61,7 +61,13 @@ const PLACES: [&str; 7] = [
 
 /// Places for the failover tasks (far enough that the executor is still
 /// driving when it is killed).
-const FAR: [&str; 5] = ["exit", "kitchen", "packing-station", "charging-dock", "table"];
+const FAR: [&str; 5] = [
+    "exit",
+    "kitchen",
+    "packing-station",
+    "charging-dock",
+    "table",
+];
 
 struct Lcg(u64);
 impl Lcg {
@@ -100,7 +106,19 @@ async fn main() -> Result<()> {
     let cli = Cli::parse();
     let name = unique_fleet("bench");
     eprintln!("starting sim-world and eight agents (fleet {name})");
-    let mut fleet = Fleet::start("tiny.json", &name)?;
+    // The tiny scenario with battery drain off: a round then measures the
+    // protocol, not robots that must charge first (battery rules have
+    // their own tests).
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
+        flotilla_tests::scenario("tiny.json"),
+    )?)?;
+    doc["battery"]["idle_per_s"] = serde_json::json!(0.0);
+    doc["battery"]["per_metre"] = serde_json::json!(0.0);
+    let bench_scenario =
+        flotilla_tests::workspace_root().join(format!("target/test-logs/{name}.json"));
+    std::fs::create_dir_all(bench_scenario.parent().context("no parent")?)?;
+    std::fs::write(&bench_scenario, serde_json::to_string_pretty(&doc)?)?;
+    let mut fleet = Fleet::start(&bench_scenario.display().to_string(), &name)?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);
     let s = session(&fleet.sim.endpoint, &name).await?;
     let obs = Observer::new(&s, &keys).await?;
@@ -134,9 +152,9 @@ async fn main() -> Result<()> {
     eprintln!("{} kill -9 failovers", cli.kills);
     let mut recommit_ms = Vec::new();
     let mut skipped = 0usize;
-    let scenario = Scenario::from_json(&std::fs::read_to_string(
-        flotilla_tests::scenario("tiny.json"),
-    )?)?;
+    let scenario = Scenario::from_json(&std::fs::read_to_string(flotilla_tests::scenario(
+        "tiny.json",
+    ))?)?;
     let mut i = 0;
     while recommit_ms.len() < cli.kills && skipped < cli.kills {
         i += 1;
@@ -192,7 +210,10 @@ async fn main() -> Result<()> {
         match driving {
             Ok(true) => {}
             Ok(false) => {
-                eprintln!("  kill {:>2}: {victim} finished before it could be killed; again", i + 1);
+                eprintln!(
+                    "  kill {:>2}: {victim} finished before it could be killed; again",
+                    i + 1
+                );
                 skipped += 1;
                 continue;
             }
@@ -201,7 +222,12 @@ async fn main() -> Result<()> {
                     seen.states
                         .values()
                         .find(|st| st.id.as_str() == victim)
-                        .map(|st| format!("{:?} task {:?} battery {:.2}", st.status, st.current_task, st.battery))
+                        .map(|st| {
+                            format!(
+                                "{:?} task {:?} battery {:.2}",
+                                st.status, st.current_task, st.battery
+                            )
+                        })
                 });
                 bail!("{e}: {victim} is {st:?}");
             }

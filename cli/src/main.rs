@@ -1,0 +1,289 @@
+//! `flotilla`: run the fleet demo, bring a local fleet up, send missions
+//! and show status.
+//!
+//! Exit codes: 0 success (the demo's mission completed), 1 failure (the
+//! mission failed, a process did not start), 2 bad flags or a refused
+//! mission, 130 interrupted.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use flotilla_cli::client::{self, Answer};
+use flotilla_cli::launch;
+use flotilla_protocol::ids::FleetName;
+use flotilla_protocol::keys::FleetKeys;
+use flotilla_protocol::mission::{MissionPriority, MissionRequest, MissionState};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Flotilla: a multi-robot fleet you talk to in plain language.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Start sim-world, the eight agents and the gateway, run one mission
+    /// to the end, print a summary, stop everything.
+    Demo {
+        /// The mission.
+        #[arg(long, default_value = "Pick up the cup and place it on the table")]
+        mission: String,
+        /// Scenario file (default: the tiny scenario).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Give up after this long (s).
+        #[arg(long, default_value_t = 300)]
+        timeout_s: u64,
+    },
+    /// Start the local fleet and keep it running until Ctrl-C.
+    Up {
+        /// Endpoint sim-world listens on, for clients to connect to.
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        listen: String,
+        /// Fleet name.
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+        /// Scenario file (default: the warehouse scenario).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Where the gateway stores missions.
+        #[arg(long, default_value = "flotilla-data")]
+        data_dir: PathBuf,
+    },
+    /// Send a mission to a running fleet and follow it to the end.
+    Mission {
+        text: String,
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+        #[arg(long, value_parser = parse_priority, default_value = "normal")]
+        priority: MissionPriority,
+        /// Idempotency key: the same id sent twice gives the same mission.
+        #[arg(long)]
+        request_id: Option<String>,
+        /// Print the reply and return instead of following.
+        #[arg(long)]
+        no_follow: bool,
+        #[arg(long, default_value_t = 600)]
+        timeout_s: u64,
+    },
+    /// List the agents and the missions of a running fleet.
+    Status {
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+    },
+}
+
+fn parse_priority(s: &str) -> Result<MissionPriority, String> {
+    serde_json::from_value(serde_json::Value::String(s.to_string()))
+        .map_err(|_| format!("unknown priority {s:?}: normal, high or urgent"))
+}
+
+fn scenario_path(p: Option<PathBuf>, default: &str) -> PathBuf {
+    p.unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../sim-world/scenarios")
+            .join(default)
+    })
+}
+
+fn keys(fleet: &str) -> Result<FleetKeys> {
+    Ok(FleetKeys::new(FleetName::new(fleet.to_string())?))
+}
+
+fn main() -> ExitCode {
+    flotilla_net::init_tracing_with("warn,zenoh=error");
+    let cli = Cli::parse();
+    let rt = match tokio::runtime::Runtime::new() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("flotilla: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    rt.block_on(async {
+        tokio::select! {
+            r = run(cli.cmd) => match r {
+                Ok(code) => code,
+                Err(e) => {
+                    eprintln!("flotilla: {e:#}");
+                    ExitCode::from(1)
+                }
+            },
+            _ = flotilla_net::shutdown_signal() => {
+                eprintln!("flotilla: interrupted; stopping");
+                ExitCode::from(130)
+            }
+        }
+    })
+    // Children are stopped as the fleet guard drops with the future.
+}
+
+async fn run(cmd: Cmd) -> Result<ExitCode> {
+    match cmd {
+        Cmd::Demo {
+            mission,
+            scenario,
+            timeout_s,
+        } => {
+            let fleet = format!("demo-{}", std::process::id());
+            let tmp = std::env::temp_dir().join(format!("flotilla-demo-{}", std::process::id()));
+            eprintln!("starting a local fleet ({fleet})");
+            let opts = launch::Options {
+                fleet: fleet.clone(),
+                scenario: scenario_path(scenario, "tiny.json"),
+                listen: None,
+                data_dir: tmp.join("data"),
+                logs: tmp.join("logs"),
+                time_scale: None,
+            };
+            let local = tokio::task::block_in_place(|| launch::up(&opts))?;
+            let keys = keys(&fleet)?;
+            let s = client::connect(&local.endpoint, &fleet).await?;
+            let code = send_and_follow(
+                &s,
+                &keys,
+                MissionRequest {
+                    v: None,
+                    text: mission,
+                    priority: MissionPriority::Normal,
+                    request_id: None,
+                },
+                Duration::from_secs(timeout_s),
+            )
+            .await?;
+            let _ = s.close().await;
+            drop(local);
+            let _ = std::fs::remove_dir_all(&tmp);
+            Ok(code)
+        }
+        Cmd::Up {
+            listen,
+            fleet,
+            scenario,
+            data_dir,
+        } => {
+            let logs = data_dir.join("logs");
+            let opts = launch::Options {
+                fleet: fleet.clone(),
+                scenario: scenario_path(scenario, "warehouse.json"),
+                listen: Some(listen),
+                data_dir,
+                logs,
+                time_scale: None,
+            };
+            let mut local = tokio::task::block_in_place(|| launch::up(&opts))?;
+            println!(
+                "fleet {fleet} up; connect to {} (e.g. flotilla mission \"Go to the kitchen\" --connect {} --fleet {fleet}); Ctrl-C stops it",
+                local.endpoint, local.endpoint
+            );
+            loop {
+                tokio::time::sleep(Duration::from_secs(1)).await;
+                if let Some(name) = local
+                    .children
+                    .iter_mut()
+                    .find_map(|c| (!c.running()).then(|| c.name.clone()))
+                {
+                    anyhow::bail!("{name} exited; see {}", local.logs.display());
+                }
+            }
+        }
+        Cmd::Mission {
+            text,
+            connect,
+            fleet,
+            priority,
+            request_id,
+            no_follow,
+            timeout_s,
+        } => {
+            let keys = keys(&fleet)?;
+            let s = client::connect(&connect, &fleet).await?;
+            let req = MissionRequest {
+                v: None,
+                text,
+                priority,
+                request_id,
+            };
+            if no_follow {
+                return match client::send(&s, &keys, &req, Duration::from_secs(10)).await? {
+                    Answer::Ok(v) => {
+                        println!("{}", client::view_json(&v));
+                        Ok(ExitCode::SUCCESS)
+                    }
+                    Answer::Refused(e) => {
+                        eprintln!("{}", client::explain(&e));
+                        Ok(ExitCode::from(2))
+                    }
+                };
+            }
+            send_and_follow(&s, &keys, req, Duration::from_secs(timeout_s)).await
+        }
+        Cmd::Status { connect, fleet } => {
+            let keys = keys(&fleet)?;
+            let s = client::connect(&connect, &fleet).await?;
+            let agents = client::agents(&s, &keys, Duration::from_millis(600)).await?;
+            println!("agents ({} heard):", agents.len());
+            for (id, st) in &agents {
+                println!(
+                    "  {id:<14} {:<11} {:?} battery {:>3.0}%  task {}",
+                    st.role.to_string(),
+                    st.status,
+                    st.battery * 100.0,
+                    st.current_task
+                        .map(|t| t.to_string())
+                        .unwrap_or_else(|| "-".into())
+                );
+            }
+            match client::list(&s, &keys).await? {
+                Answer::Ok(l) => {
+                    println!("missions ({}):", l.missions.len());
+                    for m in l.missions {
+                        println!(
+                            "  {} {:<10} {}  {}",
+                            m.id,
+                            m.state.to_string(),
+                            client::bar(m.done, m.tasks),
+                            m.text
+                        );
+                    }
+                }
+                Answer::Refused(e) => println!("missions: {}", client::explain(&e)),
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+async fn send_and_follow(
+    s: &zenoh::Session,
+    keys: &FleetKeys,
+    req: MissionRequest,
+    timeout: Duration,
+) -> Result<ExitCode> {
+    let t0 = Instant::now();
+    println!("> {}", req.text);
+    let view = match client::send(s, keys, &req, Duration::from_secs(30)).await? {
+        Answer::Ok(v) => v,
+        Answer::Refused(e) => {
+            eprintln!("{}", client::explain(&e));
+            return Ok(ExitCode::from(2));
+        }
+    };
+    client::print_plan(&view);
+    let end = client::follow(s, keys, &view, timeout).await?;
+    let metrics = client::metrics(s, keys).await.ok();
+    client::print_summary(&end, metrics.as_ref(), t0.elapsed().as_secs_f64());
+    Ok(if end.state == MissionState::Completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

@@ -1,0 +1,480 @@
+//! The gateway's logic, free of I/O: mission intake (request → parse →
+//! stored record), idempotent request ids, the fleet's commits,
+//! completions and task tables applied to the missions they belong to,
+//! cancels, and the [`Effect`]s the Zenoh adapter must carry out (store,
+//! announce, cancel, publish) in that order.
+
+use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
+use flotilla_mission::parser::{parse, ParseError};
+use flotilla_mission::vocab::Vocabulary;
+use flotilla_protocol::alloc::{Commit, TaskDone, TaskSpec, TaskTable};
+use flotilla_protocol::ids::{MissionId, TaskId};
+use flotilla_protocol::mission::{
+    CandidateView, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
+    MissionSummary, MissionView, TaskProgress, MAX_MISSION_TASKS,
+};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::ObjectInfo;
+use flotilla_protocol::PROTOCOL_VERSION;
+use std::collections::{BTreeMap, HashMap};
+
+/// What the adapter must do, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Effect {
+    /// Write these missions to the store (before anything below goes out).
+    Persist(Vec<MissionId>),
+    /// Announce tasks to the fleet on `alloc/tasks`.
+    Announce(Vec<TaskSpec>),
+    /// Cancel tasks in the fleet on `alloc/cancel`.
+    Cancel { tasks: Vec<TaskId>, reason: String },
+    /// Publish on `missions/<id>/events`.
+    Event(MissionEvent),
+}
+
+/// The gateway's state: every mission, indexed by task and request id.
+pub struct Gateway {
+    scenario: Scenario,
+    vocab: Vocabulary,
+    missions: BTreeMap<MissionId, MissionRecord>,
+    by_task: HashMap<TaskId, MissionId>,
+    by_request: HashMap<String, MissionId>,
+}
+
+/// A parse error as the reply users get.
+pub fn error_reply(e: &ParseError) -> MissionError {
+    let mut m = MissionError::new(e.kind(), e.to_string(), e.hint());
+    match e {
+        ParseError::Ambiguous { candidates, .. } => {
+            m.candidates = candidates
+                .iter()
+                .map(|c| CandidateView {
+                    id: c.id.clone(),
+                    description: c.description.clone(),
+                })
+                .collect();
+        }
+        ParseError::UnknownWord { suggestions, .. } => m.suggestions = suggestions.clone(),
+        _ => {}
+    }
+    m
+}
+
+impl Gateway {
+    /// A gateway over `scenario` with the stored `records`.
+    pub fn new(scenario: Scenario, records: Vec<MissionRecord>) -> Gateway {
+        let vocab = Vocabulary::from_scenario(&scenario);
+        let mut g = Gateway {
+            scenario,
+            vocab,
+            missions: BTreeMap::new(),
+            by_task: HashMap::new(),
+            by_request: HashMap::new(),
+        };
+        for r in records {
+            g.index(r);
+        }
+        g
+    }
+
+    fn index(&mut self, r: MissionRecord) {
+        let id = r.view.id;
+        for t in r.task_ids() {
+            self.by_task.insert(t, id);
+        }
+        if let Some(req) = &r.view.request_id {
+            self.by_request.insert(req.clone(), id);
+        }
+        self.missions.insert(id, r);
+    }
+
+    /// Objects move: refresh where they are (from `world/objects`), so
+    /// "the cup in the kitchen" means where it is now.
+    pub fn update_objects(&mut self, objects: &[ObjectInfo]) {
+        let mut changed = false;
+        for o in objects {
+            if let Some(s) = self.scenario.objects.iter_mut().find(|s| s.id == o.id) {
+                let p = [o.position.x, o.position.y];
+                if s.position != p {
+                    s.position = p;
+                    changed = true;
+                }
+            }
+        }
+        if changed {
+            self.vocab = Vocabulary::from_scenario(&self.scenario);
+        }
+    }
+
+    /// A mission request: the stored mission for a known `request_id`,
+    /// else a new one (parsed, stored, announced), or the error reply.
+    pub fn submit(
+        &mut self,
+        req: &MissionRequest,
+        now_ms: u64,
+    ) -> Result<(MissionView, Vec<Effect>), MissionError> {
+        if let Some(id) = req.request_id.as_ref().and_then(|r| self.by_request.get(r)) {
+            if let Some(r) = self.missions.get(id) {
+                return Ok((r.view.clone(), Vec::new()));
+            }
+        }
+        let plan = parse(&req.text, &self.vocab).map_err(|e| error_reply(&e))?;
+        if plan.steps.is_empty() {
+            return Err(MissionError::new(
+                "nothing_to_do",
+                "the mission has no steps",
+                "say what the fleet should do, e.g. \"Go to the kitchen\"",
+            ));
+        }
+        if plan.steps.len() > MAX_MISSION_TASKS {
+            return Err(MissionError::new(
+                "too_many_tasks",
+                format!(
+                    "the mission expands into {} tasks, over {MAX_MISSION_TASKS}",
+                    plan.steps.len()
+                ),
+                "split it into several missions",
+            ));
+        }
+        let id = MissionId::new_random();
+        let tasks = plan.to_tasks(id, req.priority.boost());
+        let est = estimates(&tasks, &self.scenario);
+        let rows = tasks
+            .into_iter()
+            .zip(plan.steps.iter())
+            .zip(est)
+            .map(|((t, s), e)| (t, s.clause.clone(), e))
+            .collect();
+        let (mut rec, accepted) = MissionRecord::new(
+            id,
+            &req.text,
+            req.priority,
+            req.request_id.clone(),
+            plan.template.clone(),
+            rows,
+            now_ms,
+        );
+        let mut changes = vec![accepted];
+        changes.extend(rec.announced(now_ms));
+        let announce: Vec<TaskSpec> = rec.view.tasks.iter().map(|t| t.spec.clone()).collect();
+        let reply = rec.view.clone();
+        self.index(rec);
+        let mut effects = self.finish(id, changes, now_ms);
+        // Announce after the record is stored, before the events go out.
+        effects.insert(1, Effect::Announce(announce));
+        tracing::info!(mission = %id, tasks = reply.tasks.len(), text = %req.text, "mission accepted");
+        Ok((reply, effects))
+    }
+
+    /// Turns changes to mission `id` into effects: persist, cancel what a
+    /// failure left open, then the events.
+    fn finish(&mut self, id: MissionId, changes: Vec<Change>, now_ms: u64) -> Vec<Effect> {
+        let Some(rec) = self.missions.get_mut(&id) else {
+            return Vec::new();
+        };
+        if changes.is_empty() {
+            return Vec::new();
+        }
+        let total = rec.view.tasks.len();
+        let done = rec.view.done();
+        let mut events = Vec::new();
+        let mut cancel = None;
+        for c in changes {
+            rec.seq += 1;
+            if c.kind == flotilla_protocol::mission::MissionEventKind::State
+                && rec.view.state == MissionState::Failed
+            {
+                let open: Vec<TaskId> = rec
+                    .view
+                    .tasks
+                    .iter()
+                    .filter(|t| t.progress == TaskProgress::Cancelled)
+                    .map(|t| t.spec.id)
+                    .collect();
+                if !open.is_empty() {
+                    cancel = Some(Effect::Cancel {
+                        tasks: open,
+                        reason: format!(
+                            "mission {id} failed: {}",
+                            rec.view.reason.clone().unwrap_or_default()
+                        ),
+                    });
+                }
+            }
+            events.push(Effect::Event(MissionEvent {
+                v: PROTOCOL_VERSION,
+                mission: id,
+                seq: rec.seq,
+                at_ms: now_ms,
+                kind: c.kind,
+                state: rec.view.state,
+                task: c.task,
+                action: c.action,
+                agent: c.agent,
+                done,
+                total,
+                message: c.message,
+            }));
+        }
+        let mut out = vec![Effect::Persist(vec![id])];
+        out.extend(cancel);
+        out.extend(events);
+        out
+    }
+
+    fn route(
+        &mut self,
+        tasks: impl IntoIterator<Item = TaskId>,
+        now_ms: u64,
+        mut f: impl FnMut(&mut MissionRecord) -> Vec<Change>,
+    ) -> Vec<Effect> {
+        let mut ids: Vec<MissionId> = tasks
+            .into_iter()
+            .filter_map(|t| self.by_task.get(&t).copied())
+            .collect();
+        ids.sort();
+        ids.dedup();
+        let mut out = Vec::new();
+        for id in ids {
+            let changes = match self.missions.get_mut(&id) {
+                Some(r) => f(r),
+                None => continue,
+            };
+            out.extend(self.finish(id, changes, now_ms));
+        }
+        out
+    }
+
+    /// A commit from the fleet.
+    pub fn on_commit(&mut self, c: &Commit, now_ms: u64) -> Vec<Effect> {
+        let tasks: Vec<TaskId> = c
+            .assignments
+            .iter()
+            .map(|a| a.task)
+            .chain(c.unassignable.iter().map(|u| u.task))
+            .collect();
+        self.route(tasks, now_ms, |r| r.on_commit(c, now_ms))
+    }
+
+    /// A completion from the fleet.
+    pub fn on_done(&mut self, d: &TaskDone, now_ms: u64) -> Vec<Effect> {
+        self.route([d.task], now_ms, |r| r.on_done(d, now_ms))
+    }
+
+    /// An agent's task table (catch-up after a restart, and a periodic
+    /// check that nothing was missed).
+    pub fn on_table(&mut self, t: &TaskTable, now_ms: u64) -> Vec<Effect> {
+        let mut out = Vec::new();
+        for e in &t.tasks {
+            let Some(id) = self.by_task.get(&e.spec.id).copied() else {
+                continue;
+            };
+            let changes = match self.missions.get_mut(&id) {
+                Some(r) if !r.view.state.is_terminal() => r.on_table_entry(e, now_ms),
+                _ => continue,
+            };
+            out.extend(self.finish(id, changes, now_ms));
+        }
+        out
+    }
+
+    /// Cancels mission `id`.
+    pub fn cancel(
+        &mut self,
+        id: MissionId,
+        now_ms: u64,
+    ) -> Result<(MissionView, Vec<Effect>), MissionError> {
+        let Some(r) = self.missions.get_mut(&id) else {
+            return Err(MissionError::new(
+                "unknown_mission",
+                format!("no mission {id}"),
+                "list the missions with a query on missions/**",
+            ));
+        };
+        if r.view.state.is_terminal() {
+            return Ok((r.view.clone(), Vec::new()));
+        }
+        let (changes, open) = r.cancel("cancelled by request", now_ms);
+        let view = r.view.clone();
+        let mut effects = self.finish(id, changes, now_ms);
+        if !open.is_empty() {
+            effects.insert(
+                1,
+                Effect::Cancel {
+                    tasks: open,
+                    reason: format!("mission {id} cancelled"),
+                },
+            );
+        }
+        Ok((view, effects))
+    }
+
+    /// Mission `id`.
+    pub fn record(&self, id: &MissionId) -> Option<&MissionRecord> {
+        self.missions.get(id)
+    }
+
+    /// Every mission, newest first.
+    pub fn list(&self) -> MissionList {
+        let mut missions: Vec<MissionSummary> = self
+            .missions
+            .values()
+            .map(|r| MissionSummary {
+                id: r.view.id,
+                text: r.view.text.clone(),
+                state: r.view.state,
+                tasks: r.view.tasks.len(),
+                done: r.view.done(),
+                created_ms: r.view.created_ms,
+            })
+            .collect();
+        missions.sort_by(|a, b| b.created_ms.cmp(&a.created_ms));
+        MissionList {
+            v: PROTOCOL_VERSION,
+            missions,
+        }
+    }
+
+    /// Tasks of unfinished missions not yet committed: announced again
+    /// periodically (agents ignore tasks they know), so a lost announce or
+    /// a fleet that started after the gateway still gets them.
+    pub fn unallocated(&self) -> Vec<TaskSpec> {
+        self.missions
+            .values()
+            .filter(|r| !r.view.state.is_terminal())
+            .flat_map(|r| r.view.tasks.iter())
+            .filter(|t| t.progress == TaskProgress::Pending)
+            .map(|t| t.spec.clone())
+            .collect()
+    }
+
+    /// True while some mission is not finished.
+    pub fn active(&self) -> bool {
+        self.missions.values().any(|r| !r.view.state.is_terminal())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flotilla_protocol::alloc::{Assignment, Ballot};
+    use flotilla_protocol::ids::RobotId;
+    use flotilla_protocol::mission::{MissionEventKind, MissionPriority};
+
+    fn tiny() -> Scenario {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/tiny.json"
+        ))
+        .unwrap();
+        Scenario::from_json(&text).unwrap()
+    }
+
+    fn req(text: &str, id: Option<&str>) -> MissionRequest {
+        MissionRequest {
+            v: None,
+            text: text.into(),
+            priority: MissionPriority::Normal,
+            request_id: id.map(str::to_string),
+        }
+    }
+
+    fn events(e: &[Effect]) -> Vec<&MissionEvent> {
+        e.iter()
+            .filter_map(|x| match x {
+                Effect::Event(ev) => Some(ev),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_mission_is_stored_announced_then_published() {
+        let mut g = Gateway::new(tiny(), Vec::new());
+        let (view, eff) = g.submit(&req("Go to the kitchen", None), 10).unwrap();
+        assert_eq!(view.state, MissionState::Allocating);
+        assert_eq!(view.tasks.len(), 1);
+        assert!(matches!(eff[0], Effect::Persist(_)));
+        assert!(matches!(eff[1], Effect::Announce(ref t) if t.len() == 1));
+        let evs = events(&eff);
+        assert_eq!(evs[0].kind, MissionEventKind::Accepted);
+        assert_eq!(evs[0].seq, 1);
+        assert!(evs.windows(2).all(|w| w[1].seq == w[0].seq + 1));
+        assert_eq!(g.unallocated().len(), 1);
+        assert!(view.tasks[0].estimate_s > 0.0);
+    }
+
+    #[test]
+    fn the_same_request_id_gives_the_same_mission() {
+        let mut g = Gateway::new(tiny(), Vec::new());
+        let (a, _) = g.submit(&req("Go to the kitchen", Some("r1")), 1).unwrap();
+        let (b, eff) = g.submit(&req("Go to the kitchen", Some("r1")), 2).unwrap();
+        assert_eq!(a.id, b.id);
+        assert!(eff.is_empty());
+        let (c, _) = g.submit(&req("Go to the kitchen", Some("r2")), 3).unwrap();
+        assert_ne!(a.id, c.id);
+        assert_eq!(g.list().missions.len(), 2);
+        // And after a restart from the stored records.
+        let records: Vec<MissionRecord> = g.missions.values().cloned().collect();
+        let mut g2 = Gateway::new(tiny(), records);
+        let (d, _) = g2.submit(&req("Go to the kitchen", Some("r1")), 4).unwrap();
+        assert_eq!(d.id, a.id);
+    }
+
+    #[test]
+    fn unknown_words_get_an_error_reply() {
+        let mut g = Gateway::new(tiny(), Vec::new());
+        let e = g.submit(&req("Go to the kitchn", None), 1).unwrap_err();
+        assert_eq!(e.error, "unknown_word");
+        assert!(e.message.contains("kitchn"), "{}", e.message);
+        assert!(!e.hint.is_empty());
+        assert!(g.list().missions.is_empty());
+    }
+
+    #[test]
+    fn commits_and_dones_complete_a_mission_and_failures_cancel_the_rest() {
+        let mut g = Gateway::new(tiny(), Vec::new());
+        let (v, _) = g.submit(&req("Go to the kitchen", None), 1).unwrap();
+        let t = v.tasks[0].spec.id;
+        let w = RobotId::new("worker-1".to_string()).unwrap();
+        let ballot = Ballot {
+            round: 1,
+            proposer: RobotId::new("leader-1".to_string()).unwrap(),
+        };
+        let c = Commit {
+            v: PROTOCOL_VERSION,
+            ballot: ballot.clone(),
+            tasks: vec![],
+            assignments: vec![Assignment {
+                task: t,
+                agent: w.clone(),
+                cost: 3.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        };
+        let eff = g.on_commit(&c, 2);
+        assert_eq!(events(&eff)[0].kind, MissionEventKind::TaskAssigned);
+        let d = TaskDone {
+            v: PROTOCOL_VERSION,
+            task: t,
+            agent: w,
+            ballot,
+            success: true,
+            detail: String::new(),
+        };
+        let eff = g.on_done(&d, 3);
+        assert!(events(&eff)
+            .iter()
+            .any(|e| e.state == MissionState::Completed && e.done == 1));
+        assert!(!g.active());
+        let (v, eff) = g.cancel(v.id, 4).unwrap();
+        assert_eq!(v.state, MissionState::Completed);
+        assert!(eff.is_empty());
+        assert_eq!(
+            g.cancel(MissionId::new_random(), 5).unwrap_err().error,
+            "unknown_mission"
+        );
+    }
+}

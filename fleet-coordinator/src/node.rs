@@ -1,0 +1,408 @@
+//! The gateway's Zenoh adapter: the `mission` and `missions/**`
+//! queryables, the fleet's commits and completions, a periodic catch-up
+//! (task tables, re-announce, object positions), and carrying out the
+//! [`Effect`]s of [`Gateway`] — store first, then the wire.
+
+use crate::intake::{Effect, Gateway};
+use crate::store::Store;
+use flotilla_protocol::alloc::{Commit, TaskAnnounce, TaskDone, TaskTable};
+use flotilla_protocol::keys::{FleetKeys, Key};
+use flotilla_protocol::mission::{MissionError, MissionRequest, TaskCancel};
+use flotilla_protocol::scenario::{Scenario, ScenarioReply};
+use flotilla_protocol::world::ObjectsReply;
+use flotilla_protocol::{decode, encode, Message, PROTOCOL_VERSION};
+use std::future::Future;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use zenoh::Wait;
+
+/// Queries waiting to be served at most; more get a "busy" reply at once.
+pub const QUEUE: usize = 1024;
+
+/// What stopped the gateway.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    #[error("no scenario from sim-world within {0:?}: is it running and reachable? (or pass --scenario)")]
+    NoScenario(Duration),
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+}
+
+fn zerr(e: impl std::fmt::Display) -> NodeError {
+    NodeError::Zenoh(e.to_string())
+}
+
+/// Tunables.
+#[derive(Debug, Clone)]
+pub struct NodeConfig {
+    /// Period of the catch-up (task tables, re-announce, objects).
+    pub catch_up: Duration,
+}
+
+impl Default for NodeConfig {
+    fn default() -> Self {
+        NodeConfig {
+            catch_up: Duration::from_secs(1),
+        }
+    }
+}
+
+enum Event {
+    Intake(zenoh::query::Query),
+    Missions(zenoh::query::Query),
+    Commit(Commit),
+    Done(TaskDone),
+    Table(Box<TaskTable>),
+    Objects(ObjectsReply),
+}
+
+/// Milliseconds since the Unix epoch.
+pub fn now_ms() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_millis() as u64)
+        .unwrap_or(0)
+}
+
+async fn query_all(session: &zenoh::Session, key: &str, timeout: Duration) -> Vec<Vec<u8>> {
+    let mut out = Vec::new();
+    let Ok(replies) = session
+        .get(key)
+        .target(zenoh::query::QueryTarget::All)
+        .consolidation(zenoh::query::ConsolidationMode::None)
+        .timeout(timeout)
+        .await
+    else {
+        return out;
+    };
+    while let Ok(reply) = replies.recv_async().await {
+        if let Ok(sample) = reply.result() {
+            out.push(sample.payload().to_bytes().to_vec());
+        }
+    }
+    out
+}
+
+/// The scenario sim-world is running, asked for until `within`.
+pub async fn fetch_scenario(
+    session: &zenoh::Session,
+    keys: &FleetKeys,
+    within: Duration,
+) -> Result<Scenario, NodeError> {
+    let key = keys.key(&Key::WorldScenario);
+    let start = Instant::now();
+    let mut said = Instant::now() - Duration::from_secs(10);
+    loop {
+        for bytes in query_all(session, &key, Duration::from_millis(1000)).await {
+            match decode::<ScenarioReply>(&bytes) {
+                Ok(r) => return Ok(r.scenario),
+                Err(e) => tracing::warn!(error = %e, "bad scenario reply"),
+            }
+        }
+        if start.elapsed() > within {
+            return Err(NodeError::NoScenario(within));
+        }
+        if said.elapsed() > Duration::from_secs(3) {
+            tracing::info!("waiting for sim-world's scenario on {key}");
+            said = Instant::now();
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
+fn reply_err(q: &zenoh::query::Query, e: &MissionError) {
+    let bytes = encode(e).unwrap_or_else(|_| e.message.clone().into_bytes());
+    if let Err(err) = q.reply_err(bytes).wait() {
+        tracing::warn!(error = %err, "error reply failed");
+    }
+}
+
+fn reply_ok<T: Message>(q: &zenoh::query::Query, key: &str, msg: &T) {
+    match encode(msg) {
+        Ok(bytes) => {
+            if let Err(e) = q.reply(key, bytes).wait() {
+                tracing::warn!(error = %e, "reply failed");
+            }
+        }
+        Err(e) => {
+            tracing::error!(error = %e, "refusing to send an invalid reply");
+            reply_err(
+                q,
+                &MissionError::new("internal", e.to_string(), "report this"),
+            );
+        }
+    }
+}
+
+struct Io<'a> {
+    session: &'a zenoh::Session,
+    keys: &'a FleetKeys,
+    store: &'a Store,
+}
+
+impl Io<'_> {
+    /// Carries out `effects` in order. Returns false when the store failed
+    /// (nothing after the failed write goes out).
+    async fn apply(&self, g: &Gateway, effects: Vec<Effect>) -> bool {
+        for e in effects {
+            match e {
+                Effect::Persist(ids) => {
+                    let recs: Vec<_> = ids.iter().filter_map(|id| g.record(id)).collect();
+                    if let Err(err) = self.store.save(&recs) {
+                        tracing::error!(error = %err, "cannot store missions");
+                        return false;
+                    }
+                }
+                Effect::Announce(tasks) => {
+                    for chunk in tasks.chunks(flotilla_protocol::alloc::MAX_TASKS) {
+                        let msg = TaskAnnounce {
+                            v: PROTOCOL_VERSION,
+                            tasks: chunk.to_vec(),
+                        };
+                        self.put(&self.keys.key(&Key::AllocTasks), &msg).await;
+                    }
+                }
+                Effect::Cancel { tasks, reason } => {
+                    tracing::info!(tasks = tasks.len(), %reason, "cancelling tasks");
+                    let msg = TaskCancel {
+                        v: PROTOCOL_VERSION,
+                        tasks,
+                        reason,
+                    };
+                    self.put(&self.keys.key(&Key::AllocCancel), &msg).await;
+                }
+                Effect::Event(ev) => {
+                    tracing::info!(mission = %ev.mission, seq = ev.seq, state = %ev.state, "{}", ev.message);
+                    self.put(&self.keys.key(&Key::MissionEvents(ev.mission)), &ev)
+                        .await;
+                }
+            }
+        }
+        true
+    }
+
+    async fn put<T: Message>(&self, key: &str, msg: &T) {
+        match encode(msg) {
+            Ok(bytes) => {
+                if let Err(e) = self.session.put(key, bytes).await {
+                    tracing::warn!(error = %e, kind = T::KIND, "publish failed");
+                }
+            }
+            Err(e) => tracing::error!(error = %e, kind = T::KIND, "refusing to send"),
+        }
+    }
+}
+
+/// Runs the gateway until `shutdown` resolves.
+pub async fn run(
+    session: zenoh::Session,
+    keys: FleetKeys,
+    store: Store,
+    scenario: Scenario,
+    config: NodeConfig,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), NodeError> {
+    let (records, bad) = store.load_all()?;
+    let unfinished = records
+        .iter()
+        .filter(|r| !r.view.state.is_terminal())
+        .count();
+    tracing::info!(
+        store = %store.path().display(),
+        missions = records.len(),
+        unfinished,
+        unreadable = bad,
+        "missions recovered from the store"
+    );
+    let mut gateway = Gateway::new(scenario, records);
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<Event>(QUEUE);
+
+    let qtx = tx.clone();
+    let _intake = session
+        .declare_queryable(keys.key(&Key::Mission))
+        .callback(move |q| {
+            if let Err(tokio::sync::mpsc::error::TrySendError::Full(Event::Intake(q))) =
+                qtx.try_send(Event::Intake(q))
+            {
+                reply_err(
+                    &q,
+                    &MissionError::new("busy", "the gateway is busy", "retry in a moment"),
+                );
+            }
+        })
+        .await
+        .map_err(zerr)?;
+    let qtx = tx.clone();
+    let _missions = session
+        .declare_queryable(keys.all_missions())
+        .callback(move |q| {
+            if let Err(tokio::sync::mpsc::error::TrySendError::Full(Event::Missions(q))) =
+                qtx.try_send(Event::Missions(q))
+            {
+                reply_err(
+                    &q,
+                    &MissionError::new("busy", "the gateway is busy", "retry in a moment"),
+                );
+            }
+        })
+        .await
+        .map_err(zerr)?;
+    let ctx = tx.clone();
+    let _commits = session
+        .declare_subscriber(keys.key(&Key::AllocCommit))
+        .callback(move |s| match decode::<Commit>(&s.payload().to_bytes()) {
+            Ok(c) => {
+                let _ = ctx.try_send(Event::Commit(c));
+            }
+            Err(e) => tracing::warn!(error = %e, "bad commit"),
+        })
+        .await
+        .map_err(zerr)?;
+    let dtx = tx.clone();
+    let _dones = session
+        .declare_subscriber(keys.key(&Key::AllocDone))
+        .callback(move |s| match decode::<TaskDone>(&s.payload().to_bytes()) {
+            Ok(d) => {
+                let _ = dtx.try_send(Event::Done(d));
+            }
+            Err(e) => tracing::warn!(error = %e, "bad completion"),
+        })
+        .await
+        .map_err(zerr)?;
+
+    let io = Io {
+        session: &session,
+        keys: &keys,
+        store: &store,
+    };
+    let mut catch_up = tokio::time::interval(config.catch_up);
+    catch_up.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    println!(
+        "{}",
+        serde_json::json!({"ready": "fleet-coordinator", "missions": gateway.list().missions.len()})
+    );
+    tracing::info!(key = %keys.key(&Key::Mission), "gateway serving missions");
+
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            biased;
+            _ = &mut shutdown => break,
+            ev = rx.recv() => {
+                let Some(ev) = ev else { break };
+                let now = now_ms();
+                match ev {
+                    Event::Intake(q) => {
+                        let bytes = q.payload().map(|p| p.to_bytes().to_vec()).unwrap_or_default();
+                        let req = match MissionRequest::from_payload(&bytes) {
+                            Ok(r) => r,
+                            Err(e) => {
+                                reply_err(&q, &MissionError::new(e.kind(), e.to_string(), e.hint()));
+                                continue;
+                            }
+                        };
+                        match gateway.submit(&req, now) {
+                            Ok((view, effects)) => {
+                                let (first, rest) = split_persist(effects);
+                                if !io.apply(&gateway, first).await {
+                                    reply_err(&q, &MissionError::new("store_failed", "the mission could not be stored", "retry; see the gateway's log"));
+                                    continue;
+                                }
+                                reply_ok(&q, &keys.key(&Key::Mission), &view);
+                                drop(q);
+                                io.apply(&gateway, rest).await;
+                            }
+                            Err(e) => reply_err(&q, &e),
+                        }
+                    }
+                    Event::Missions(q) => {
+                        let k = q.key_expr().as_str().to_string();
+                        match keys.parse(&k) {
+                            Ok(Key::MissionStatus(id)) => match gateway.record(&id) {
+                                Some(r) => reply_ok(&q, &k, &r.view),
+                                None => reply_err(&q, &MissionError::new("unknown_mission", format!("no mission {id}"), "list the missions with a query on missions/**")),
+                            },
+                            Ok(Key::MissionCancel(id)) => match gateway.cancel(id, now) {
+                                Ok((view, effects)) => {
+                                    let (first, rest) = split_persist(effects);
+                                    if io.apply(&gateway, first).await {
+                                        reply_ok(&q, &k, &view);
+                                    } else {
+                                        reply_err(&q, &MissionError::new("store_failed", "the cancel could not be stored", "retry"));
+                                    }
+                                    drop(q);
+                                    io.apply(&gateway, rest).await;
+                                }
+                                Err(e) => reply_err(&q, &e),
+                            },
+                            Ok(Key::MissionList) => reply_ok(&q, &k, &gateway.list()),
+                            _ if k.contains('*') => {
+                                reply_ok(&q, &keys.key(&Key::MissionList), &gateway.list())
+                            }
+                            _ => reply_err(&q, &MissionError::new("bad_key", format!("{k} is not a mission key"), "query missions/<id>, missions/<id>/cancel or missions/**")),
+                        }
+                    }
+                    Event::Commit(c) => {
+                        let e = gateway.on_commit(&c, now);
+                        io.apply(&gateway, e).await;
+                    }
+                    Event::Done(d) => {
+                        let e = gateway.on_done(&d, now);
+                        io.apply(&gateway, e).await;
+                    }
+                    Event::Table(t) => {
+                        let e = gateway.on_table(&t, now);
+                        io.apply(&gateway, e).await;
+                    }
+                    Event::Objects(o) => gateway.update_objects(&o.objects),
+                }
+            }
+            _ = catch_up.tick() => {
+                if !gateway.active() {
+                    continue;
+                }
+                let pending = gateway.unallocated();
+                if !pending.is_empty() {
+                    io.apply(&gateway, vec![Effect::Announce(pending)]).await;
+                }
+                let (session, tables, objects, tx) = (
+                    session.clone(),
+                    keys.all_tables(),
+                    keys.key(&Key::WorldObjects),
+                    tx.clone(),
+                );
+                tokio::spawn(async move {
+                    for bytes in query_all(&session, &objects, Duration::from_millis(500)).await {
+                        if let Ok(o) = decode::<ObjectsReply>(&bytes) {
+                            let _ = tx.send(Event::Objects(o)).await;
+                        }
+                    }
+                    for bytes in query_all(&session, &tables, Duration::from_millis(1000)).await {
+                        match decode::<TaskTable>(&bytes) {
+                            Ok(t) => {
+                                let _ = tx.send(Event::Table(Box::new(t))).await;
+                            }
+                            Err(e) => tracing::warn!(error = %e, "bad task table"),
+                        }
+                    }
+                });
+            }
+        }
+    }
+    drop(io);
+    session.close().await.map_err(zerr)?;
+    tracing::info!("gateway stopped");
+    Ok(())
+}
+
+/// The leading `Persist` (what must be durable before the reply) and the
+/// rest.
+fn split_persist(mut effects: Vec<Effect>) -> (Vec<Effect>, Vec<Effect>) {
+    let n = effects
+        .iter()
+        .take_while(|e| matches!(e, Effect::Persist(_)))
+        .count();
+    let rest = effects.split_off(n);
+    (effects, rest)
+}

@@ -1,0 +1,13 @@
+//! Flotilla missions, as plain logic free of I/O: the vocabulary taken from
+//! a scenario, the natural-language parser that turns a mission's text into
+//! a task DAG, the fleet mission templates, and the mission lifecycle.
+//! `fleet-coordinator` puts these behind Zenoh and a store.
+
+pub mod lifecycle;
+pub mod parser;
+pub mod templates;
+pub mod vocab;
+
+pub use parser::{parse, Candidate, ParseError, Plan, Step, MAX_TEXT_BYTES};
+pub use templates::Template;
+pub use vocab::Vocabulary;

@@ -1,0 +1,683 @@
+//! The mission lifecycle, as plain logic: a [`MissionRecord`] (what the
+//! gateway stores) moves pending → allocating → executing → completed |
+//! failed | cancelled as the fleet's commits, completions and task tables
+//! arrive. Every call returns the [`Change`]s it made, which the gateway
+//! publishes as events; nothing here does I/O.
+
+use flotilla_protocol::alloc::{Action, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
+use flotilla_protocol::ids::{MissionId, RobotId, TaskId};
+use flotilla_protocol::mission::{
+    MissionEventKind, MissionPriority, MissionState, MissionTask, MissionView, TaskProgress,
+};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::PROTOCOL_VERSION;
+use serde::{Deserialize, Serialize};
+
+/// Cruise speed the estimates assume (m/s), as the agents' bids do.
+pub const ESTIMATE_SPEED: f64 = 0.8;
+/// Paths are longer than straight lines; estimates stretch them by this.
+pub const PATH_FACTOR: f64 = 1.3;
+
+/// A mission as stored: the view users see plus the event counter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionRecord {
+    pub view: MissionView,
+    /// Events published so far (the next one is `seq + 1`).
+    pub seq: u64,
+}
+
+/// One thing that happened to a mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Change {
+    pub kind: MissionEventKind,
+    pub task: Option<TaskId>,
+    pub action: Option<Action>,
+    pub agent: Option<RobotId>,
+    pub message: String,
+}
+
+impl Change {
+    fn mission(kind: MissionEventKind, message: String) -> Change {
+        Change {
+            kind,
+            task: None,
+            action: None,
+            agent: None,
+            message,
+        }
+    }
+}
+
+/// Where a task happens, if the scenario says.
+pub fn task_site(spec: &TaskSpec, scenario: &Scenario) -> Option<[f64; 2]> {
+    let loc = |name: &str| {
+        scenario
+            .location(name)
+            .map(|l| [f64::from(l.pose[0]), f64::from(l.pose[1])])
+    };
+    let target = spec.target.as_deref();
+    match spec.action {
+        Action::Navigate | Action::Inspect => loc(target?),
+        Action::Charge | Action::Return => loc(scenario.battery.dock.as_str()),
+        Action::Place => loc(spec.destination.as_deref().or(target)?),
+        Action::LookFor | Action::PickUp => scenario
+            .objects
+            .iter()
+            .find(|o| Some(o.id.as_str()) == target)
+            .map(|o| [f64::from(o.position[0]), f64::from(o.position[1])]),
+        Action::Open | Action::Close => scenario
+            .doors
+            .iter()
+            .find(|d| Some(d.id.as_str()) == target)
+            .map(|d| [f64::from(d.center[0]), f64::from(d.center[1])]),
+    }
+}
+
+/// Time a task takes once started, besides travel (s).
+pub fn handling_s(action: Action) -> f64 {
+    match action {
+        Action::Navigate | Action::Return => 0.0,
+        Action::LookFor => 2.0,
+        Action::PickUp | Action::Place => 3.0,
+        Action::Open | Action::Close => 3.0,
+        Action::Inspect => 8.0,
+        Action::Charge => 60.0,
+    }
+}
+
+/// Duration estimates for `tasks` (in order): travel from the site of the
+/// task's first dependency (or the dock) at [`ESTIMATE_SPEED`], stretched by
+/// [`PATH_FACTOR`], plus [`handling_s`].
+pub fn estimates(tasks: &[TaskSpec], scenario: &Scenario) -> Vec<f64> {
+    let dock = scenario
+        .location(scenario.battery.dock.as_str())
+        .map(|l| [f64::from(l.pose[0]), f64::from(l.pose[1])])
+        .unwrap_or([0.0, 0.0]);
+    let sites: Vec<Option<[f64; 2]>> = tasks.iter().map(|t| task_site(t, scenario)).collect();
+    tasks
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let from = t
+                .deps
+                .first()
+                .and_then(|d| tasks.iter().position(|x| x.id == *d))
+                .and_then(|j| sites[j])
+                .unwrap_or(dock);
+            let travel = sites[i]
+                .map(|s| (s[0] - from[0]).hypot(s[1] - from[1]) * PATH_FACTOR / ESTIMATE_SPEED)
+                .unwrap_or(0.0);
+            ((travel + handling_s(t.action)) * 10.0).round() / 10.0
+        })
+        .collect()
+}
+
+impl MissionRecord {
+    /// A new, pending mission with `tasks` (already carrying the mission id
+    /// and priorities) and the clause each came from.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        id: MissionId,
+        text: &str,
+        priority: MissionPriority,
+        request_id: Option<String>,
+        template: Option<String>,
+        tasks: Vec<(TaskSpec, String, f64)>,
+        now_ms: u64,
+    ) -> (MissionRecord, Change) {
+        let n = tasks.len();
+        let view = MissionView {
+            v: PROTOCOL_VERSION,
+            id,
+            text: text.to_string(),
+            priority,
+            request_id,
+            template,
+            state: MissionState::Pending,
+            reason: None,
+            created_ms: now_ms,
+            updated_ms: now_ms,
+            tasks: tasks
+                .into_iter()
+                .map(|(spec, clause, estimate_s)| MissionTask {
+                    spec,
+                    clause,
+                    estimate_s,
+                    progress: TaskProgress::Pending,
+                    agent: None,
+                    commits: 0,
+                    detail: None,
+                })
+                .collect(),
+        };
+        (
+            MissionRecord { view, seq: 0 },
+            Change::mission(
+                MissionEventKind::Accepted,
+                format!("mission accepted: {n} tasks"),
+            ),
+        )
+    }
+
+    /// The ids of the mission's tasks.
+    pub fn task_ids(&self) -> Vec<TaskId> {
+        self.view.tasks.iter().map(|t| t.spec.id).collect()
+    }
+
+    /// True when `task` belongs to this mission.
+    pub fn has(&self, task: TaskId) -> bool {
+        self.view.tasks.iter().any(|t| t.spec.id == task)
+    }
+
+    /// The tasks not yet finished (what a cancel must reach).
+    pub fn open_tasks(&self) -> Vec<TaskId> {
+        self.view
+            .tasks
+            .iter()
+            .filter(|t| matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned))
+            .map(|t| t.spec.id)
+            .collect()
+    }
+
+    /// The tasks were announced to the fleet.
+    pub fn announced(&mut self, now_ms: u64) -> Vec<Change> {
+        if self.view.state != MissionState::Pending {
+            return Vec::new();
+        }
+        let mut out = vec![Change::mission(
+            MissionEventKind::Announced,
+            format!("{} tasks announced to the fleet", self.view.tasks.len()),
+        )];
+        out.extend(self.set_state(MissionState::Allocating, None, now_ms));
+        out
+    }
+
+    /// A commit from the fleet: the mission's assignments and unassignable
+    /// tasks.
+    pub fn on_commit(&mut self, c: &Commit, now_ms: u64) -> Vec<Change> {
+        let assigned: Vec<(TaskId, RobotId, String)> = c
+            .assignments
+            .iter()
+            .map(|a| {
+                (
+                    a.task,
+                    a.agent.clone(),
+                    format!("ballot {}, cost {:.1} s", c.ballot, a.cost),
+                )
+            })
+            .collect();
+        let unassignable: Vec<(TaskId, String)> = c
+            .unassignable
+            .iter()
+            .map(|u| (u.task, u.reason.clone()))
+            .collect();
+        self.apply(&assigned, &unassignable, now_ms)
+    }
+
+    fn apply(
+        &mut self,
+        assigned: &[(TaskId, RobotId, String)],
+        unassignable: &[(TaskId, String)],
+        now_ms: u64,
+    ) -> Vec<Change> {
+        if self.view.state.is_terminal() {
+            return Vec::new();
+        }
+        let mut out = Vec::new();
+        for (task, agent, how) in assigned {
+            if let Some(t) = self.task_mut(*task) {
+                if matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned)
+                    && t.agent.as_ref() != Some(agent)
+                {
+                    t.progress = TaskProgress::Assigned;
+                    t.agent = Some(agent.clone());
+                    t.commits += 1;
+                    let again = if t.commits > 1 { "re-" } else { "" };
+                    out.push(Change {
+                        kind: MissionEventKind::TaskAssigned,
+                        task: Some(*task),
+                        action: Some(t.spec.action),
+                        agent: Some(agent.clone()),
+                        message: format!(
+                            "{} {again}committed to {agent} ({how})",
+                            describe(&t.spec)
+                        ),
+                    });
+                }
+            }
+        }
+        let mut failure = None;
+        for (task, reason) in unassignable {
+            if let Some(t) = self.task_mut(*task) {
+                if t.progress == TaskProgress::Pending {
+                    t.detail = Some(reason.clone());
+                    let what = describe(&t.spec);
+                    out.push(Change {
+                        kind: MissionEventKind::TaskUnassignable,
+                        task: Some(*task),
+                        action: Some(t.spec.action),
+                        agent: None,
+                        message: format!("{what}: {reason}"),
+                    });
+                    failure.get_or_insert_with(|| format!("{what}: {reason}"));
+                }
+            }
+        }
+        if let Some(reason) = failure {
+            out.extend(self.fail(reason, now_ms));
+        } else if !out.is_empty() {
+            self.view.updated_ms = now_ms;
+            out.extend(self.settle(now_ms));
+        }
+        out
+    }
+
+    /// A completion from the fleet (its executor under its ballot: agents
+    /// check the ballot; here the executor must be the one committed last).
+    pub fn on_done(&mut self, d: &TaskDone, now_ms: u64) -> Vec<Change> {
+        if self.view.state.is_terminal() {
+            return Vec::new();
+        }
+        let Some(t) = self.task_mut(d.task) else {
+            return Vec::new();
+        };
+        if !matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned) {
+            return Vec::new();
+        }
+        if t.agent.as_ref().is_some_and(|a| a != &d.agent) {
+            return Vec::new();
+        }
+        t.agent = Some(d.agent.clone());
+        t.detail = (!d.detail.is_empty()).then(|| d.detail.clone());
+        let what = describe(&t.spec);
+        let action = t.spec.action;
+        let mut out = Vec::new();
+        if d.success {
+            t.progress = TaskProgress::Done;
+            out.push(Change {
+                kind: MissionEventKind::TaskDone,
+                task: Some(d.task),
+                action: Some(action),
+                agent: Some(d.agent.clone()),
+                message: format!("{what} done by {}", d.agent),
+            });
+            self.view.updated_ms = now_ms;
+            out.extend(self.settle(now_ms));
+        } else {
+            t.progress = TaskProgress::Failed;
+            out.push(Change {
+                kind: MissionEventKind::TaskFailed,
+                task: Some(d.task),
+                action: Some(action),
+                agent: Some(d.agent.clone()),
+                message: format!("{what} failed on {}: {}", d.agent, d.detail),
+            });
+            out.extend(self.fail(
+                format!("{what} failed on {}: {}", d.agent, d.detail),
+                now_ms,
+            ));
+        }
+        out
+    }
+
+    /// Catches up from an agent's task-table entry (after a gateway
+    /// restart: the agents kept working while it was down).
+    pub fn on_table_entry(&mut self, e: &TaskEntry, now_ms: u64) -> Vec<Change> {
+        match &e.state {
+            TaskState::Pending | TaskState::Cancelled { .. } => Vec::new(),
+            TaskState::Assigned { agent, ballot } => self.apply(
+                &[(
+                    e.spec.id,
+                    agent.clone(),
+                    format!("ballot {ballot}, from a task table"),
+                )],
+                &[],
+                now_ms,
+            ),
+            TaskState::Unassignable { reason } => {
+                self.apply(&[], &[(e.spec.id, reason.clone())], now_ms)
+            }
+            TaskState::Done { agent } | TaskState::Failed { agent, .. } => {
+                let (success, detail) = match &e.state {
+                    TaskState::Failed { reason, .. } => (false, reason.clone()),
+                    _ => (true, String::new()),
+                };
+                // The table knows who finished it; take that as the executor.
+                if let Some(t) = self.task_mut(e.spec.id) {
+                    if t.progress == TaskProgress::Assigned && t.agent.as_ref() != Some(agent) {
+                        t.agent = Some(agent.clone());
+                    }
+                }
+                let d = TaskDone {
+                    v: PROTOCOL_VERSION,
+                    task: e.spec.id,
+                    agent: agent.clone(),
+                    ballot: flotilla_protocol::alloc::Ballot {
+                        round: 0,
+                        proposer: agent.clone(),
+                    },
+                    success,
+                    detail,
+                };
+                self.on_done(&d, now_ms)
+            }
+        }
+    }
+
+    /// Cancels the mission (a user asked). Returns the changes and the
+    /// tasks the agents must drop.
+    pub fn cancel(&mut self, reason: &str, now_ms: u64) -> (Vec<Change>, Vec<TaskId>) {
+        if self.view.state.is_terminal() {
+            return (Vec::new(), Vec::new());
+        }
+        let open = self.open_tasks();
+        for t in self.view.tasks.iter_mut() {
+            if open.contains(&t.spec.id) {
+                t.progress = TaskProgress::Cancelled;
+            }
+        }
+        let out = self.set_state(MissionState::Cancelled, Some(reason.to_string()), now_ms);
+        (out, open)
+    }
+
+    fn fail(&mut self, reason: String, now_ms: u64) -> Vec<Change> {
+        for t in self.view.tasks.iter_mut() {
+            if matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned) {
+                t.progress = TaskProgress::Cancelled;
+            }
+        }
+        self.set_state(MissionState::Failed, Some(reason), now_ms)
+    }
+
+    /// The state the tasks imply (not failure: that is set explicitly).
+    fn settle(&mut self, now_ms: u64) -> Vec<Change> {
+        let all_done = self
+            .view
+            .tasks
+            .iter()
+            .all(|t| t.progress == TaskProgress::Done);
+        let any_started = self
+            .view
+            .tasks
+            .iter()
+            .any(|t| matches!(t.progress, TaskProgress::Assigned | TaskProgress::Done));
+        let next = if all_done {
+            MissionState::Completed
+        } else if any_started {
+            MissionState::Executing
+        } else {
+            return Vec::new();
+        };
+        self.set_state(next, None, now_ms)
+    }
+
+    fn set_state(
+        &mut self,
+        next: MissionState,
+        reason: Option<String>,
+        now_ms: u64,
+    ) -> Vec<Change> {
+        if self.view.state == next || self.view.state.is_terminal() {
+            return Vec::new();
+        }
+        let from = self.view.state;
+        self.view.state = next;
+        self.view.reason = reason.clone();
+        self.view.updated_ms = now_ms;
+        let why = reason.map(|r| format!(": {r}")).unwrap_or_default();
+        vec![Change::mission(
+            MissionEventKind::State,
+            format!("mission {from} → {next}{why}"),
+        )]
+    }
+
+    fn task_mut(&mut self, id: TaskId) -> Option<&mut MissionTask> {
+        self.view.tasks.iter_mut().find(|t| t.spec.id == id)
+    }
+}
+
+/// "pick_up cup-1", "navigate kitchen", "place cup-1 on table".
+pub fn describe(spec: &TaskSpec) -> String {
+    let action = serde_json::to_value(spec.action)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_else(|| format!("{:?}", spec.action));
+    match (&spec.target, &spec.destination) {
+        (Some(t), Some(d)) => format!("{action} {t} → {d}"),
+        (Some(t), None) => format!("{action} {t}"),
+        (None, Some(d)) => format!("{action} → {d}"),
+        (None, None) => action,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flotilla_protocol::alloc::{Assignment, Ballot, Capability, Unassignable};
+
+    fn spec(action: Action, target: &str, deps: Vec<TaskId>) -> TaskSpec {
+        TaskSpec {
+            id: TaskId::new_random(),
+            mission: None,
+            action,
+            target: Some(target.to_string()),
+            destination: None,
+            capability: Capability::Mobility,
+            priority: 5,
+            deps,
+            same_robot_as_dep: false,
+        }
+    }
+
+    fn rid(s: &str) -> RobotId {
+        RobotId::new(s.to_string()).unwrap()
+    }
+
+    fn ballot(round: u64) -> Ballot {
+        Ballot {
+            round,
+            proposer: rid("leader-1"),
+        }
+    }
+
+    fn commit(assign: &[(TaskId, &str)], unassignable: &[(TaskId, &str)]) -> Commit {
+        Commit {
+            v: PROTOCOL_VERSION,
+            ballot: ballot(3),
+            tasks: Vec::new(),
+            assignments: assign
+                .iter()
+                .map(|(t, a)| Assignment {
+                    task: *t,
+                    agent: rid(a),
+                    cost: 1.0,
+                })
+                .collect(),
+            unassignable: unassignable
+                .iter()
+                .map(|(t, r)| Unassignable {
+                    task: *t,
+                    reason: r.to_string(),
+                })
+                .collect(),
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        }
+    }
+
+    fn done(t: TaskId, agent: &str, success: bool) -> TaskDone {
+        TaskDone {
+            v: PROTOCOL_VERSION,
+            task: t,
+            agent: rid(agent),
+            ballot: ballot(3),
+            success,
+            detail: if success {
+                String::new()
+            } else {
+                "dropped it".into()
+            },
+        }
+    }
+
+    fn record() -> (MissionRecord, TaskId, TaskId) {
+        let a = spec(Action::Navigate, "kitchen", vec![]);
+        let b = spec(Action::Navigate, "table", vec![a.id]);
+        let (ida, idb) = (a.id, b.id);
+        let (r, ch) = MissionRecord::new(
+            MissionId::new_random(),
+            "go to the kitchen then the table",
+            MissionPriority::Normal,
+            None,
+            None,
+            vec![(a, "kitchen".into(), 3.0), (b, "table".into(), 2.0)],
+            1,
+        );
+        assert_eq!(ch.kind, MissionEventKind::Accepted);
+        (r, ida, idb)
+    }
+
+    #[test]
+    fn a_mission_runs_through_to_completed() {
+        let (mut r, a, b) = record();
+        assert_eq!(r.view.state, MissionState::Pending);
+        r.announced(2);
+        assert_eq!(r.view.state, MissionState::Allocating);
+        let ch = r.on_commit(&commit(&[(a, "worker-1")], &[]), 3);
+        assert_eq!(ch[0].kind, MissionEventKind::TaskAssigned);
+        assert_eq!(r.view.state, MissionState::Executing);
+        r.on_done(&done(a, "worker-1", true), 4);
+        assert_eq!(r.view.state, MissionState::Executing);
+        r.on_commit(&commit(&[(b, "worker-2")], &[]), 5);
+        let ch = r.on_done(&done(b, "worker-2", true), 6);
+        assert_eq!(r.view.state, MissionState::Completed);
+        assert!(ch.iter().any(|c| c.kind == MissionEventKind::State));
+        assert_eq!(r.view.done(), 2);
+        // Nothing moves a finished mission.
+        assert!(r.on_done(&done(b, "worker-2", false), 7).is_empty());
+    }
+
+    #[test]
+    fn a_reassigned_task_counts_its_commits_and_ignores_the_old_executor() {
+        let (mut r, a, _) = record();
+        r.announced(1);
+        r.on_commit(&commit(&[(a, "worker-1")], &[]), 2);
+        let ch = r.on_commit(&commit(&[(a, "worker-3")], &[]), 3);
+        assert!(ch[0].message.contains("re-committed"), "{}", ch[0].message);
+        assert_eq!(r.view.task(a).unwrap().commits, 2);
+        assert!(r.on_done(&done(a, "worker-1", true), 4).is_empty());
+        assert_eq!(r.view.task(a).unwrap().progress, TaskProgress::Assigned);
+        r.on_done(&done(a, "worker-3", true), 5);
+        assert_eq!(r.view.task(a).unwrap().progress, TaskProgress::Done);
+    }
+
+    #[test]
+    fn unassignable_and_failed_tasks_fail_the_mission_with_the_reason() {
+        let (mut r, a, b) = record();
+        r.announced(1);
+        r.on_commit(
+            &commit(&[], &[(a, "no live agent has precision_manipulation")]),
+            2,
+        );
+        assert_eq!(r.view.state, MissionState::Failed);
+        assert!(r
+            .view
+            .reason
+            .as_deref()
+            .unwrap()
+            .contains("no live agent has precision_manipulation"));
+        assert_eq!(r.view.task(b).unwrap().progress, TaskProgress::Cancelled);
+
+        let (mut r, a, _) = record();
+        r.announced(1);
+        r.on_commit(&commit(&[(a, "worker-1")], &[]), 2);
+        r.on_done(&done(a, "worker-1", false), 3);
+        assert_eq!(r.view.state, MissionState::Failed);
+        assert!(r.view.reason.as_deref().unwrap().contains("dropped it"));
+    }
+
+    #[test]
+    fn cancel_names_the_open_tasks_and_is_final() {
+        let (mut r, a, b) = record();
+        r.announced(1);
+        r.on_commit(&commit(&[(a, "worker-1")], &[]), 2);
+        r.on_done(&done(a, "worker-1", true), 3);
+        let (ch, open) = r.cancel("user asked", 4);
+        assert_eq!(open, vec![b]);
+        assert_eq!(r.view.state, MissionState::Cancelled);
+        assert_eq!(ch.len(), 1);
+        assert!(r.cancel("again", 5).1.is_empty());
+        assert!(r.on_commit(&commit(&[(b, "worker-2")], &[]), 6).is_empty());
+    }
+
+    #[test]
+    fn catch_up_from_a_task_table() {
+        let (mut r, a, b) = record();
+        r.announced(1);
+        let entry = |id: TaskId, state: TaskState| TaskEntry {
+            spec: spec(Action::Navigate, "kitchen", vec![]).with_id(id),
+            state,
+            promised: None,
+        };
+        r.on_table_entry(
+            &entry(
+                a,
+                TaskState::Done {
+                    agent: rid("worker-1"),
+                },
+            ),
+            2,
+        );
+        r.on_table_entry(
+            &entry(
+                b,
+                TaskState::Assigned {
+                    agent: rid("worker-2"),
+                    ballot: ballot(4),
+                },
+            ),
+            3,
+        );
+        assert_eq!(r.view.task(a).unwrap().progress, TaskProgress::Done);
+        assert_eq!(r.view.task(b).unwrap().agent, Some(rid("worker-2")));
+        assert_eq!(r.view.state, MissionState::Executing);
+        r.on_table_entry(
+            &entry(
+                b,
+                TaskState::Done {
+                    agent: rid("worker-2"),
+                },
+            ),
+            4,
+        );
+        assert_eq!(r.view.state, MissionState::Completed);
+    }
+
+    trait WithId {
+        fn with_id(self, id: TaskId) -> Self;
+    }
+    impl WithId for TaskSpec {
+        fn with_id(mut self, id: TaskId) -> Self {
+            self.id = id;
+            self
+        }
+    }
+
+    #[test]
+    fn estimates_follow_the_dependency_chain() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/tiny.json"
+        ))
+        .unwrap();
+        let sc = Scenario::from_json(&text).unwrap();
+        let a = spec(Action::Navigate, "kitchen", vec![]);
+        let b = spec(Action::Navigate, "kitchen", vec![a.id]);
+        let e = estimates(&[a, b], &sc);
+        // dock (1,1) → kitchen (10,5.5): 10.06 m × 1.3 / 0.8 ≈ 16.3 s.
+        assert!((e[0] - 16.3).abs() < 0.2, "{e:?}");
+        assert_eq!(e[1], 0.0);
+    }
+}

@@ -1,0 +1,818 @@
+//! The words a mission may use: the fixed grammar words (verbs and their
+//! synonyms, prepositions, quantifiers, pronouns, filler words) and the
+//! words taken from a loaded scenario (location names and aliases, object
+//! ids, kinds and colours, door ids), with the facts the parser needs about
+//! each thing (where it is, which place it is nearest to).
+//!
+//! [`Vocabulary::from_scenario`] builds it once per scenario; [`words`]
+//! splits a mission's text into the lower-case words the parser reads;
+//! [`Vocabulary::is_known`] and [`Vocabulary::suggest`] back the
+//! `unknown_word` error. The grammar that gives the words their meaning is
+//! in [`crate::parser`]; `docs/missions.md` lists every word.
+
+use crate::templates;
+use flotilla_protocol::scenario::Scenario;
+use std::collections::BTreeSet;
+
+/// Words that carry no meaning and are skipped wherever they appear.
+pub const FILLERS: &[&str] = &[
+    "the", "please", "kindly", "robot", "robots", "fleet", "team", "you", "can", "could", "would",
+    "will", "me", "us", "just", "now", "ok", "okay", "hey", "first", "ahead",
+];
+
+/// Words that join clauses ("…, then …", "… and …", "after that"). A
+/// clause boundary is found from the verb that starts the next clause, so
+/// joiners are optional between clauses (and ignored there).
+pub const JOINERS: &[&str] = &[
+    "and",
+    "then",
+    "also",
+    "next",
+    "finally",
+    "afterwards",
+    "afterward",
+];
+
+/// Words that raise every step of the mission to [`URGENT_PRIORITY`](crate::parser::URGENT_PRIORITY).
+pub const URGENT_WORDS: &[&str] = &["urgent", "urgently", "immediately", "asap"];
+
+/// Verbs (and the particles of multi-word verbs) the grammar knows.
+pub const VERBS: &[&str] = &[
+    // navigate
+    "go",
+    "drive",
+    "move",
+    "navigate",
+    "head",
+    "travel",
+    "proceed",
+    "walk",
+    "come",
+    "visit",
+    "roll",
+    "run",
+    "get", // pick up
+    "pick",
+    "grab",
+    "take",
+    "fetch",
+    "collect",
+    "lift",
+    "grasp",
+    "retrieve",
+    // put
+    "put",
+    "place",
+    "drop",
+    "set",
+    "leave",
+    "deliver",
+    "bring",
+    "carry", // find
+    "find",
+    "look",
+    "locate",
+    "search",
+    "seek",
+    "spot",
+    "where", // doors
+    "open",
+    "close",
+    "shut", // inspect
+    "inspect",
+    "scan",
+    "patrol",
+    "survey",
+    "check",
+    "examine",
+    "explore",
+    "monitor",
+    // charge / return
+    "charge",
+    "recharge",
+    "dock",
+    "return", // clean
+    "clean",
+    "tidy",
+    "clear",
+    "declutter",
+];
+
+/// Prepositions and particles.
+pub const PREPOSITIONS: &[&str] = &[
+    "to", "into", "onto", "towards", "toward", "on", "in", "at", "near", "by", "from", "inside",
+    "beside", "around", "next", "close", "over", "up", "down", "off", "back", "through", "of",
+    "top", "for", "after",
+];
+
+/// Prepositions that restrict which objects a phrase means
+/// ("the cup *on* the table").
+pub const FILTER_PREPOSITIONS: &[&str] = &[
+    "in", "on", "at", "near", "by", "from", "inside", "beside", "around",
+];
+
+/// Prepositions that introduce where an object goes ("put it *on* the table").
+pub const DESTINATION_PREPOSITIONS: &[&str] = &[
+    "to", "into", "onto", "on", "in", "at", "inside", "near", "by", "beside",
+];
+
+/// Determiners asking for any one thing (nearest first).
+pub const INDEFINITES: &[&str] = &["a", "an", "any", "some", "another"];
+
+/// Quantifier words (numbers are quantifiers too).
+pub const QUANTIFIERS: &[&str] = &["all", "every", "each", "both"];
+
+/// Number words, one to ten (digits are read as numbers too).
+pub const NUMBER_WORDS: &[&str] = &[
+    "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+];
+
+/// Pronouns referring to the object(s) of the last object phrase.
+pub const PRONOUNS: &[&str] = &["it", "them", "they", "those", "these"];
+
+/// Superlatives: "the nearest cup", "the farthest shelf".
+pub const SUPERLATIVES: &[&str] = &["nearest", "closest", "farthest", "furthest"];
+
+/// Nouns that stand for any object ("all the items on shelf a").
+pub const GENERIC_NOUNS: &[&str] = &[
+    "item",
+    "items",
+    "object",
+    "objects",
+    "thing",
+    "things",
+    "one",
+    "ones",
+    "everything",
+    "stuff",
+];
+
+/// Colour words understood even when no object of the scenario has them
+/// ("the purple cup" is then `not_found`, not `unknown_word`).
+pub const COLOURS: &[&str] = &[
+    "red", "blue", "green", "yellow", "white", "black", "grey", "gray", "brown", "orange",
+    "purple", "pink", "silver",
+];
+
+/// Other grammar words: "home", "there", "battery", "door"…
+pub const OTHER_WORDS: &[&str] = &[
+    "is",
+    "are",
+    "which",
+    "that",
+    "this",
+    "home",
+    "base",
+    "there",
+    "here",
+    "battery",
+    "batteries",
+    "yourself",
+    "yourselves",
+    "itself",
+    "your",
+    "its",
+    "door",
+    "doors",
+    "fully",
+    "up",
+    "away",
+    "leading",
+];
+
+/// The number a word stands for: digits or "one".."ten".
+pub fn number(word: &str) -> Option<u64> {
+    if !word.is_empty() && word.bytes().all(|b| b.is_ascii_digit()) {
+        // Saturate: "99999999999999999999 cups" is just "too many".
+        return Some(word.parse::<u64>().unwrap_or(u64::MAX));
+    }
+    NUMBER_WORDS
+        .iter()
+        .position(|w| *w == word)
+        .map(|i| i as u64 + 1)
+}
+
+/// Splits text into lower-case words: every run of letters or digits is a
+/// word; everything else (spaces, punctuation, hyphens) separates words.
+/// So `"Shelf-B!"` reads as `["shelf", "b"]`.
+pub fn words(text: &str) -> Vec<String> {
+    text.split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(|w| w.to_lowercase())
+        .collect()
+}
+
+/// The words of a name: `"shelf-b"` and `"shelf b"` are both `["shelf", "b"]`.
+pub fn name_words(name: &str) -> Vec<String> {
+    words(name)
+}
+
+/// Plural forms of a noun ("box" → "boxes", "shelf" → "shelves").
+pub fn plurals(noun: &str) -> Vec<String> {
+    let mut out = vec![format!("{noun}s"), format!("{noun}es")];
+    if let Some(stem) = noun.strip_suffix('y') {
+        out.push(format!("{stem}ies"));
+    }
+    if let Some(stem) = noun.strip_suffix('f') {
+        out.push(format!("{stem}ves"));
+    }
+    out
+}
+
+/// The usual plural of a noun ("cup" → "cups", "box" → "boxes",
+/// "shelf" → "shelves"), for messages.
+pub fn plural(noun: &str) -> String {
+    if noun.ends_with(['s', 'x', 'z']) || noun.ends_with("ch") || noun.ends_with("sh") {
+        format!("{noun}es")
+    } else if let Some(stem) = noun
+        .strip_suffix('y')
+        .filter(|s| !s.ends_with(['a', 'e', 'i', 'o', 'u']))
+    {
+        format!("{stem}ies")
+    } else if let Some(stem) = noun.strip_suffix('f') {
+        format!("{stem}ves")
+    } else {
+        format!("{noun}s")
+    }
+}
+
+/// The singular a plural word may come from (most likely first).
+pub fn singulars(word: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(stem) = word.strip_suffix("ies") {
+        out.push(format!("{stem}y"));
+    }
+    if let Some(stem) = word.strip_suffix("ves") {
+        out.push(format!("{stem}f"));
+    }
+    if let Some(stem) = word.strip_suffix("es") {
+        out.push(stem.to_string());
+    }
+    if let Some(stem) = word.strip_suffix('s') {
+        out.push(stem.to_string());
+    }
+    out
+}
+
+/// Colours compare with "gray" read as "grey".
+pub fn same_colour(a: &str, b: &str) -> bool {
+    let norm = |c: &str| {
+        if c == "gray" {
+            "grey".to_string()
+        } else {
+            c.to_lowercase()
+        }
+    };
+    norm(a) == norm(b)
+}
+
+/// A named place of the scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Location {
+    /// Canonical name (`shelf-b`): what tasks carry as their target.
+    pub name: String,
+    /// Kind (`shelf`, `room`, `station`…): "the shelf", "all the shelves".
+    pub kind: String,
+    /// Where a robot stands to be at the place.
+    pub position: [f32; 2],
+    /// Other names ("shelf b", "rack b").
+    pub aliases: Vec<String>,
+}
+
+/// An object of the scenario, with the place it is nearest to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// The id tasks carry (`cup-red`).
+    pub id: String,
+    /// Kind, lower case (`cup`): "the cup", "all the cups".
+    pub kind: String,
+    /// Colour, lower case: "the red cup".
+    pub colour: String,
+    /// Where it rests at the start of the scenario.
+    pub position: [f32; 2],
+    /// Whether a gripper can take it.
+    pub graspable: bool,
+    /// Name of the location nearest to the object ("the cup on the table").
+    pub nearest: String,
+    /// Name of the nearest location of kind `room`, when the scenario has
+    /// one ("the cup in the kitchen").
+    pub room: Option<String>,
+    /// The words of the id beyond the kind (`box-blue` → `["blue"]`), which
+    /// may qualify the kind ("the blue box", "box 1", "the heavy crate").
+    pub qualifiers: Vec<String>,
+}
+
+/// A door of the scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Door {
+    /// The id open/close tasks carry (`door-exit`).
+    pub id: String,
+    /// Centre of the door.
+    pub center: [f32; 2],
+    /// Open at the start of the scenario.
+    pub open: bool,
+    /// Name of the location nearest to the door.
+    pub nearest: String,
+    /// The words of the id beyond "door" (`door-kitchen` → `["kitchen"]`).
+    pub qualifiers: Vec<String>,
+}
+
+/// Everything a mission can name in one scenario, and every word the
+/// parser accepts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vocabulary {
+    locations: Vec<Location>,
+    objects: Vec<Object>,
+    doors: Vec<Door>,
+    dock: String,
+    /// `(words, location index)`, longest first.
+    location_phrases: Vec<(Vec<String>, usize)>,
+    /// `(words of the id, object index)`, longest first.
+    object_phrases: Vec<(Vec<String>, usize)>,
+    /// `(words of the id, door index)`, longest first.
+    door_phrases: Vec<(Vec<String>, usize)>,
+    known: BTreeSet<String>,
+}
+
+fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+impl Vocabulary {
+    /// Builds the vocabulary of a scenario.
+    pub fn from_scenario(s: &Scenario) -> Vocabulary {
+        let locations: Vec<Location> = s
+            .locations
+            .iter()
+            .map(|l| Location {
+                name: l.name.as_str().to_string(),
+                kind: l.kind.to_lowercase(),
+                position: [l.pose[0], l.pose[1]],
+                aliases: l.aliases.clone(),
+            })
+            .collect();
+        let nearest_of = |p: [f32; 2], only_kind: Option<&str>| -> Option<String> {
+            locations
+                .iter()
+                .filter(|l| only_kind.is_none_or(|k| l.kind == k))
+                .min_by(|a, b| dist(a.position, p).total_cmp(&dist(b.position, p)))
+                .map(|l| l.name.clone())
+        };
+        let objects: Vec<Object> = s
+            .objects
+            .iter()
+            .map(|o| {
+                let kind = o.kind.to_lowercase();
+                let kind_words = name_words(&kind);
+                let qualifiers = name_words(o.id.as_str())
+                    .into_iter()
+                    .filter(|w| !kind_words.contains(w))
+                    .collect();
+                Object {
+                    id: o.id.as_str().to_string(),
+                    kind,
+                    colour: o.colour.to_lowercase(),
+                    position: o.position,
+                    graspable: o.graspable,
+                    nearest: nearest_of(o.position, None).unwrap_or_default(),
+                    room: nearest_of(o.position, Some("room")),
+                    qualifiers,
+                }
+            })
+            .collect();
+        let doors: Vec<Door> = s
+            .doors
+            .iter()
+            .map(|d| Door {
+                id: d.id.as_str().to_string(),
+                center: d.center,
+                open: d.open,
+                nearest: nearest_of(d.center, None).unwrap_or_default(),
+                qualifiers: name_words(d.id.as_str())
+                    .into_iter()
+                    .filter(|w| w != "door")
+                    .collect(),
+            })
+            .collect();
+
+        let mut location_phrases = Vec::new();
+        for (i, l) in locations.iter().enumerate() {
+            for n in std::iter::once(&l.name).chain(l.aliases.iter()) {
+                let w = name_words(n);
+                if !w.is_empty() {
+                    location_phrases.push((w, i));
+                }
+            }
+        }
+        location_phrases.sort_by_key(|(w, _)| std::cmp::Reverse(w.len()));
+        let mut object_phrases: Vec<(Vec<String>, usize)> = objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| (name_words(&o.id), i))
+            .filter(|(w, _)| !w.is_empty())
+            .collect();
+        object_phrases.sort_by_key(|(w, _)| std::cmp::Reverse(w.len()));
+        let mut door_phrases: Vec<(Vec<String>, usize)> = doors
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (name_words(&d.id), i))
+            .filter(|(w, _)| !w.is_empty())
+            .collect();
+        door_phrases.sort_by_key(|(w, _)| std::cmp::Reverse(w.len()));
+
+        let mut known: BTreeSet<String> = [
+            FILLERS,
+            JOINERS,
+            URGENT_WORDS,
+            VERBS,
+            PREPOSITIONS,
+            INDEFINITES,
+            QUANTIFIERS,
+            NUMBER_WORDS,
+            PRONOUNS,
+            SUPERLATIVES,
+            GENERIC_NOUNS,
+            COLOURS,
+            OTHER_WORDS,
+        ]
+        .iter()
+        .flat_map(|l| l.iter())
+        .map(|w| w.to_string())
+        .collect();
+        known.extend(
+            templates::TEMPLATES
+                .iter()
+                .flat_map(|t| t.words.iter())
+                .map(|w| w.to_string()),
+        );
+        for (w, _) in location_phrases
+            .iter()
+            .chain(object_phrases.iter())
+            .chain(door_phrases.iter())
+        {
+            known.extend(w.iter().cloned());
+        }
+        for noun in locations
+            .iter()
+            .map(|l| &l.kind)
+            .chain(objects.iter().map(|o| &o.kind))
+        {
+            for w in name_words(noun) {
+                known.extend(plurals(&w));
+                known.insert(w);
+            }
+        }
+        known.extend(objects.iter().flat_map(|o| name_words(&o.colour)));
+        Vocabulary {
+            dock: s.battery.dock.as_str().to_string(),
+            locations,
+            objects,
+            doors,
+            location_phrases,
+            object_phrases,
+            door_phrases,
+            known,
+        }
+    }
+
+    /// The scenario's places, in file order.
+    pub fn locations(&self) -> &[Location] {
+        &self.locations
+    }
+
+    /// The scenario's objects, in file order.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// The scenario's doors, in file order.
+    pub fn doors(&self) -> &[Door] {
+        &self.doors
+    }
+
+    /// Name of the charging dock (`battery.dock`).
+    pub fn dock(&self) -> &str {
+        &self.dock
+    }
+
+    /// The location named `name`, or having it as an alias (any case,
+    /// hyphens or spaces).
+    pub fn location(&self, name: &str) -> Option<&Location> {
+        let w = name_words(name);
+        self.location_phrases
+            .iter()
+            .find(|(p, _)| *p == w)
+            .map(|(_, i)| &self.locations[*i])
+    }
+
+    /// The object with id `id`.
+    pub fn object(&self, id: &str) -> Option<&Object> {
+        self.objects.iter().find(|o| o.id == id)
+    }
+
+    /// The door with id `id`.
+    pub fn door(&self, id: &str) -> Option<&Door> {
+        self.doors.iter().find(|d| d.id == id)
+    }
+
+    /// Index of the location named `name` (canonical name only).
+    pub(crate) fn location_index(&self, name: &str) -> Option<usize> {
+        self.locations.iter().position(|l| l.name == name)
+    }
+
+    /// Index of the dock location.
+    pub(crate) fn dock_index(&self) -> Option<usize> {
+        self.location_index(&self.dock)
+    }
+
+    /// The longest location name or alias that `words` starts with:
+    /// `(location index, words used)`.
+    pub(crate) fn match_location(&self, words: &[&str]) -> Option<(usize, usize)> {
+        longest(&self.location_phrases, words)
+    }
+
+    /// The longest object id that `words` starts with.
+    pub(crate) fn match_object(&self, words: &[&str]) -> Option<(usize, usize)> {
+        longest(&self.object_phrases, words)
+    }
+
+    /// The longest door id that `words` starts with.
+    pub(crate) fn match_door(&self, words: &[&str]) -> Option<(usize, usize)> {
+        longest(&self.door_phrases, words)
+    }
+
+    /// The object kind a word names, singular or plural: `(kind, plural)`.
+    pub(crate) fn object_kind(&self, word: &str) -> Option<(String, bool)> {
+        if self.objects.iter().any(|o| o.kind == word) {
+            return Some((word.to_string(), false));
+        }
+        singulars(word)
+            .into_iter()
+            .find(|s| self.objects.iter().any(|o| &o.kind == s))
+            .map(|s| (s, true))
+    }
+
+    /// The location kind a word names, singular or plural: `(kind, plural)`.
+    pub(crate) fn location_kind(&self, word: &str) -> Option<(String, bool)> {
+        if self.locations.iter().any(|l| l.kind == word) {
+            return Some((word.to_string(), false));
+        }
+        singulars(word)
+            .into_iter()
+            .find(|s| self.locations.iter().any(|l| &l.kind == s))
+            .map(|s| (s, true))
+    }
+
+    /// True when `word` can describe an object: a colour, or a word of an
+    /// object id beyond its kind ("heavy", "1").
+    pub(crate) fn is_object_adjective(&self, word: &str) -> bool {
+        COLOURS.contains(&word)
+            || self
+                .objects
+                .iter()
+                .any(|o| same_colour(&o.colour, word) || o.qualifiers.iter().any(|q| q == word))
+    }
+
+    /// True when `word` qualifies a door ("exit" in "the exit door").
+    pub(crate) fn is_door_qualifier(&self, word: &str) -> bool {
+        self.doors
+            .iter()
+            .any(|d| d.qualifiers.iter().any(|q| q == word))
+    }
+
+    /// The nearest location of all (or of `kind`) to a point.
+    pub(crate) fn nearest_location(&self, p: [f32; 2], kind: Option<&str>) -> Option<usize> {
+        self.locations
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| kind.is_none_or(|k| l.kind == k))
+            .min_by(|(_, a), (_, b)| dist(a.position, p).total_cmp(&dist(b.position, p)))
+            .map(|(i, _)| i)
+    }
+
+    /// True when object `o` is at (or in) location `l`: `l` is the
+    /// location nearest to it, or `l` is a room and the nearest room.
+    pub(crate) fn object_is_at(&self, o: usize, l: usize) -> bool {
+        let (obj, loc) = (&self.objects[o], &self.locations[l]);
+        obj.nearest == loc.name || (loc.kind == "room" && obj.room.as_deref() == Some(&loc.name))
+    }
+
+    /// Distance from an object to a location.
+    pub(crate) fn object_distance(&self, o: usize, l: usize) -> f32 {
+        dist(self.objects[o].position, self.locations[l].position)
+    }
+
+    /// Distance between two locations.
+    pub(crate) fn location_distance(&self, a: usize, b: usize) -> f32 {
+        dist(self.locations[a].position, self.locations[b].position)
+    }
+
+    /// "red cup near table (27.3, 17.7)".
+    pub fn describe_object(&self, o: &Object) -> String {
+        format!(
+            "{} {} near {} ({:.1}, {:.1}){}",
+            o.colour,
+            o.kind,
+            o.nearest,
+            o.position[0],
+            o.position[1],
+            if o.graspable { "" } else { ", not graspable" }
+        )
+    }
+
+    /// "shelf at (9.0, 6.0), also \"shelf b\", \"rack b\"".
+    pub fn describe_location(&self, l: &Location) -> String {
+        let mut s = format!("{} at ({:.1}, {:.1})", l.kind, l.position[0], l.position[1]);
+        if !l.aliases.is_empty() {
+            let a: Vec<String> = l.aliases.iter().map(|a| format!("{a:?}")).collect();
+            s.push_str(&format!(", also {}", a.join(", ")));
+        }
+        s
+    }
+
+    /// "door near exit (30.0, 10.0), closed".
+    pub fn describe_door(&self, d: &Door) -> String {
+        format!(
+            "door near {} ({:.1}, {:.1}), {}",
+            d.nearest,
+            d.center[0],
+            d.center[1],
+            if d.open { "open" } else { "closed" }
+        )
+    }
+
+    /// True when the parser understands `word` (as [`words`] splits it).
+    pub fn is_known(&self, word: &str) -> bool {
+        self.known.contains(word) || number(word).is_some()
+    }
+
+    /// Every word the parser understands, sorted.
+    pub fn known_words(&self) -> impl Iterator<Item = &str> {
+        self.known.iter().map(|s| s.as_str())
+    }
+
+    /// Up to three known words closest to `word` in spelling (best first),
+    /// for the `unknown_word` error.
+    pub fn suggest(&self, word: &str) -> Vec<String> {
+        if word.chars().count() > 40 {
+            return Vec::new();
+        }
+        let mut scored: Vec<(f64, &str)> = self
+            .known
+            .iter()
+            .filter(|k| k.chars().count() >= 2 && number(k).is_none())
+            .map(|k| {
+                let lev = strsim::normalized_damerau_levenshtein(word, k);
+                let jw = strsim::jaro_winkler(word, k);
+                (lev, jw, k.as_str())
+            })
+            .filter(|(lev, jw, _)| *lev >= 0.6 || *jw >= 0.92)
+            .map(|(lev, jw, k)| (lev + jw / 10.0, k))
+            .collect();
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+        scored
+            .into_iter()
+            .take(3)
+            .map(|(_, k)| k.to_string())
+            .collect()
+    }
+}
+
+/// Longest phrase of `phrases` (sorted longest first) that `words` starts with.
+fn longest(phrases: &[(Vec<String>, usize)], words: &[&str]) -> Option<(usize, usize)> {
+    phrases
+        .iter()
+        .find(|(p, _)| p.len() <= words.len() && p.iter().zip(words).all(|(a, b)| a == b))
+        .map(|(p, i)| (*i, p.len()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Vocabulary {
+        let text = include_str!("../../sim-world/scenarios/tiny.json");
+        let s = Scenario::from_json(text).expect("tiny.json parses");
+        Vocabulary::from_scenario(&s)
+    }
+
+    fn warehouse() -> Vocabulary {
+        let text = include_str!("../../sim-world/scenarios/warehouse.json");
+        let s = Scenario::from_json(text).expect("warehouse.json parses");
+        Vocabulary::from_scenario(&s)
+    }
+
+    #[test]
+    fn words_split_on_punctuation_and_lowercase() {
+        assert_eq!(
+            words("Go to Shelf-B, please!"),
+            ["go", "to", "shelf", "b", "please"]
+        );
+        assert_eq!(words("  \t\n"), Vec::<String>::new());
+        assert_eq!(words("CAFÉ"), ["café"]);
+    }
+
+    #[test]
+    fn numbers_read_digits_and_words() {
+        assert_eq!(number("two"), Some(2));
+        assert_eq!(number("10"), Some(10));
+        assert_eq!(number("99999999999999999999999"), Some(u64::MAX));
+        assert_eq!(number("cup"), None);
+        assert_eq!(number(""), None);
+    }
+
+    #[test]
+    fn plural_and_singular_round_trip() {
+        assert!(plurals("box").contains(&"boxes".to_string()));
+        assert!(plurals("shelf").contains(&"shelves".to_string()));
+        assert!(singulars("shelves").contains(&"shelf".to_string()));
+        assert!(singulars("cups").contains(&"cup".to_string()));
+        assert_eq!(plural("box"), "boxes");
+        assert_eq!(plural("shelf"), "shelves");
+        assert_eq!(plural("cup"), "cups");
+        assert_eq!(plural("battery"), "batteries");
+    }
+
+    #[test]
+    fn objects_know_their_nearest_place_and_room() {
+        let v = warehouse();
+        let red = v.object("cup-red").expect("cup-red");
+        assert_eq!(red.nearest, "table");
+        assert_eq!(red.room.as_deref(), Some("kitchen"));
+        assert_eq!(red.qualifiers, ["red"]);
+        assert_eq!(
+            v.object("cup-blue").map(|o| o.nearest.as_str()),
+            Some("shelf-b")
+        );
+        assert_eq!(
+            v.object("crate-heavy").map(|o| o.qualifiers.clone()),
+            Some(vec!["heavy".to_string()])
+        );
+        let door = v.door("door-exit").expect("door-exit");
+        assert_eq!(door.nearest, "exit");
+        assert_eq!(door.qualifiers, ["exit"]);
+    }
+
+    #[test]
+    fn locations_match_by_name_or_alias_longest_first() {
+        let v = warehouse();
+        let kt = v
+            .match_location(&["kitchen", "table", "now"])
+            .expect("kitchen table");
+        assert_eq!(v.locations()[kt.0].name, "table");
+        assert_eq!(kt.1, 2);
+        let k = v.match_location(&["kitchen", "now"]).expect("kitchen");
+        assert_eq!(v.locations()[k.0].name, "kitchen");
+        assert_eq!(
+            v.location("Shelf B").map(|l| l.name.as_str()),
+            Some("shelf-b")
+        );
+        assert_eq!(
+            v.location("shelf-b").map(|l| l.name.as_str()),
+            Some("shelf-b")
+        );
+        assert!(v.location("garage").is_none());
+    }
+
+    #[test]
+    fn kinds_are_read_in_singular_and_plural() {
+        let v = warehouse();
+        assert_eq!(v.object_kind("boxes"), Some(("box".into(), true)));
+        assert_eq!(v.object_kind("cup"), Some(("cup".into(), false)));
+        assert_eq!(v.location_kind("shelves"), Some(("shelf".into(), true)));
+        assert_eq!(v.object_kind("shelf"), None);
+    }
+
+    #[test]
+    fn known_words_cover_scenario_and_grammar() {
+        let v = tiny();
+        for w in [
+            "cup", "cups", "kitchen", "yard", "door", "exit", "grab", "the", "red", "17",
+        ] {
+            assert!(v.is_known(w), "{w} should be known");
+        }
+        assert!(!v.is_known("kitchn"));
+        assert!(!v.is_known("garage"));
+    }
+
+    #[test]
+    fn suggestions_name_the_closest_words() {
+        let v = tiny();
+        assert_eq!(
+            v.suggest("kitchn").first().map(String::as_str),
+            Some("kitchen")
+        );
+        assert!(v.suggest("grabb").contains(&"grab".to_string()));
+        assert!(v.suggest("zzzzzzzzzzzzqqqq").is_empty());
+        assert!(v.suggest(&"x".repeat(100)).is_empty());
+    }
+
+    #[test]
+    fn descriptions_say_what_and_where() {
+        let v = warehouse();
+        let red = v.object("cup-red").expect("cup-red");
+        assert_eq!(v.describe_object(red), "red cup near table (27.3, 17.7)");
+        let d = v.door("door-exit").expect("door");
+        assert_eq!(v.describe_door(d), "door near exit (30.0, 10.0), closed");
+    }
+}

@@ -1,0 +1,91 @@
+//! Missions end to end through the real gateway and the real fleet
+//! (sim-world, eight agents, `fleet-coordinator`, tiny scenario): the
+//! demo's mission and five more from the suite, sent together, all
+//! complete; nobody is hit; the list shows them.
+
+use flotilla_protocol::ids::FleetName;
+use flotilla_protocol::keys::{FleetKeys, Key};
+use flotilla_protocol::mission::{MissionState, TaskProgress};
+use flotilla_protocol::world::WorldMetrics;
+use flotilla_tests::observer::Observer;
+use flotilla_tests::{
+    data_dir, missions, query, session, start_gateway, unique_fleet, wait_all_quorum, Fleet,
+};
+use std::time::{Duration, Instant};
+
+const MISSIONS: [&str; 6] = [
+    "Pick up the cup and place it on the table",
+    "Go to the kitchen",
+    "Find the book",
+    "Open the door and go outside",
+    "Go to the packing station, then go to the charging dock",
+    "Inspect the inspection bay",
+];
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn six_missions_complete_together() -> anyhow::Result<()> {
+    let name = unique_fleet("missions");
+    let fleet = Fleet::start("tiny.json", &name)?;
+    let keys = FleetKeys::new(FleetName::new(name.clone())?);
+    let dir = data_dir("missions")?;
+    let _gw = start_gateway(&fleet.sim.endpoint, &name, &dir)?;
+    let s = session(&fleet.sim.endpoint, &name).await?;
+    let obs = Observer::new(&s, &keys).await?;
+    wait_all_quorum(&obs).await?;
+
+    let t0 = Instant::now();
+    let mut sent = Vec::new();
+    for text in MISSIONS {
+        let v = missions::send(&s, &keys, text).await?;
+        println!(
+            "--- {text:?} → mission {} with {} tasks ({})",
+            v.id,
+            v.tasks.len(),
+            v.state
+        );
+        assert!(!v.tasks.is_empty());
+        assert!(matches!(
+            v.state,
+            MissionState::Pending | MissionState::Allocating
+        ));
+        sent.push(v);
+    }
+    for v in &sent {
+        let end = missions::wait_finished(&s, &keys, v.id, Duration::from_secs(240)).await?;
+        println!(
+            "    {:?}: {} after {:.1} s{}",
+            end.text,
+            end.state,
+            t0.elapsed().as_secs_f64(),
+            end.reason
+                .as_ref()
+                .map(|r| format!(" ({r})"))
+                .unwrap_or_default()
+        );
+        assert_eq!(
+            end.state,
+            MissionState::Completed,
+            "{:?}: {:?}",
+            end.text,
+            end.reason
+        );
+        assert!(end.tasks.iter().all(|t| t.progress == TaskProgress::Done));
+        assert!(end.tasks.iter().all(|t| t.agent.is_some()));
+    }
+    let list = missions::list(&s, &keys).await?;
+    assert_eq!(list.missions.len(), MISSIONS.len());
+    assert!(list
+        .missions
+        .iter()
+        .all(|m| m.state == MissionState::Completed && m.done == m.tasks));
+    let m: WorldMetrics = flotilla_protocol::decode(
+        &query(&s, &keys.key(&Key::WorldMetrics), Duration::from_secs(5)).await?,
+    )?;
+    println!(
+        "    collisions: human {}, robot {}, static {}",
+        m.collisions.robot_human, m.collisions.robot_robot, m.collisions.robot_static
+    );
+    assert_eq!(m.collisions.robot_human, 0, "a person was hit");
+    obs.assert_no_double_claims();
+    Ok(())
+}
