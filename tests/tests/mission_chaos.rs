@@ -94,10 +94,20 @@ async fn a_mission_survives_killed_agents_and_a_killed_gateway() -> anyhow::Resu
     .await?;
     println!("--- restart the gateway on the same data directory");
     let _gw = start_gateway(&fleet.sim.endpoint, &name, &dir)?;
-    let back = missions::status(&s, &keys, v.id).await?;
-    let Some(Ok(back)) = back else {
-        panic!("the restarted gateway does not know the mission: {back:?}");
+    // The first answer of the new gateway (its queryable takes a moment to
+    // be routed to us).
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let back = loop {
+        match missions::status(&s, &keys, v.id).await? {
+            Some(r) => break r,
+            None if std::time::Instant::now() < deadline => {
+                tokio::time::sleep(Duration::from_millis(100)).await
+            }
+            None => anyhow::bail!("the restarted gateway never answered"),
+        }
     };
+    let back = back.map_err(|e| anyhow::anyhow!("the restarted gateway does not know the mission: {}", e.message))?;
+    println!("    recovered: {} with {} of {} tasks done", back.state, back.done(), back.tasks.len());
     assert_eq!(back.text, text);
     let end = missions::wait_finished(&s, &keys, v.id, Duration::from_secs(120)).await?;
     println!("    mission {}: {}", end.id, end.state);
