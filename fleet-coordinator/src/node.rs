@@ -111,17 +111,25 @@ pub async fn fetch_scenario(
     }
 }
 
-fn reply_err(q: &zenoh::query::Query, e: &MissionError) {
+/// An error reply from a Zenoh callback (the queue is full): blocking.
+fn reply_err_now(q: &zenoh::query::Query, e: &MissionError) {
     let bytes = encode(e).unwrap_or_else(|_| e.message.clone().into_bytes());
     if let Err(err) = q.reply_err(bytes).wait() {
         tracing::warn!(error = %err, "error reply failed");
     }
 }
 
-fn reply_ok<T: Message>(q: &zenoh::query::Query, key: &str, msg: &T) {
+async fn reply_err(q: &zenoh::query::Query, e: &MissionError) {
+    let bytes = encode(e).unwrap_or_else(|_| e.message.clone().into_bytes());
+    if let Err(err) = q.reply_err(bytes).await {
+        tracing::warn!(error = %err, "error reply failed");
+    }
+}
+
+async fn reply_ok<T: Message>(q: &zenoh::query::Query, key: &str, msg: &T) {
     match encode(msg) {
         Ok(bytes) => {
-            if let Err(e) = q.reply(key, bytes).wait() {
+            if let Err(e) = q.reply(key, bytes).await {
                 tracing::warn!(error = %e, "reply failed");
             }
         }
@@ -130,7 +138,8 @@ fn reply_ok<T: Message>(q: &zenoh::query::Query, key: &str, msg: &T) {
             reply_err(
                 q,
                 &MissionError::new("internal", e.to_string(), "report this"),
-            );
+            )
+            .await;
         }
     }
 }
@@ -225,7 +234,7 @@ pub async fn run(
             if let Err(tokio::sync::mpsc::error::TrySendError::Full(Event::Intake(q))) =
                 qtx.try_send(Event::Intake(q))
             {
-                reply_err(
+                reply_err_now(
                     &q,
                     &MissionError::new("busy", "the gateway is busy", "retry in a moment"),
                 );
@@ -240,7 +249,7 @@ pub async fn run(
             if let Err(tokio::sync::mpsc::error::TrySendError::Full(Event::Missions(q))) =
                 qtx.try_send(Event::Missions(q))
             {
-                reply_err(
+                reply_err_now(
                     &q,
                     &MissionError::new("busy", "the gateway is busy", "retry in a moment"),
                 );
@@ -298,7 +307,7 @@ pub async fn run(
                         let req = match MissionRequest::from_payload(&bytes) {
                             Ok(r) => r,
                             Err(e) => {
-                                reply_err(&q, &MissionError::new(e.kind(), e.to_string(), e.hint()));
+                                reply_err(&q, &MissionError::new(e.kind(), e.to_string(), e.hint())).await;
                                 continue;
                             }
                         };
@@ -306,41 +315,42 @@ pub async fn run(
                             Ok((view, effects)) => {
                                 let (first, rest) = split_persist(effects);
                                 if !io.apply(&gateway, first).await {
-                                    reply_err(&q, &MissionError::new("store_failed", "the mission could not be stored", "retry; see the gateway's log"));
+                                    reply_err(&q, &MissionError::new("store_failed", "the mission could not be stored", "retry; see the gateway's log")).await;
                                     continue;
                                 }
-                                reply_ok(&q, &keys.key(&Key::Mission), &view);
+                                reply_ok(&q, &keys.key(&Key::Mission), &view).await;
                                 drop(q);
                                 io.apply(&gateway, rest).await;
                             }
-                            Err(e) => reply_err(&q, &e),
+                            Err(e) => reply_err(&q, &e).await,
                         }
                     }
                     Event::Missions(q) => {
                         let k = q.key_expr().as_str().to_string();
+                        tracing::debug!(key = %k, "missions query");
                         match keys.parse(&k) {
                             Ok(Key::MissionStatus(id)) => match gateway.record(&id) {
-                                Some(r) => reply_ok(&q, &k, &r.view),
-                                None => reply_err(&q, &MissionError::new("unknown_mission", format!("no mission {id}"), "list the missions with a query on missions/**")),
+                                Some(r) => reply_ok(&q, &k, &r.view).await,
+                                None => reply_err(&q, &MissionError::new("unknown_mission", format!("no mission {id}"), "list the missions with a query on missions/**")).await,
                             },
                             Ok(Key::MissionCancel(id)) => match gateway.cancel(id, now) {
                                 Ok((view, effects)) => {
                                     let (first, rest) = split_persist(effects);
                                     if io.apply(&gateway, first).await {
-                                        reply_ok(&q, &k, &view);
+                                        reply_ok(&q, &k, &view).await;
                                     } else {
-                                        reply_err(&q, &MissionError::new("store_failed", "the cancel could not be stored", "retry"));
+                                        reply_err(&q, &MissionError::new("store_failed", "the cancel could not be stored", "retry")).await;
                                     }
                                     drop(q);
                                     io.apply(&gateway, rest).await;
                                 }
-                                Err(e) => reply_err(&q, &e),
+                                Err(e) => reply_err(&q, &e).await,
                             },
-                            Ok(Key::MissionList) => reply_ok(&q, &k, &gateway.list()),
+                            Ok(Key::MissionList) => reply_ok(&q, &k, &gateway.list()).await,
                             _ if k.contains('*') => {
-                                reply_ok(&q, &keys.key(&Key::MissionList), &gateway.list())
+                                reply_ok(&q, &keys.key(&Key::MissionList), &gateway.list()).await
                             }
-                            _ => reply_err(&q, &MissionError::new("bad_key", format!("{k} is not a mission key"), "query missions/<id>, missions/<id>/cancel or missions/**")),
+                            _ => reply_err(&q, &MissionError::new("bad_key", format!("{k} is not a mission key"), "query missions/<id>, missions/<id>/cancel or missions/**")).await,
                         }
                     }
                     Event::Commit(c) => {

@@ -933,12 +933,25 @@ pub mod missions {
     /// A reply: the payload of an OK reply, or the decoded error reply.
     pub type Reply<T> = std::result::Result<T, MissionError>;
 
+    /// An error reply: the gateway's `MissionError`, or (when it is not
+    /// one) Zenoh's own words as kind "transport".
+    fn error_of(b: &[u8]) -> MissionError {
+        decode::<MissionError>(b).unwrap_or_else(|_| {
+            MissionError::new("transport", String::from_utf8_lossy(b).to_string(), "")
+        })
+    }
+
     async fn get_raw(
         s: &zenoh::Session,
         key: &str,
         payload: Option<Vec<u8>>,
     ) -> Result<Option<std::result::Result<Vec<u8>, Vec<u8>>>> {
-        let mut g = s.get(key).timeout(Duration::from_secs(5));
+        // Replies as they come (no consolidation, so nothing waits for the
+        // query's final message).
+        let mut g = s
+            .get(key)
+            .consolidation(zenoh::query::ConsolidationMode::None)
+            .timeout(Duration::from_secs(5));
         if let Some(p) = payload {
             g = g.payload(p);
         }
@@ -965,7 +978,7 @@ pub mod missions {
         loop {
             match get_raw(s, &key, Some(payload.to_vec())).await? {
                 Some(Ok(b)) => return Ok(Ok(decode::<MissionView>(&b)?)),
-                Some(Err(b)) => return Ok(Err(decode::<MissionError>(&b)?)),
+                Some(Err(b)) => return Ok(Err(error_of(&b))),
                 None if Instant::now() < deadline => {
                     tokio::time::sleep(Duration::from_millis(100)).await
                 }
@@ -991,7 +1004,7 @@ pub mod missions {
         Ok(
             match get_raw(s, &keys.key(&Key::MissionStatus(id)), None).await? {
                 Some(Ok(b)) => Some(Ok(decode::<MissionView>(&b)?)),
-                Some(Err(b)) => Some(Err(decode::<MissionError>(&b)?)),
+                Some(Err(b)) => Some(Err(error_of(&b))),
                 None => None,
             },
         )
@@ -1005,7 +1018,7 @@ pub mod missions {
     ) -> Result<Reply<MissionView>> {
         match get_raw(s, &keys.key(&Key::MissionCancel(id)), None).await? {
             Some(Ok(b)) => Ok(Ok(decode::<MissionView>(&b)?)),
-            Some(Err(b)) => Ok(Err(decode::<MissionError>(&b)?)),
+            Some(Err(b)) => Ok(Err(error_of(&b))),
             None => bail!("no reply to the cancel"),
         }
     }
