@@ -77,22 +77,7 @@ fn forward<T: Message>(
 }
 
 async fn query_once(session: &zenoh::Session, key: &str) -> Vec<Vec<u8>> {
-    let mut out = Vec::new();
-    let Ok(replies) = session
-        .get(key)
-        .target(zenoh::query::QueryTarget::All)
-        .consolidation(zenoh::query::ConsolidationMode::None)
-        .timeout(Duration::from_millis(1000))
-        .await
-    else {
-        return out;
-    };
-    while let Ok(reply) = replies.recv_async().await {
-        if let Ok(sample) = reply.result() {
-            out.push(sample.payload().to_bytes().to_vec());
-        }
-    }
-    out
+    flotilla_net::query_all(session, key, Duration::from_millis(1000)).await
 }
 
 /// Runs the agent until `shutdown` resolves.

@@ -13,6 +13,7 @@ use flotilla_protocol::world::ObjectsReply;
 use flotilla_protocol::{decode, encode, Message, PROTOCOL_VERSION};
 use std::future::Future;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use flotilla_net::query_all;
 use zenoh::Wait;
 
 /// Queries waiting to be served at most; more get a "busy" reply at once.
@@ -63,25 +64,6 @@ pub fn now_ms() -> u64 {
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_millis() as u64)
         .unwrap_or(0)
-}
-
-async fn query_all(session: &zenoh::Session, key: &str, timeout: Duration) -> Vec<Vec<u8>> {
-    let mut out = Vec::new();
-    let Ok(replies) = session
-        .get(key)
-        .target(zenoh::query::QueryTarget::All)
-        .consolidation(zenoh::query::ConsolidationMode::None)
-        .timeout(timeout)
-        .await
-    else {
-        return out;
-    };
-    while let Ok(reply) = replies.recv_async().await {
-        if let Ok(sample) = reply.result() {
-            out.push(sample.payload().to_bytes().to_vec());
-        }
-    }
-    out
 }
 
 /// The scenario sim-world is running, asked for until `within`.

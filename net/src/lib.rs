@@ -182,6 +182,27 @@ pub async fn open(args: &CommonArgs) -> Result<zenoh::Session, NetError> {
     Ok(session)
 }
 
+/// Asks every queryable matching `key` (all targets, no consolidation) and
+/// returns the payloads of the OK replies that arrive within `timeout`.
+pub async fn query_all(session: &zenoh::Session, key: &str, timeout: Duration) -> Vec<Vec<u8>> {
+    let mut out = Vec::new();
+    let Ok(replies) = session
+        .get(key)
+        .target(zenoh::query::QueryTarget::All)
+        .consolidation(zenoh::query::ConsolidationMode::None)
+        .timeout(timeout)
+        .await
+    else {
+        return out;
+    };
+    while let Ok(reply) = replies.recv_async().await {
+        if let Ok(sample) = reply.result() {
+            out.push(sample.payload().to_bytes().to_vec());
+        }
+    }
+    out
+}
+
 /// Resolves when the process receives SIGINT (Ctrl-C) or SIGTERM.
 pub async fn shutdown_signal() {
     #[cfg(unix)]

@@ -1,7 +1,8 @@
 //! Missions end to end through the real gateway and the real fleet
 //! (sim-world, eight agents, `fleet-coordinator`, tiny scenario): the
 //! demo's mission and five more from the suite, sent together, all
-//! complete; nobody is hit; the list shows them.
+//! complete; nobody is hit; the list shows them; a mission cancelled
+//! while it executes stops its executor.
 
 use flotilla_protocol::ids::FleetName;
 use flotilla_protocol::keys::{FleetKeys, Key};
@@ -9,7 +10,8 @@ use flotilla_protocol::mission::{MissionState, TaskProgress};
 use flotilla_protocol::world::WorldMetrics;
 use flotilla_tests::observer::Observer;
 use flotilla_tests::{
-    data_dir, missions, query, session, start_gateway, unique_fleet, wait_all_quorum, Fleet,
+    data_dir, missions, query, session, start_gateway, unique_fleet, wait_all_quorum, wait_for,
+    Fleet,
 };
 use std::time::{Duration, Instant};
 
@@ -86,6 +88,43 @@ async fn six_missions_complete_together() -> anyhow::Result<()> {
         m.collisions.robot_human, m.collisions.robot_robot, m.collisions.robot_static
     );
     assert_eq!(m.collisions.robot_human, 0, "a person was hit");
+
+    println!("--- cancel a mission while its task executes: the executor stops");
+    let v = missions::send(&s, &keys, "Go to the exit, then go to the charging dock").await?;
+    let t1 = v.tasks[0].spec.id;
+    let who = wait_for("the first task executing", Duration::from_secs(20), || {
+        obs.with(|seen| {
+            seen.states
+                .values()
+                .find(|st| st.current_task == Some(t1))
+                .map(|st| st.id.to_string())
+        })
+    })
+    .await?;
+    let c = missions::cancel(&s, &keys, v.id).await?.expect("cancelled");
+    assert_eq!(c.state, MissionState::Cancelled);
+    let stopped_at = Instant::now();
+    wait_for("the executor stopped and idle", Duration::from_secs(2), || {
+        obs.with(|seen| {
+            let idle = seen
+                .states
+                .values()
+                .any(|st| st.id.as_str() == who && st.current_task.is_none());
+            let still = seen
+                .world
+                .as_ref()
+                .and_then(|w| w.robots.iter().find(|r| r.id.as_str() == who))
+                .is_some_and(|r| r.twist.is_zero());
+            (idle && still).then_some(())
+        })
+    })
+    .await?;
+    println!("    {who} stopped {:?} after the cancel", stopped_at.elapsed());
+    let done = wait_for("no completion of a cancelled task", Duration::from_secs(2), || {
+        obs.with(|seen| seen.dones.iter().any(|(_, d)| d.task == t1).then_some(()))
+    })
+    .await;
+    assert!(done.is_err(), "the cancelled task was completed");
     obs.assert_no_double_claims();
     Ok(())
 }

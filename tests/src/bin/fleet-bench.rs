@@ -80,7 +80,18 @@ impl Lcg {
     }
 }
 
+/// Agents free for a new task: idle in their last state, and not holding a
+/// task committed since (states lag commits by up to a state period).
 fn idle(seen: &Seen, fleet: &Fleet) -> usize {
+    let mut holding: std::collections::BTreeMap<TaskId, &str> = Default::default();
+    for (_, c) in &seen.commits {
+        for a in &c.assignments {
+            holding.insert(a.task, a.agent.as_str());
+        }
+    }
+    for (_, d) in &seen.dones {
+        holding.remove(&d.task);
+    }
     seen.states
         .values()
         .filter(|st| {
@@ -88,6 +99,7 @@ fn idle(seen: &Seen, fleet: &Fleet) -> usize {
                 && st.status == AgentStatus::Idle
                 && st.quorum
                 && st.current_task.is_none()
+                && !holding.values().any(|a| *a == st.id.as_str())
         })
         .count()
 }
