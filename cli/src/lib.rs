@@ -365,7 +365,7 @@ pub mod client {
     /// A text progress bar.
     pub fn bar(done: usize, total: usize) -> String {
         let width = 20;
-        let filled = if total == 0 { 0 } else { done * width / total };
+        let filled = (done * width).checked_div(total).unwrap_or(0).min(width);
         format!(
             "[{}{}] {done}/{total}",
             "#".repeat(filled),

@@ -111,29 +111,29 @@ impl Gateway {
         &mut self,
         req: &MissionRequest,
         now_ms: u64,
-    ) -> Result<(MissionView, Vec<Effect>), MissionError> {
+    ) -> Result<(MissionView, Vec<Effect>), Box<MissionError>> {
         if let Some(id) = req.request_id.as_ref().and_then(|r| self.by_request.get(r)) {
             if let Some(r) = self.missions.get(id) {
                 return Ok((r.view.clone(), Vec::new()));
             }
         }
-        let plan = parse(&req.text, &self.vocab).map_err(|e| error_reply(&e))?;
+        let plan = parse(&req.text, &self.vocab).map_err(|e| Box::new(error_reply(&e)))?;
         if plan.steps.is_empty() {
-            return Err(MissionError::new(
+            return Err(Box::new(MissionError::new(
                 "nothing_to_do",
                 "the mission has no steps",
                 "say what the fleet should do, e.g. \"Go to the kitchen\"",
-            ));
+            )));
         }
         if plan.steps.len() > MAX_MISSION_TASKS {
-            return Err(MissionError::new(
+            return Err(Box::new(MissionError::new(
                 "too_many_tasks",
                 format!(
                     "the mission expands into {} tasks, over {MAX_MISSION_TASKS}",
                     plan.steps.len()
                 ),
                 "split it into several missions",
-            ));
+            )));
         }
         let id = MissionId::new_random();
         let tasks = plan.to_tasks(id, req.priority.boost());
@@ -282,13 +282,13 @@ impl Gateway {
         &mut self,
         id: MissionId,
         now_ms: u64,
-    ) -> Result<(MissionView, Vec<Effect>), MissionError> {
+    ) -> Result<(MissionView, Vec<Effect>), Box<MissionError>> {
         let Some(r) = self.missions.get_mut(&id) else {
-            return Err(MissionError::new(
+            return Err(Box::new(MissionError::new(
                 "unknown_mission",
                 format!("no mission {id}"),
                 "list the missions with a query on missions/**",
-            ));
+            )));
         };
         if r.view.state.is_terminal() {
             return Ok((r.view.clone(), Vec::new()));
@@ -327,7 +327,7 @@ impl Gateway {
                 created_ms: r.view.created_ms,
             })
             .collect();
-        missions.sort_by(|a, b| b.created_ms.cmp(&a.created_ms));
+        missions.sort_by_key(|m| std::cmp::Reverse(m.created_ms));
         MissionList {
             v: PROTOCOL_VERSION,
             missions,

@@ -5,6 +5,7 @@
 
 use crate::intake::{Effect, Gateway};
 use crate::store::Store;
+use flotilla_net::query_all;
 use flotilla_protocol::alloc::{Commit, TaskAnnounce, TaskDone, TaskTable};
 use flotilla_protocol::keys::{FleetKeys, Key};
 use flotilla_protocol::mission::{MissionError, MissionRequest, TaskCancel};
@@ -13,7 +14,6 @@ use flotilla_protocol::world::ObjectsReply;
 use flotilla_protocol::{decode, encode, Message, PROTOCOL_VERSION};
 use std::future::Future;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-use flotilla_net::query_all;
 use zenoh::Wait;
 
 /// Queries waiting to be served at most; more get a "busy" reply at once.
@@ -382,7 +382,6 @@ pub async fn run(
             }
         }
     }
-    drop(io);
     session.close().await.map_err(zerr)?;
     tracing::info!("gateway stopped");
     Ok(())

@@ -106,8 +106,18 @@ async fn a_mission_survives_killed_agents_and_a_killed_gateway() -> anyhow::Resu
             None => anyhow::bail!("the restarted gateway never answered"),
         }
     };
-    let back = back.map_err(|e| anyhow::anyhow!("the restarted gateway does not know the mission: {}", e.message))?;
-    println!("    recovered: {} with {} of {} tasks done", back.state, back.done(), back.tasks.len());
+    let back = back.map_err(|e| {
+        anyhow::anyhow!(
+            "the restarted gateway does not know the mission: {}",
+            e.message
+        )
+    })?;
+    println!(
+        "    recovered: {} with {} of {} tasks done",
+        back.state,
+        back.done(),
+        back.tasks.len()
+    );
     assert_eq!(back.text, text);
     let end = missions::wait_finished(&s, &keys, v.id, Duration::from_secs(120)).await?;
     println!("    mission {}: {}", end.id, end.state);

@@ -104,25 +104,34 @@ async fn six_missions_complete_together() -> anyhow::Result<()> {
     let c = missions::cancel(&s, &keys, v.id).await?.expect("cancelled");
     assert_eq!(c.state, MissionState::Cancelled);
     let stopped_at = Instant::now();
-    wait_for("the executor stopped and idle", Duration::from_secs(2), || {
-        obs.with(|seen| {
-            let idle = seen
-                .states
-                .values()
-                .any(|st| st.id.as_str() == who && st.current_task.is_none());
-            let still = seen
-                .world
-                .as_ref()
-                .and_then(|w| w.robots.iter().find(|r| r.id.as_str() == who))
-                .is_some_and(|r| r.twist.is_zero());
-            (idle && still).then_some(())
-        })
-    })
+    wait_for(
+        "the executor stopped and idle",
+        Duration::from_secs(2),
+        || {
+            obs.with(|seen| {
+                let idle = seen
+                    .states
+                    .values()
+                    .any(|st| st.id.as_str() == who && st.current_task.is_none());
+                let still = seen
+                    .world
+                    .as_ref()
+                    .and_then(|w| w.robots.iter().find(|r| r.id.as_str() == who))
+                    .is_some_and(|r| r.twist.is_zero());
+                (idle && still).then_some(())
+            })
+        },
+    )
     .await?;
-    println!("    {who} stopped {:?} after the cancel", stopped_at.elapsed());
-    let done = wait_for("no completion of a cancelled task", Duration::from_secs(2), || {
-        obs.with(|seen| seen.dones.iter().any(|(_, d)| d.task == t1).then_some(()))
-    })
+    println!(
+        "    {who} stopped {:?} after the cancel",
+        stopped_at.elapsed()
+    );
+    let done = wait_for(
+        "no completion of a cancelled task",
+        Duration::from_secs(2),
+        || obs.with(|seen| seen.dones.iter().any(|(_, d)| d.task == t1).then_some(())),
+    )
     .await;
     assert!(done.is_err(), "the cancelled task was completed");
     obs.assert_no_double_claims();

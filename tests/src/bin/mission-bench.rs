@@ -179,9 +179,21 @@ async fn main() -> Result<()> {
     println!("| missions stored | {} |", list.missions.len());
     println!("| cancels unanswered (then retried) | {cancel_failures} |");
     println!();
-    println!("figure: mission_reply_p50 {:.2} ms", percentile(&reply_ms, 50.0));
-    println!("figure: mission_reply_p99 {:.2} ms", percentile(&reply_ms, 99.0));
-    println!("figure: first_commit_p50 {:.1} ms", percentile(&first_ms, 50.0));
-    println!("figure: first_commit_p99 {:.1} ms", percentile(&first_ms, 99.0));
+    println!(
+        "figure: mission_reply_p50 {:.2} ms",
+        percentile(&reply_ms, 50.0)
+    );
+    println!(
+        "figure: mission_reply_p99 {:.2} ms",
+        percentile(&reply_ms, 99.0)
+    );
+    println!(
+        "figure: first_commit_p50 {:.1} ms",
+        percentile(&first_ms, 50.0)
+    );
+    println!(
+        "figure: first_commit_p99 {:.1} ms",
+        percentile(&first_ms, 99.0)
+    );
     Ok(())
 }
