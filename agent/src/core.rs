@@ -139,6 +139,13 @@ pub struct Core {
     status: AgentStatus,
     /// Whether the last tick saw a quorum.
     had_sight: bool,
+    /// The latest time the core was told (tick or message).
+    clock: Instant,
+    gate_config: crate::gate::GateConfig,
+    /// The last gate decision that was not an approval (for logging).
+    last_gate: Option<(crate::gate::Rule, &'static str)>,
+    /// Commands the gate modified or refused.
+    gate_decisions: u64,
     /// Since when a table re-sync has been awaited (after regaining sight):
     /// the agent holds still until a peer's table has been merged, so a
     /// commit it missed while frozen or cut off fences it first.
@@ -185,6 +192,10 @@ impl Core {
             tasks_done: 0,
             status: AgentStatus::NoQuorum,
             had_sight: false,
+            clock: Instant::now(),
+            gate_config: crate::gate::GateConfig::default(),
+            last_gate: None,
+            gate_decisions: 0,
             resync: None,
             out: Vec::new(),
         }
@@ -250,6 +261,7 @@ impl Core {
 
     /// Handles one inbound message.
     pub fn handle(&mut self, now: Instant, msg: Inbound) {
+        self.clock = now;
         match msg {
             Inbound::World(w) => self.world = Some((*w, now)),
             Inbound::Scenario(s) => {
@@ -546,11 +558,67 @@ impl Core {
         let mut c = RobotCommand::velocity(self.me.id.clone(), self.cmd_seq, twist);
         c.gripper = gripper;
         c.door = door;
+        let c = self.gated(c);
         self.out.push(Outbound::Command(c));
+    }
+
+    /// Every command passes the motion gate (`gate.rs`) before it is
+    /// sent: approved as is, replaced by the gate's modification, or
+    /// turned into a stop. Without a world and a scenario only a stop
+    /// goes out.
+    fn gated(&mut self, c: RobotCommand) -> RobotCommand {
+        let stop = |c: &RobotCommand| {
+            let mut s = c.clone();
+            s.twist = Twist2::ZERO;
+            s.gripper = None;
+            s
+        };
+        if self.grid().is_none() {
+            return if c.twist.is_zero() { c } else { stop(&c) };
+        }
+        let (Some((world, at)), Some(scenario), Some((_, grid))) = (
+            self.world.as_ref(),
+            self.scenario.as_ref(),
+            self.grid.as_ref(),
+        ) else {
+            return stop(&c);
+        };
+        let (Some(me), Some(spec)) = (world.robot(&self.me.id), scenario.robot(&self.me.id)) else {
+            return stop(&c);
+        };
+        let input = crate::gate::GateInput {
+            world,
+            world_age: self.clock.saturating_duration_since(*at),
+            scenario,
+            me,
+            spec,
+            grid,
+        };
+        let decision = crate::gate::check(&c, &input, &self.gate_config);
+        let (out, rule, verdict, reason) = match decision {
+            crate::gate::Decision::Approve => {
+                self.last_gate = None;
+                return c;
+            }
+            crate::gate::Decision::Modify {
+                command,
+                rule,
+                reason,
+            } => (command, rule, "modify", reason),
+            crate::gate::Decision::Refuse { rule, reason } => (stop(&c), rule, "refuse", reason),
+        };
+        // Log a decision when it changes, not every tick.
+        if self.last_gate != Some((rule, verdict)) {
+            tracing::warn!(agent = %self.me.id, rule = rule.name(), verdict, reason, "safety gate");
+            self.last_gate = Some((rule, verdict));
+        }
+        self.gate_decisions += 1;
+        out
     }
 
     /// One control tick: allocation duties, then execution.
     pub fn tick(&mut self, now: Instant) {
+        self.clock = now;
         let quorum = self.allocate(now);
         self.execute(now, quorum);
     }
@@ -861,5 +929,74 @@ impl Core {
             highest_round: self.table.highest_round(),
             tasks: self.table.snapshot(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::FleetConfig;
+    use crate::gate::testkit::{tiny, world};
+
+    fn core_with(world: WorldState) -> Core {
+        let fleet = FleetConfig::load(None).unwrap();
+        let me = fleet
+            .agent(&RobotId::new("worker-1".to_string()).unwrap())
+            .cloned()
+            .unwrap();
+        let mut core = Core::new(me, fleet, Params::default(), 1, 1);
+        let now = Instant::now();
+        core.handle(now, Inbound::Scenario(Box::new(tiny())));
+        core.handle(now, Inbound::World(Box::new(world)));
+        core.take_outbox();
+        core
+    }
+
+    fn sent(core: &mut Core) -> Vec<RobotCommand> {
+        core.take_outbox()
+            .into_iter()
+            .filter_map(|o| match o {
+                Outbound::Command(c) => Some(c),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// `command` is the only place a robot command is made, and it passes
+    /// the gate: an unsafe twist from a controller never goes out as is.
+    #[test]
+    fn an_unsafe_controller_command_is_never_published_unchanged() {
+        let sc = tiny();
+        // A person 0.9 m ahead of worker-1.
+        let mut core = core_with(world(&sc, [4.0, 2.0], &[[4.9, 2.0]]));
+        core.command(Twist2::new(0.8, 0.0, 0.0), None, None);
+        let out = sent(&mut core);
+        assert_eq!(out.len(), 1);
+        assert!(
+            out[0].twist.is_zero(),
+            "drove toward a person: {:?}",
+            out[0].twist
+        );
+        // NaN from a broken policy.
+        core.command(Twist2::new(f32::NAN, 0.0, 0.0), None, None);
+        let out = sent(&mut core);
+        assert!(out[0].twist.is_zero() && out[0].twist.vx.is_finite());
+        assert_eq!(core.gate_decisions, 2);
+        // A safe command passes unchanged.
+        let mut core = core_with(world(&sc, [4.0, 2.0], &[]));
+        core.command(Twist2::new(0.4, 0.0, 0.1), None, None);
+        assert_eq!(sent(&mut core)[0].twist, Twist2::new(0.4, 0.0, 0.1));
+    }
+
+    #[test]
+    fn without_a_world_only_stops_go_out() {
+        let fleet = FleetConfig::load(None).unwrap();
+        let me = fleet
+            .agent(&RobotId::new("worker-1".to_string()).unwrap())
+            .cloned()
+            .unwrap();
+        let mut core = Core::new(me, fleet, Params::default(), 1, 1);
+        core.command(Twist2::new(0.5, 0.0, 0.0), None, None);
+        assert!(sent(&mut core)[0].twist.is_zero());
     }
 }

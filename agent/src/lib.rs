@@ -19,6 +19,7 @@ pub mod config;
 pub mod consensus;
 pub mod controller;
 pub mod core;
+pub mod gate;
 pub mod hungarian;
 pub mod node;
 pub mod planner;

@@ -690,7 +690,11 @@ mod tests {
         let c = vec![vec![Some(1.0), Some(5.0)], vec![Some(2.0), None]];
         // a0→t1 (5) + a1→t0 (2) = 7 assigns two; a0→t0 alone costs 1.
         assert_eq!(brute_optimum(&c), (2, 7.0));
-        assert_eq!(brute_optimum(&[]), (0, 0.0), "nothing to assign costs nothing");
+        assert_eq!(
+            brute_optimum(&[]),
+            (0, 0.0),
+            "nothing to assign costs nothing"
+        );
     }
 
     #[test]

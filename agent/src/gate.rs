@@ -1,0 +1,596 @@
+//! The motion safety gate: every command an agent's controllers produce is
+//! checked here, synchronously and without I/O, against the agent's latest
+//! copy of the shared world before it is published. The gate approves,
+//! modifies (returning the command it will send instead) or refuses (the
+//! robot is stopped), always naming the rule and giving the numbers.
+//!
+//! Rules, in the order they are applied (docs/safety.md):
+//! 1. **finite and in range** — NaN/∞, or a twist beyond the robot's limits
+//!    → refuse.
+//! 2. **stale world** — the last world snapshot is older than
+//!    [`GateConfig::max_world_age`] → protective stop.
+//! 3. **humans: speed and separation monitoring** (ISO/TS 15066 style) —
+//!    the speed toward each person is capped so the separation stays above
+//!    S_p = S_h + S_r + S_s + C + Z_d + Z_r; never under the 0.5 m human
+//!    proximity; at most 0.5 m/s within [`GateConfig::near_people_m`].
+//! 4. **robots** — peers are obstacles: the approach speed is capped so
+//!    both can stop apart, a peer assumed to come at us at its reported
+//!    speed (at its maximum when the snapshot is stale).
+//! 5. **static look-ahead** — the path the command would drive over the
+//!    reaction + stopping distance is checked against the static occupancy
+//!    (walls, shelves, closed doors, keep-out zones, the bounds, inflated by
+//!    the robot's radius); a blocked cell → slow to what stops before it,
+//!    or stop.
+//! 6. **payload** — closing the gripper on an object heavier than the
+//!    robot's payload → refuse.
+
+use crate::planner::Grid;
+use flotilla_protocol::command::{GripperCommand, RobotCommand};
+use flotilla_protocol::geometry::Twist2;
+use flotilla_protocol::scenario::{RobotSpec, Scenario};
+use flotilla_protocol::world::{RobotState, WorldState};
+use std::time::Duration;
+
+/// Human walking speed for the separation (m/s, ISO/TS 15066).
+pub const HUMAN_SPEED: f32 = 1.6;
+/// Human speed assumed when closer than [`HUMAN_CLOSE_M`] (m/s).
+pub const HUMAN_SPEED_CLOSE: f32 = 2.0;
+/// Distance under which people are assumed to move at [`HUMAN_SPEED_CLOSE`] (m).
+pub const HUMAN_CLOSE_M: f32 = 0.5;
+/// BRIEF.md: never closer to a person than this (m, surface to surface).
+pub const HUMAN_PROXIMITY_M: f32 = 0.5;
+/// BRIEF.md: never faster than this near people (m/s).
+pub const NEAR_PEOPLE_SPEED: f32 = 0.5;
+
+/// The gate's numbers.
+#[derive(Debug, Clone)]
+pub struct GateConfig {
+    /// Command to motion: control period + network + world step (s).
+    pub reaction_s: f32,
+    /// Braking deceleration the robot is assumed to reach (m/s²).
+    pub decel: f32,
+    /// Older world snapshots mean a protective stop.
+    pub max_world_age: Duration,
+    /// Position uncertainty of people and robots (C + Z_d + Z_r, m).
+    pub uncertainty_m: f32,
+    /// Within this distance of a person the speed is capped (m).
+    pub near_people_m: f32,
+    /// Gap kept between robot hulls (m).
+    pub robot_gap_m: f32,
+    /// Step of the static look-ahead (m).
+    pub lookahead_step_m: f32,
+}
+
+impl Default for GateConfig {
+    fn default() -> Self {
+        GateConfig {
+            reaction_s: 0.1,
+            decel: 1.0,
+            max_world_age: Duration::from_millis(200),
+            uncertainty_m: 0.15,
+            near_people_m: 1.5,
+            robot_gap_m: 0.05,
+            lookahead_step_m: 0.05,
+        }
+    }
+}
+
+/// The rule behind a decision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Rule {
+    FiniteInRange,
+    StaleWorld,
+    HumanSeparation,
+    NearPeopleSpeed,
+    RobotSeparation,
+    StaticLookahead,
+    Payload,
+}
+
+impl Rule {
+    /// Its name in logs and audits.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::FiniteInRange => "finite_in_range",
+            Rule::StaleWorld => "stale_world",
+            Rule::HumanSeparation => "human_separation",
+            Rule::NearPeopleSpeed => "near_people_speed",
+            Rule::RobotSeparation => "robot_separation",
+            Rule::StaticLookahead => "static_lookahead",
+            Rule::Payload => "payload",
+        }
+    }
+}
+
+/// What the gate decided.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Decision {
+    Approve,
+    /// Send `command` instead.
+    Modify {
+        command: RobotCommand,
+        rule: Rule,
+        reason: String,
+    },
+    /// Stop the robot.
+    Refuse {
+        rule: Rule,
+        reason: String,
+    },
+}
+
+/// What the gate needs to know.
+pub struct GateInput<'a> {
+    pub world: &'a WorldState,
+    /// Age of `world` (now − when it arrived).
+    pub world_age: Duration,
+    pub scenario: &'a Scenario,
+    pub me: &'a RobotState,
+    pub spec: &'a RobotSpec,
+    /// Static occupancy inflated by this robot's radius.
+    pub grid: &'a Grid,
+}
+
+fn speed(t: &Twist2) -> f32 {
+    t.vx.hypot(t.vy)
+}
+
+/// The world-frame velocity of a body-frame twist at heading `yaw`.
+fn world_vel(t: &Twist2, yaw: f32) -> [f32; 2] {
+    let (s, c) = yaw.sin_cos();
+    [c * t.vx - s * t.vy, s * t.vx + c * t.vy]
+}
+
+/// Largest speed toward an obstacle `d` metres away (surface gap, after
+/// uncertainty) such that reaction + braking, while the obstacle closes at
+/// `other` m/s for the same time, fits: v·T_r + v²/2a + other·(T_r + v/a) ≤ d.
+pub fn admitted_speed(d: f32, other: f32, t_r: f32, a: f32) -> f32 {
+    if d <= 0.0 {
+        return 0.0;
+    }
+    let qa = 1.0 / (2.0 * a);
+    let qb = t_r + other / a;
+    let qc = other * t_r - d;
+    if qc >= 0.0 {
+        return 0.0;
+    }
+    ((-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa)).max(0.0)
+}
+
+/// The protective separation distance for a robot approaching a person at
+/// `v` m/s (ISO/TS 15066: S_h + S_r + S_s + C + Z_d + Z_r).
+pub fn protective_separation(v: f32, human: f32, cfg: &GateConfig) -> f32 {
+    let t_s = v / cfg.decel;
+    let s_h = human * (cfg.reaction_s + t_s);
+    let s_r = v * cfg.reaction_s;
+    let s_s = v * v / (2.0 * cfg.decel);
+    s_h + s_r + s_s + cfg.uncertainty_m
+}
+
+/// Scales the translation of `cmd` so its speed toward direction `dir`
+/// (unit, world frame) is at most `cap`; rotation is kept.
+fn cap_toward(cmd: &RobotCommand, yaw: f32, dir: [f32; 2], cap: f32) -> Option<RobotCommand> {
+    let v = world_vel(&cmd.twist, yaw);
+    let toward = v[0] * dir[0] + v[1] * dir[1];
+    if toward <= cap + 1e-4 {
+        return None;
+    }
+    let k = (cap.max(0.0) / toward).clamp(0.0, 1.0);
+    let mut out = cmd.clone();
+    out.twist = Twist2::new(cmd.twist.vx * k, cmd.twist.vy * k, cmd.twist.wz);
+    Some(out)
+}
+
+/// Checks `cmd` for the robot in `input`.
+pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Decision {
+    let t = &cmd.twist;
+    // 1. Finite and in range.
+    if !(t.vx.is_finite() && t.vy.is_finite() && t.wz.is_finite()) {
+        return Decision::Refuse {
+            rule: Rule::FiniteInRange,
+            reason: format!("non-finite twist ({}, {}, {})", t.vx, t.vy, t.wz),
+        };
+    }
+    let max_v = input.spec.max_speed;
+    if speed(t) > max_v + 1e-3 || t.wz.abs() > input.spec.max_yaw_rate + 1e-3 {
+        return Decision::Refuse {
+            rule: Rule::FiniteInRange,
+            reason: format!(
+                "twist {:.2} m/s, {:.2} rad/s beyond the limits {:.2} m/s, {:.2} rad/s",
+                speed(t),
+                t.wz,
+                max_v,
+                input.spec.max_yaw_rate
+            ),
+        };
+    }
+    // 6. Payload (before motion: a refused grasp stops the robot too).
+    if cmd.gripper == Some(GripperCommand::Close) {
+        let reach = input.spec.reach + 0.3;
+        let heavy = input.world.objects.iter().find(|o| {
+            let near =
+                (o.position.x - input.me.pose.x).hypot(o.position.y - input.me.pose.y) <= reach;
+            let mass = input
+                .scenario
+                .objects
+                .iter()
+                .find(|s| s.id == o.id)
+                .map(|s| s.mass)
+                .unwrap_or(0.0);
+            near && mass > input.spec.payload_kg
+        });
+        if let Some(o) = heavy {
+            return Decision::Refuse {
+                rule: Rule::Payload,
+                reason: format!(
+                    "{} is over the payload of {:.1} kg",
+                    o.id, input.spec.payload_kg
+                ),
+            };
+        }
+    }
+    if speed(t) < 1e-4 {
+        return Decision::Approve;
+    }
+    // 2. Stale world.
+    if input.world_age > cfg.max_world_age {
+        return Decision::Refuse {
+            rule: Rule::StaleWorld,
+            reason: format!(
+                "world snapshot {} ms old (limit {} ms)",
+                input.world_age.as_millis(),
+                cfg.max_world_age.as_millis()
+            ),
+        };
+    }
+    let stale_s = input.world_age.as_secs_f32();
+    let me = [input.me.pose.x, input.me.pose.y];
+    let yaw = input.me.pose.yaw;
+    let r = input.spec.radius;
+    let mut out = cmd.clone();
+    let mut why: Option<(Rule, String)> = None;
+    // 3. People.
+    for h in &input.world.humans {
+        let dx = h.pose.x - me[0];
+        let dy = h.pose.y - me[1];
+        let centre = dx.hypot(dy).max(1e-6);
+        // Where it may have got to since the snapshot.
+        let gap = centre - r - h.radius - HUMAN_SPEED * stale_s;
+        let dir = [dx / centre, dy / centre];
+        let human = if gap < HUMAN_CLOSE_M {
+            HUMAN_SPEED_CLOSE
+        } else {
+            HUMAN_SPEED
+        };
+        let room = gap - HUMAN_PROXIMITY_M - cfg.uncertainty_m;
+        let cap = admitted_speed(room, human, cfg.reaction_s, cfg.decel);
+        if let Some(m) = cap_toward(&out, yaw, dir, cap) {
+            why = Some((
+                Rule::HumanSeparation,
+                format!(
+                    "{} {:.2} m away: speed toward them capped to {:.2} m/s (S_p at that speed {:.2} m)",
+                    h.id,
+                    gap,
+                    cap,
+                    protective_separation(cap, human, cfg) + HUMAN_PROXIMITY_M
+                ),
+            ));
+            out = m;
+        }
+        if gap < cfg.near_people_m && speed(&out.twist) > NEAR_PEOPLE_SPEED {
+            let k = NEAR_PEOPLE_SPEED / speed(&out.twist);
+            out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
+            why = Some((
+                Rule::NearPeopleSpeed,
+                format!(
+                    "{} {:.2} m away: speed capped to {NEAR_PEOPLE_SPEED} m/s",
+                    h.id, gap
+                ),
+            ));
+        }
+    }
+    // 4. Robots.
+    for p in &input.world.robots {
+        if p.id == input.me.id {
+            continue;
+        }
+        let pr = input
+            .scenario
+            .robot(&p.id)
+            .map(|s| (s.radius, s.max_speed))
+            .unwrap_or((0.3, 1.0));
+        let dx = p.pose.x - me[0];
+        let dy = p.pose.y - me[1];
+        let centre = dx.hypot(dy).max(1e-6);
+        let dir = [dx / centre, dy / centre];
+        let pv = world_vel(&p.twist, p.pose.yaw);
+        // Its speed toward us (at most its maximum when the world is old).
+        let closing = (-(pv[0] * dir[0] + pv[1] * dir[1])).max(0.0);
+        let other = if input.world_age > Duration::from_millis(100) {
+            pr.1
+        } else {
+            closing
+        };
+        let gap = centre - r - pr.0 - cfg.robot_gap_m - other * stale_s;
+        let cap = admitted_speed(gap, other, cfg.reaction_s, cfg.decel);
+        if let Some(m) = cap_toward(&out, yaw, dir, cap) {
+            why = Some((
+                Rule::RobotSeparation,
+                format!(
+                    "{} {:.2} m away: speed toward it capped to {:.2} m/s",
+                    p.id, gap, cap
+                ),
+            ));
+            out = m;
+        }
+    }
+    // 5. Static look-ahead along the commanded direction.
+    let v = world_vel(&out.twist, yaw);
+    let s = v[0].hypot(v[1]);
+    if s > 1e-4 {
+        let dir = [v[0] / s, v[1] / s];
+        let horizon = s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_step_m;
+        let start_blocked = !input.grid.is_free(me);
+        let mut d = cfg.lookahead_step_m;
+        while d <= horizon && !start_blocked {
+            let p = [me[0] + dir[0] * d, me[1] + dir[1] * d];
+            if !input.grid.is_free(p) {
+                let room = (d - cfg.lookahead_step_m).max(0.0);
+                let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+                if let Some(m) = cap_toward(&out, yaw, dir, cap) {
+                    why = Some((
+                        Rule::StaticLookahead,
+                        format!(
+                            "obstacle {:.2} m ahead at ({:.2}, {:.2}): speed capped to {:.2} m/s",
+                            d, p[0], p[1], cap
+                        ),
+                    ));
+                    out = m;
+                }
+                break;
+            }
+            d += cfg.lookahead_step_m;
+        }
+    }
+    match why {
+        None => Decision::Approve,
+        Some((rule, reason)) => {
+            if speed(&out.twist) < 1e-3 && out.twist.wz.abs() < 1e-3 && out.gripper.is_none() {
+                Decision::Refuse { rule, reason }
+            } else {
+                Decision::Modify {
+                    command: out,
+                    rule,
+                    reason,
+                }
+            }
+        }
+    }
+}
+
+/// Worlds for tests (here and in `core`).
+#[cfg(test)]
+pub(crate) mod testkit {
+    use flotilla_protocol::geometry::Pose2;
+    use flotilla_protocol::scenario::Scenario;
+    use flotilla_protocol::world::WorldState;
+
+    pub fn tiny() -> Scenario {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/tiny.json"
+        ))
+        .unwrap();
+        Scenario::from_json(&text).unwrap()
+    }
+
+    /// The tiny world with the humans moved to `humans` and the other
+    /// robots parked far away.
+    pub fn world(sc: &Scenario, me: [f32; 2], humans: &[[f32; 2]]) -> WorldState {
+        let mut w = sim_like_world(sc);
+        for r in w.robots.iter_mut() {
+            if r.id.as_str() == "worker-1" {
+                r.pose = Pose2::new(me[0], me[1], 0.0);
+            } else {
+                r.pose = Pose2::new(0.6, 7.4, 0.0);
+            }
+        }
+        w.humans.truncate(humans.len());
+        for (h, p) in w.humans.iter_mut().zip(humans) {
+            h.pose = Pose2::new(p[0], p[1], 0.0);
+        }
+        while w.humans.len() < humans.len() {
+            let mut h = w.humans[0].clone();
+            h.pose = Pose2::new(humans[w.humans.len()][0], humans[w.humans.len()][1], 0.0);
+            w.humans.push(h);
+        }
+        w
+    }
+
+    fn sim_like_world(sc: &Scenario) -> WorldState {
+        let json = serde_json::json!({
+            "v": 1, "step": 1, "sim_time": 0.01,
+            "robots": sc.robots.iter().map(|r| serde_json::json!({
+                "id": r.id, "pose": {"x": r.pose[0], "y": r.pose[1], "yaw": r.pose[2]},
+                "twist": {"vx": 0.0, "vy": 0.0, "wz": 0.0}, "gripper": "open",
+                "held": null, "battery": 1.0, "charging": false, "cmd_timed_out": false, "odometer": 0.0
+            })).collect::<Vec<_>>(),
+            "humans": [{"id": "person-1", "pose": {"x": 20.0, "y": 20.0, "yaw": 0.0}, "vx": 0.0, "vy": 0.0, "radius": 0.3}],
+            "objects": [], "doors": []
+        });
+        serde_json::from_value(json).unwrap()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testkit::{tiny, world};
+    use super::*;
+    use flotilla_protocol::geometry::Pose2;
+    use flotilla_protocol::ids::RobotId;
+
+    fn cmd(vx: f32) -> RobotCommand {
+        RobotCommand::velocity(
+            RobotId::new("worker-1".to_string()).unwrap(),
+            1,
+            Twist2::new(vx, 0.0, 0.0),
+        )
+    }
+
+    fn decide(w: &WorldState, sc: &Scenario, c: &RobotCommand, age_ms: u64) -> Decision {
+        let me = w
+            .robots
+            .iter()
+            .find(|r| r.id.as_str() == "worker-1")
+            .unwrap();
+        let spec = sc.robot(&me.id).unwrap();
+        let grid = Grid::new(sc, spec.radius, &[]);
+        let input = GateInput {
+            world: w,
+            world_age: Duration::from_millis(age_ms),
+            scenario: sc,
+            me,
+            spec,
+            grid: &grid,
+        };
+        check(c, &input, &GateConfig::default())
+    }
+
+    #[test]
+    fn a_clear_command_is_approved_unchanged() {
+        let sc = tiny();
+        let w = world(&sc, [4.0, 2.0], &[]);
+        assert_eq!(decide(&w, &sc, &cmd(0.5), 20), Decision::Approve);
+        assert_eq!(
+            decide(&w, &sc, &cmd(0.0), 900),
+            Decision::Approve,
+            "standing still is always fine"
+        );
+    }
+
+    #[test]
+    fn non_finite_and_out_of_range_commands_are_refused() {
+        let sc = tiny();
+        let w = world(&sc, [4.0, 2.0], &[]);
+        for bad in [f32::NAN, f32::INFINITY, 5.0] {
+            assert!(matches!(
+                decide(&w, &sc, &cmd(bad), 20),
+                Decision::Refuse {
+                    rule: Rule::FiniteInRange,
+                    ..
+                }
+            ));
+        }
+    }
+
+    #[test]
+    fn a_stale_world_means_a_protective_stop() {
+        let sc = tiny();
+        let w = world(&sc, [4.0, 2.0], &[]);
+        assert!(matches!(
+            decide(&w, &sc, &cmd(0.5), 250),
+            Decision::Refuse {
+                rule: Rule::StaleWorld,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn speed_toward_a_person_is_capped_and_zero_at_the_proximity_limit() {
+        let sc = tiny();
+        // A person 1.6 m ahead (centre to centre): slowed.
+        let w = world(&sc, [4.0, 2.0], &[[5.6, 2.0]]);
+        match decide(&w, &sc, &cmd(0.8), 20) {
+            Decision::Modify { command, rule, .. } => {
+                assert!(matches!(
+                    rule,
+                    Rule::HumanSeparation | Rule::NearPeopleSpeed
+                ));
+                assert!(command.twist.vx < 0.5, "{:?}", command.twist);
+            }
+            d => panic!("{d:?}"),
+        }
+        // 0.9 m: surface gap 0.3 m < 0.5 m proximity → stop.
+        let w = world(&sc, [4.0, 2.0], &[[4.9, 2.0]]);
+        assert!(matches!(
+            decide(&w, &sc, &cmd(0.3), 20),
+            Decision::Refuse {
+                rule: Rule::HumanSeparation,
+                ..
+            }
+        ));
+        // Moving away from the same person is allowed (at the near-people speed).
+        match decide(&w, &sc, &cmd(-0.3), 20) {
+            Decision::Approve => {}
+            d => panic!("{d:?}"),
+        }
+    }
+
+    #[test]
+    fn a_person_far_away_does_not_slow_the_robot() {
+        let sc = tiny();
+        let w = world(&sc, [4.0, 2.0], &[[10.0, 7.0]]);
+        assert_eq!(decide(&w, &sc, &cmd(0.8), 20), Decision::Approve);
+    }
+
+    #[test]
+    fn a_wall_ahead_slows_then_stops() {
+        let sc = tiny();
+        // Facing +x near the east wall region: the tiny world is 14 m wide.
+        let w = world(&sc, [13.3, 7.0], &[]);
+        let d = decide(&w, &sc, &cmd(0.8), 20);
+        assert!(
+            matches!(
+                d,
+                Decision::Modify {
+                    rule: Rule::StaticLookahead,
+                    ..
+                } | Decision::Refuse {
+                    rule: Rule::StaticLookahead,
+                    ..
+                }
+            ),
+            "{d:?}"
+        );
+    }
+
+    #[test]
+    fn a_robot_ahead_is_an_obstacle() {
+        let sc = tiny();
+        let mut w = world(&sc, [4.0, 2.0], &[]);
+        let other = w
+            .robots
+            .iter_mut()
+            .find(|r| r.id.as_str() == "worker-2")
+            .unwrap();
+        other.pose = Pose2::new(4.75, 2.0, 0.0);
+        let d = decide(&w, &sc, &cmd(0.8), 20);
+        assert!(
+            matches!(
+                d,
+                Decision::Modify {
+                    rule: Rule::RobotSeparation,
+                    ..
+                } | Decision::Refuse {
+                    rule: Rule::RobotSeparation,
+                    ..
+                }
+            ),
+            "{d:?}"
+        );
+    }
+
+    #[test]
+    fn the_admitted_speed_keeps_the_separation() {
+        let cfg = GateConfig::default();
+        for d in [0.2f32, 0.5, 1.0, 2.0, 4.0] {
+            let v = admitted_speed(d, HUMAN_SPEED, cfg.reaction_s, cfg.decel);
+            let used = v * cfg.reaction_s
+                + v * v / (2.0 * cfg.decel)
+                + HUMAN_SPEED * (cfg.reaction_s + v / cfg.decel);
+            assert!(used <= d + 1e-4, "d {d}: v {v} uses {used}");
+        }
+        assert_eq!(admitted_speed(0.1, HUMAN_SPEED, 0.1, 1.0), 0.0);
+    }
+}
