@@ -18,6 +18,7 @@ use flotilla_protocol::command::RobotCommand;
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::{RobotId, TaskId};
 use flotilla_protocol::mission::TaskCancel;
+use flotilla_protocol::safety::{AuditLog, GateVerdict, SafetyAudit, AUDIT_KEEP};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::PROTOCOL_VERSION;
@@ -95,6 +96,8 @@ pub enum Outbound {
     Command(RobotCommand),
     /// Ask the peers for their task tables (answered as `Inbound::Table`).
     SyncTable,
+    /// A gate decision that changed a command (`safety/audit/<id>`).
+    Audit(SafetyAudit),
 }
 
 enum Round {
@@ -146,6 +149,8 @@ pub struct Core {
     last_gate: Option<(crate::gate::Rule, &'static str)>,
     /// Commands the gate modified or refused.
     gate_decisions: u64,
+    /// The last audit records, for the audit query.
+    audits: std::collections::VecDeque<SafetyAudit>,
     /// Since when a table re-sync has been awaited (after regaining sight):
     /// the agent holds still until a peer's table has been merged, so a
     /// commit it missed while frozen or cut off fences it first.
@@ -196,6 +201,7 @@ impl Core {
             gate_config: crate::gate::GateConfig::default(),
             last_gate: None,
             gate_decisions: 0,
+            audits: std::collections::VecDeque::new(),
             resync: None,
             out: Vec::new(),
         }
@@ -595,6 +601,7 @@ impl Core {
             grid,
         };
         let decision = crate::gate::check(&c, &input, &self.gate_config);
+        let (world_step, world_hash) = (world.step, world_hash(world));
         let (out, rule, verdict, reason) = match decision {
             crate::gate::Decision::Approve => {
                 self.last_gate = None;
@@ -607,10 +614,35 @@ impl Core {
             } => (command, rule, "modify", reason),
             crate::gate::Decision::Refuse { rule, reason } => (stop(&c), rule, "refuse", reason),
         };
-        // Log a decision when it changes, not every tick.
+        // Log and audit a decision when it changes, not every tick.
         if self.last_gate != Some((rule, verdict)) {
             tracing::warn!(agent = %self.me.id, rule = rule.name(), verdict, reason, "safety gate");
             self.last_gate = Some((rule, verdict));
+            let record = SafetyAudit {
+                v: PROTOCOL_VERSION,
+                robot: self.me.id.clone(),
+                seq: self.gate_decisions + 1,
+                at_ms: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_millis() as u64)
+                    .unwrap_or(0),
+                rule: rule.name().to_string(),
+                verdict: if verdict == "refuse" {
+                    GateVerdict::Refuse
+                } else {
+                    GateVerdict::Modify
+                },
+                reason,
+                commanded: c.twist,
+                sent: out.twist,
+                world_step,
+                world_hash,
+            };
+            if self.audits.len() >= AUDIT_KEEP {
+                self.audits.pop_front();
+            }
+            self.audits.push_back(record.clone());
+            self.out.push(Outbound::Audit(record));
         }
         self.gate_decisions += 1;
         out
@@ -921,6 +953,15 @@ impl Core {
         }
     }
 
+    /// The last gate decisions that changed a command, oldest first.
+    pub fn audit_log(&self) -> AuditLog {
+        AuditLog {
+            v: PROTOCOL_VERSION,
+            robot: self.me.id.clone(),
+            records: self.audits.iter().cloned().collect(),
+        }
+    }
+
     /// This agent's copy of the task table.
     pub fn table(&self) -> TaskTable {
         TaskTable {
@@ -930,6 +971,26 @@ impl Core {
             tasks: self.table.snapshot(),
         }
     }
+}
+
+/// FNV-1a over the snapshot's step and every pose: names the world a gate
+/// decision was made on.
+fn world_hash(w: &WorldState) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: u64| {
+        for b in x.to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(w.step);
+    for r in &w.robots {
+        eat(u64::from(r.pose.x.to_bits()) << 32 | u64::from(r.pose.y.to_bits()));
+    }
+    for p in &w.humans {
+        eat(u64::from(p.pose.x.to_bits()) << 32 | u64::from(p.pose.y.to_bits()));
+    }
+    h
 }
 
 #[cfg(test)]
@@ -982,6 +1043,12 @@ mod tests {
         let out = sent(&mut core);
         assert!(out[0].twist.is_zero() && out[0].twist.vx.is_finite());
         assert_eq!(core.gate_decisions, 2);
+        let log = core.audit_log();
+        assert_eq!(log.records.len(), 2, "each changed decision is audited");
+        assert_eq!(log.records[0].rule, "human_separation");
+        assert_eq!(log.records[0].verdict, GateVerdict::Refuse);
+        assert_eq!(log.records[1].rule, "finite_in_range");
+        assert!(log.records[0].world_hash != 0);
         // A safe command passes unchanged.
         let mut core = core_with(world(&sc, [4.0, 2.0], &[]));
         core.command(Twist2::new(0.4, 0.0, 0.1), None, None);

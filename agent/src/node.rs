@@ -59,6 +59,7 @@ fn zerr(e: impl std::fmt::Display) -> NodeError {
 enum Event {
     Msg(Inbound),
     TableQuery(Query),
+    AuditQuery(Query),
 }
 
 fn forward<T: Message>(
@@ -168,6 +169,16 @@ pub async fn run(
         .await
         .map_err(zerr)?;
 
+    let qtx = tx.clone();
+    let audit_key = keys.key(&Key::SafetyAudit(me.clone()));
+    let _audit_q = session
+        .declare_queryable(&audit_key)
+        .callback(move |q| {
+            let _ = qtx.try_send(Event::AuditQuery(q));
+        })
+        .await
+        .map_err(zerr)?;
+
     // Rejoin: take the table from whoever is already running.
     for bytes in query_once(&session, &keys.all_tables()).await {
         match decode::<TaskTable>(&bytes) {
@@ -231,6 +242,14 @@ pub async fn run(
                             core.allocate(now);
                         }
                     }
+                    Event::AuditQuery(q) => match encode(&core.audit_log()) {
+                        Ok(bytes) => {
+                            if let Err(e) = q.reply(q.key_expr().clone(), bytes).await {
+                                tracing::warn!(error = %e, "audit reply failed");
+                            }
+                        }
+                        Err(e) => tracing::error!(error = %e, "cannot encode the audit log"),
+                    },
                     Event::TableQuery(q) => {
                         match encode(&core.table()) {
                             Ok(bytes) => {
@@ -253,6 +272,7 @@ pub async fn run(
         for out in core.take_outbox() {
             match out {
                 Outbound::Command(c) => put(&cmd_pub, &c).await,
+                Outbound::Audit(a) => put_key(&session, &audit_key, &a).await,
                 Outbound::Bid(b) => put_key(&session, &bid_key, &b).await,
                 Outbound::Vote(v) => put_key(&session, &vote_key, &v).await,
                 Outbound::Proposal(p) => put_key(&session, &proposal_key, &p).await,

@@ -15,6 +15,7 @@
 //!   commits, task tables), agent states and the e-stop.
 //! - [`mission`]: mission requests, views, lists, events, error replies and
 //!   the task cancel.
+//! - [`safety`]: the motion gate's audit records.
 //! - [`codec`]: the validating [`decode`] / [`encode`] entry points and the
 //!   [`Message`] trait every wire type implements.
 //! - [`error`]: [`ProtocolError`], what was wrong with an inbound message.
@@ -32,6 +33,7 @@ pub mod geometry;
 pub mod ids;
 pub mod keys;
 pub mod mission;
+pub mod safety;
 pub mod scenario;
 pub mod world;
 

@@ -89,6 +89,27 @@ async fn six_missions_complete_together() -> anyhow::Result<()> {
     );
     assert_eq!(m.collisions.robot_human, 0, "a person was hit");
 
+    println!("--- every agent answers its safety audit");
+    let mut logs = Vec::new();
+    for (id, _) in flotilla_tests::FLEET {
+        let rid = flotilla_protocol::ids::RobotId::new(id.to_string())?;
+        let bytes = query(
+            &s,
+            &keys.key(&Key::SafetyAudit(rid)),
+            Duration::from_secs(5),
+        )
+        .await?;
+        let log: flotilla_protocol::safety::AuditLog = flotilla_protocol::decode(&bytes)?;
+        assert_eq!(log.robot.as_str(), id);
+        logs.push(log);
+    }
+    let mut rules: std::collections::BTreeMap<String, usize> = Default::default();
+    for r in logs.iter().flat_map(|l| l.records.iter()) {
+        *rules.entry(r.rule.clone()).or_default() += 1;
+        assert!(r.world_step > 0 && !r.reason.is_empty());
+    }
+    println!("    gate decisions audited, by rule: {rules:?}");
+
     println!("--- cancel a mission while its task executes: the executor stops");
     let v = missions::send(&s, &keys, "Go to the exit, then go to the charging dock").await?;
     let t1 = v.tasks[0].spec.id;
