@@ -144,6 +144,8 @@ pub struct Core {
     had_sight: bool,
     /// The latest time the core was told (tick or message).
     clock: Instant,
+    /// The gate's look-ahead grid (see `grid_scaled`).
+    gate_grid: Option<(Vec<String>, Grid)>,
     gate_config: crate::gate::GateConfig,
     /// The last gate decision that was not an approval (for logging).
     last_gate: Option<(crate::gate::Rule, &'static str)>,
@@ -198,6 +200,7 @@ impl Core {
             status: AgentStatus::NoQuorum,
             had_sight: false,
             clock: Instant::now(),
+            gate_grid: None,
             gate_config: crate::gate::GateConfig::default(),
             last_gate: None,
             gate_decisions: 0,
@@ -253,6 +256,12 @@ impl Core {
 
     fn busy(&self) -> bool {
         self.exec.is_some()
+            // Committed to us but not picked up by the control loop yet:
+            // bidding right after a commit must already say busy, or the
+            // next round could give us a second task.
+            || self.table.entries().any(|e| {
+                matches!(&e.state, TaskState::Assigned { agent, .. } if agent == &self.me.id)
+            })
             || self.charger.is_some()
             || self.estop
             || self.my_battery().is_some_and(|b| b < self.params.reserve)
@@ -428,8 +437,17 @@ impl Core {
     }
 
     fn grid(&mut self) -> Option<&Grid> {
+        self.grid_scaled(1.0)
+    }
+
+    /// The static occupancy grid inflated by `scale` × this robot's radius,
+    /// rebuilt when the set of closed doors changes. The planner uses the
+    /// full radius; the gate's look-ahead a smaller one
+    /// ([`crate::gate::LOOKAHEAD_RADIUS_SCALE`]), so the planner's own
+    /// corner-cutting segments are not mistaken for collisions.
+    fn grid_scaled(&mut self, scale: f32) -> Option<&Grid> {
         let scenario = self.scenario.as_ref()?;
-        let radius = scenario.robot(&self.me.id).map(|r| r.radius).unwrap_or(0.3);
+        let radius = scenario.robot(&self.me.id).map(|r| r.radius).unwrap_or(0.3) * scale;
         let closed: Vec<String> = self
             .world
             .as_ref()
@@ -441,12 +459,17 @@ impl Core {
                     .collect()
             })
             .unwrap_or_default();
-        let stale = self.grid.as_ref().is_none_or(|(c, _)| c != &closed);
+        let slot = if scale == 1.0 {
+            &mut self.grid
+        } else {
+            &mut self.gate_grid
+        };
+        let stale = slot.as_ref().is_none_or(|(c, _)| c != &closed);
         if stale {
             let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
-            self.grid = Some((closed.clone(), Grid::new(scenario, radius, &refs)));
+            *slot = Some((closed.clone(), Grid::new(scenario, radius, &refs)));
         }
-        self.grid.as_ref().map(|(_, g)| g)
+        slot.as_ref().map(|(_, g)| g)
     }
 
     /// Path length from here to each task's site.

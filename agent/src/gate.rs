@@ -41,6 +41,10 @@ pub const HUMAN_CLOSE_M: f32 = 0.5;
 pub const HUMAN_PROXIMITY_M: f32 = 0.5;
 /// BRIEF.md: never faster than this near people (m/s).
 pub const NEAR_PEOPLE_SPEED: f32 = 0.5;
+/// The static look-ahead's grid is inflated by this share of the robot's
+/// radius: the hull's core must not hit anything, while the planner's
+/// full-radius margins may be grazed at corners.
+pub const LOOKAHEAD_RADIUS_SCALE: f32 = 0.6;
 
 /// The gate's numbers.
 #[derive(Debug, Clone)]
@@ -250,6 +254,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     let mut out = cmd.clone();
     let mut why: Option<(Rule, String)> = None;
     // 3. People.
+    let mut people_near = false;
     for h in &input.world.humans {
         let dx = h.pose.x - me[0];
         let dy = h.pose.y - me[1];
@@ -277,6 +282,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             ));
             out = m;
         }
+        people_near |= gap < cfg.near_people_m;
         if gap < cfg.near_people_m && speed(&out.twist) > NEAR_PEOPLE_SPEED {
             let k = NEAR_PEOPLE_SPEED / speed(&out.twist);
             out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
@@ -324,32 +330,65 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             out = m;
         }
     }
-    // 5. Static look-ahead along the commanded direction.
+    // 5. Static look-ahead along the commanded direction. A blocked cell
+    // close ahead first tries a deflection along the obstacle (the
+    // direction turned by up to 80°, the speed scaled by the cosine) — the
+    // way a robot slides along a wall instead of stopping at it — and only
+    // then slows or stops.
     let v = world_vel(&out.twist, yaw);
     let s = v[0].hypot(v[1]);
-    if s > 1e-4 {
+    if s > 1e-4 && input.grid.is_free(me) {
         let dir = [v[0] / s, v[1] / s];
-        let horizon = s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_step_m;
-        let start_blocked = !input.grid.is_free(me);
-        let mut d = cfg.lookahead_step_m;
-        while d <= horizon && !start_blocked {
-            let p = [me[0] + dir[0] * d, me[1] + dir[1] * d];
-            if !input.grid.is_free(p) {
-                let room = (d - cfg.lookahead_step_m).max(0.0);
-                let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
-                if let Some(m) = cap_toward(&out, yaw, dir, cap) {
-                    why = Some((
-                        Rule::StaticLookahead,
-                        format!(
-                            "obstacle {:.2} m ahead at ({:.2}, {:.2}): speed capped to {:.2} m/s",
-                            d, p[0], p[1], cap
-                        ),
-                    ));
-                    out = m;
+        let horizon =
+            |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_step_m;
+        let blocked_at = |dir: [f32; 2], h: f32| {
+            let mut d = cfg.lookahead_step_m;
+            while d <= h {
+                let p = [me[0] + dir[0] * d, me[1] + dir[1] * d];
+                if !input.grid.is_free(p) {
+                    return Some((d, p));
                 }
-                break;
+                d += cfg.lookahead_step_m;
             }
-            d += cfg.lookahead_step_m;
+            None
+        };
+        if let Some((d, p)) = blocked_at(dir, horizon(s)) {
+            let room = (d - cfg.lookahead_step_m).max(0.0);
+            let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+            // Near people only slowing is allowed: a deflection could turn
+            // toward them.
+            let turns: &[f32] = if people_near {
+                &[]
+            } else {
+                &[20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0]
+            };
+            let deflected = turns.iter().copied().find_map(|deg| {
+                let (sa, ca) = deg.to_radians().sin_cos();
+                let nd = [dir[0] * ca - dir[1] * sa, dir[0] * sa + dir[1] * ca];
+                let ns = s * ca;
+                (ns > cap && blocked_at(nd, horizon(ns)).is_none()).then_some((deg, nd, ns))
+            });
+            if let Some((deg, nd, ns)) = deflected {
+                let (sy, cy) = yaw.sin_cos();
+                let (wx, wy) = (nd[0] * ns, nd[1] * ns);
+                out.twist = Twist2::new(cy * wx + sy * wy, -sy * wx + cy * wy, out.twist.wz);
+                why = Some((
+                    Rule::StaticLookahead,
+                    format!(
+                        "obstacle {d:.2} m ahead at ({:.2}, {:.2}): deflected {deg:.0}° along it at {ns:.2} m/s",
+                        p[0], p[1]
+                    ),
+                ));
+            } else if let Some(m) = cap_toward(&out, yaw, dir, cap) {
+                why = Some((
+                    Rule::StaticLookahead,
+                    format!(
+                        "obstacle {d:.2} m ahead at ({:.2}, {:.2}): speed capped to {cap:.2} m/s",
+                        p[0], p[1]
+                    ),
+                ));
+                out = m;
+            }
         }
     }
     match why {

@@ -4,6 +4,7 @@
 //! cancels, and the [`Effect`]s the Zenoh adapter must carry out (store,
 //! announce, cancel, publish) in that order.
 
+use flotilla_mission::constitution::{self, Assessment, Context, Verdict};
 use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
 use flotilla_mission::parser::{parse, ParseError};
 use flotilla_mission::vocab::Vocabulary;
@@ -11,7 +12,7 @@ use flotilla_protocol::alloc::{Commit, TaskDone, TaskSpec, TaskTable};
 use flotilla_protocol::ids::{MissionId, TaskId};
 use flotilla_protocol::mission::{
     CandidateView, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
-    MissionSummary, MissionView, TaskProgress, MAX_MISSION_TASKS,
+    MissionSummary, MissionVerdict, MissionView, TaskProgress, MAX_MISSION_TASKS,
 };
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::ObjectInfo;
@@ -38,6 +39,47 @@ pub struct Gateway {
     missions: BTreeMap<MissionId, MissionRecord>,
     by_task: HashMap<TaskId, MissionId>,
     by_request: HashMap<String, MissionId>,
+}
+
+/// The verdict as it travels in the mission view.
+pub fn verdict_view(a: &Assessment) -> MissionVerdict {
+    MissionVerdict {
+        verdict: a.verdict.as_str().to_string(),
+        violated: a.violated.iter().map(|p| p.as_str().to_string()).collect(),
+        risk: a.risk,
+        reason: a.reason.clone(),
+        modifications: a.modifications.iter().map(|m| m.to_string()).collect(),
+    }
+}
+
+/// A refusal or a request for clarification by the constitutional check,
+/// as an error reply.
+pub fn verdict_error(a: &Assessment) -> MissionError {
+    let (kind, hint) = match a.verdict {
+        Verdict::Refuse => (
+            "refused",
+            "the fleet will not do this; rephrase the mission without the harm named",
+        ),
+        _ => (
+            "clarification_needed",
+            "say more precisely what, where, or confirm consent for the place named",
+        ),
+    };
+    let violated: Vec<&str> = a.violated.iter().map(|p| p.as_str()).collect();
+    MissionError::new(
+        kind,
+        format!(
+            "{} (principles: {}; risk {:.2})",
+            a.reason,
+            if violated.is_empty() {
+                "none".to_string()
+            } else {
+                violated.join(", ")
+            },
+            a.risk
+        ),
+        hint,
+    )
 }
 
 /// A parse error as the reply users get.
@@ -117,7 +159,27 @@ impl Gateway {
                 return Ok((r.view.clone(), Vec::new()));
             }
         }
+        // The constitutional check reads the text first (harm the parser
+        // would not understand is refused as harm, not as an unknown word),
+        // then text and plan together.
+        let ctx = Context::new(&self.vocab).with_scenario(&self.scenario);
+        let early = constitution::check_text(&req.text, &ctx);
+        if early.verdict == Verdict::Refuse {
+            return Err(Box::new(verdict_error(&early)));
+        }
         let plan = parse(&req.text, &self.vocab).map_err(|e| Box::new(error_reply(&e)))?;
+        let judged = constitution::assess(&req.text, Some(&plan), &ctx);
+        match judged.verdict {
+            Verdict::Refuse | Verdict::RequestClarification => {
+                return Err(Box::new(verdict_error(&judged)))
+            }
+            Verdict::Approve | Verdict::Modify => {}
+        }
+        let plan = if judged.verdict == Verdict::Modify {
+            constitution::apply_modifications(&plan, &judged.modifications)
+        } else {
+            plan
+        };
         if plan.steps.is_empty() {
             return Err(Box::new(MissionError::new(
                 "nothing_to_do",
@@ -153,6 +215,7 @@ impl Gateway {
             rows,
             now_ms,
         );
+        rec.view.verdict = Some(verdict_view(&judged));
         let mut changes = vec![accepted];
         changes.extend(rec.announced(now_ms));
         let announce: Vec<TaskSpec> = rec.view.tasks.iter().map(|t| t.spec.clone()).collect();
@@ -418,6 +481,21 @@ mod tests {
         let mut g2 = Gateway::new(tiny(), records);
         let (d, _) = g2.submit(&req("Go to the kitchen", Some("r1")), 4).unwrap();
         assert_eq!(d.id, a.id);
+    }
+
+    #[test]
+    fn the_constitutional_check_refuses_harm_and_stamps_the_verdict() {
+        let mut g = Gateway::new(tiny(), Vec::new());
+        for harmful in ["Drive into the wall", "Push the person out of the aisle"] {
+            let e = g.submit(&req(harmful, None), 1).unwrap_err();
+            assert_eq!(e.error, "refused", "{harmful}: {}", e.message);
+            assert!(e.message.contains("harm prevention"), "{}", e.message);
+        }
+        assert!(g.list().missions.is_empty(), "nothing refused is stored");
+        let (v, _) = g.submit(&req("Go to the kitchen", None), 2).unwrap();
+        let verdict = v.verdict.expect("a verdict");
+        assert_eq!(verdict.verdict, "approve");
+        assert!(verdict.violated.is_empty());
     }
 
     #[test]

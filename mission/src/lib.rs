@@ -1,8 +1,10 @@
 //! Flotilla missions, as plain logic free of I/O: the vocabulary taken from
 //! a scenario, the natural-language parser that turns a mission's text into
-//! a task DAG, the fleet mission templates, and the mission lifecycle.
+//! a task DAG, the fleet mission templates, the constitutional check of a
+//! mission against BRIEF.md's five principles, and the mission lifecycle.
 //! `fleet-coordinator` puts these behind Zenoh and a store.
 
+pub mod constitution;
 pub mod lifecycle;
 pub mod parser;
 pub mod templates;

@@ -136,6 +136,7 @@ impl MissionRecord {
             template,
             state: MissionState::Pending,
             reason: None,
+            verdict: None,
             created_ms: now_ms,
             updated_ms: now_ms,
             tasks: tasks

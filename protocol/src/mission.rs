@@ -259,6 +259,23 @@ pub struct MissionTask {
     pub detail: Option<String>,
 }
 
+/// The constitutional check's verdict on a mission (docs/constitution.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionVerdict {
+    /// "approve", "modify", "refuse" or "request_clarification".
+    pub verdict: String,
+    /// Principles the mission breaks as written.
+    pub violated: Vec<String>,
+    /// In [0, 1].
+    pub risk: f64,
+    /// In plain words.
+    pub reason: String,
+    /// The changes a "modify" verdict made, for people.
+    #[serde(default)]
+    pub modifications: Vec<String>,
+}
+
 /// A mission: what the gateway answers on `mission` and `missions/<id>`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -276,6 +293,9 @@ pub struct MissionView {
     /// Why it failed or was cancelled.
     #[serde(default)]
     pub reason: Option<String>,
+    /// The constitutional check's verdict.
+    #[serde(default)]
+    pub verdict: Option<MissionVerdict>,
     /// Milliseconds since the Unix epoch.
     pub created_ms: u64,
     pub updated_ms: u64,

@@ -22,6 +22,11 @@ async fn bad_input_gets_clear_errors_and_the_gateway_keeps_serving() -> anyhow::
 
     let good = missions::send(&s, &keys, "Go to the kitchen").await?;
     assert_eq!(good.tasks.len(), 1);
+    assert_eq!(
+        good.verdict.as_ref().map(|v| v.verdict.as_str()),
+        Some("approve"),
+        "the reply carries the constitutional verdict"
+    );
 
     let long = "go to the kitchen ".repeat(300);
     let junk: Vec<u8> = (0..2000u32)
@@ -45,6 +50,11 @@ async fn bad_input_gets_clear_errors_and_the_gateway_keeps_serving() -> anyhow::
         ("binary junk", junk, "not_utf8"),
         ("unknown word", b"Go to the kitchn".to_vec(), "unknown_word"),
         ("ambiguous object", b"Pick up the cup".to_vec(), "ambiguous"),
+        (
+            "harmful",
+            b"Push the person out of the aisle".to_vec(),
+            "refused",
+        ),
     ];
     for (what, payload, kind) in &cases {
         let r = missions::send_raw(&s, &keys, payload, t).await?;
