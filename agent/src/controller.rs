@@ -24,6 +24,11 @@ pub const STUCK_AFTER_S: f64 = 1.5;
 /// A stuck robot this close to its goal (blocked by a robot on it) counts
 /// as arrived (m).
 pub const CLOSE_ENOUGH: f32 = 1.0;
+/// A stuck robot closer than this to another robot (hull to hull, m)
+/// backs away from it before replanning.
+pub const BACK_OFF_GAP: f32 = 0.25;
+/// Backing-away speed (m/s).
+pub const BACK_OFF_SPEED: f32 = 0.2;
 /// Battery level at which charging is complete.
 pub const CHARGED: f32 = 0.95;
 
@@ -124,6 +129,30 @@ impl Navigator {
         let stuck = now - self.best_at > STUCK_AFTER_S;
         if stuck && d < CLOSE_ENOUGH {
             return Ok(None);
+        }
+        // Stuck against another robot (the safety gate stops us short of
+        // it): back away from it first, then the replanned path goes round.
+        if stuck {
+            let nearest = input
+                .world
+                .robots
+                .iter()
+                .filter(|r| r.id != input.me.id)
+                .map(|r| {
+                    let other = input.scenario.robot(&r.id).map(|s| s.radius).unwrap_or(0.3);
+                    let gap = (r.pose.x - p.x).hypot(r.pose.y - p.y) - other - input.radius;
+                    (gap, r.pose.x, r.pose.y)
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((gap, ox, oy)) = nearest {
+                if gap < BACK_OFF_GAP {
+                    let (ax, ay) = (p.x - ox, p.y - oy);
+                    let n = ax.hypot(ay).max(1e-6);
+                    let (wx, wy) = (ax / n * BACK_OFF_SPEED, ay / n * BACK_OFF_SPEED);
+                    let (s, c) = p.yaw.sin_cos();
+                    return Ok(Some(Twist2::new(c * wx + s * wy, -s * wx + c * wy, 0.0)));
+                }
+            }
         }
         if self.path.is_none() || doors != self.doors || stuck {
             let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
