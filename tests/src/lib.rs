@@ -382,7 +382,8 @@ pub mod observer {
         pub states: BTreeMap<RobotId, AgentState>,
         pub bids: BTreeMap<RobotId, Bid>,
         /// Every bid received, in order.
-        pub bid_log: Vec<Bid>,
+        /// When each arrived.
+        pub bid_log: Vec<(Instant, Bid)>,
         pub commits: Vec<(Instant, Commit)>,
         pub dones: Vec<(Instant, TaskDone)>,
         pub world: Option<WorldState>,
@@ -435,9 +436,19 @@ pub mod observer {
         /// ready set `ready` (sorted ids, as the agents publish it): one row
         /// per free bidder, one column per task, `None` where it cannot.
         pub fn bid_costs(&self, ready: &[TaskId]) -> (Vec<Vec<Option<f64>>>, Vec<RobotId>) {
+            self.bid_costs_before(ready, None)
+        }
+
+        /// As [`Seen::bid_costs`], counting only bids that arrived before
+        /// `before` (e.g. the commit: what the proposer could have used).
+        pub fn bid_costs_before(
+            &self,
+            ready: &[TaskId],
+            before: Option<Instant>,
+        ) -> (Vec<Vec<Option<f64>>>, Vec<RobotId>) {
             let mut last: BTreeMap<&RobotId, &Bid> = BTreeMap::new();
-            for b in &self.bid_log {
-                if b.ready == ready {
+            for (at, b) in &self.bid_log {
+                if b.ready == ready && before.is_none_or(|t| *at <= t) {
                     last.insert(&b.agent, b);
                 }
             }
@@ -498,7 +509,7 @@ pub mod observer {
                     .callback(move |x| {
                         if let Ok(b) = decode::<Bid>(&x.payload().to_bytes()) {
                             let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
-                            g.bid_log.push(b.clone());
+                            g.bid_log.push((Instant::now(), b.clone()));
                             g.bids.insert(b.agent.clone(), b);
                         }
                     })

@@ -322,7 +322,15 @@ async fn main() -> Result<()> {
         let mut ready: Vec<TaskId> = batch.iter().map(|t| t.id).collect();
         ready.sort();
         let (costs, got) = obs.with(|seen| {
-            let (costs, _) = seen.bid_costs(&ready);
+            // The bids the proposer could have used: those in before the
+            // first commit of the batch.
+            let first = seen
+                .commits
+                .iter()
+                .skip(n0)
+                .find(|(_, c)| c.assignments.iter().any(|a| ready.contains(&a.task)))
+                .map(|(t, _)| *t);
+            let (costs, _) = seen.bid_costs_before(&ready, first);
             let got: f64 = seen
                 .commits
                 .iter()
