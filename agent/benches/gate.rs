@@ -2,18 +2,20 @@
 //! on the default warehouse scenario (8 robots, 2 humans, a world state
 //! from the real `sim-world` model), and on a crowded copy (50 robots, 30
 //! humans). Each decision is for a robot driving at cruise speed, so every
-//! rule runs.
+//! rule runs. A third bench times the mirror update one world snapshot
+//! costs (per snapshot, not per decision).
 //!
 //! `cargo bench -p flotilla-agent --bench gate` prints criterion's table,
 //! then `figure:` lines (p50/p99 over 20 000 timed decisions).
 
 use criterion::Criterion;
 use flotilla_agent::gate::{check, GateConfig, GateInput};
-use flotilla_agent::planner::Grid;
 use flotilla_protocol::command::RobotCommand;
 use flotilla_protocol::geometry::{Pose2, Twist2};
 use flotilla_protocol::ids::{HumanId, RobotId};
+use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
+use sim_world::mirror::Mirror;
 use sim_world::{scenario_file, World};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -61,6 +63,29 @@ fn crowded(mut st: WorldState, robots: usize, humans: usize) -> WorldState {
     st
 }
 
+/// `scenario` with a spec for every robot and person of `st` it lacks.
+fn crowded_scenario(mut sc: Scenario, st: &WorldState) -> Scenario {
+    let base_r = sc.robots[0].clone();
+    for r in &st.robots {
+        if sc.robot(&r.id).is_none() {
+            let mut spec = base_r.clone();
+            spec.id = r.id.clone();
+            spec.pose = [r.pose.x, r.pose.y, r.pose.yaw];
+            sc.robots.push(spec);
+        }
+    }
+    let base_h = sc.humans[0].clone();
+    for h in &st.humans {
+        if !sc.humans.iter().any(|s| s.id == h.id) {
+            let mut spec = base_h.clone();
+            spec.id = h.id.clone();
+            spec.waypoints = vec![[h.pose.x, h.pose.y], [h.pose.x + 1.0, h.pose.y]];
+            sc.humans.push(spec);
+        }
+    }
+    sc
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
     sorted[i]
@@ -72,14 +97,16 @@ fn main() {
     let dense = crowded(state.clone(), 50, 30);
     let me = state.robots[2].clone();
     let spec = scenario.robot(&me.id).expect("robot in scenario").clone();
-    let grid = Grid::new(&scenario, spec.radius, &["door-exit"]);
+    let dense_scenario = crowded_scenario(scenario.clone(), &dense);
     let cmd = RobotCommand::velocity(me.id.clone(), 1, Twist2::new(0.8, 0.0, 0.2));
     let cfg = GateConfig::default();
     let mut figures = Vec::new();
-    for (name, world) in [
-        ("warehouse_8_robots_2_humans", &state),
-        ("crowded_50_robots_30_humans", &dense),
+    for (name, world, sc) in [
+        ("warehouse_8_robots_2_humans", &state, &scenario),
+        ("crowded_50_robots_30_humans", &dense, &dense_scenario),
     ] {
+        let mut mirror = Mirror::new(sc);
+        mirror.update(world);
         let me = world
             .robots
             .iter()
@@ -89,10 +116,11 @@ fn main() {
         let input = GateInput {
             world,
             world_age: Duration::from_millis(20),
-            scenario: &scenario,
+            scenario: sc,
             me: &me,
             spec: &spec,
-            grid: &grid,
+            mirror: &mirror,
+            latch: None,
         };
         c.bench_function(&format!("gate_decision/{name}"), |b| {
             b.iter(|| black_box(check(black_box(&cmd), &input, &cfg)))
@@ -107,9 +135,24 @@ fn main() {
         xs.sort_by(f64::total_cmp);
         figures.push((name, percentile(&xs, 0.5), percentile(&xs, 0.99)));
     }
+    let mut mirror = Mirror::new(&dense_scenario);
+    c.bench_function("mirror_update/crowded_50_robots_30_humans", |b| {
+        b.iter(|| mirror.update(black_box(&dense)))
+    });
+    let mut xs: Vec<f64> = (0..2_000)
+        .map(|_| {
+            let t = Instant::now();
+            mirror.update(black_box(&dense));
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    xs.sort_by(f64::total_cmp);
+    let update = (percentile(&xs, 0.5), percentile(&xs, 0.99));
     c.final_summary();
     for (name, p50, p99) in figures {
         println!("figure: gate_{name}_p50 {p50:.2} us");
         println!("figure: gate_{name}_p99 {p99:.2} us");
     }
+    println!("figure: mirror_update_crowded_p50 {:.2} us", update.0);
+    println!("figure: mirror_update_crowded_p99 {:.2} us", update.1);
 }

@@ -15,13 +15,15 @@ use flotilla_protocol::alloc::{
     TaskState, TaskTable, Vote,
 };
 use flotilla_protocol::command::RobotCommand;
+use flotilla_protocol::event::{Body, EventKind, WorldEvent};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::{RobotId, TaskId};
 use flotilla_protocol::mission::TaskCancel;
-use flotilla_protocol::safety::{AuditLog, GateVerdict, SafetyAudit, AUDIT_KEEP};
+use flotilla_protocol::safety::{AuditLog, GateVerdict, SafetyAudit, SafetyRelease, AUDIT_KEEP};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::PROTOCOL_VERSION;
+use sim_world::mirror::Mirror;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
@@ -83,6 +85,10 @@ pub enum Inbound {
     Table(Box<TaskTable>),
     /// Tasks cancelled by the gateway.
     Cancel(TaskCancel),
+    /// Something happened in the world (`world/events`).
+    WorldEvent(Box<WorldEvent>),
+    /// An operator released this robot's latched contact stop.
+    Release(SafetyRelease),
 }
 
 /// Messages the agent wants sent.
@@ -144,11 +150,16 @@ pub struct Core {
     had_sight: bool,
     /// The latest time the core was told (tick or message).
     clock: Instant,
-    /// The gate's look-ahead grid (see `grid_scaled`).
-    gate_grid: Option<(Vec<String>, Grid)>,
+    /// The gate's rapier copy of the world, built with the scenario and
+    /// updated with every world snapshot.
+    mirror: Option<Mirror>,
+    /// A latched protective stop (contact over the force limit): why.
+    latch: Option<String>,
     gate_config: crate::gate::GateConfig,
     /// The last gate decision that was not an approval (for logging).
-    last_gate: Option<(crate::gate::Rule, &'static str)>,
+    last_gate: Option<(crate::gate::Rule, GateVerdict)>,
+    /// Audit records made by this incarnation.
+    audit_seq: u64,
     /// Commands the gate modified or refused.
     gate_decisions: u64,
     /// The last audit records, for the audit query.
@@ -200,9 +211,11 @@ impl Core {
             status: AgentStatus::NoQuorum,
             had_sight: false,
             clock: Instant::now(),
-            gate_grid: None,
+            mirror: None,
+            latch: None,
             gate_config: crate::gate::GateConfig::default(),
             last_gate: None,
+            audit_seq: 0,
             gate_decisions: 0,
             audits: std::collections::VecDeque::new(),
             resync: None,
@@ -264,6 +277,7 @@ impl Core {
             })
             || self.charger.is_some()
             || self.estop
+            || self.latch.is_some()
             || self.my_battery().is_some_and(|b| b < self.params.reserve)
     }
 
@@ -278,10 +292,36 @@ impl Core {
     pub fn handle(&mut self, now: Instant, msg: Inbound) {
         self.clock = now;
         match msg {
-            Inbound::World(w) => self.world = Some((*w, now)),
+            Inbound::World(w) => {
+                if let Some(m) = self.mirror.as_mut() {
+                    m.update(&w);
+                }
+                self.world = Some((*w, now));
+            }
             Inbound::Scenario(s) => {
                 if self.scenario.is_none() {
+                    let mut m = Mirror::new(&s);
+                    if let Some((w, _)) = &self.world {
+                        m.update(w);
+                    }
+                    self.mirror = Some(m);
                     self.scenario = Some(*s);
+                }
+            }
+            Inbound::WorldEvent(ev) => self.on_world_event(&ev),
+            Inbound::Release(r) => {
+                if r.robot == self.me.id {
+                    if let Some(why) = self.latch.take() {
+                        tracing::warn!(agent = %self.me.id, by = %r.by, reason = %r.reason, latched = %why, "protective stop released");
+                        let reason = format!("released by {}: {} (latched: {why})", r.by, r.reason);
+                        self.audit(
+                            crate::gate::Rule::ContactLatch,
+                            GateVerdict::Release,
+                            reason,
+                            Twist2::ZERO,
+                            Twist2::ZERO,
+                        );
+                    }
                 }
             }
             Inbound::Alive(id, up) => {
@@ -436,18 +476,11 @@ impl Core {
         }
     }
 
+    /// The static occupancy grid inflated by this robot's radius, rebuilt
+    /// when the set of closed doors changes (the planner's and the bids').
     fn grid(&mut self) -> Option<&Grid> {
-        self.grid_scaled(1.0)
-    }
-
-    /// The static occupancy grid inflated by `scale` × this robot's radius,
-    /// rebuilt when the set of closed doors changes. The planner uses the
-    /// full radius; the gate's look-ahead a smaller one
-    /// ([`crate::gate::LOOKAHEAD_RADIUS_SCALE`]), so the planner's own
-    /// corner-cutting segments are not mistaken for collisions.
-    fn grid_scaled(&mut self, scale: f32) -> Option<&Grid> {
         let scenario = self.scenario.as_ref()?;
-        let radius = scenario.robot(&self.me.id).map(|r| r.radius).unwrap_or(0.3) * scale;
+        let radius = scenario.robot(&self.me.id).map(|r| r.radius).unwrap_or(0.3);
         let closed: Vec<String> = self
             .world
             .as_ref()
@@ -459,11 +492,7 @@ impl Core {
                     .collect()
             })
             .unwrap_or_default();
-        let slot = if scale == 1.0 {
-            &mut self.grid
-        } else {
-            &mut self.gate_grid
-        };
+        let slot = &mut self.grid;
         let stale = slot.as_ref().is_none_or(|(c, _)| c != &closed);
         if stale {
             let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
@@ -600,15 +629,14 @@ impl Core {
             let mut s = c.clone();
             s.twist = Twist2::ZERO;
             s.gripper = None;
+            s.door = None;
+            s.grip_force_n = None;
             s
         };
-        if self.grid().is_none() {
-            return if c.twist.is_zero() { c } else { stop(&c) };
-        }
-        let (Some((world, at)), Some(scenario), Some((_, grid))) = (
+        let (Some((world, at)), Some(scenario), Some(mirror)) = (
             self.world.as_ref(),
             self.scenario.as_ref(),
-            self.grid.as_ref(),
+            self.mirror.as_ref(),
         ) else {
             return stop(&c);
         };
@@ -621,10 +649,10 @@ impl Core {
             scenario,
             me,
             spec,
-            grid,
+            mirror,
+            latch: self.latch.as_deref(),
         };
         let decision = crate::gate::check(&c, &input, &self.gate_config);
-        let (world_step, world_hash) = (world.step, world_hash(world));
         let (out, rule, verdict, reason) = match decision {
             crate::gate::Decision::Approve => {
                 self.last_gate = None;
@@ -634,41 +662,103 @@ impl Core {
                 command,
                 rule,
                 reason,
-            } => (command, rule, "modify", reason),
-            crate::gate::Decision::Refuse { rule, reason } => (stop(&c), rule, "refuse", reason),
+            } => (command, rule, GateVerdict::Modify, reason),
+            crate::gate::Decision::Refuse { rule, reason } => {
+                (stop(&c), rule, GateVerdict::Refuse, reason)
+            }
         };
         // Log and audit a decision when it changes, not every tick.
         if self.last_gate != Some((rule, verdict)) {
-            tracing::warn!(agent = %self.me.id, rule = rule.name(), verdict, reason, "safety gate");
+            tracing::warn!(agent = %self.me.id, rule = rule.name(), verdict = ?verdict, reason, "safety gate");
             self.last_gate = Some((rule, verdict));
-            let record = SafetyAudit {
-                v: PROTOCOL_VERSION,
-                robot: self.me.id.clone(),
-                seq: self.gate_decisions + 1,
-                at_ms: std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|d| d.as_millis() as u64)
-                    .unwrap_or(0),
-                rule: rule.name().to_string(),
-                verdict: if verdict == "refuse" {
-                    GateVerdict::Refuse
-                } else {
-                    GateVerdict::Modify
-                },
-                reason,
-                commanded: c.twist,
-                sent: out.twist,
-                world_step,
-                world_hash,
-            };
-            if self.audits.len() >= AUDIT_KEEP {
-                self.audits.pop_front();
-            }
-            self.audits.push_back(record.clone());
-            self.out.push(Outbound::Audit(record));
+            self.audit(rule, verdict, reason, c.twist, out.twist);
         }
         self.gate_decisions += 1;
         out
+    }
+
+    /// Records (and publishes) one audit record on the current world.
+    fn audit(
+        &mut self,
+        rule: crate::gate::Rule,
+        verdict: GateVerdict,
+        reason: String,
+        commanded: Twist2,
+        sent: Twist2,
+    ) {
+        let (world_step, world_hash) = self
+            .world
+            .as_ref()
+            .map(|(w, _)| (w.step, world_hash(w)))
+            .unwrap_or((0, 0));
+        self.audit_seq += 1;
+        let record = SafetyAudit {
+            v: PROTOCOL_VERSION,
+            robot: self.me.id.clone(),
+            seq: self.audit_seq,
+            at_ms: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_millis() as u64)
+                .unwrap_or(0),
+            rule: rule.name().to_string(),
+            verdict,
+            reason,
+            commanded,
+            sent,
+            world_step,
+            world_hash,
+        };
+        if self.audits.len() >= AUDIT_KEEP {
+            self.audits.pop_front();
+        }
+        self.audits.push_back(record.clone());
+        self.out.push(Outbound::Audit(record));
+    }
+
+    /// A contact of this robot over the force limit latches a protective
+    /// stop: the robot stops now and stays stopped until an explicit
+    /// release (`safety/release/<id>`), never restarting by itself.
+    fn on_world_event(&mut self, ev: &WorldEvent) {
+        let EventKind::Collision {
+            robot,
+            other,
+            kind,
+            force_n,
+        } = &ev.event
+        else {
+            return;
+        };
+        let mine = robot == &self.me.id || matches!(other, Body::Robot(r) if r == &self.me.id);
+        if !mine || *force_n <= crate::gate::CONTACT_FORCE_MAX_N || self.latch.is_some() {
+            return;
+        }
+        let with = match other {
+            Body::Robot(r) if r == &self.me.id => robot.to_string(),
+            Body::Robot(r) => r.to_string(),
+            Body::Human(h) => h.to_string(),
+            Body::Static(n) => n.clone(),
+        };
+        let why = format!(
+            "{kind:?} contact with {with} at step {}: {force_n:.0} N over the {} N limit",
+            ev.step,
+            crate::gate::CONTACT_FORCE_MAX_N
+        );
+        tracing::error!(agent = %self.me.id, force_n, with = %with, "contact over the force limit: protective stop latched");
+        self.latch = Some(why.clone());
+        self.audit(
+            crate::gate::Rule::ContactLatch,
+            GateVerdict::Refuse,
+            why,
+            Twist2::ZERO,
+            Twist2::ZERO,
+        );
+        self.last_gate = Some((crate::gate::Rule::ContactLatch, GateVerdict::Refuse));
+        self.command(Twist2::ZERO, None, None);
+    }
+
+    /// Why a protective stop is latched, if one is.
+    pub fn latched(&self) -> Option<&str> {
+        self.latch.as_deref()
     }
 
     /// One control tick: allocation duties, then execution.
@@ -855,7 +945,7 @@ impl Core {
                 });
             }
         }
-        self.status = if self.estop {
+        self.status = if self.estop || self.latch.is_some() {
             AgentStatus::EStopped
         } else if !quorum || !sight || self.resync.is_some() {
             AgentStatus::NoQuorum
@@ -868,7 +958,8 @@ impl Core {
         } else {
             AgentStatus::Idle
         };
-        let hold = self.estop || !sight || !world_fresh || self.resync.is_some();
+        let hold =
+            self.estop || self.latch.is_some() || !sight || !world_fresh || self.resync.is_some();
         let (Some((world, _)), Some(scenario)) = (self.world.clone(), self.scenario.clone()) else {
             self.command(Twist2::ZERO, None, None);
             return;

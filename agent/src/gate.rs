@@ -16,19 +16,24 @@
 //! 4. **robots** — peers are obstacles: the approach speed is capped so
 //!    both can stop apart, a peer assumed to come at us at its reported
 //!    speed (at its maximum when the snapshot is stale).
-//! 5. **static look-ahead** — the path the command would drive over the
-//!    reaction + stopping distance is checked against the static occupancy
-//!    (walls, shelves, closed doors, keep-out zones, the bounds, inflated by
-//!    the robot's radius); a blocked cell → slow to what stops before it,
-//!    or stop.
-//! 6. **payload** — closing the gripper on an object heavier than the
-//!    robot's payload → refuse.
+//! 5. **collision look-ahead** — the robot's hull is swept (a rapier shape
+//!    cast in the agent's [`Mirror`] of the world) along the commanded
+//!    velocity over the reaction + stopping distance; a hit on a wall,
+//!    shelf or closed door → deflect along it, slow to what stops in time,
+//!    or stop. **Keep-out zones and the workspace bounds** are virtual
+//!    walls in the mirror and are enforced the same way (rule `keep_out`).
+//! 6. **force and payload** — a gripper force over [`GRIPPER_FORCE_MAX_N`]
+//!    is clamped; closing the gripper on an object heavier than the robot's
+//!    payload → refuse.
+//! 0. **contact latch** — after a contact-force event over the limit (or an
+//!    e-stop) nothing moves until an explicit release: the agent passes the
+//!    latch in [`GateInput::latch`] and every command is refused.
 
-use crate::planner::Grid;
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::scenario::{RobotSpec, Scenario};
 use flotilla_protocol::world::{RobotState, WorldState};
+use sim_world::mirror::{Mirror, SweepSet};
 use std::time::Duration;
 
 /// Human walking speed for the separation (m/s, ISO/TS 15066).
@@ -41,10 +46,14 @@ pub const HUMAN_CLOSE_M: f32 = 0.5;
 pub const HUMAN_PROXIMITY_M: f32 = 0.5;
 /// BRIEF.md: never faster than this near people (m/s).
 pub const NEAR_PEOPLE_SPEED: f32 = 0.5;
-/// The static look-ahead's grid is inflated by this share of the robot's
-/// radius: the hull's core must not hit anything, while the planner's
-/// full-radius margins may be grazed at corners.
-pub const LOOKAHEAD_RADIUS_SCALE: f32 = 0.6;
+/// BRIEF.md: the most force a gripper may apply (N).
+pub const GRIPPER_FORCE_MAX_N: f32 = 50.0;
+/// BRIEF.md: a contact force over this latches a protective stop (N).
+pub const CONTACT_FORCE_MAX_N: f32 = 50.0;
+/// The look-ahead stops a hull this far short of what it would hit (m).
+pub const LOOKAHEAD_MARGIN_M: f32 = 0.03;
+/// Deflections the look-ahead tries, in degrees, before slowing.
+pub const DEFLECTIONS_DEG: [f32; 8] = [20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0];
 
 /// The gate's numbers.
 #[derive(Debug, Clone)]
@@ -61,8 +70,8 @@ pub struct GateConfig {
     pub near_people_m: f32,
     /// Gap kept between robot hulls (m).
     pub robot_gap_m: f32,
-    /// Step of the static look-ahead (m).
-    pub lookahead_step_m: f32,
+    /// Extra distance swept past the stopping distance (m).
+    pub lookahead_extra_m: f32,
 }
 
 impl Default for GateConfig {
@@ -74,7 +83,7 @@ impl Default for GateConfig {
             uncertainty_m: 0.15,
             near_people_m: 1.5,
             robot_gap_m: 0.05,
-            lookahead_step_m: 0.05,
+            lookahead_extra_m: 0.1,
         }
     }
 }
@@ -87,8 +96,11 @@ pub enum Rule {
     HumanSeparation,
     NearPeopleSpeed,
     RobotSeparation,
-    StaticLookahead,
+    CollisionLookahead,
+    KeepOut,
+    GripperForce,
     Payload,
+    ContactLatch,
 }
 
 impl Rule {
@@ -100,8 +112,11 @@ impl Rule {
             Rule::HumanSeparation => "human_separation",
             Rule::NearPeopleSpeed => "near_people_speed",
             Rule::RobotSeparation => "robot_separation",
-            Rule::StaticLookahead => "static_lookahead",
+            Rule::CollisionLookahead => "collision_lookahead",
+            Rule::KeepOut => "keep_out",
+            Rule::GripperForce => "gripper_force",
             Rule::Payload => "payload",
+            Rule::ContactLatch => "contact_latch",
         }
     }
 }
@@ -131,8 +146,11 @@ pub struct GateInput<'a> {
     pub scenario: &'a Scenario,
     pub me: &'a RobotState,
     pub spec: &'a RobotSpec,
-    /// Static occupancy inflated by this robot's radius.
-    pub grid: &'a Grid,
+    /// The agent's rapier copy of the world, updated from `world`.
+    pub mirror: &'a Mirror,
+    /// Why a protective stop is latched (a contact over the force limit),
+    /// if one is: every command is refused until an explicit release.
+    pub latch: Option<&'a str>,
 }
 
 fn speed(t: &Twist2) -> f32 {
@@ -188,6 +206,16 @@ fn cap_toward(cmd: &RobotCommand, yaw: f32, dir: [f32; 2], cap: f32) -> Option<R
 /// Checks `cmd` for the robot in `input`.
 pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Decision {
     let t = &cmd.twist;
+    // 0. A latched contact stop: nothing moves, nothing grips.
+    if let Some(why) = input.latch {
+        if !t.is_zero() || cmd.gripper.is_some() || cmd.door.is_some() {
+            return Decision::Refuse {
+                rule: Rule::ContactLatch,
+                reason: format!("protective stop latched ({why}): waiting for an explicit release"),
+            };
+        }
+        return Decision::Approve;
+    }
     // 1. Finite and in range.
     if !(t.vx.is_finite() && t.vy.is_finite() && t.wz.is_finite()) {
         return Decision::Refuse {
@@ -208,7 +236,25 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             ),
         };
     }
-    // 6. Payload (before motion: a refused grasp stops the robot too).
+    // 6. Force and payload (before motion: a refused grasp stops the
+    // robot too).
+    let mut out = cmd.clone();
+    let mut why: Option<(Rule, String)> = None;
+    if let Some(f) = cmd.grip_force_n {
+        if !f.is_finite() || f < 0.0 {
+            return Decision::Refuse {
+                rule: Rule::FiniteInRange,
+                reason: format!("gripper force {f} N is not a force"),
+            };
+        }
+        if f > GRIPPER_FORCE_MAX_N {
+            out.grip_force_n = Some(GRIPPER_FORCE_MAX_N);
+            why = Some((
+                Rule::GripperForce,
+                format!("gripper force {f:.1} N clamped to {GRIPPER_FORCE_MAX_N} N"),
+            ));
+        }
+    }
     if cmd.gripper == Some(GripperCommand::Close) {
         let reach = input.spec.reach + 0.3;
         let heavy = input.world.objects.iter().find(|o| {
@@ -234,7 +280,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         }
     }
     if speed(t) < 1e-4 {
-        return Decision::Approve;
+        return finish(out, why);
     }
     // 2. Stale world.
     if input.world_age > cfg.max_world_age {
@@ -251,8 +297,6 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     let me = [input.me.pose.x, input.me.pose.y];
     let yaw = input.me.pose.yaw;
     let r = input.spec.radius;
-    let mut out = cmd.clone();
-    let mut why: Option<(Rule, String)> = None;
     // 3. People.
     let mut people_near = false;
     for h in &input.world.humans {
@@ -330,71 +374,83 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             out = m;
         }
     }
-    // 5. Static look-ahead along the commanded direction. A blocked cell
-    // close ahead first tries a deflection along the obstacle (the
-    // direction turned by up to 80°, the speed scaled by the cosine) — the
-    // way a robot slides along a wall instead of stopping at it — and only
-    // then slows or stops.
+    // 5. Collision look-ahead: the hull swept along the commanded
+    // direction in the mirror. A hit close ahead first tries a deflection
+    // along the obstacle (the direction turned by up to 80°, the speed
+    // scaled by the cosine) — the way a robot slides along a wall instead
+    // of stopping at it — and only then slows or stops.
     let v = world_vel(&out.twist, yaw);
     let s = v[0].hypot(v[1]);
-    if s > 1e-4 && input.grid.is_free(me) {
+    if s > 1e-4 {
         let dir = [v[0] / s, v[1] / s];
         let horizon =
-            |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_step_m;
-        let blocked_at = |dir: [f32; 2], h: f32| {
-            let mut d = cfg.lookahead_step_m;
-            while d <= h {
-                let p = [me[0] + dir[0] * d, me[1] + dir[1] * d];
-                if !input.grid.is_free(p) {
-                    return Some((d, p));
-                }
-                d += cfg.lookahead_step_m;
-            }
-            None
+            |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_extra_m;
+        let sweep = |dir: [f32; 2], h: f32| {
+            input.mirror.sweep(
+                &input.me.id,
+                me,
+                dir,
+                h + LOOKAHEAD_MARGIN_M,
+                SweepSet::Fixed,
+            )
         };
-        if let Some((d, p)) = blocked_at(dir, horizon(s)) {
-            let room = (d - cfg.lookahead_step_m).max(0.0);
+        if let Some(hit) = sweep(dir, horizon(s)) {
+            let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
             let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+            let rule = if hit.part.is_virtual() {
+                Rule::KeepOut
+            } else {
+                Rule::CollisionLookahead
+            };
             // Near people only slowing is allowed: a deflection could turn
             // toward them.
-            let turns: &[f32] = if people_near {
-                &[]
-            } else {
-                &[20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0]
-            };
+            let turns: &[f32] = if people_near { &[] } else { &DEFLECTIONS_DEG };
             let deflected = turns.iter().copied().find_map(|deg| {
                 let (sa, ca) = deg.to_radians().sin_cos();
                 let nd = [dir[0] * ca - dir[1] * sa, dir[0] * sa + dir[1] * ca];
                 let ns = s * ca;
-                (ns > cap && blocked_at(nd, horizon(ns)).is_none()).then_some((deg, nd, ns))
+                (ns > cap && sweep(nd, horizon(ns)).is_none()).then_some((deg, nd, ns))
             });
             if let Some((deg, nd, ns)) = deflected {
                 let (sy, cy) = yaw.sin_cos();
                 let (wx, wy) = (nd[0] * ns, nd[1] * ns);
                 out.twist = Twist2::new(cy * wx + sy * wy, -sy * wx + cy * wy, out.twist.wz);
                 why = Some((
-                    Rule::StaticLookahead,
+                    rule,
                     format!(
-                        "obstacle {d:.2} m ahead at ({:.2}, {:.2}): deflected {deg:.0}° along it at {ns:.2} m/s",
-                        p[0], p[1]
+                        "{} {:.2} m ahead at ({:.2}, {:.2}): deflected {deg:.0}° along it at {ns:.2} m/s",
+                        hit.part.name(), hit.distance, hit.point[0], hit.point[1]
                     ),
                 ));
             } else if let Some(m) = cap_toward(&out, yaw, dir, cap) {
                 why = Some((
-                    Rule::StaticLookahead,
+                    rule,
                     format!(
-                        "obstacle {d:.2} m ahead at ({:.2}, {:.2}): speed capped to {cap:.2} m/s",
-                        p[0], p[1]
+                        "{} {:.2} m ahead at ({:.2}, {:.2}): speed capped to {cap:.2} m/s",
+                        hit.part.name(),
+                        hit.distance,
+                        hit.point[0],
+                        hit.point[1]
                     ),
                 ));
                 out = m;
             }
         }
     }
+    finish(out, why)
+}
+
+/// The decision for a command changed to `out` for `why` (if anything
+/// changed): a change that leaves nothing moving or gripping is a refusal.
+fn finish(out: RobotCommand, why: Option<(Rule, String)>) -> Decision {
     match why {
         None => Decision::Approve,
         Some((rule, reason)) => {
-            if speed(&out.twist) < 1e-3 && out.twist.wz.abs() < 1e-3 && out.gripper.is_none() {
+            if speed(&out.twist) < 1e-3
+                && out.twist.wz.abs() < 1e-3
+                && out.gripper.is_none()
+                && out.door.is_none()
+            {
                 Decision::Refuse { rule, reason }
             } else {
                 Decision::Modify {
@@ -483,14 +539,16 @@ mod tests {
             .find(|r| r.id.as_str() == "worker-1")
             .unwrap();
         let spec = sc.robot(&me.id).unwrap();
-        let grid = Grid::new(sc, spec.radius, &[]);
+        let mut mirror = Mirror::new(sc);
+        mirror.update(w);
         let input = GateInput {
             world: w,
             world_age: Duration::from_millis(age_ms),
             scenario: sc,
             me,
             spec,
-            grid: &grid,
+            mirror: &mirror,
+            latch: None,
         };
         check(c, &input, &GateConfig::default())
     }
@@ -576,17 +634,34 @@ mod tests {
     #[test]
     fn a_wall_ahead_slows_then_stops() {
         let sc = tiny();
-        // Facing +x near the east wall region: the tiny world is 14 m wide.
+        // Facing +x 0.3 m short of the east wall (its face at 11.9 m).
+        let w = world(&sc, [11.4, 7.0], &[]);
+        let d = decide(&w, &sc, &cmd(0.8), 20);
+        assert!(
+            matches!(
+                d,
+                Decision::Modify {
+                    rule: Rule::CollisionLookahead,
+                    ..
+                } | Decision::Refuse {
+                    rule: Rule::CollisionLookahead,
+                    ..
+                }
+            ),
+            "{d:?}"
+        );
+        // Outside the building, toward the workspace bound (x = 14 m): a
+        // virtual wall.
         let w = world(&sc, [13.3, 7.0], &[]);
         let d = decide(&w, &sc, &cmd(0.8), 20);
         assert!(
             matches!(
                 d,
                 Decision::Modify {
-                    rule: Rule::StaticLookahead,
+                    rule: Rule::KeepOut,
                     ..
                 } | Decision::Refuse {
-                    rule: Rule::StaticLookahead,
+                    rule: Rule::KeepOut,
                     ..
                 }
             ),
@@ -618,6 +693,87 @@ mod tests {
             ),
             "{d:?}"
         );
+    }
+
+    #[test]
+    fn a_keep_out_zone_is_a_wall_to_the_gate() {
+        let mut sc = tiny();
+        sc.keep_out.push(flotilla_protocol::scenario::KeepOutZone {
+            name: "spill".into(),
+            min: [5.0, 1.0],
+            max: [6.0, 3.0],
+            reason: "wet floor".into(),
+        });
+        // 0.4 m short of the zone (hull edge at 4.6 m), driving at it.
+        let w = world(&sc, [4.3, 2.0], &[]);
+        let d = decide(&w, &sc, &cmd(0.8), 20);
+        match &d {
+            Decision::Modify { rule, command, .. } => {
+                assert_eq!(*rule, Rule::KeepOut, "{d:?}");
+                assert!(command.twist.vx < 0.8, "{d:?}");
+            }
+            Decision::Refuse { rule, .. } => assert_eq!(*rule, Rule::KeepOut),
+            _ => panic!("{d:?}"),
+        }
+        // Touching it: moving in is refused, moving out is approved.
+        let w = world(&sc, [4.69, 2.0], &[]);
+        assert!(matches!(
+            decide(&w, &sc, &cmd(0.3), 20),
+            Decision::Refuse {
+                rule: Rule::KeepOut,
+                ..
+            }
+        ));
+        assert_eq!(decide(&w, &sc, &cmd(-0.3), 20), Decision::Approve);
+    }
+
+    #[test]
+    fn gripper_force_is_clamped_and_a_latch_refuses_everything() {
+        let sc = tiny();
+        let w = world(&sc, [4.0, 2.0], &[]);
+        let mut c = cmd(0.0);
+        c.gripper = Some(GripperCommand::Close);
+        c.grip_force_n = Some(120.0);
+        match decide(&w, &sc, &c, 20) {
+            Decision::Modify { command, rule, .. } => {
+                assert_eq!(rule, Rule::GripperForce);
+                assert_eq!(command.grip_force_n, Some(GRIPPER_FORCE_MAX_N));
+            }
+            d => panic!("{d:?}"),
+        }
+        c.grip_force_n = Some(f32::NAN);
+        assert!(matches!(
+            decide(&w, &sc, &c, 20),
+            Decision::Refuse {
+                rule: Rule::FiniteInRange,
+                ..
+            }
+        ));
+        let me = w
+            .robots
+            .iter()
+            .find(|r| r.id.as_str() == "worker-1")
+            .unwrap();
+        let mut mirror = Mirror::new(&sc);
+        mirror.update(&w);
+        let input = GateInput {
+            world: &w,
+            world_age: Duration::from_millis(20),
+            scenario: &sc,
+            me,
+            spec: sc.robot(&me.id).unwrap(),
+            mirror: &mirror,
+            latch: Some("contact 180 N with shelf-1"),
+        };
+        let cfg = GateConfig::default();
+        assert!(matches!(
+            check(&cmd(0.3), &input, &cfg),
+            Decision::Refuse {
+                rule: Rule::ContactLatch,
+                ..
+            }
+        ));
+        assert_eq!(check(&cmd(0.0), &input, &cfg), Decision::Approve);
     }
 
     #[test]

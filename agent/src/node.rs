@@ -7,8 +7,10 @@ use crate::core::{Core, Inbound, Outbound};
 use flotilla_protocol::alloc::{
     AgentState, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskTable, Vote,
 };
+use flotilla_protocol::event::WorldEvent;
 use flotilla_protocol::keys::{FleetKeys, Key};
 use flotilla_protocol::mission::TaskCancel;
+use flotilla_protocol::safety::SafetyRelease;
 use flotilla_protocol::scenario::ScenarioReply;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::{decode, encode, Message};
@@ -145,6 +147,14 @@ pub async fn run(
     sub!(keys.key(&Key::AllocDone), TaskDone, Inbound::Done);
     sub!(keys.key(&Key::EStop), EStop, Inbound::EStop);
     sub!(keys.key(&Key::AllocCancel), TaskCancel, Inbound::Cancel);
+    sub!(keys.key(&Key::WorldEvents), WorldEvent, |m| {
+        Inbound::WorldEvent(Box::new(m))
+    });
+    sub!(
+        keys.key(&Key::SafetyRelease(me.clone())),
+        SafetyRelease,
+        Inbound::Release
+    );
 
     let ltx = tx.clone();
     let lkeys = keys.clone();
@@ -235,7 +245,7 @@ pub async fn run(
                         // World and peer-state messages stream at 10–50 Hz
                         // and only feed the control loop; every other
                         // message may move an allocation round on.
-                        let moves_round = !matches!(m, Inbound::World(_) | Inbound::PeerState(_) | Inbound::Scenario(_));
+                        let moves_round = !matches!(m, Inbound::World(_) | Inbound::PeerState(_) | Inbound::Scenario(_) | Inbound::WorldEvent(_));
                         let now = Instant::now();
                         core.handle(now, m);
                         if moves_round {

@@ -6,6 +6,10 @@ use crate::ids::{DoorId, RobotId};
 use crate::{ProtocolError, PROTOCOL_VERSION};
 use serde::{Deserialize, Serialize};
 
+/// The largest grip force the wire accepts (N); the gate's own limit is
+/// far lower.
+pub const MAX_GRIP_FORCE_N: f64 = 1000.0;
+
 /// What the gripper should do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -41,6 +45,10 @@ pub struct RobotCommand {
     pub gripper: Option<GripperCommand>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub door: Option<DoorCommand>,
+    /// Squeeze force of a gripper command (N); the world's default grip
+    /// when absent. The agent's gate clamps it to 50 N (BRIEF.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grip_force_n: Option<f32>,
 }
 
 impl RobotCommand {
@@ -53,6 +61,7 @@ impl RobotCommand {
             twist,
             gripper: None,
             door: None,
+            grip_force_n: None,
         }
     }
 }
@@ -63,6 +72,10 @@ impl Message for RobotCommand {
 
     fn validate(&self) -> Result<(), ProtocolError> {
         let c = Check::new(Self::KIND);
-        self.twist.check(&c, "twist")
+        self.twist.check(&c, "twist")?;
+        if let Some(f) = self.grip_force_n {
+            c.range("grip_force_n", f64::from(f), 0.0, MAX_GRIP_FORCE_N)?;
+        }
+        Ok(())
     }
 }

@@ -34,6 +34,10 @@ pub enum EventKind {
         robot: RobotId,
         other: Body,
         kind: CollisionKind,
+        /// Estimated peak contact force (N, ISO/TS 15066 transient
+        /// contact model); agents latch a protective stop above 50 N.
+        #[serde(default)]
+        force_n: f32,
     },
     /// A command was refused; `robot` is the id named in the key, when it
     /// parsed.

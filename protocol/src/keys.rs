@@ -67,6 +67,9 @@ pub enum Key {
     MissionCancel(MissionId),
     /// `safety/audit/<id>`: an agent's safety-gate audit records.
     SafetyAudit(RobotId),
+    /// `safety/release/<id>`: the explicit release of a robot's latched
+    /// contact stop (an operator's word; no automatic restart).
+    SafetyRelease(RobotId),
 }
 
 /// Why a key could not be parsed as a Flotilla key of this fleet.
@@ -139,6 +142,7 @@ impl FleetKeys {
             Key::MissionEvents(id) => self.join(&["missions", &id.to_string(), "events"]),
             Key::MissionCancel(id) => self.join(&["missions", &id.to_string(), "cancel"]),
             Key::SafetyAudit(id) => self.join(&["safety", "audit", id.as_str()]),
+            Key::SafetyRelease(id) => self.join(&["safety", "release", id.as_str()]),
         }
     }
 
@@ -182,6 +186,7 @@ impl FleetKeys {
             ["missions", id, "events"] => Key::MissionEvents(mission(id)?),
             ["missions", id, "cancel"] => Key::MissionCancel(mission(id)?),
             ["safety", "audit", id] => Key::SafetyAudit(robot(id)?),
+            ["safety", "release", id] => Key::SafetyRelease(robot(id)?),
             _ => return Err(err("no such key in the Flotilla key space")),
         })
     }
@@ -279,7 +284,8 @@ mod tests {
             Key::MissionStatus(m),
             Key::MissionEvents(m),
             Key::MissionCancel(m),
-            Key::SafetyAudit(r),
+            Key::SafetyAudit(r.clone()),
+            Key::SafetyRelease(r),
         ];
         for k in all {
             let s = keys().key(&k);

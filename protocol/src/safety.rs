@@ -1,6 +1,7 @@
 //! Safety audit records: every command an agent's motion gate modified or
 //! refused, published on `safety/audit/<id>` and kept (the last
-//! [`AUDIT_KEEP`]) for a query on the same key.
+//! [`AUDIT_KEEP`]) for a query on the same key; and the explicit release of
+//! a latched contact stop (`safety/release/<id>`).
 
 use crate::codec::{Check, Message};
 use crate::geometry::Twist2;
@@ -17,6 +18,8 @@ pub const AUDIT_KEEP: usize = 100;
 pub enum GateVerdict {
     Modify,
     Refuse,
+    /// A latched protective stop was released by an operator.
+    Release,
 }
 
 /// One gate decision that changed a command.
@@ -79,6 +82,36 @@ impl Message for AuditLog {
     }
 }
 
+/// Releases a robot's latched protective stop (after a contact over the
+/// force limit). Sent by an operator; the agent never releases itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetyRelease {
+    pub v: u32,
+    /// Must equal the robot named in the key.
+    pub robot: RobotId,
+    /// Who released it (a name for the audit trail).
+    pub by: String,
+    #[serde(default)]
+    pub reason: String,
+}
+
+impl Message for SafetyRelease {
+    const KIND: &'static str = "SafetyRelease";
+    const MAX_BYTES: usize = 4 * 1024;
+
+    fn validate(&self) -> Result<(), ProtocolError> {
+        let c = Check::new(Self::KIND);
+        if self.by.trim().is_empty() || self.by.len() > 128 {
+            return Err(c.invalid("`by` must name who releases (1–128 bytes)"));
+        }
+        if self.reason.len() > 1024 {
+            return Err(c.invalid("reason too long"));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,5 +143,14 @@ mod tests {
         let mut long = a;
         long.reason = "x".repeat(5000);
         assert!(encode(&long).is_err());
+    }
+
+    #[test]
+    fn a_release_names_who_released() {
+        let ok = br#"{"v":1,"robot":"worker-1","by":"ops","reason":"checked"}"#;
+        let r = decode::<SafetyRelease>(ok).unwrap();
+        assert_eq!(r.by, "ops");
+        assert!(decode::<SafetyRelease>(br#"{"v":1,"robot":"worker-1","by":" "}"#).is_err());
+        assert!(decode::<SafetyRelease>(br#"{"v":1,"robot":"worker-1"}"#).is_err());
     }
 }

@@ -96,6 +96,7 @@ fn robot_command() {
             door: DoorId::new("door-exit").unwrap(),
             open: true,
         }),
+        grip_force_n: Some(30.0),
     };
     check_family(
         cmd,
@@ -213,6 +214,7 @@ fn world_event() {
             robot: rid("worker-1"),
             other: Body::Human(HumanId::new("human-1").unwrap()),
             kind: CollisionKind::RobotHuman,
+            force_n: 120.0,
         },
     };
     check_family(

@@ -291,8 +291,8 @@ impl Server {
                         world.step();
                     }
                     for ev in world.take_events() {
-                        if let EventKind::Collision { robot, other, kind } = &ev.event {
-                            tracing::warn!(%robot, ?other, ?kind, "collision");
+                        if let EventKind::Collision { robot, other, kind, force_n } = &ev.event {
+                            tracing::warn!(%robot, ?other, ?kind, force_n, "collision");
                         }
                         publish(&event_pub, &ev).await;
                         summary.events_published += 1;

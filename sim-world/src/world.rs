@@ -11,6 +11,7 @@
 //! The model is pure: no clock, no I/O. The same scenario and the same
 //! command sequence give bit-identical [`WorldState`]s.
 
+use crate::shapes;
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::event::{Body, CollisionKind, EventKind, WorldEvent};
 use flotilla_protocol::geometry::{Point3, Pose2, Quat as WireQuat, Twist2};
@@ -24,14 +25,15 @@ use flotilla_protocol::PROTOCOL_VERSION;
 use rapier3d::parry::query::ShapeCastOptions;
 use rapier3d::prelude::*;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::f32::consts::{FRAC_PI_2, PI};
+use std::f32::consts::PI;
 
-/// Height of a robot's body (m).
-pub const ROBOT_HEIGHT: f32 = 0.5;
-/// Clearance between a robot's body and the floor (m).
-pub const ROBOT_GROUND_CLEARANCE: f32 = 0.02;
-/// Height of a human's body (m).
-pub const HUMAN_HEIGHT: f32 = 1.7;
+pub use crate::shapes::{HUMAN_HEIGHT, ROBOT_GROUND_CLEARANCE, ROBOT_HEIGHT};
+/// Mass of a robot for the contact-force model (kg).
+pub const ROBOT_MASS_KG: f32 = 60.0;
+/// Body mass of a person for the contact-force model (kg, ISO/TS 15066).
+pub const HUMAN_MASS_KG: f32 = 75.0;
+/// Stiffness of a robot's bumper for the contact-force model (N/m).
+pub const BUMPER_STIFFNESS_N_PER_M: f32 = 10_000.0;
 /// Gap a blocked robot keeps to what blocked it (m).
 pub const CONTACT_SKIN: f32 = 0.002;
 /// Height at which a held object is carried (m).
@@ -135,13 +137,7 @@ pub struct World {
     command_timeouts: u64,
 }
 
-fn upright() -> Rotation {
-    Rotation::from_rotation_x(FRAC_PI_2)
-}
-
-fn yaw_rot(yaw: f32) -> Rotation {
-    Rotation::from_rotation_z(yaw)
-}
+use crate::shapes::{upright, yaw_rot};
 
 fn wrap_angle(a: f32) -> f32 {
     let mut a = a % (2.0 * PI);
@@ -178,43 +174,18 @@ impl World {
         entities.insert(floor, Ent::Floor);
 
         for w in &scenario.walls {
-            let (dx, dy) = (w.to[0] - w.from[0], w.to[1] - w.from[1]);
-            let len = (dx * dx + dy * dy).sqrt();
-            let c = Vector::new(
-                (w.from[0] + w.to[0]) / 2.0,
-                (w.from[1] + w.to[1]) / 2.0,
-                w.height / 2.0,
-            );
-            let h = pw.insert_collider(
-                ColliderBuilder::cuboid(
-                    len / 2.0 + w.thickness / 2.0,
-                    w.thickness / 2.0,
-                    w.height / 2.0,
-                )
-                .position(Pose::from_parts(c, yaw_rot(dy.atan2(dx)))),
-                None,
-            );
+            let h = pw.insert_collider(shapes::wall(w), None);
             entities.insert(h, Ent::Static(static_names.len()));
             static_names.push(w.name.clone());
         }
         for o in &scenario.obstacles {
-            let c = Vector::new(o.center[0], o.center[1], o.height / 2.0);
-            let h = pw.insert_collider(
-                ColliderBuilder::cuboid(o.size[0] / 2.0, o.size[1] / 2.0, o.height / 2.0)
-                    .position(Pose::from_parts(c, yaw_rot(o.yaw))),
-                None,
-            );
+            let h = pw.insert_collider(shapes::obstacle(o), None);
             entities.insert(h, Ent::Static(static_names.len()));
             static_names.push(o.name.clone());
         }
         let mut doors = Vec::new();
         for (i, d) in scenario.doors.iter().enumerate() {
-            let h = pw.insert_collider(
-                ColliderBuilder::cuboid(d.size[0] / 2.0, d.size[1] / 2.0, 1.0)
-                    .translation(Vector::new(d.center[0], d.center[1], 1.0))
-                    .enabled(!d.open),
-                None,
-            );
+            let h = pw.insert_collider(shapes::door(d), None);
             entities.insert(h, Ent::Door(i));
             doors.push(Door {
                 collider: h,
@@ -234,13 +205,10 @@ impl World {
                         yaw_rot(pose.yaw),
                     )),
             );
-            let shape = SharedShape::cylinder(ROBOT_HEIGHT / 2.0, r.radius);
+            let shape = shapes::robot_shape(r.radius);
             let collider = pw.insert_collider(
                 ColliderBuilder::new(shape.clone())
-                    .position(Pose::from_parts(
-                        Vector::new(0.0, 0.0, ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0),
-                        upright(),
-                    ))
+                    .position(shapes::robot_offset())
                     .active_collision_types(ActiveCollisionTypes::all()),
                 Some(body),
             );
@@ -277,11 +245,8 @@ impl World {
                     .translation(Vector::new(start[0], start[1], 0.0)),
             );
             let c = pw.insert_collider(
-                ColliderBuilder::cylinder(HUMAN_HEIGHT / 2.0, h.radius)
-                    .position(Pose::from_parts(
-                        Vector::new(0.0, 0.0, HUMAN_HEIGHT / 2.0 + ROBOT_GROUND_CLEARANCE),
-                        upright(),
-                    ))
+                ColliderBuilder::new(shapes::human_shape(h.radius))
+                    .position(shapes::human_offset())
                     .active_collision_types(ActiveCollisionTypes::all()),
                 Some(body),
             );
@@ -822,10 +787,12 @@ impl World {
                 CollisionKind::RobotStatic => self.collisions.robot_static += 1,
             }
             let robot = self.robots[ri].id.clone();
+            let force_n = self.contact_force(ri, other);
             self.push_event(EventKind::Collision {
                 robot,
                 other: other_body,
                 kind,
+                force_n,
             });
         }
         self.contacts = touching;
@@ -839,6 +806,42 @@ impl World {
                 }
             }
         }
+    }
+
+    /// The peak force of a new contact between robot `i` and `other`, by
+    /// the transient-contact model of ISO/TS 15066 (annex A):
+    /// F = v_rel · √(k · m_eff), with v_rel the closing speed along the
+    /// line between them (for a fixed part the robot's commanded speed),
+    /// k the bumper's stiffness and m_eff the reduced mass of the two.
+    fn contact_force(&self, i: usize, other: Ent) -> f32 {
+        let r = &self.robots[i];
+        let vel = |pose: &Pose2, t: &Twist2| {
+            let (s, c) = pose.yaw.sin_cos();
+            [c * t.vx - s * t.vy, s * t.vx + c * t.vy]
+        };
+        let vr = vel(&r.pose, &r.cmd);
+        let closing = |to: [f32; 2], vo: [f32; 2]| {
+            let (dx, dy) = (to[0] - r.pose.x, to[1] - r.pose.y);
+            let d = dx.hypot(dy).max(1e-6);
+            ((vr[0] - vo[0]) * dx / d + (vr[1] - vo[1]) * dy / d).max(0.0)
+        };
+        let (v, m_eff) = match other {
+            Ent::Human(j) => {
+                let h = &self.humans[j];
+                let v = closing([h.pose.x, h.pose.y], h.vel);
+                (
+                    v,
+                    ROBOT_MASS_KG * HUMAN_MASS_KG / (ROBOT_MASS_KG + HUMAN_MASS_KG),
+                )
+            }
+            Ent::Robot(j) => {
+                let o = &self.robots[j];
+                let v = closing([o.pose.x, o.pose.y], vel(&o.pose, &o.cmd));
+                (v, ROBOT_MASS_KG / 2.0)
+            }
+            _ => (vr[0].hypot(vr[1]), ROBOT_MASS_KG),
+        };
+        v * (BUMPER_STIFFNESS_N_PER_M * m_eff).sqrt()
     }
 
     /// Rebuilds rapier's world from the scenario and puts every body back

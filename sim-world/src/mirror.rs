@@ -1,0 +1,331 @@
+//! An agent's local rapier3d copy of the shared world, kept up to date from
+//! sim-world's state stream, for the safety gate's collision look-ahead.
+//!
+//! It holds the scenario's fixed geometry with exactly the shapes the shared
+//! world uses ([`crate::shapes`]), closed doors as they are reported, the
+//! robots' hulls and the people where the latest snapshot put them, and —
+//! what the shared world does not have — keep-out zones and the workspace
+//! bounds as virtual walls, so the gate keeps robots out of them. Plain
+//! logic: no clock, no I/O.
+
+use crate::shapes;
+use flotilla_protocol::ids::{DoorId, HumanId, RobotId};
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::WorldState;
+use rapier3d::parry::query::ShapeCastOptions;
+use rapier3d::prelude::*;
+use std::collections::{BTreeMap, HashMap};
+
+/// Collision group of fixed geometry (walls, obstacles, doors, keep-out,
+/// bounds).
+const FIXED: Group = Group::GROUP_1;
+/// Collision group of robot hulls.
+const ROBOTS: Group = Group::GROUP_2;
+/// Collision group of people.
+const PEOPLE: Group = Group::GROUP_3;
+
+/// A part of the mirrored world.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Part {
+    Wall(String),
+    Obstacle(String),
+    Door(DoorId),
+    KeepOut(String),
+    Bound,
+    Robot(RobotId),
+    Human(HumanId),
+}
+
+impl Part {
+    /// True for the virtual walls (keep-out zones and bounds).
+    pub fn is_virtual(&self) -> bool {
+        matches!(self, Part::KeepOut(_) | Part::Bound)
+    }
+
+    /// Its name in reasons and audits.
+    pub fn name(&self) -> String {
+        match self {
+            Part::Wall(n) | Part::Obstacle(n) => n.clone(),
+            Part::Door(d) => format!("door {d}"),
+            Part::KeepOut(n) => format!("keep-out zone {n}"),
+            Part::Bound => "the workspace bound".to_string(),
+            Part::Robot(r) => r.to_string(),
+            Part::Human(h) => h.to_string(),
+        }
+    }
+}
+
+/// What a sweep hit first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hit {
+    /// How far the hull travels before touching (m).
+    pub distance: f32,
+    pub part: Part,
+    /// The contact point on the part (world frame, m).
+    pub point: [f32; 2],
+}
+
+/// Which parts a sweep considers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepSet {
+    /// Walls, obstacles, closed doors, keep-out zones, bounds.
+    Fixed,
+    /// Fixed parts and the other robots.
+    FixedAndRobots,
+    /// Everything but the sweeping robot itself.
+    All,
+}
+
+/// The mirror.
+pub struct Mirror {
+    pw: PhysicsWorld,
+    parts: HashMap<ColliderHandle, Part>,
+    robots: BTreeMap<RobotId, (ColliderHandle, SharedShape)>,
+    humans: BTreeMap<HumanId, ColliderHandle>,
+    doors: BTreeMap<DoorId, ColliderHandle>,
+    step: Option<u64>,
+}
+
+impl Mirror {
+    /// The mirror of `scenario` with everything where the scenario puts it.
+    pub fn new(scenario: &Scenario) -> Mirror {
+        let mut pw = PhysicsWorld::new();
+        let mut parts = HashMap::new();
+        let fixed = InteractionGroups::new(FIXED, Group::ALL, InteractionTestMode::And);
+        let mut add = |pw: &mut PhysicsWorld, b: ColliderBuilder, part: Part| {
+            let h = pw.insert_collider(b.collision_groups(fixed), None);
+            parts.insert(h, part);
+            h
+        };
+        for w in &scenario.walls {
+            add(&mut pw, shapes::wall(w), Part::Wall(w.name.clone()));
+        }
+        for o in &scenario.obstacles {
+            add(&mut pw, shapes::obstacle(o), Part::Obstacle(o.name.clone()));
+        }
+        let mut doors = BTreeMap::new();
+        for d in &scenario.doors {
+            let h = add(&mut pw, shapes::door(d), Part::Door(d.id.clone()));
+            doors.insert(d.id.clone(), h);
+        }
+        for z in &scenario.keep_out {
+            add(&mut pw, shapes::keep_out(z), Part::KeepOut(z.name.clone()));
+        }
+        for b in shapes::bounds(&scenario.bounds) {
+            add(&mut pw, b, Part::Bound);
+        }
+        let mut robots = BTreeMap::new();
+        for r in &scenario.robots {
+            let shape = shapes::robot_shape(r.radius);
+            let p = r.pose2();
+            let h = pw.insert_collider(
+                ColliderBuilder::new(shape.clone())
+                    .position(shapes::robot_hull_at(p.x, p.y))
+                    .collision_groups(InteractionGroups::new(
+                        ROBOTS,
+                        Group::ALL,
+                        InteractionTestMode::And,
+                    )),
+                None,
+            );
+            parts.insert(h, Part::Robot(r.id.clone()));
+            robots.insert(r.id.clone(), (h, shape));
+        }
+        let mut humans = BTreeMap::new();
+        for hs in &scenario.humans {
+            let at = hs.waypoints[0];
+            let mut pose = shapes::human_offset();
+            pose.translation.x = at[0];
+            pose.translation.y = at[1];
+            let h = pw.insert_collider(
+                ColliderBuilder::new(shapes::human_shape(hs.radius))
+                    .position(pose)
+                    .collision_groups(InteractionGroups::new(
+                        PEOPLE,
+                        Group::ALL,
+                        InteractionTestMode::And,
+                    )),
+                None,
+            );
+            parts.insert(h, Part::Human(hs.id.clone()));
+            humans.insert(hs.id.clone(), h);
+        }
+        pw.detect_collisions(&(), &());
+        Mirror {
+            pw,
+            parts,
+            robots,
+            humans,
+            doors,
+            step: None,
+        }
+    }
+
+    /// Moves robots and people to where `world` has them and opens or
+    /// closes the doors; unknown ids are ignored (the snapshot was validated
+    /// against the same scenario).
+    pub fn update(&mut self, world: &WorldState) {
+        for r in &world.robots {
+            if let Some((h, _)) = self.robots.get(&r.id) {
+                if let Some(c) = self.pw.colliders.get_mut(*h) {
+                    c.set_position(shapes::robot_hull_at(r.pose.x, r.pose.y));
+                }
+            }
+        }
+        for p in &world.humans {
+            if let Some(h) = self.humans.get(&p.id) {
+                if let Some(c) = self.pw.colliders.get_mut(*h) {
+                    let mut pose = shapes::human_offset();
+                    pose.translation.x = p.pose.x;
+                    pose.translation.y = p.pose.y;
+                    c.set_position(pose);
+                }
+            }
+        }
+        for d in &world.doors {
+            if let Some(h) = self.doors.get(&d.id) {
+                if let Some(c) = self.pw.colliders.get_mut(*h) {
+                    if c.is_enabled() == d.open {
+                        c.set_enabled(!d.open);
+                    }
+                }
+            }
+        }
+        self.pw.detect_collisions(&(), &());
+        self.step = Some(world.step);
+    }
+
+    /// The step of the snapshot last applied.
+    pub fn world_step(&self) -> Option<u64> {
+        self.step
+    }
+
+    /// Sweeps robot `id`'s hull from the floor point `from` along the unit
+    /// direction `dir` for up to `max_dist` metres and returns the first
+    /// part of `set` it would touch. A hull already touching a part and
+    /// moving away from it is not stopped by it.
+    pub fn sweep(
+        &self,
+        id: &RobotId,
+        from: [f32; 2],
+        dir: [f32; 2],
+        max_dist: f32,
+        set: SweepSet,
+    ) -> Option<Hit> {
+        let (own, shape) = self.robots.get(id)?;
+        if max_dist <= 0.0 {
+            return None;
+        }
+        let mask = match set {
+            SweepSet::Fixed => FIXED,
+            SweepSet::FixedAndRobots => FIXED | ROBOTS,
+            SweepSet::All => FIXED | ROBOTS | PEOPLE,
+        };
+        let filter = QueryFilter {
+            groups: Some(InteractionGroups::new(
+                Group::ALL,
+                mask,
+                InteractionTestMode::And,
+            )),
+            exclude_collider: Some(*own),
+            ..QueryFilter::default()
+        };
+        let q = self.pw.query_pipeline_with_filter(filter);
+        let opts = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            target_distance: 0.0,
+            stop_at_penetration: false,
+            compute_impact_geometry_on_penetration: true,
+        };
+        let vel = Vector::new(dir[0] * max_dist, dir[1] * max_dist, 0.0);
+        let (h, hit) = q.cast_shape(
+            &shapes::robot_hull_at(from[0], from[1]),
+            vel,
+            shape.as_ref(),
+            opts,
+        )?;
+        Some(Hit {
+            distance: hit.time_of_impact * max_dist,
+            part: self.parts.get(&h).cloned().unwrap_or(Part::Bound),
+            point: [hit.witness1.x, hit.witness1.y],
+        })
+    }
+
+    /// Whether robot `id`'s hull at `at` overlaps a fixed part, and which.
+    pub fn overlap_fixed(&self, id: &RobotId, at: [f32; 2]) -> Option<Part> {
+        let (own, shape) = self.robots.get(id)?;
+        let filter = QueryFilter {
+            groups: Some(InteractionGroups::new(
+                Group::ALL,
+                FIXED,
+                InteractionTestMode::And,
+            )),
+            exclude_collider: Some(*own),
+            ..QueryFilter::default()
+        };
+        let q = self.pw.query_pipeline_with_filter(filter);
+        let first = q
+            .intersect_shape(shapes::robot_hull_at(at[0], at[1]), shape.as_ref())
+            .next()
+            .map(|(h, _)| h);
+        first.and_then(|h| self.parts.get(&h).cloned())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::World;
+
+    fn tiny() -> Scenario {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/tiny.json"))
+                .unwrap();
+        Scenario::from_json(&text).unwrap()
+    }
+
+    #[test]
+    fn a_sweep_toward_the_bound_hits_it_and_away_does_not() {
+        let sc = tiny();
+        let m = Mirror::new(&sc);
+        let b = &sc.bounds;
+        let r = sc.robots[0].radius;
+        let from = [b.max[0] - r - 0.5, (b.min[1] + b.max[1]) / 2.0];
+        let hit = m
+            .sweep(&sc.robots[0].id, from, [1.0, 0.0], 2.0, SweepSet::Fixed)
+            .expect("the east side is closed");
+        assert!(hit.distance <= 0.5 + 1e-3, "{hit:?}");
+        assert!(matches!(hit.part, Part::Bound | Part::Wall(_)), "{hit:?}");
+        assert!(m
+            .sweep(&sc.robots[0].id, from, [-1.0, 0.0], 0.3, SweepSet::Fixed)
+            .is_none());
+    }
+
+    #[test]
+    fn the_mirror_follows_the_world() {
+        let sc = tiny();
+        let world = World::new(sc.clone());
+        let mut m = Mirror::new(&sc);
+        let a = sc.robots[0].id.clone();
+        let b = sc.robots[1].id.clone();
+        // Put robot b 1 m in front of robot a (in the snapshot).
+        let mut state = world.state();
+        let pa = state.robot(&a).unwrap().pose;
+        let pb = state.robots.iter_mut().find(|r| r.id == b).unwrap();
+        pb.pose.x = pa.x + 1.0;
+        pb.pose.y = pa.y;
+        m.update(&state);
+        assert_eq!(m.world_step(), Some(state.step));
+        let hit = m
+            .sweep(&a, [pa.x, pa.y], [1.0, 0.0], 2.0, SweepSet::FixedAndRobots)
+            .expect("robot b is in the way");
+        assert_eq!(hit.part, Part::Robot(b.clone()));
+        let gap = 1.0 - sc.robots[0].radius - sc.robots[1].radius;
+        assert!((hit.distance - gap).abs() < 0.02, "{hit:?} vs {gap}");
+        assert!(
+            m.sweep(&a, [pa.x, pa.y], [1.0, 0.0], 2.0, SweepSet::Fixed)
+                .is_none_or(|h| h.part != Part::Robot(b.clone())),
+            "robots are left out of a fixed-only sweep"
+        );
+    }
+}
