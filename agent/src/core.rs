@@ -1169,6 +1169,73 @@ mod tests {
         assert_eq!(sent(&mut core)[0].twist, Twist2::new(0.4, 0.0, 0.1));
     }
 
+    /// A contact over 50 N latches: nothing moves until a release naming
+    /// this robot arrives; a light touch or another robot's contact does
+    /// not latch.
+    #[test]
+    fn a_hard_contact_latches_until_released() {
+        let sc = tiny();
+        let mut core = core_with(world(&sc, [4.0, 2.0], &[]));
+        let me = RobotId::new("worker-1".to_string()).unwrap();
+        let other = RobotId::new("worker-2".to_string()).unwrap();
+        let contact = |robot: &RobotId, with: Body, force_n: f32| {
+            Inbound::WorldEvent(Box::new(WorldEvent {
+                v: PROTOCOL_VERSION,
+                seq: 1,
+                step: 10,
+                sim_time: 0.1,
+                event: EventKind::Collision {
+                    robot: robot.clone(),
+                    other: with,
+                    kind: flotilla_protocol::event::CollisionKind::RobotStatic,
+                    force_n,
+                },
+            }))
+        };
+        let now = Instant::now();
+        core.handle(now, contact(&me, Body::Static("rack-a".into()), 20.0));
+        core.handle(now, contact(&other, Body::Static("rack-a".into()), 500.0));
+        assert!(core.latched().is_none(), "light or someone else's contact");
+        core.take_outbox();
+        // Hit by worker-2 (the event names the other robot first).
+        core.handle(now, contact(&other, Body::Robot(me.clone()), 300.0));
+        let why = core.latched().expect("latched").to_string();
+        assert!(why.contains("300 N"), "{why}");
+        assert!(sent(&mut core).iter().all(|c| c.twist.is_zero()));
+        assert!(core.busy(), "a latched robot takes no task");
+        core.command(Twist2::new(0.4, 0.0, 0.0), None, None);
+        assert!(sent(&mut core)[0].twist.is_zero(), "moved while latched");
+        let release = |robot: &RobotId| SafetyRelease {
+            v: PROTOCOL_VERSION,
+            robot: robot.clone(),
+            by: "ops".into(),
+            reason: "checked".into(),
+        };
+        core.handle(now, Inbound::Release(release(&other)));
+        assert!(
+            core.latched().is_some(),
+            "released by a message for another robot"
+        );
+        core.handle(now, Inbound::Release(release(&me)));
+        assert!(core.latched().is_none());
+        core.command(Twist2::new(0.4, 0.0, 0.0), None, None);
+        assert_eq!(sent(&mut core)[0].twist, Twist2::new(0.4, 0.0, 0.0));
+        let log = core.audit_log();
+        let rules: Vec<(&str, GateVerdict)> = log
+            .records
+            .iter()
+            .map(|r| (r.rule.as_str(), r.verdict))
+            .collect();
+        assert!(
+            rules.contains(&("contact_latch", GateVerdict::Refuse)),
+            "{rules:?}"
+        );
+        assert!(
+            rules.contains(&("contact_latch", GateVerdict::Release)),
+            "{rules:?}"
+        );
+    }
+
     #[test]
     fn without_a_world_only_stops_go_out() {
         let fleet = FleetConfig::load(None).unwrap();

@@ -350,6 +350,47 @@ pub mod client {
         Ok(out)
     }
 
+    /// Releases a robot's latched protective stop (`safety/release/<id>`).
+    pub async fn release(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        robot: &flotilla_protocol::ids::RobotId,
+        by: &str,
+        reason: &str,
+    ) -> Result<()> {
+        let msg = flotilla_protocol::safety::SafetyRelease {
+            v: flotilla_protocol::PROTOCOL_VERSION,
+            robot: robot.clone(),
+            by: by.to_string(),
+            reason: reason.to_string(),
+        };
+        let bytes = flotilla_protocol::encode(&msg)?;
+        s.put(keys.key(&Key::SafetyRelease(robot.clone())), bytes)
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(())
+    }
+
+    /// A robot's last safety-gate audit records.
+    pub async fn audits(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        robot: &flotilla_protocol::ids::RobotId,
+    ) -> Result<flotilla_protocol::safety::AuditLog> {
+        let key = keys.key(&Key::SafetyAudit(robot.clone()));
+        let replies = s
+            .get(&key)
+            .timeout(Duration::from_secs(3))
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        while let Ok(reply) = replies.recv_async().await {
+            if let Ok(sample) = reply.result() {
+                return Ok(decode(&sample.payload().to_bytes())?);
+            }
+        }
+        bail!("{robot} did not answer on {key}: is its agent running?")
+    }
+
     /// A refusal, for people.
     pub fn explain(e: &MissionError) -> String {
         let mut s = format!("refused ({}): {}\n  hint: {}", e.error, e.message, e.hint);

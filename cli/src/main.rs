@@ -72,6 +72,29 @@ enum Cmd {
         #[arg(long, default_value_t = 600)]
         timeout_s: u64,
     },
+    /// Release a robot's latched protective stop (after a contact over the
+    /// force limit the robot stays stopped until someone releases it).
+    Release {
+        robot: String,
+        /// Who releases it (kept in the robot's audit trail).
+        #[arg(long)]
+        by: String,
+        #[arg(long, default_value = "")]
+        reason: String,
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+    },
+    /// Show a robot's last safety-gate decisions (modified or refused
+    /// commands, latches and releases).
+    Audit {
+        robot: String,
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+    },
     /// List the agents and the missions of a running fleet.
     Status {
         #[arg(long, default_value = "tcp/127.0.0.1:7447")]
@@ -225,6 +248,46 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                 };
             }
             send_and_follow(&s, &keys, req, Duration::from_secs(timeout_s)).await
+        }
+        Cmd::Release {
+            robot,
+            by,
+            reason,
+            connect,
+            fleet,
+        } => {
+            let id = flotilla_protocol::ids::RobotId::new(robot)?;
+            if by.trim().is_empty() {
+                eprintln!("flotilla: --by must name who releases the robot");
+                return Ok(ExitCode::from(2));
+            }
+            let keys = keys(&fleet)?;
+            let s = client::connect(&connect, &fleet).await?;
+            client::release(&s, &keys, &id, &by, &reason).await?;
+            println!("release sent to {id}; `flotilla audit {id}` shows whether it took");
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Audit {
+            robot,
+            connect,
+            fleet,
+        } => {
+            let id = flotilla_protocol::ids::RobotId::new(robot)?;
+            let keys = keys(&fleet)?;
+            let s = client::connect(&connect, &fleet).await?;
+            let log = client::audits(&s, &keys, &id).await?;
+            println!("{id}: {} audit records (oldest first)", log.records.len());
+            for r in &log.records {
+                println!(
+                    "  #{:<4} {:<20} {:<8} step {:<7} {}",
+                    r.seq,
+                    r.rule,
+                    format!("{:?}", r.verdict).to_lowercase(),
+                    r.world_step,
+                    r.reason
+                );
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Cmd::Status { connect, fleet } => {
             let keys = keys(&fleet)?;

@@ -139,6 +139,15 @@ fn a_wall_stops_the_robot_and_counts_one_collision() {
     assert!(evs.iter().any(|e| matches!(e,
         EventKind::Collision { other: Body::Static(n), kind: CollisionKind::RobotStatic, .. } if n == "west-wall")),
         "{evs:?}");
+    // 1 m/s into a wall: F = v·√(k·m) = 1.0 · √(10 000 · 60) ≈ 775 N.
+    let force = evs
+        .iter()
+        .find_map(|e| match e {
+            EventKind::Collision { force_n, .. } => Some(*force_n),
+            _ => None,
+        })
+        .unwrap();
+    assert!((force - 774.6).abs() < 5.0, "{force}");
 }
 
 #[test]
