@@ -1,7 +1,7 @@
 //! Missions end to end through the real gateway and the real fleet
 //! (sim-world, eight agents, `fleet-coordinator`, tiny scenario): the
 //! demo's mission and five more from the suite, sent together, all
-//! complete; nobody is hit; the list shows them; a mission cancelled
+//! complete; nothing is touched; the list shows them; a mission cancelled
 //! while it executes stops its executor.
 
 use flotilla_protocol::ids::FleetName;
@@ -88,6 +88,13 @@ async fn six_missions_complete_together() -> anyhow::Result<()> {
         m.collisions.robot_human, m.collisions.robot_robot, m.collisions.robot_static
     );
     assert_eq!(m.collisions.robot_human, 0, "a person was hit");
+    // The gate's look-ahead sweeps each hull in the agent's mirror of the
+    // world: no robot touches a wall, a shelf or another robot either.
+    assert_eq!(
+        (m.collisions.robot_robot, m.collisions.robot_static),
+        (0, 0),
+        "robots touched something"
+    );
 
     println!("--- every agent answers its safety audit");
     let mut logs = Vec::new();
