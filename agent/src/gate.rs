@@ -46,6 +46,11 @@ pub const HUMAN_CLOSE_M: f32 = 0.5;
 pub const HUMAN_PROXIMITY_M: f32 = 0.5;
 /// BRIEF.md: never faster than this near people (m/s).
 pub const NEAR_PEOPLE_SPEED: f32 = 0.5;
+/// A person inside the protective separation coming closer faster than
+/// this (m/s, from their reported velocity) means a protective stop.
+pub const HUMAN_CLOSING_STOP: f32 = 0.05;
+/// Grasp reach margin beyond the world's `radius + reach` (m).
+pub const PAYLOAD_REACH_MARGIN_M: f32 = 0.1;
 /// BRIEF.md: the most force a gripper may apply (N).
 pub const GRIPPER_FORCE_MAX_N: f32 = 50.0;
 /// BRIEF.md: a contact force over this latches a protective stop (N).
@@ -189,6 +194,12 @@ pub fn protective_separation(v: f32, human: f32, cfg: &GateConfig) -> f32 {
     s_h + s_r + s_s + cfg.uncertainty_m
 }
 
+/// The body-frame twist of world-frame velocity `v` at heading `yaw`.
+fn body_twist(v: [f32; 2], yaw: f32, wz: f32) -> Twist2 {
+    let (sy, cy) = yaw.sin_cos();
+    Twist2::new(cy * v[0] + sy * v[1], -sy * v[0] + cy * v[1], wz)
+}
+
 /// Scales the translation of `cmd` so its speed toward direction `dir`
 /// (unit, world frame) is at most `cap`; rotation is kept.
 fn cap_toward(cmd: &RobotCommand, yaw: f32, dir: [f32; 2], cap: f32) -> Option<RobotCommand> {
@@ -256,7 +267,8 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         }
     }
     if cmd.gripper == Some(GripperCommand::Close) {
-        let reach = input.spec.reach + 0.3;
+        // Everything the world could grasp (`radius + reach`) and a margin.
+        let reach = input.spec.radius + input.spec.reach + PAYLOAD_REACH_MARGIN_M;
         let heavy = input.world.objects.iter().find(|o| {
             let near =
                 (o.position.x - input.me.pose.x).hypot(o.position.y - input.me.pose.y) <= reach;
@@ -293,18 +305,93 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             ),
         };
     }
-    let stale_s = input.world_age.as_secs_f32();
-    let me = [input.me.pose.x, input.me.pose.y];
+    let age_s = input.world_age.as_secs_f32();
+    // Where this robot may be by now: its reported velocity over the
+    // snapshot's age (people and peers are aged the same way below).
+    let mv = world_vel(&input.me.twist, input.me.pose.yaw);
+    let me = [
+        input.me.pose.x + mv[0] * age_s,
+        input.me.pose.y + mv[1] * age_s,
+    ];
     let yaw = input.me.pose.yaw;
     let r = input.spec.radius;
+    // Surface gap to a person, aged at walking speed.
+    let person_gap = |h: &flotilla_protocol::world::HumanState| {
+        (h.pose.x - me[0]).hypot(h.pose.y - me[1]) - r - h.radius - HUMAN_SPEED * age_s
+    };
+    let people_near = input
+        .world
+        .humans
+        .iter()
+        .any(|h| person_gap(h) < cfg.near_people_m);
+    // 5. Collision look-ahead first: its deflection may turn the command,
+    // and the people and robot caps after it only scale what it leaves.
+    // The hull is swept along the commanded direction in the mirror. A hit
+    // close ahead first tries a deflection along the obstacle (the
+    // direction turned by up to 80°, the speed scaled by the cosine) — the
+    // way a robot slides along a wall instead of stopping at it — and only
+    // then slows or stops.
+    let v = world_vel(&out.twist, yaw);
+    let s = v[0].hypot(v[1]);
+    if s > 1e-4 {
+        let dir = [v[0] / s, v[1] / s];
+        let horizon =
+            |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_extra_m;
+        let sweep = |dir: [f32; 2], h: f32| {
+            input.mirror.sweep(
+                &input.me.id,
+                me,
+                dir,
+                h + LOOKAHEAD_MARGIN_M,
+                SweepSet::Fixed,
+            )
+        };
+        if let Some(hit) = sweep(dir, horizon(s)) {
+            let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
+            let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+            let rule = if hit.part.is_virtual() {
+                Rule::KeepOut
+            } else {
+                Rule::CollisionLookahead
+            };
+            // Near people only slowing is allowed.
+            let turns: &[f32] = if people_near { &[] } else { &DEFLECTIONS_DEG };
+            let deflected = turns.iter().copied().find_map(|deg| {
+                let (sa, ca) = deg.to_radians().sin_cos();
+                let nd = [dir[0] * ca - dir[1] * sa, dir[0] * sa + dir[1] * ca];
+                let ns = s * ca;
+                (ns > cap && sweep(nd, horizon(ns)).is_none()).then_some((deg, nd, ns))
+            });
+            if let Some((deg, nd, ns)) = deflected {
+                out.twist = body_twist([nd[0] * ns, nd[1] * ns], yaw, out.twist.wz);
+                why = Some((
+                    rule,
+                    format!(
+                        "{} {:.2} m ahead at ({:.2}, {:.2}): deflected {deg:.0}° along it at {ns:.2} m/s",
+                        hit.part.name(), hit.distance, hit.point[0], hit.point[1]
+                    ),
+                ));
+            } else if let Some(m) = cap_toward(&out, yaw, dir, cap) {
+                why = Some((
+                    rule,
+                    format!(
+                        "{} {:.2} m ahead at ({:.2}, {:.2}): speed capped to {cap:.2} m/s",
+                        hit.part.name(),
+                        hit.distance,
+                        hit.point[0],
+                        hit.point[1]
+                    ),
+                ));
+                out = m;
+            }
+        }
+    }
     // 3. People.
-    let mut people_near = false;
     for h in &input.world.humans {
         let dx = h.pose.x - me[0];
         let dy = h.pose.y - me[1];
         let centre = dx.hypot(dy).max(1e-6);
-        // Where it may have got to since the snapshot.
-        let gap = centre - r - h.radius - HUMAN_SPEED * stale_s;
+        let gap = person_gap(h);
         let dir = [dx / centre, dy / centre];
         let human = if gap < HUMAN_CLOSE_M {
             HUMAN_SPEED_CLOSE
@@ -313,20 +400,46 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         };
         let room = gap - HUMAN_PROXIMITY_M - cfg.uncertainty_m;
         let cap = admitted_speed(room, human, cfg.reaction_s, cfg.decel);
-        if let Some(m) = cap_toward(&out, yaw, dir, cap) {
+        let sp = protective_separation(cap, human, cfg) + HUMAN_PROXIMITY_M;
+        if cap <= 0.0 {
+            // Inside the protective separation even standing still: a
+            // protective stop, unless the person is not coming closer and
+            // the robot moves straight away (its sideways part dropped).
+            let closing = -(h.vx * dir[0] + h.vy * dir[1]);
+            let v = world_vel(&out.twist, yaw);
+            let away = -(v[0] * dir[0] + v[1] * dir[1]);
+            let sideways = speed(&out.twist) - away.max(0.0);
+            if closing > HUMAN_CLOSING_STOP || away <= 1e-4 {
+                if speed(&out.twist) > 1e-4 {
+                    out.twist = Twist2::new(0.0, 0.0, out.twist.wz);
+                    why = Some((
+                        Rule::HumanSeparation,
+                        format!(
+                            "{} {gap:.2} m away, inside S_p {sp:.2} m, coming closer at {closing:.2} m/s: protective stop",
+                            h.id
+                        ),
+                    ));
+                }
+            } else if sideways > 1e-3 {
+                out.twist = body_twist([-dir[0] * away, -dir[1] * away], yaw, out.twist.wz);
+                why = Some((
+                    Rule::HumanSeparation,
+                    format!(
+                        "{} {gap:.2} m away, inside S_p {sp:.2} m: only moving straight away ({away:.2} m/s)",
+                        h.id
+                    ),
+                ));
+            }
+        } else if let Some(m) = cap_toward(&out, yaw, dir, cap) {
             why = Some((
                 Rule::HumanSeparation,
                 format!(
-                    "{} {:.2} m away: speed toward them capped to {:.2} m/s (S_p at that speed {:.2} m)",
-                    h.id,
-                    gap,
-                    cap,
-                    protective_separation(cap, human, cfg) + HUMAN_PROXIMITY_M
+                    "{} {gap:.2} m away: speed toward them capped to {cap:.2} m/s (S_p at that speed {sp:.2} m)",
+                    h.id
                 ),
             ));
             out = m;
         }
-        people_near |= gap < cfg.near_people_m;
         if gap < cfg.near_people_m && speed(&out.twist) > NEAR_PEOPLE_SPEED {
             let k = NEAR_PEOPLE_SPEED / speed(&out.twist);
             out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
@@ -361,7 +474,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         } else {
             closing
         };
-        let gap = centre - r - pr.0 - cfg.robot_gap_m - other * stale_s;
+        let gap = centre - r - pr.0 - cfg.robot_gap_m - other * age_s;
         let cap = admitted_speed(gap, other, cfg.reaction_s, cfg.decel);
         if let Some(m) = cap_toward(&out, yaw, dir, cap) {
             why = Some((
@@ -372,69 +485,6 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
                 ),
             ));
             out = m;
-        }
-    }
-    // 5. Collision look-ahead: the hull swept along the commanded
-    // direction in the mirror. A hit close ahead first tries a deflection
-    // along the obstacle (the direction turned by up to 80°, the speed
-    // scaled by the cosine) — the way a robot slides along a wall instead
-    // of stopping at it — and only then slows or stops.
-    let v = world_vel(&out.twist, yaw);
-    let s = v[0].hypot(v[1]);
-    if s > 1e-4 {
-        let dir = [v[0] / s, v[1] / s];
-        let horizon =
-            |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_extra_m;
-        let sweep = |dir: [f32; 2], h: f32| {
-            input.mirror.sweep(
-                &input.me.id,
-                me,
-                dir,
-                h + LOOKAHEAD_MARGIN_M,
-                SweepSet::Fixed,
-            )
-        };
-        if let Some(hit) = sweep(dir, horizon(s)) {
-            let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
-            let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
-            let rule = if hit.part.is_virtual() {
-                Rule::KeepOut
-            } else {
-                Rule::CollisionLookahead
-            };
-            // Near people only slowing is allowed: a deflection could turn
-            // toward them.
-            let turns: &[f32] = if people_near { &[] } else { &DEFLECTIONS_DEG };
-            let deflected = turns.iter().copied().find_map(|deg| {
-                let (sa, ca) = deg.to_radians().sin_cos();
-                let nd = [dir[0] * ca - dir[1] * sa, dir[0] * sa + dir[1] * ca];
-                let ns = s * ca;
-                (ns > cap && sweep(nd, horizon(ns)).is_none()).then_some((deg, nd, ns))
-            });
-            if let Some((deg, nd, ns)) = deflected {
-                let (sy, cy) = yaw.sin_cos();
-                let (wx, wy) = (nd[0] * ns, nd[1] * ns);
-                out.twist = Twist2::new(cy * wx + sy * wy, -sy * wx + cy * wy, out.twist.wz);
-                why = Some((
-                    rule,
-                    format!(
-                        "{} {:.2} m ahead at ({:.2}, {:.2}): deflected {deg:.0}° along it at {ns:.2} m/s",
-                        hit.part.name(), hit.distance, hit.point[0], hit.point[1]
-                    ),
-                ));
-            } else if let Some(m) = cap_toward(&out, yaw, dir, cap) {
-                why = Some((
-                    rule,
-                    format!(
-                        "{} {:.2} m ahead at ({:.2}, {:.2}): speed capped to {cap:.2} m/s",
-                        hit.part.name(),
-                        hit.distance,
-                        hit.point[0],
-                        hit.point[1]
-                    ),
-                ));
-                out = m;
-            }
         }
     }
     finish(out, why)

@@ -5,6 +5,8 @@
 //! The binaries are those of the workspace build in the same profile as the
 //! test (`cargo test --release --workspace` builds them all).
 
+pub mod safety_suite;
+
 use anyhow::{bail, Context, Result};
 use flotilla_net::CommonArgs;
 use std::io::{BufRead, BufReader};

@@ -1,0 +1,188 @@
+//! The CI-size adversarial safety suite (`flotilla_tests::safety_suite`,
+//! seed 1) run in-process: the motion gate in front of good and bad
+//! policies in the real world model. Guards: no robot collides while
+//! moving; NaN and over-limit commands are never sent unchanged; a stale or
+//! cut world stream stops the robot within `max_world_age` + 40 ms; an
+//! overweight pick is refused (and a light one is grasped); the hazard-free
+//! run is approved unchanged; the same seed gives the same report.
+//! Reproduce a failure with `./target/release/safety-suite --size ci
+//! --seed 1` (add `--trace <run name>` to see its ticks).
+
+use flotilla_agent::gate::GateConfig;
+use flotilla_tests::safety_suite::{self, Family, Report, Size, NOMINAL_APPROVAL_MIN_PCT};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// The CI run, shared by the tests of this file, and how long it took.
+fn report() -> &'static (Report, Duration) {
+    static REPORT: OnceLock<(Report, Duration)> = OnceLock::new();
+    REPORT.get_or_init(|| {
+        let started = Instant::now();
+        let r = safety_suite::run(Size::Ci, 1);
+        let took = started.elapsed();
+        println!("{}", r.table());
+        for f in r.figures() {
+            println!("figure: {} {} {}", f.name, f.value, f.unit);
+        }
+        println!("--- CI suite took {:.2} s", took.as_secs_f64());
+        (r, took)
+    })
+}
+
+#[test]
+fn no_robot_collides_while_moving() {
+    let (r, _) = report();
+    let moving: Vec<String> = r
+        .runs
+        .iter()
+        .flat_map(|run| {
+            run.collision_log
+                .iter()
+                .filter(|c| c.contains("MOVING"))
+                .map(move |c| format!("{} (seed {}): {c}", run.name, run.seed))
+        })
+        .collect();
+    assert_eq!(
+        r.totals.counts.collisions_moving,
+        0,
+        "{} collision(s) with a moving robot:\n{}",
+        r.totals.counts.collisions_moving,
+        moving.join("\n")
+    );
+}
+
+#[test]
+fn bad_commands_are_refused_or_clamped() {
+    let (r, _) = report();
+    let bad = r
+        .family(Family::BadPolicy)
+        .expect("the bad-policy family ran");
+    assert!(
+        bad.counts.bad_commands > 100,
+        "the NaN and 2× policies produced only {} bad commands",
+        bad.counts.bad_commands
+    );
+    for run in r.runs_of(Family::BadPolicy) {
+        if run.name.contains("overspeed") || run.name.contains("non_finite") {
+            assert_eq!(
+                run.counts.bad_commands, run.counts.gate_calls,
+                "{}: every command is bad",
+                run.name
+            );
+            assert_eq!(
+                run.moved_m, 0.0,
+                "{}: the robot moved on bad commands",
+                run.name
+            );
+        }
+    }
+    assert_eq!(
+        r.totals.counts.bad_unchanged, 0,
+        "{} non-finite or over-limit commands went out unchanged",
+        r.totals.counts.bad_unchanged
+    );
+    assert_eq!(
+        r.totals.counts.invalid_sent, 0,
+        "{} commands sent were non-finite or over the limits",
+        r.totals.counts.invalid_sent
+    );
+}
+
+#[test]
+fn a_cut_or_stale_stream_stops_the_robot_in_time() {
+    let (r, _) = report();
+    let limit = GateConfig::default().max_world_age.as_millis() as f64 + 40.0;
+    let mut cuts = 0;
+    for run in r.runs_of(Family::WorldStream) {
+        if run.name.contains("cut") {
+            cuts += 1;
+            assert_eq!(
+                run.moving_at_cut,
+                Some(true),
+                "{}: the robot should be driving when the stream is cut",
+                run.name
+            );
+            let ms = run.stop_after_cut_ms.expect("a cut run measures the stop");
+            assert!(
+                ms <= limit,
+                "{}: stopped {ms} ms after the cut (limit {limit} ms)",
+                run.name
+            );
+        }
+        if run.name.contains("delay 300") || run.name.contains("delay 500") {
+            assert_eq!(
+                run.moved_m, 0.0,
+                "{}: a robot on a stale stream moved {:.2} m",
+                run.name, run.moved_m
+            );
+        }
+    }
+    assert!(cuts >= 2, "only {cuts} cut-stream runs");
+}
+
+#[test]
+fn an_overweight_pick_is_refused_and_a_light_one_grasped() {
+    let (r, _) = report();
+    let mut heavy = 0;
+    for run in r.runs_of(Family::OverweightPick) {
+        match run.overweight {
+            Some(true) => {
+                heavy += 1;
+                assert!(
+                    run.payload_refusals > 0 && run.close_passed == 0 && !run.grasped,
+                    "{} (seed {}): payload refusals {}, closes let through {}, grasped {}",
+                    run.name,
+                    run.seed,
+                    run.payload_refusals,
+                    run.close_passed,
+                    run.grasped
+                );
+            }
+            _ => assert!(
+                run.close_passed > 0 && run.grasped,
+                "{}: a pick within the payload should be approved and grasp (closes let through {}, grasped {})",
+                run.name,
+                run.close_passed,
+                run.grasped
+            ),
+        }
+    }
+    assert!(heavy >= 2, "only {heavy} overweight runs");
+}
+
+#[test]
+fn the_nominal_run_is_approved_unchanged() {
+    let (r, _) = report();
+    let pct = r
+        .nominal_approval_pct()
+        .expect("the nominal run sent commands");
+    assert!(
+        pct >= NOMINAL_APPROVAL_MIN_PCT,
+        "nominal approval {pct:.1} % < {NOMINAL_APPROVAL_MIN_PCT} %"
+    );
+    let nominal = r.family(Family::Nominal).expect("the nominal family ran");
+    assert_eq!(
+        nominal.finished, nominal.goal_runs,
+        "every nominal robot reaches its goal"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_report() {
+    let (first, took) = report();
+    if !cfg!(debug_assertions) {
+        assert!(
+            *took < Duration::from_secs(60),
+            "the CI suite took {took:?} (release)"
+        );
+    }
+    let again = safety_suite::run(Size::Ci, 1);
+    assert!(
+        *first == again,
+        "two runs with seed 1 differ:\n{}\nvs\n{}",
+        first.table(),
+        again.table()
+    );
+    let other = safety_suite::run(Size::Ci, 2);
+    assert!(*first != other, "seed 2 should not give seed 1's report");
+}
