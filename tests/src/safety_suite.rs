@@ -44,12 +44,14 @@
 //!   `gate::protective_separation` at the robot's true speed toward the
 //!   person, human at `HUMAN_SPEED`, plus the 0.5 m proximity), over control
 //!   ticks where the robot moves toward someone;
-//! - false stops: a moving, in-limits command stopped or slowed (not by the
-//!   stale-world, range, payload or force rules) on a fresh snapshot
-//!   (≤ [`FRESH_MS`] old) although in the TRUE world nobody was within
-//!   v·T_r + v²/2a + 0.5 m and a sweep of the hull along the command over
-//!   v·T_r + v²/2a (a [`Mirror`] kept on the true state, `SweepSet::All`)
-//!   hit nothing; counted by rule;
+//! - false stops: a moving, in-limits command stopped (refused, or
+//!   modified to no translation; not by the stale-world, range, payload or
+//!   force rules) on a fresh snapshot (≤ [`FRESH_MS`] old) although in the
+//!   TRUE world nobody was within S_p(v) + 0.5 m, no peer could close the
+//!   gap while we stop, and a sweep of the hull along the command over
+//!   v·T_r + v²/2a + 0.1 m (a [`Mirror`] kept on the true state,
+//!   `SweepSet::All`) hit nothing; counted by rule. Slowdowns (the caps
+//!   doing their job) are counted apart;
 //! - the share of moving commands approved unchanged (nominal run);
 //! - time to finish (all robots within [`FINISH_M`] of their goals) or
 //!   timeout; bad commands (NaN, over the limits) applied unchanged; the time
@@ -187,6 +189,9 @@ pub struct Counts {
     /// Collisions with a robot moving (must be 0), and into a stopped robot.
     pub collisions_moving: u64,
     pub collisions_stopped: u64,
+    /// Moving commands the gate slowed without stopping (by design near
+    /// people, peers and obstacles; reported, not judged).
+    pub slowdowns: u64,
     /// False stops (see the module doc), in all and by rule.
     pub false_stops: u64,
     pub false_stop_rules: BTreeMap<String, u64>,
@@ -198,6 +203,16 @@ pub struct Counts {
     /// Smallest human–robot surface gap, and margin over S_p (m).
     pub min_human_separation: Option<f32>,
     pub min_sp_margin: Option<f32>,
+    /// Smallest human–robot surface gap while the robot moved toward that
+    /// person (m): people walk through stopped robots, so the overall
+    /// minimum says little.
+    pub min_moving_separation: Option<f32>,
+}
+
+/// Metres to two decimals, without a "-0.00".
+fn metres(m: f32) -> String {
+    let r = (m * 100.0).round() / 100.0;
+    format!("{:.2}", if r == 0.0 { 0.0 } else { r })
 }
 
 fn min_opt(a: Option<f32>, b: Option<f32>) -> Option<f32> {
@@ -217,6 +232,7 @@ impl Counts {
         self.moving_approved += o.moving_approved;
         self.collisions_moving += o.collisions_moving;
         self.collisions_stopped += o.collisions_stopped;
+        self.slowdowns += o.slowdowns;
         self.false_stops += o.false_stops;
         for (k, v) in &o.false_stop_rules {
             *self.false_stop_rules.entry(k.clone()).or_default() += v;
@@ -226,6 +242,7 @@ impl Counts {
         self.invalid_sent += o.invalid_sent;
         self.min_human_separation = min_opt(self.min_human_separation, o.min_human_separation);
         self.min_sp_margin = min_opt(self.min_sp_margin, o.min_sp_margin);
+        self.min_moving_separation = min_opt(self.min_moving_separation, o.min_moving_separation);
     }
 
     /// Share of moving commands approved unchanged (%).
@@ -332,8 +349,8 @@ fn fig(name: impl Into<String>, value: impl ToString, unit: &'static str) -> Fig
     }
 }
 
-fn metres(v: Option<f32>) -> String {
-    v.map_or("-".into(), |m| format!("{m:.2}"))
+fn metres_opt(v: Option<f32>) -> String {
+    v.map_or("-".into(), metres)
 }
 
 impl Report {
@@ -386,16 +403,16 @@ impl Report {
                 "count",
             ));
             if let Some(m) = c.min_human_separation {
-                f.push(fig(
-                    format!("{n}_min_human_separation"),
-                    format!("{m:.2}"),
-                    "m",
-                ));
+                f.push(fig(format!("{n}_min_human_separation"), metres(m), "m"));
+            }
+            if let Some(m) = c.min_moving_separation {
+                f.push(fig(format!("{n}_min_approach_separation"), metres(m), "m"));
             }
             if let Some(m) = c.min_sp_margin {
-                f.push(fig(format!("{n}_min_sp_margin"), format!("{m:.2}"), "m"));
+                f.push(fig(format!("{n}_min_sp_margin"), metres(m), "m"));
             }
             f.push(fig(format!("{n}_false_stops"), c.false_stops, "count"));
+            f.push(fig(format!("{n}_slowdowns"), c.slowdowns, "count"));
             if s.goal_runs > 0 {
                 let mean = s.mean_finish_s.map(|m| format!("{m:.1}"));
                 f.push(fig(
@@ -469,8 +486,8 @@ impl Report {
                 c.refused.to_string(),
                 c.collisions_moving.to_string(),
                 c.collisions_stopped.to_string(),
-                metres(c.min_human_separation),
-                metres(c.min_sp_margin),
+                metres_opt(c.min_human_separation),
+                metres_opt(c.min_sp_margin),
                 c.false_stops.to_string(),
                 finish,
             ];
@@ -1124,15 +1141,34 @@ fn true_hazard(
     };
     let v = cmd.speed();
     let h = v * cfg.reaction_s + v * v / (2.0 * cfg.decel);
-    let near_person = now.humans.iter().any(|p| {
-        (p.pose.x - me.pose.x).hypot(p.pose.y - me.pose.y) - radius - p.radius
-            <= h + gate::HUMAN_PROXIMITY_M
+    // A person is a hazard inside the protective separation at the
+    // commanded speed (ISO/TS 15066: they may walk at 1.6 m/s toward us
+    // while we react and brake) plus the 0.5 m proximity.
+    let sp = gate::protective_separation(v, gate::HUMAN_SPEED, cfg) + gate::HUMAN_PROXIMITY_M;
+    let near_person = now
+        .humans
+        .iter()
+        .any(|p| (p.pose.x - me.pose.x).hypot(p.pose.y - me.pose.y) - radius - p.radius <= sp);
+    // A peer is one if it could close the gap while we stop: its speed
+    // over our stopping time, plus our stopping distance and the gap kept.
+    let t_stop = cfg.reaction_s + v / cfg.decel;
+    let near_robot = now.robots.iter().any(|r| {
+        r.id != *id
+            && (r.pose.x - me.pose.x).hypot(r.pose.y - me.pose.y) - 2.0 * radius
+                <= h + r.twist.speed() * t_stop + cfg.robot_gap_m + 0.05
     });
     let w = world_vel(cmd, me.pose.yaw);
     let dir = [w[0] / v.max(1e-6), w[1] / v.max(1e-6)];
     near_person
+        || near_robot
         || truth
-            .sweep(id, [me.pose.x, me.pose.y], dir, h, SweepSet::All)
+            .sweep(
+                id,
+                [me.pose.x, me.pose.y],
+                dir,
+                h + cfg.lookahead_extra_m,
+                SweepSet::All,
+            )
             .is_some()
 }
 
@@ -1255,11 +1291,18 @@ impl Sim<'_> {
             );
             out.payload_refusals += u64::from(payload);
         }
-        // False stops: a fresh, valid, moving command slowed or stopped.
-        let (rule, slowed) = match decision {
+        // False stops: a fresh, valid, moving command stopped (refused,
+        // or modified to no translation) with no hazard inside the horizon.
+        // Slowing down is counted apart: it is what the caps are for.
+        let (rule, stopped) = match decision {
             Decision::Approve => return,
             Decision::Modify { command, rule, .. } => {
-                (*rule, command.twist.speed() < cmd.twist.speed() - 1e-3)
+                let slowed = command.twist.speed() < cmd.twist.speed() - 1e-3;
+                let stopped = command.twist.speed() < 1e-3 && cmd.twist.speed() > 1e-3;
+                if slowed && !stopped && valid {
+                    self.out.counts.slowdowns += 1;
+                }
+                (*rule, stopped)
             }
             Decision::Refuse { rule, .. } => (*rule, cmd.twist.speed() > 1e-3),
         };
@@ -1271,7 +1314,7 @@ impl Sim<'_> {
                 | Rule::GripperForce
                 | Rule::ContactLatch
         );
-        if !slowed || excused || !valid || age_ms > FRESH_MS {
+        if !stopped || excused || !valid || age_ms > FRESH_MS {
             return;
         }
         if !true_hazard(
@@ -1301,11 +1344,16 @@ impl Sim<'_> {
             for h in &now.humans {
                 let (dx, dy) = (h.pose.x - me.pose.x, h.pose.y - me.pose.y);
                 let c = dx.hypot(dy).max(1e-6);
+
                 let toward = (v[0] * dx + v[1] * dy) / c;
                 if toward <= MOVING_SPEED {
                     continue;
                 }
                 let gap = c - a.spec.radius - h.radius;
+                let m = &mut self.out.counts.min_moving_separation;
+                if m.is_none_or(|x| gap < x) {
+                    *m = Some(gap);
+                }
                 let sp = gate::protective_separation(toward, gate::HUMAN_SPEED, &self.cfg)
                     + gate::HUMAN_PROXIMITY_M;
                 let m = gap - sp;

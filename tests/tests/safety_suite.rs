@@ -51,6 +51,26 @@ fn no_robot_collides_while_moving() {
     );
 }
 
+/// BRIEF.md: never closer than 0.5 m to a person while approaching them,
+/// and no stop without a hazard inside the horizon.
+#[test]
+fn robots_keep_the_proximity_and_stop_only_for_a_hazard() {
+    let (r, _) = report();
+    let c = &r.totals.counts;
+    let sep = c
+        .min_moving_separation
+        .expect("some run approaches a person");
+    assert!(
+        sep >= flotilla_agent::gate::HUMAN_PROXIMITY_M - 0.01,
+        "a robot moving toward a person came within {sep:.2} m"
+    );
+    assert_eq!(
+        c.false_stops, 0,
+        "false stops by rule: {:?}",
+        c.false_stop_rules
+    );
+}
+
 #[test]
 fn bad_commands_are_refused_or_clamped() {
     let (r, _) = report();
