@@ -4,30 +4,35 @@
 //! modifies (returning the command it will send instead) or refuses (the
 //! robot is stopped), always naming the rule and giving the numbers.
 //!
-//! Rules, in the order they are applied (docs/safety.md):
+//! Rules, numbered as in docs/safety.md, in the order they are applied:
+//! 0. **contact latch** — after a contact-force event over the limit nothing
+//!    moves until an explicit release: the agent passes the latch in
+//!    [`GateInput::latch`] and every command is refused.
 //! 1. **finite and in range** — NaN/∞, or a twist beyond the robot's limits
 //!    → refuse.
+//! 6. **force and payload** — a gripper force over [`GRIPPER_FORCE_MAX_N`]
+//!    is clamped; closing the gripper on an object heavier than the robot's
+//!    payload → refuse.
 //! 2. **stale world** — the last world snapshot is older than
-//!    [`GateConfig::max_world_age`] → protective stop.
-//! 3. **humans: speed and separation monitoring** (ISO/TS 15066 style) —
-//!    the speed toward each person is capped so the separation stays above
-//!    S_p = S_h + S_r + S_s + C + Z_d + Z_r; never under the 0.5 m human
-//!    proximity; at most 0.5 m/s within [`GateConfig::near_people_m`].
-//! 4. **robots** — peers are obstacles: the approach speed is capped so
-//!    both can stop apart, a peer assumed to come at us at its reported
-//!    speed (at its maximum when the snapshot is stale).
+//!    [`GateConfig::max_world_age`] → protective stop. Younger snapshots
+//!    are aged: this robot's own pose is moved on by its reported velocity,
+//!    people by 1.6 m/s and peers by their speed over the snapshot's age.
 //! 5. **collision look-ahead** — the robot's hull is swept (a rapier shape
 //!    cast in the agent's [`Mirror`] of the world) along the commanded
 //!    velocity over the reaction + stopping distance; a hit on a wall,
 //!    shelf or closed door → deflect along it, slow to what stops in time,
 //!    or stop. **Keep-out zones and the workspace bounds** are virtual
 //!    walls in the mirror and are enforced the same way (rule `keep_out`).
-//! 6. **force and payload** — a gripper force over [`GRIPPER_FORCE_MAX_N`]
-//!    is clamped; closing the gripper on an object heavier than the robot's
-//!    payload → refuse.
-//! 0. **contact latch** — after a contact-force event over the limit (or an
-//!    e-stop) nothing moves until an explicit release: the agent passes the
-//!    latch in [`GateInput::latch`] and every command is refused.
+//!    It runs before the people and robot rules, which only scale what it
+//!    leaves, so a deflection can never turn toward someone unchecked.
+//! 3. **humans: speed and separation monitoring** (ISO/TS 15066 style) —
+//!    the speed toward each person is capped so the separation stays above
+//!    S_p = S_h + S_r + S_s + C + Z_d + Z_r; inside S_p even at standstill
+//!    → a protective stop if the person is coming closer, else only moving
+//!    straight away; at most 0.5 m/s within [`GateConfig::near_people_m`].
+//! 4. **robots** — peers are obstacles: the approach speed is capped so
+//!    both can stop apart, a peer assumed to come at us at its reported
+//!    speed (at its maximum when the snapshot is stale).
 
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::geometry::Twist2;
@@ -57,6 +62,9 @@ pub const GRIPPER_FORCE_MAX_N: f32 = 50.0;
 pub const CONTACT_FORCE_MAX_N: f32 = 50.0;
 /// The look-ahead stops a hull this far short of what it would hit (m).
 pub const LOOKAHEAD_MARGIN_M: f32 = 0.03;
+/// The swept hull is this much wider than the robot (m), so a path along
+/// a wall or shelf that drifts into it is turned away before it grazes.
+pub const LOOKAHEAD_CLEARANCE_M: f32 = 0.01;
 /// Deflections the look-ahead tries, in degrees, before slowing.
 pub const DEFLECTIONS_DEG: [f32; 8] = [20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0];
 
@@ -343,6 +351,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
                 me,
                 dir,
                 h + LOOKAHEAD_MARGIN_M,
+                LOOKAHEAD_CLEARANCE_M,
                 SweepSet::Fixed,
             )
         };

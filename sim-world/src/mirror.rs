@@ -13,6 +13,7 @@ use flotilla_protocol::ids::{DoorId, HumanId, RobotId};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
 use rapier3d::parry::query::ShapeCastOptions;
+use rapier3d::parry::shape::Cylinder;
 use rapier3d::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 
@@ -80,7 +81,7 @@ pub enum SweepSet {
 pub struct Mirror {
     pw: PhysicsWorld,
     parts: HashMap<ColliderHandle, Part>,
-    robots: BTreeMap<RobotId, (ColliderHandle, SharedShape)>,
+    robots: BTreeMap<RobotId, (ColliderHandle, SharedShape, f32)>,
     humans: BTreeMap<HumanId, ColliderHandle>,
     doors: BTreeMap<DoorId, ColliderHandle>,
     step: Option<u64>,
@@ -129,7 +130,7 @@ impl Mirror {
                 None,
             );
             parts.insert(h, Part::Robot(r.id.clone()));
-            robots.insert(r.id.clone(), (h, shape));
+            robots.insert(r.id.clone(), (h, shape, r.radius));
         }
         let mut humans = BTreeMap::new();
         for hs in &scenario.humans {
@@ -166,7 +167,7 @@ impl Mirror {
     /// against the same scenario).
     pub fn update(&mut self, world: &WorldState) {
         for r in &world.robots {
-            if let Some((h, _)) = self.robots.get(&r.id) {
+            if let Some((h, _, _)) = self.robots.get(&r.id) {
                 if let Some(c) = self.pw.colliders.get_mut(*h) {
                     c.set_position(shapes::robot_hull_at(r.pose.x, r.pose.y));
                 }
@@ -200,19 +201,22 @@ impl Mirror {
         self.step
     }
 
-    /// Sweeps robot `id`'s hull from the floor point `from` along the unit
-    /// direction `dir` for up to `max_dist` metres and returns the first
-    /// part of `set` it would touch. A hull already touching a part and
-    /// moving away from it is not stopped by it.
+    /// Sweeps robot `id`'s hull, widened by `clearance` metres, from the
+    /// floor point `from` along the unit direction `dir` for up to
+    /// `max_dist` metres and returns the first part of `set` it would
+    /// touch. A hull already touching a part and moving away from it is
+    /// not stopped by it.
     pub fn sweep(
         &self,
         id: &RobotId,
         from: [f32; 2],
         dir: [f32; 2],
         max_dist: f32,
+        clearance: f32,
         set: SweepSet,
     ) -> Option<Hit> {
-        let (own, shape) = self.robots.get(id)?;
+        let (own, _, radius) = self.robots.get(id)?;
+        let hull = Cylinder::new(shapes::ROBOT_HEIGHT / 2.0, radius + clearance.max(0.0));
         if max_dist <= 0.0 {
             return None;
         }
@@ -238,12 +242,7 @@ impl Mirror {
             compute_impact_geometry_on_penetration: true,
         };
         let vel = Vector::new(dir[0] * max_dist, dir[1] * max_dist, 0.0);
-        let (h, hit) = q.cast_shape(
-            &shapes::robot_hull_at(from[0], from[1]),
-            vel,
-            shape.as_ref(),
-            opts,
-        )?;
+        let (h, hit) = q.cast_shape(&shapes::robot_hull_at(from[0], from[1]), vel, &hull, opts)?;
         Some(Hit {
             distance: hit.time_of_impact * max_dist,
             part: self.parts.get(&h).cloned().unwrap_or(Part::Bound),
@@ -253,7 +252,7 @@ impl Mirror {
 
     /// Whether robot `id`'s hull at `at` overlaps a fixed part, and which.
     pub fn overlap_fixed(&self, id: &RobotId, at: [f32; 2]) -> Option<Part> {
-        let (own, shape) = self.robots.get(id)?;
+        let (own, shape, _) = self.robots.get(id)?;
         let filter = QueryFilter {
             groups: Some(InteractionGroups::new(
                 Group::ALL,
@@ -292,12 +291,26 @@ mod tests {
         let r = sc.robots[0].radius;
         let from = [b.max[0] - r - 0.5, (b.min[1] + b.max[1]) / 2.0];
         let hit = m
-            .sweep(&sc.robots[0].id, from, [1.0, 0.0], 2.0, SweepSet::Fixed)
+            .sweep(
+                &sc.robots[0].id,
+                from,
+                [1.0, 0.0],
+                2.0,
+                0.0,
+                SweepSet::Fixed,
+            )
             .expect("the east side is closed");
         assert!(hit.distance <= 0.5 + 1e-3, "{hit:?}");
         assert!(matches!(hit.part, Part::Bound | Part::Wall(_)), "{hit:?}");
         assert!(m
-            .sweep(&sc.robots[0].id, from, [-1.0, 0.0], 0.3, SweepSet::Fixed)
+            .sweep(
+                &sc.robots[0].id,
+                from,
+                [-1.0, 0.0],
+                0.3,
+                0.0,
+                SweepSet::Fixed
+            )
             .is_none());
     }
 
@@ -317,13 +330,20 @@ mod tests {
         m.update(&state);
         assert_eq!(m.world_step(), Some(state.step));
         let hit = m
-            .sweep(&a, [pa.x, pa.y], [1.0, 0.0], 2.0, SweepSet::FixedAndRobots)
+            .sweep(
+                &a,
+                [pa.x, pa.y],
+                [1.0, 0.0],
+                2.0,
+                0.0,
+                SweepSet::FixedAndRobots,
+            )
             .expect("robot b is in the way");
         assert_eq!(hit.part, Part::Robot(b.clone()));
         let gap = 1.0 - sc.robots[0].radius - sc.robots[1].radius;
         assert!((hit.distance - gap).abs() < 0.02, "{hit:?} vs {gap}");
         assert!(
-            m.sweep(&a, [pa.x, pa.y], [1.0, 0.0], 2.0, SweepSet::Fixed)
+            m.sweep(&a, [pa.x, pa.y], [1.0, 0.0], 2.0, 0.0, SweepSet::Fixed)
                 .is_none_or(|h| h.part != Part::Robot(b.clone())),
             "robots are left out of a fixed-only sweep"
         );

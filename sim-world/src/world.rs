@@ -811,7 +811,7 @@ impl World {
     /// The peak force of a new contact between robot `i` and `other`, by
     /// the transient-contact model of ISO/TS 15066 (annex A):
     /// F = v_rel · √(k · m_eff), with v_rel the closing speed along the
-    /// line between them (for a fixed part the robot's commanded speed),
+    /// line between them (for a fixed part, toward its nearest point),
     /// k the bumper's stiffness and m_eff the reduced mass of the two.
     fn contact_force(&self, i: usize, other: Ent) -> f32 {
         let r = &self.robots[i];
@@ -839,7 +839,27 @@ impl World {
                 let v = closing([o.pose.x, o.pose.y], vel(&o.pose, &o.cmd));
                 (v, ROBOT_MASS_KG / 2.0)
             }
-            _ => (vr[0].hypot(vr[1]), ROBOT_MASS_KG),
+            fixed => {
+                // Closing speed along the normal toward the nearest point of
+                // the part: a robot sliding along a shelf presses on it only
+                // with its speed into it.
+                let centre = Vector::new(
+                    r.pose.x,
+                    r.pose.y,
+                    ROBOT_GROUND_CLEARANCE + ROBOT_HEIGHT / 2.0,
+                );
+                let nearest = self
+                    .entities
+                    .iter()
+                    .find(|(_, e)| **e == fixed)
+                    .and_then(|(h, _)| self.pw.colliders.get(*h))
+                    .map(|c| c.shape().project_point(c.position(), centre, true).point);
+                let v = match nearest {
+                    Some(p) => closing([p.x, p.y], [0.0, 0.0]),
+                    None => vr[0].hypot(vr[1]),
+                };
+                (v, ROBOT_MASS_KG)
+            }
         };
         v * (BUMPER_STIFFNESS_N_PER_M * m_eff).sqrt()
     }

@@ -1167,6 +1167,7 @@ fn true_hazard(
                 [me.pose.x, me.pose.y],
                 dir,
                 h + cfg.lookahead_extra_m,
+                0.0,
                 SweepSet::All,
             )
             .is_some()
