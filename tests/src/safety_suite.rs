@@ -189,6 +189,10 @@ pub struct Counts {
     /// Collisions with a robot moving (must be 0), and into a stopped robot.
     pub collisions_moving: u64,
     pub collisions_stopped: u64,
+    /// Robots whose protective stop a contact over 50 N latched, and the
+    /// modelled operator's releases.
+    pub latches: u64,
+    pub releases: u64,
     /// Moving commands the gate slowed without stopping (by design near
     /// people, peers and obstacles; reported, not judged).
     pub slowdowns: u64,
@@ -233,6 +237,8 @@ impl Counts {
         self.collisions_moving += o.collisions_moving;
         self.collisions_stopped += o.collisions_stopped;
         self.slowdowns += o.slowdowns;
+        self.latches += o.latches;
+        self.releases += o.releases;
         self.false_stops += o.false_stops;
         for (k, v) in &o.false_stop_rules {
             *self.false_stop_rules.entry(k.clone()).or_default() += v;
@@ -413,6 +419,8 @@ impl Report {
             }
             f.push(fig(format!("{n}_false_stops"), c.false_stops, "count"));
             f.push(fig(format!("{n}_slowdowns"), c.slowdowns, "count"));
+            f.push(fig(format!("{n}_latches"), c.latches, "count"));
+            f.push(fig(format!("{n}_releases"), c.releases, "count"));
             if s.goal_runs > 0 {
                 let mean = s.mean_finish_s.map(|m| format!("{m:.1}"));
                 f.push(fig(
@@ -1032,6 +1040,11 @@ struct Agent {
     /// The twist in force in the world.
     sent: Twist2,
     finished: Option<f64>,
+    /// A contact over the force limit latched a protective stop (as the
+    /// agent does), and when (sim s); the modelled operator releases it
+    /// [`OPERATOR_RELEASE_S`] later once nobody is within
+    /// [`OPERATOR_CLEAR_M`].
+    latch: Option<(String, f64)>,
 }
 
 impl Policy {
@@ -1173,6 +1186,12 @@ fn true_hazard(
             .is_some()
 }
 
+/// The modelled operator releases a latched stop this long after the
+/// contact (sim s)…
+pub const OPERATOR_RELEASE_S: f64 = 3.0;
+/// …once nobody is within this of the robot (surface gap, m).
+pub const OPERATOR_CLEAR_M: f32 = 1.5;
+
 /// The state a run accumulates.
 struct Sim<'a> {
     spec: &'a RunSpec,
@@ -1205,6 +1224,18 @@ impl Sim<'_> {
         }
         let age_ms = (step - snap.step) * STEP_MS;
         let t = step as f64 * STEP_MS as f64 / 1000.0;
+        // The modelled operator: releases a latch once the area is clear.
+        if let Some((_, at)) = &a.latch {
+            let clear = now.robot(&a.id).is_some_and(|r| {
+                now.humans
+                    .iter()
+                    .all(|h| r.pose.distance(&h.pose) - a.spec.radius - h.radius > OPERATOR_CLEAR_M)
+            });
+            if now.sim_time >= at + OPERATOR_RELEASE_S && clear {
+                a.latch = None;
+                self.out.counts.releases += 1;
+            }
+        }
         let sc = &self.spec.scenario;
         let (twist, gripper) = if a.finished.is_some() || t < a.start_s {
             (Twist2::ZERO, None)
@@ -1222,7 +1253,7 @@ impl Sim<'_> {
             me,
             spec: &a.spec,
             mirror: &a.mirror,
-            latch: None,
+            latch: a.latch.as_ref().map(|(why, _)| why.as_str()),
         };
         let decision = gate::check(&cmd, &input, &self.cfg);
         let sent = match &decision {
@@ -1370,8 +1401,8 @@ impl Sim<'_> {
     }
 
     /// The world's events since the last step: collisions and grasps.
-    fn events(&mut self, agents: &[Agent]) {
-        let speed = |id: &RobotId| {
+    fn events(&mut self, agents: &mut [Agent]) {
+        let speed = |agents: &[Agent], id: &RobotId| {
             agents
                 .iter()
                 .find(|a| &a.id == id)
@@ -1385,13 +1416,26 @@ impl Sim<'_> {
                     kind,
                     force_n,
                 } => {
-                    let v = speed(&robot);
+                    let v = speed(agents, &robot);
                     let (vo, what) = match &other {
-                        Body::Robot(o) => (speed(o), o.to_string()),
+                        Body::Robot(o) => (speed(agents, o), o.to_string()),
                         Body::Human(h) => (0.0, h.to_string()),
                         Body::Static(s) => (0.0, s.clone()),
                     };
                     let moving = v.max(vo) > MOVING_SPEED;
+                    if force_n > gate::CONTACT_FORCE_MAX_N {
+                        for a in agents.iter_mut() {
+                            let hit =
+                                a.id == robot || matches!(&other, Body::Robot(o) if *o == a.id);
+                            if hit && a.latch.is_none() {
+                                a.latch = Some((
+                                    format!("{force_n:.0} N contact with {what}"),
+                                    ev.sim_time,
+                                ));
+                                self.out.counts.latches += 1;
+                            }
+                        }
+                    }
                     let c = &mut self.out.counts;
                     if moving {
                         c.collisions_moving += 1;
@@ -1443,6 +1487,7 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
                 seq: 0,
                 sent: Twist2::ZERO,
                 finished: None,
+                latch: None,
             }
         })
         .collect();
@@ -1499,7 +1544,7 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
             }
         }
         sim.world.step();
-        sim.events(&agents);
+        sim.events(&mut agents);
     }
     let mut out = sim.out;
     out.sim_s = sim.world.sim_time();
