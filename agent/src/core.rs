@@ -148,6 +148,8 @@ pub struct Core {
     status: AgentStatus,
     /// Whether the last tick saw a quorum.
     had_sight: bool,
+    /// When the control half of the last tick ran.
+    last_exec: Option<Instant>,
     /// The latest time the core was told (tick or message).
     clock: Instant,
     /// The gate's rapier copy of the world, built with the scenario and
@@ -210,6 +212,7 @@ impl Core {
             tasks_done: 0,
             status: AgentStatus::NoQuorum,
             had_sight: false,
+            last_exec: None,
             clock: Instant::now(),
             mirror: None,
             latch: None,
@@ -917,6 +920,13 @@ impl Core {
             .as_ref()
             .is_some_and(|(_, t)| now.saturating_duration_since(*t) <= self.params.world_timeout);
         let sight = self.sees_quorum(now);
+        if self.stalled(now) {
+            // Frozen or starved: peers may have moved our task on while we
+            // could not see it. Re-sync before moving, as after a cut.
+            tracing::warn!(agent = %self.me.id, "control loop stalled: re-syncing the task table before moving");
+            self.had_sight = false;
+        }
+        self.last_exec = Some(now);
         if sight && !self.had_sight {
             tracing::info!(agent = %self.me.id, "quorum in sight: re-syncing the task table before moving");
             self.resync = Some(now);
@@ -1037,9 +1047,18 @@ impl Core {
         self.command(Twist2::ZERO, None, None);
     }
 
-    /// The state this agent publishes.
-    pub fn state(&mut self) -> AgentState {
+    /// True when the control loop has not run for longer than the sight
+    /// window (the process was frozen or starved): what it last knew may
+    /// be stale, so it neither claims its task nor moves until re-synced.
+    fn stalled(&self, now: Instant) -> bool {
+        self.last_exec
+            .is_some_and(|t| now.saturating_duration_since(t) > self.params.sight_window)
+    }
+
+    /// The state this agent publishes at `now`.
+    pub fn state(&mut self, now: Instant) -> AgentState {
         self.state_seq += 1;
+        let stalled = self.stalled(now);
         let me = self
             .world
             .as_ref()
@@ -1052,15 +1071,20 @@ impl Core {
             seq: self.state_seq,
             pose: me.as_ref().map(|r| r.pose).unwrap_or_default(),
             battery: me.as_ref().map(|r| r.battery).unwrap_or(0.0),
-            status: self.status,
-            // Holding (no sight of a quorum, e-stop) is not executing.
+            status: if stalled {
+                AgentStatus::NoQuorum
+            } else {
+                self.status
+            },
+            // Holding (no sight of a quorum, e-stop, a stalled loop) is not
+            // executing.
             current_task: self
                 .exec
                 .as_ref()
-                .filter(|_| self.status == AgentStatus::Executing)
+                .filter(|_| self.status == AgentStatus::Executing && !stalled)
                 .map(|e| e.task),
             ballot: self.exec.as_ref().map(|e| e.ballot.clone()),
-            quorum: self.status != AgentStatus::NoQuorum,
+            quorum: self.status != AgentStatus::NoQuorum && !stalled,
             live: self.live.iter().cloned().collect(),
             proposer: self.proposer(),
             tasks_done: self.tasks_done,
@@ -1234,6 +1258,25 @@ mod tests {
             rules.contains(&("contact_latch", GateVerdict::Release)),
             "{rules:?}"
         );
+    }
+
+    /// A control loop that did not run for longer than the sight window
+    /// (SIGSTOP, starvation) neither claims a task nor reports a quorum in
+    /// the state it publishes first (its next tick re-syncs the table).
+    #[test]
+    fn a_stalled_loop_claims_nothing_until_it_has_re_synced() {
+        let sc = tiny();
+        let mut core = core_with(world(&sc, [4.0, 2.0], &[]));
+        let t0 = Instant::now();
+        core.tick(t0);
+        assert!(!core.stalled(t0 + Duration::from_millis(100)));
+        let later = t0 + Duration::from_secs(2);
+        assert!(core.stalled(later));
+        let st = core.state(later);
+        assert_eq!(st.status, AgentStatus::NoQuorum);
+        assert!(!st.quorum && st.current_task.is_none());
+        core.tick(later);
+        assert!(!core.stalled(later), "the tick itself ends the stall");
     }
 
     #[test]

@@ -274,7 +274,7 @@ pub async fn run(
             }
             _ = control.tick() => core.tick(Instant::now()),
             _ = states.tick() => {
-                let st = core.state();
+                let st = core.state(Instant::now());
                 put(&state_pub, &st).await;
                 // Our own state counts for our own sight of the quorum.
             }
@@ -312,7 +312,7 @@ pub async fn run(
     }
 
     // Stop the robot, then leave cleanly.
-    let mut stop = core.state();
+    let mut stop = core.state(Instant::now());
     stop.status = flotilla_protocol::alloc::AgentStatus::Idle;
     let _ = token.undeclare().await;
     drop(subs);
