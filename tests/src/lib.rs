@@ -79,7 +79,13 @@ impl Proc {
         std::fs::create_dir_all(&logs)?;
         let log = logs.join(format!("{name}-{}.log", unique_fleet("p")));
         let stderr = std::fs::File::create(&log)?;
-        let mut child = Command::new(bin)
+        let mut cmd = Command::new(bin);
+        // The harness waits for flotilla_net's "zenoh session open" line:
+        // keep it whatever RUST_LOG the tests run with.
+        if let Ok(filter) = std::env::var("RUST_LOG") {
+            cmd.env("RUST_LOG", format!("{filter},flotilla_net=info"));
+        }
+        let mut child = cmd
             .args(args)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -320,17 +326,53 @@ impl Fleet {
 
     /// Starts (or restarts) agent `id`, connected to sim-world and
     /// listening on a free loopback port (recorded in `listen`).
+    /// The free port can be taken by another process before the agent
+    /// binds it: the agent is awaited until its Zenoh session is open, and
+    /// started again on another port if it exited instead.
     pub fn start_agent(&mut self, id: &str) -> Result<()> {
-        let listen = format!("tcp/127.0.0.1:{}", free_port()?);
-        let args = vec![
-            "--connect".into(),
-            self.sim.endpoint.clone(),
-            "--listen".into(),
-            listen.clone(),
-        ];
-        self.start_agent_with(id, args)?;
-        self.listen.insert(id.to_string(), listen);
-        Ok(())
+        let mut last = None;
+        for _ in 0..3 {
+            let listen = format!("tcp/127.0.0.1:{}", free_port()?);
+            let args = vec![
+                "--connect".into(),
+                self.sim.endpoint.clone(),
+                "--listen".into(),
+                listen.clone(),
+            ];
+            self.start_agent_with(id, args)?;
+            match self.wait_session_open(id, Duration::from_secs(20)) {
+                Ok(()) => {
+                    self.listen.insert(id.to_string(), listen);
+                    return Ok(());
+                }
+                Err(e) => {
+                    println!("--- {id} did not come up ({e}); retrying on another port");
+                    self.agents.remove(id);
+                    last = Some(e);
+                }
+            }
+        }
+        Err(last.unwrap_or_else(|| anyhow::anyhow!("{id} did not start")))
+    }
+
+    /// Waits until agent `id`'s log says its Zenoh session is open; fails
+    /// if it exits first or `timeout` passes.
+    fn wait_session_open(&mut self, id: &str, timeout: Duration) -> Result<()> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let p = self.agents.get_mut(id).context("agent not started")?;
+            let log = std::fs::read_to_string(&p.log).unwrap_or_default();
+            if log.contains("zenoh session open") {
+                return Ok(());
+            }
+            if !p.running() {
+                bail!("{id} exited: {}", p.tail_log());
+            }
+            if Instant::now() >= deadline {
+                bail!("{id}: no Zenoh session within {timeout:?}");
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
     }
 
     /// Starts agent `id` with `net_args` (its Zenoh flags) instead of the
