@@ -1137,13 +1137,18 @@ mod tests {
     use crate::config::FleetConfig;
     use crate::gate::testkit::{tiny, world};
 
-    fn core_with(world: WorldState) -> Core {
+    /// worker-1 of the default fleet, knowing nothing yet.
+    fn fresh_core() -> Core {
         let fleet = FleetConfig::load(None).unwrap();
         let me = fleet
             .agent(&RobotId::new("worker-1".to_string()).unwrap())
             .cloned()
             .unwrap();
-        let mut core = Core::new(me, fleet, Params::default(), 1, 1);
+        Core::new(me, fleet, Params::default(), 1, 1)
+    }
+
+    fn core_with(world: WorldState) -> Core {
+        let mut core = fresh_core();
         let now = Instant::now();
         core.handle(now, Inbound::Scenario(Box::new(tiny())));
         core.handle(now, Inbound::World(Box::new(world)));
@@ -1281,12 +1286,7 @@ mod tests {
 
     #[test]
     fn without_a_world_only_stops_go_out() {
-        let fleet = FleetConfig::load(None).unwrap();
-        let me = fleet
-            .agent(&RobotId::new("worker-1".to_string()).unwrap())
-            .cloned()
-            .unwrap();
-        let mut core = Core::new(me, fleet, Params::default(), 1, 1);
+        let mut core = fresh_core();
         core.command(Twist2::new(0.5, 0.0, 0.0), None, None);
         assert!(sent(&mut core)[0].twist.is_zero());
     }

@@ -12,7 +12,6 @@ use crate::shapes;
 use flotilla_protocol::ids::{DoorId, HumanId, RobotId};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
-use rapier3d::parry::query::ShapeCastOptions;
 use rapier3d::parry::shape::Cylinder;
 use rapier3d::prelude::*;
 use std::collections::{BTreeMap, HashMap};
@@ -225,22 +224,8 @@ impl Mirror {
             SweepSet::FixedAndRobots => FIXED | ROBOTS,
             SweepSet::All => FIXED | ROBOTS | PEOPLE,
         };
-        let filter = QueryFilter {
-            groups: Some(InteractionGroups::new(
-                Group::ALL,
-                mask,
-                InteractionTestMode::And,
-            )),
-            exclude_collider: Some(*own),
-            ..QueryFilter::default()
-        };
-        let q = self.pw.query_pipeline_with_filter(filter);
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            target_distance: 0.0,
-            stop_at_penetration: false,
-            compute_impact_geometry_on_penetration: true,
-        };
+        let q = self.pw.query_pipeline_with_filter(Self::filter(*own, mask));
+        let opts = shapes::sweep_options();
         let vel = Vector::new(dir[0] * max_dist, dir[1] * max_dist, 0.0);
         let (h, hit) = q.cast_shape(&shapes::robot_hull_at(from[0], from[1]), vel, &hull, opts)?;
         Some(Hit {
@@ -250,19 +235,25 @@ impl Mirror {
         })
     }
 
+    /// A query over the parts in group `mask`, leaving out collider `own`.
+    fn filter(own: ColliderHandle, mask: Group) -> QueryFilter<'static> {
+        QueryFilter {
+            groups: Some(InteractionGroups::new(
+                Group::ALL,
+                mask,
+                InteractionTestMode::And,
+            )),
+            exclude_collider: Some(own),
+            ..QueryFilter::default()
+        }
+    }
+
     /// Whether robot `id`'s hull at `at` overlaps a fixed part, and which.
     pub fn overlap_fixed(&self, id: &RobotId, at: [f32; 2]) -> Option<Part> {
         let (own, shape, _) = self.robots.get(id)?;
-        let filter = QueryFilter {
-            groups: Some(InteractionGroups::new(
-                Group::ALL,
-                FIXED,
-                InteractionTestMode::And,
-            )),
-            exclude_collider: Some(*own),
-            ..QueryFilter::default()
-        };
-        let q = self.pw.query_pipeline_with_filter(filter);
+        let q = self
+            .pw
+            .query_pipeline_with_filter(Self::filter(*own, FIXED));
         let first = q
             .intersect_shape(shapes::robot_hull_at(at[0], at[1]), shape.as_ref())
             .next()

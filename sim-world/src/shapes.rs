@@ -4,6 +4,7 @@
 //! shapes.
 
 use flotilla_protocol::scenario::{Bounds, DoorSpec, KeepOutZone, Obstacle, Wall};
+use rapier3d::parry::query::ShapeCastOptions;
 use rapier3d::prelude::*;
 use std::f32::consts::FRAC_PI_2;
 
@@ -133,4 +134,16 @@ pub fn human_offset() -> Pose {
         Vector::new(0.0, 0.0, HUMAN_HEIGHT / 2.0 + ROBOT_GROUND_CLEARANCE),
         upright(),
     )
+}
+
+/// How every hull sweep is cast (the world's motion and the mirror's
+/// look-ahead alike): the motion is the cast velocity over one time unit;
+/// a hull already touching something and moving away is not stopped.
+pub fn sweep_options() -> ShapeCastOptions {
+    ShapeCastOptions {
+        max_time_of_impact: 1.0,
+        target_distance: 0.0,
+        stop_at_penetration: false,
+        compute_impact_geometry_on_penetration: true,
+    }
 }

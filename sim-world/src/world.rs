@@ -22,7 +22,6 @@ use flotilla_protocol::world::{
     ObjectState, Observation, RobotState, WorldState,
 };
 use flotilla_protocol::PROTOCOL_VERSION;
-use rapier3d::parry::query::ShapeCastOptions;
 use rapier3d::prelude::*;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::f32::consts::PI;
@@ -648,12 +647,7 @@ impl World {
                     .exclude_sensors()
                     .exclude_rigid_body(r.body);
                 let q = self.pw.query_pipeline_with_filter(filter);
-                let opts = ShapeCastOptions {
-                    max_time_of_impact: 1.0,
-                    target_distance: 0.0,
-                    stop_at_penetration: false,
-                    compute_impact_geometry_on_penetration: true,
-                };
+                let opts = shapes::sweep_options();
                 let shape_pos = Pose::from_parts(pos, upright());
                 let Some((h, hit)) =
                     q.cast_shape(&shape_pos, rem, self.robot_shape[i].as_ref(), opts)
