@@ -15,10 +15,10 @@ use flotilla_protocol::geometry::{Pose2, Twist2};
 use flotilla_protocol::ids::{HumanId, RobotId};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
-use sim_world::mirror::Mirror;
 use sim_world::{scenario_file, World};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+use world_mirror::Mirror;
 
 fn warehouse_state() -> (flotilla_protocol::scenario::Scenario, WorldState) {
     let s = scenario_file::load(&scenario_file::shipped_dir().join("warehouse.json"))

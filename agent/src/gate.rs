@@ -38,8 +38,8 @@ use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::scenario::{RobotSpec, Scenario};
 use flotilla_protocol::world::{RobotState, WorldState};
-use sim_world::mirror::{Mirror, SweepSet};
 use std::time::Duration;
+use world_mirror::{Mirror, SweepSet};
 
 /// Human walking speed for the separation (m/s, ISO/TS 15066).
 pub const HUMAN_SPEED: f32 = 1.6;

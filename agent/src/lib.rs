@@ -10,17 +10,33 @@
 //! - [`planner`]: occupancy grid and A* over the scenario's free space.
 //! - [`controller`]: the [`controller::Controller`] trait and the scripted
 //!   expert controllers.
-//! - [`core`]: the agent's state machine (clock passed in, no I/O).
+//! - [`clock`]: [`clock::Time`], the time every part is told (never reads).
+//! - [`view`]: the agent's view of the world (scenario, latest snapshot).
+//! - [`membership`]: liveliness, sight of a quorum, proposer, re-sync.
+//! - [`allocation`]: bids, the proposer's rounds, votes.
+//! - [`execution`]: the task in hand and its controller, the dock trip.
+//! - [`gate`]: the motion safety gate, a pure function of a command and
+//!   the world.
+//! - [`guard`]: mirror + gate + contact latch + audits: the one way a
+//!   robot command is made (the agent and every simulation use it).
+//! - [`core`]: the agent's state machine composing the parts above (clock
+//!   passed in, no I/O).
 //! - [`node`]: the Zenoh adapter around the core.
 //!
 //! The protocol is written up in `docs/consensus.md`.
 
+pub mod allocation;
+pub mod clock;
 pub mod config;
 pub mod consensus;
 pub mod controller;
 pub mod core;
+pub mod execution;
 pub mod gate;
+pub mod guard;
 pub mod hungarian;
+pub mod membership;
 pub mod node;
 pub mod planner;
 pub mod table;
+pub mod view;

@@ -3,6 +3,7 @@
 //! [`Inbound`] messages for the [`Core`], ticks it at the control rate,
 //! publishes what it asks for, and answers `alloc/table/<id>`.
 
+use crate::clock::MonotonicClock;
 use crate::core::{Core, Inbound, Outbound};
 use flotilla_protocol::alloc::{
     AgentState, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskTable, Vote,
@@ -15,7 +16,7 @@ use flotilla_protocol::scenario::ScenarioReply;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::{decode, encode, Message};
 use std::future::Future;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tokio::sync::mpsc;
 use zenoh::query::Query;
 use zenoh::sample::SampleKind;
@@ -99,22 +100,23 @@ pub async fn run(
     }
     let me = core.id().clone();
     let (tx, mut rx) = mpsc::channel::<Event>(16384);
+    let clock = MonotonicClock::start();
 
     // Where the world is and what it looks like.
-    let started = Instant::now();
+    let started = clock.now();
     let scenario_key = keys.key(&Key::WorldScenario);
     loop {
         if let Some(bytes) = query_once(&session, &scenario_key).await.into_iter().next() {
             match decode::<ScenarioReply>(&bytes) {
                 Ok(r) => {
                     tracing::info!(agent = %me, scenario = %r.scenario.name, "scenario received");
-                    core.handle(Instant::now(), Inbound::Scenario(Box::new(r.scenario)));
+                    core.handle(clock.now(), Inbound::Scenario(Box::new(r.scenario)));
                     break;
                 }
                 Err(e) => tracing::warn!(error = %e, "bad scenario reply"),
             }
         }
-        if started.elapsed() > SCENARIO_WAIT {
+        if clock.now().since(started) > SCENARIO_WAIT {
             return Err(NodeError::NoScenario(SCENARIO_WAIT));
         }
         tracing::info!(agent = %me, "waiting for sim-world's scenario");
@@ -194,7 +196,7 @@ pub async fn run(
         match decode::<TaskTable>(&bytes) {
             Ok(t) if t.agent != me => {
                 tracing::info!(agent = %me, from = %t.agent, tasks = t.tasks.len(), "merged a peer's task table");
-                core.handle(Instant::now(), Inbound::Table(Box::new(t)));
+                core.handle(clock.now(), Inbound::Table(Box::new(t)));
             }
             Ok(_) => {}
             Err(e) => tracing::warn!(error = %e, "bad task table reply"),
@@ -241,17 +243,7 @@ pub async fn run(
             ev = rx.recv() => {
                 let Some(ev) = ev else { break };
                 match ev {
-                    Event::Msg(m) => {
-                        // World and peer-state messages stream at 10–50 Hz
-                        // and only feed the control loop; every other
-                        // message may move an allocation round on.
-                        let moves_round = !matches!(m, Inbound::World(_) | Inbound::PeerState(_) | Inbound::Scenario(_) | Inbound::WorldEvent(_));
-                        let now = Instant::now();
-                        core.handle(now, m);
-                        if moves_round {
-                            core.allocate(now);
-                        }
-                    }
+                    Event::Msg(m) => core.on_message(clock.now(), m),
                     Event::AuditQuery(q) => match encode(&core.audit_log()) {
                         Ok(bytes) => {
                             if let Err(e) = q.reply(q.key_expr().clone(), bytes).await {
@@ -272,9 +264,9 @@ pub async fn run(
                     }
                 }
             }
-            _ = control.tick() => core.tick(Instant::now()),
+            _ = control.tick() => core.tick(clock.now()),
             _ = states.tick() => {
-                let st = core.state(Instant::now());
+                let st = core.state(clock.now());
                 put(&state_pub, &st).await;
                 // Our own state counts for our own sight of the quorum.
             }
@@ -311,9 +303,7 @@ pub async fn run(
         }
     }
 
-    // Stop the robot, then leave cleanly.
-    let mut stop = core.state(Instant::now());
-    stop.status = flotilla_protocol::alloc::AgentStatus::Idle;
+    // Leave cleanly: the token goes first, so peers see us gone at once.
     let _ = token.undeclare().await;
     drop(subs);
     session.close().await.map_err(zerr)?;

@@ -32,8 +32,13 @@ pub enum Effect {
     Event(MissionEvent),
 }
 
+/// Where the gateway's mission and task ids come from: 128 bits a call.
+pub type IdSource = Box<dyn FnMut() -> u128 + Send>;
+
 /// The gateway's state: every mission, indexed by task and request id.
 pub struct Gateway {
+    /// None: the OS's random source (`new_random`).
+    ids: Option<IdSource>,
     scenario: Scenario,
     vocab: Vocabulary,
     missions: BTreeMap<MissionId, MissionRecord>,
@@ -106,6 +111,7 @@ impl Gateway {
     pub fn new(scenario: Scenario, records: Vec<MissionRecord>) -> Gateway {
         let vocab = Vocabulary::from_scenario(&scenario);
         let mut g = Gateway {
+            ids: None,
             scenario,
             vocab,
             missions: BTreeMap::new(),
@@ -116,6 +122,20 @@ impl Gateway {
             g.index(r);
         }
         g
+    }
+
+    /// Draws mission and task ids from `ids` instead of the OS's random
+    /// source (a seeded simulation).
+    pub fn with_ids(mut self, ids: IdSource) -> Gateway {
+        self.ids = Some(ids);
+        self
+    }
+
+    fn next_mission_id(&mut self) -> MissionId {
+        match self.ids.as_mut() {
+            Some(f) => MissionId::from_bits(f()),
+            None => MissionId::new_random(),
+        }
     }
 
     fn index(&mut self, r: MissionRecord) {
@@ -197,8 +217,11 @@ impl Gateway {
                 "split it into several missions",
             )));
         }
-        let id = MissionId::new_random();
-        let tasks = plan.to_tasks(id, req.priority.boost());
+        let id = self.next_mission_id();
+        let tasks = match self.ids.as_mut() {
+            Some(f) => plan.to_tasks_with(id, req.priority.boost(), &mut || TaskId::from_bits(f())),
+            None => plan.to_tasks(id, req.priority.boost()),
+        };
         let est = estimates(&tasks, &self.scenario);
         let rows = tasks
             .into_iter()

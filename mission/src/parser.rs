@@ -74,7 +74,18 @@ impl Plan {
     /// mapped to those ids (an index that is not an earlier step is left
     /// out) and priority `min(10, step.priority + priority_boost)`.
     pub fn to_tasks(&self, mission: MissionId, priority_boost: u8) -> Vec<TaskSpec> {
-        let ids: Vec<TaskId> = self.steps.iter().map(|_| TaskId::new_random()).collect();
+        self.to_tasks_with(mission, priority_boost, &mut TaskId::new_random)
+    }
+
+    /// [`Plan::to_tasks`] with task ids drawn from `next_id` (a seeded
+    /// simulation passes its own source so that a run replays exactly).
+    pub fn to_tasks_with(
+        &self,
+        mission: MissionId,
+        priority_boost: u8,
+        next_id: &mut dyn FnMut() -> TaskId,
+    ) -> Vec<TaskSpec> {
+        let ids: Vec<TaskId> = self.steps.iter().map(|_| next_id()).collect();
         self.steps
             .iter()
             .enumerate()

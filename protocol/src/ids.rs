@@ -126,6 +126,13 @@ macro_rules! uuid_id {
             pub fn new_random() -> Self {
                 Self(uuid::Uuid::new_v4())
             }
+
+            /// The id with these 128 bits, marked as a random (version 4)
+            /// UUID: what a seeded simulation uses instead of the OS's
+            /// random source.
+            pub fn from_bits(bits: u128) -> Self {
+                Self(uuid::Builder::from_random_bytes(bits.to_le_bytes()).into_uuid())
+            }
         }
 
         impl fmt::Display for $name {

@@ -11,6 +11,7 @@
 //! [`ServerConfig::cmd_timeout`] (wall-clock) is stopped, so a robot whose
 //! agent vanished does not keep driving.
 
+use crate::watchdog::CommandWatchdog;
 use crate::world::{Applied, World};
 use flotilla_protocol::command::RobotCommand;
 use flotilla_protocol::event::EventKind;
@@ -235,7 +236,7 @@ impl Server {
             event_pub,
         } = self;
         let robot_ids: Vec<RobotId> = world.robot_ids().cloned().collect();
-        let mut last_cmd: Vec<Option<Instant>> = vec![None; robot_ids.len()];
+        let mut watchdog = CommandWatchdog::new(config.cmd_timeout);
         let dt = 1.0 / f64::from(world.scenario().physics.step_hz);
         let tick_period = Duration::from_secs_f64((dt / config.time_scale).max(0.001));
         let publish_period = Duration::from_secs_f64(1.0 / config.publish_hz);
@@ -280,14 +281,7 @@ impl Server {
                     }
                     let target = world.step_count() + behind.min(MAX_CATCH_UP_STEPS);
                     while world.step_count() < target {
-                        for (i, id) in robot_ids.iter().enumerate() {
-                            if let Some(t) = last_cmd[i] {
-                                let age = now.saturating_duration_since(t);
-                                if age > config.cmd_timeout {
-                                    let _ = world.command_timeout(id, age.as_millis() as u64);
-                                }
-                            }
-                        }
+                        watchdog.before_step(&mut world, now - start);
                         world.step();
                     }
                     for ev in world.take_events() {
@@ -311,11 +305,7 @@ impl Server {
                     match msg {
                         Inbound::Command(cmd) => {
                             match world.apply_command(&cmd) {
-                                Ok(Applied::Yes) => {
-                                    if let Some(i) = robot_ids.iter().position(|r| r == &cmd.robot) {
-                                        last_cmd[i] = Some(Instant::now());
-                                    }
-                                }
+                                Ok(Applied::Yes) => watchdog.applied(&cmd.robot, start.elapsed()),
                                 Ok(Applied::Stale) => {
                                     tracing::debug!(robot = %cmd.robot, seq = cmd.seq, "stale command ignored");
                                 }

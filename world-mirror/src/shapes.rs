@@ -1,5 +1,5 @@
 //! The colliders of a scenario's fixed geometry and of its robots and
-//! people, built in one place so the shared world ([`crate::world`]) and
+//! people, built in one place so the shared world (`sim_world::World`) and
 //! every agent's local copy of it ([`crate::mirror`]) have exactly the same
 //! shapes.
 

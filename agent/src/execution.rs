@@ -1,0 +1,197 @@
+//! The execution part of an agent: the task in hand and its controller,
+//! the trip to the dock when the battery runs low, and fencing (a task
+//! held under a newer ballot elsewhere is dropped at once). Plain logic:
+//! each control tick it reads the [`WorldView`] and says what to drive;
+//! the core sends that through the guard.
+
+use crate::controller::{self, ControlInput, ControlOutput, Controller, Navigator};
+use crate::table::Table;
+use crate::view::WorldView;
+use flotilla_protocol::alloc::{Ballot, TaskDone, TaskState};
+use flotilla_protocol::command::{DoorCommand, GripperCommand};
+use flotilla_protocol::geometry::Twist2;
+use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::PROTOCOL_VERSION;
+
+struct Exec {
+    task: TaskId,
+    ballot: Ballot,
+    controller: Box<dyn Controller>,
+}
+
+/// What a control tick asks the robot to do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drive {
+    /// Drive as asked (a controller's or the charger's command).
+    Move {
+        twist: Twist2,
+        gripper: Option<GripperCommand>,
+        door: Option<DoorCommand>,
+    },
+    /// The task in hand finished (or failed): report it, then stop.
+    Finished(TaskDone),
+    /// Nothing to do: stand still.
+    Stop,
+}
+
+/// One agent's execution state.
+pub struct Execution {
+    me: RobotId,
+    exec: Option<Exec>,
+    charger: Option<Navigator>,
+    tasks_done: u64,
+}
+
+impl Execution {
+    pub fn new(me: RobotId) -> Execution {
+        Execution {
+            me,
+            exec: None,
+            charger: None,
+            tasks_done: 0,
+        }
+    }
+
+    /// The task in hand and the ballot it was committed under.
+    pub fn current(&self) -> Option<(TaskId, &Ballot)> {
+        self.exec.as_ref().map(|e| (e.task, &e.ballot))
+    }
+
+    /// Executing or on the way to the dock.
+    pub fn busy(&self) -> bool {
+        self.exec.is_some() || self.charger.is_some()
+    }
+
+    /// On the way to (or at) the dock.
+    pub fn charging(&self) -> bool {
+        self.charger.is_some()
+    }
+
+    /// Tasks this incarnation finished (either way).
+    pub fn tasks_done(&self) -> u64 {
+        self.tasks_done
+    }
+
+    /// Takes up the task committed to this agent, if it has none in hand
+    /// and is not charging.
+    pub fn pick_up(&mut self, table: &Table) {
+        if self.exec.is_some() || self.charger.is_some() {
+            return;
+        }
+        let mine = table.entries().find_map(|e| match &e.state {
+            TaskState::Assigned { agent, ballot } if agent == &self.me => {
+                Some((&e.spec, ballot.clone()))
+            }
+            _ => None,
+        });
+        if let Some((spec, ballot)) = mine {
+            tracing::info!(agent = %self.me, task = %spec.id, action = ?spec.action, ballot = %ballot, "executing");
+            self.exec = Some(Exec {
+                task: spec.id,
+                controller: controller::scripted(spec),
+                ballot,
+            });
+        }
+    }
+
+    /// Fencing: drops the task in hand when the table holds it under a
+    /// newer ballot (or it was finished by someone else). Returns true
+    /// when it dropped one (the caller stops the robot).
+    pub fn fence(&mut self, table: &Table) -> bool {
+        let Some(ex) = &self.exec else {
+            return false;
+        };
+        let still_mine = matches!(
+            table.assignment(&ex.task),
+            Some((agent, ballot)) if agent == &self.me && ballot == &ex.ballot
+        );
+        if !still_mine {
+            tracing::warn!(agent = %self.me, task = %ex.task, "task moved to a newer ballot: stopping");
+            self.exec = None;
+        }
+        !still_mine
+    }
+
+    /// Drops the task in hand if it is among `tasks` (returns whether).
+    pub fn cancel(&mut self, tasks: &[TaskId], reason: &str) -> bool {
+        match &self.exec {
+            Some(ex) if tasks.contains(&ex.task) => {
+                tracing::warn!(agent = %self.me, task = %ex.task, reason, "task cancelled: stopping and releasing");
+                self.exec = None;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// One control tick on the view: the task in hand's controller, or the
+    /// way to the dock when the battery is below `reserve`, or a stop.
+    pub fn drive(&mut self, view: &WorldView, reserve: f32) -> Drive {
+        let (Some(world), Some(scenario)) = (view.world(), view.scenario()) else {
+            return Drive::Stop;
+        };
+        let Some(me) = world.robot(&self.me) else {
+            return Drive::Stop;
+        };
+        let (radius, reach) = view.radius_reach(&self.me);
+        let input = ControlInput {
+            world,
+            me,
+            scenario,
+            radius,
+            reach,
+        };
+        if let Some(ex) = self.exec.as_mut() {
+            let (success, detail) = match ex.controller.tick(&input) {
+                ControlOutput::Drive {
+                    twist,
+                    gripper,
+                    door,
+                } => {
+                    return Drive::Move {
+                        twist,
+                        gripper,
+                        door,
+                    }
+                }
+                ControlOutput::Done(d) => (true, d),
+                ControlOutput::Failed(d) => (false, d),
+            };
+            let done = TaskDone {
+                v: PROTOCOL_VERSION,
+                task: ex.task,
+                agent: self.me.clone(),
+                ballot: ex.ballot.clone(),
+                success,
+                detail,
+            };
+            tracing::info!(agent = %self.me, task = %ex.task, success, detail = %done.detail, "task finished");
+            self.exec = None;
+            self.tasks_done += 1;
+            return Drive::Finished(done);
+        }
+        if me.battery < reserve || self.charger.is_some() {
+            let dock = scenario
+                .location(scenario.battery.dock.as_str())
+                .map_or([me.pose.x, me.pose.y], |l| [l.pose[0], l.pose[1]]);
+            let nav = self.charger.get_or_insert_with(|| Navigator::new(dock));
+            let twist = match nav.step(&input) {
+                Ok(Some(t)) => t,
+                Ok(None) => Twist2::ZERO,
+                Err(e) => {
+                    tracing::warn!(agent = %self.me, error = %e, "cannot reach the dock");
+                    Twist2::ZERO
+                }
+            };
+            if me.battery >= controller::CHARGED {
+                self.charger = None;
+            }
+            return Drive::Move {
+                twist,
+                gripper: None,
+                door: None,
+            };
+        }
+        Drive::Stop
+    }
+}

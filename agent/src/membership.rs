@@ -1,0 +1,173 @@
+//! Membership and sight: who is live (liveliness tokens), whose state was
+//! heard within the sight window, whether this agent sees a quorum, who
+//! proposes, and the re-sync an agent owes the fleet after it regains
+//! sight of a quorum or its control loop stalled. Plain logic, clock
+//! passed in.
+
+use crate::clock::Time;
+use crate::config::FleetConfig;
+use crate::consensus;
+use flotilla_protocol::ids::RobotId;
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::Duration;
+
+/// A re-sync still unanswered after this is asked for again.
+pub const RESYNC_RETRY: Duration = Duration::from_secs(1);
+
+/// What a control tick learns from [`Membership::check_sight`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sight {
+    /// A quorum's states were heard within the sight window.
+    pub sees_quorum: bool,
+    /// Ask the peers for their tables now.
+    pub sync: bool,
+    /// The loop had stalled for longer than the sight window.
+    pub stalled: bool,
+}
+
+/// One agent's view of the membership.
+#[derive(Debug, Clone)]
+pub struct Membership {
+    me: RobotId,
+    fleet: FleetConfig,
+    order: Vec<RobotId>,
+    sight_window: Duration,
+    live: BTreeSet<RobotId>,
+    last_heard: BTreeMap<RobotId, Time>,
+    /// Whether the last tick saw a quorum.
+    had_sight: bool,
+    /// When the control half of the last tick ran.
+    last_exec: Option<Time>,
+    /// Since when a table re-sync has been awaited (after regaining
+    /// sight): the agent holds still until a peer's table was merged, so a
+    /// commit it missed while frozen or cut off fences it first.
+    resync: Option<Time>,
+}
+
+impl Membership {
+    /// `me` alone is live.
+    pub fn new(me: RobotId, fleet: FleetConfig, sight_window: Duration) -> Membership {
+        let order = fleet.proposer_order();
+        let mut live = BTreeSet::new();
+        live.insert(me.clone());
+        Membership {
+            me,
+            fleet,
+            order,
+            sight_window,
+            live,
+            last_heard: BTreeMap::new(),
+            had_sight: false,
+            last_exec: None,
+            resync: None,
+        }
+    }
+
+    pub fn fleet(&self) -> &FleetConfig {
+        &self.fleet
+    }
+
+    /// The live set (liveliness tokens seen), this agent included.
+    pub fn live(&self) -> &BTreeSet<RobotId> {
+        &self.live
+    }
+
+    /// A liveliness token appeared (`up`) or vanished; returns true when a
+    /// peer left.
+    pub fn on_alive(&mut self, id: RobotId, up: bool) -> bool {
+        if id == self.me {
+            return false;
+        }
+        if up {
+            self.live.insert(id);
+            false
+        } else {
+            self.live.remove(&id)
+        }
+    }
+
+    /// A peer's state arrived at `now`.
+    pub fn on_peer_state(&mut self, id: &RobotId, now: Time) {
+        if *id != self.me && self.fleet.agent(id).is_some() {
+            self.last_heard.insert(id.clone(), now);
+        }
+    }
+
+    /// A peer's table was merged: the re-sync is answered.
+    pub fn on_table_merged(&mut self) {
+        self.resync = None;
+    }
+
+    /// Whether a re-sync is still awaited.
+    pub fn resyncing(&self) -> bool {
+        self.resync.is_some()
+    }
+
+    /// The live membership holds a quorum of the fleet's weight.
+    pub fn has_quorum(&self) -> bool {
+        consensus::membership_quorum(
+            self.fleet.weight_of(self.live.iter()),
+            self.fleet.total_weight(),
+        )
+    }
+
+    /// Peers heard from within the sight window, plus this agent, hold a
+    /// quorum.
+    pub fn sees_quorum(&self, now: Time) -> bool {
+        let mine = self.fleet.agent(&self.me).map_or(0.0, |a| a.weight());
+        let w = mine
+            + self
+                .last_heard
+                .iter()
+                .filter(|(id, t)| {
+                    *id != &self.me
+                        && self.live.contains(*id)
+                        && now.since(**t) <= self.sight_window
+                })
+                .filter_map(|(id, _)| self.fleet.agent(id))
+                .map(|a| a.weight())
+                .sum::<f64>();
+        consensus::membership_quorum(w, self.fleet.total_weight())
+    }
+
+    /// The first live agent in the proposer order.
+    pub fn proposer(&self) -> Option<RobotId> {
+        consensus::proposer(&self.order, &self.live)
+    }
+
+    /// True when the control loop has not run for longer than the sight
+    /// window (the process was frozen or starved): what it last knew may
+    /// be stale, so it neither claims its task nor moves until re-synced.
+    pub fn stalled(&self, now: Time) -> bool {
+        self.last_exec
+            .is_some_and(|t| now.since(t) > self.sight_window)
+    }
+
+    /// The sight check of a control tick at `now`: a stalled loop counts
+    /// as lost sight; regaining sight of a quorum starts a re-sync (and an
+    /// unanswered one is asked again every [`RESYNC_RETRY`]).
+    pub fn check_sight(&mut self, now: Time) -> Sight {
+        let sees_quorum = self.sees_quorum(now);
+        let stalled = self.stalled(now);
+        if stalled {
+            self.had_sight = false;
+        }
+        self.last_exec = Some(now);
+        let mut sync = false;
+        if sees_quorum && !self.had_sight {
+            self.resync = Some(now);
+            sync = true;
+        } else if let Some(t) = self.resync {
+            if now.since(t) > RESYNC_RETRY {
+                self.resync = Some(now);
+                sync = true;
+            }
+        }
+        self.had_sight = sees_quorum;
+        Sight {
+            sees_quorum,
+            sync,
+            stalled,
+        }
+    }
+}

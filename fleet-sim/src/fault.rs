@@ -1,0 +1,380 @@
+//! Faults as first-class events of a simulation: what can happen to an
+//! agent or a link, when, written and parsed in one plain syntax so that a
+//! failing schedule can be pasted back on the command line:
+//!
+//! ```text
+//! 5s kill worker-1          8s restart worker-1        9s restart worker-2 memory
+//! 5s freeze leader-1 1.2s   3s cut worker-1 worker-2   6s heal worker-1 worker-2
+//! 3s isolate worker-3       7s rejoin worker-3         7s heal-all
+//! 4s loss worker-2 0.05     2s mission Pick up the cup and place it on the table
+//! ```
+//!
+//! `cut`/`heal` take two endpoints (an agent id, `world` or `ops`);
+//! `isolate` cuts an agent from every other agent and the gateway (it still
+//! hears the world, as in the partition test); `loss` sets the loss rate of
+//! all of an agent's links. Times are `12s`, `1500ms` or `1.5s`.
+
+use crate::rng::SplitMix64;
+use flotilla_protocol::ids::RobotId;
+use serde::Serialize;
+use std::fmt;
+use std::time::Duration;
+
+/// One end of a link, by name.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub enum Peer {
+    World,
+    Ops,
+    Agent(RobotId),
+}
+
+impl fmt::Display for Peer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Peer::World => f.write_str("world"),
+            Peer::Ops => f.write_str("ops"),
+            Peer::Agent(id) => f.write_str(id.as_str()),
+        }
+    }
+}
+
+/// What happens.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Fault {
+    /// kill -9: the process is gone, its sockets close.
+    Kill(RobotId),
+    /// Start a killed agent again: a fresh core (`memory: false`, a new
+    /// incarnation that knows nothing) or the one it had (`memory: true`,
+    /// as if restored from what it had kept).
+    Restart { agent: RobotId, memory: bool },
+    /// SIGSTOP for a while, then SIGCONT.
+    Freeze { agent: RobotId, pause: Duration },
+    /// The link between two endpoints goes silent.
+    Cut(Peer, Peer),
+    /// The link is back.
+    Heal(Peer, Peer),
+    /// Cut an agent from every other agent and the gateway.
+    Isolate(RobotId),
+    /// Heal every link of an agent.
+    Rejoin(RobotId),
+    /// Heal every link.
+    HealAll,
+    /// All of an agent's links lose this share of messages.
+    Loss { agent: RobotId, rate: f64 },
+    /// The gateway receives a mission.
+    Mission(String),
+}
+
+/// A fault at a time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaultEvent {
+    pub at: Duration,
+    pub fault: Fault,
+}
+
+/// A schedule that cannot be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("fault {index} ({text:?}): {why}")]
+pub struct FaultError {
+    pub index: usize,
+    pub text: String,
+    pub why: String,
+}
+
+fn fmt_secs(d: Duration) -> String {
+    let ms = d.as_millis();
+    if ms % 1000 == 0 {
+        format!("{}s", ms / 1000)
+    } else {
+        format!("{ms}ms")
+    }
+}
+
+impl fmt::Display for FaultEvent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} ", fmt_secs(self.at))?;
+        match &self.fault {
+            Fault::Kill(a) => write!(f, "kill {a}"),
+            Fault::Restart { agent, memory } => {
+                write!(f, "restart {agent}{}", if *memory { " memory" } else { "" })
+            }
+            Fault::Freeze { agent, pause } => write!(f, "freeze {agent} {}", fmt_secs(*pause)),
+            Fault::Cut(a, b) => write!(f, "cut {a} {b}"),
+            Fault::Heal(a, b) => write!(f, "heal {a} {b}"),
+            Fault::Isolate(a) => write!(f, "isolate {a}"),
+            Fault::Rejoin(a) => write!(f, "rejoin {a}"),
+            Fault::HealAll => f.write_str("heal-all"),
+            Fault::Loss { agent, rate } => write!(f, "loss {agent} {rate}"),
+            Fault::Mission(t) => write!(f, "mission {t}"),
+        }
+    }
+}
+
+/// Parses `12s`, `1500ms`, `1.5s`.
+pub fn parse_duration(s: &str) -> Result<Duration, String> {
+    let bad = || format!("{s:?} is not a time (write 12s, 1500ms or 1.5s)");
+    let (num, scale) = if let Some(n) = s.strip_suffix("ms") {
+        (n, 0.001)
+    } else if let Some(n) = s.strip_suffix('s') {
+        (n, 1.0)
+    } else {
+        return Err(bad());
+    };
+    let v: f64 = num.parse().map_err(|_| bad())?;
+    if !v.is_finite() || v < 0.0 || v > 1.0e6 {
+        return Err(bad());
+    }
+    Ok(Duration::from_secs_f64(v * scale))
+}
+
+fn robot(s: &str) -> Result<RobotId, String> {
+    RobotId::new(s.to_string()).map_err(|e| format!("{s:?}: {e}"))
+}
+
+fn peer(s: &str) -> Result<Peer, String> {
+    match s {
+        "world" => Ok(Peer::World),
+        "ops" | "gateway" => Ok(Peer::Ops),
+        _ => robot(s).map(Peer::Agent),
+    }
+}
+
+fn parse_one(text: &str) -> Result<FaultEvent, String> {
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let (Some(at), Some(verb)) = (words.first(), words.get(1)) else {
+        return Err("write a time and a fault, e.g. \"5s kill worker-1\"".into());
+    };
+    let at = parse_duration(at)?;
+    let args = &words[2..];
+    let need = |n: usize| {
+        if args.len() == n {
+            Ok(())
+        } else {
+            Err(format!("{verb} takes {n} argument(s), got {}", args.len()))
+        }
+    };
+    let fault = match *verb {
+        "kill" => {
+            need(1)?;
+            Fault::Kill(robot(args[0])?)
+        }
+        "restart" => {
+            let memory = match args.get(1) {
+                None => false,
+                Some(&"memory") => true,
+                Some(w) => return Err(format!("restart takes an agent and optionally \"memory\", not {w:?}")),
+            };
+            if args.is_empty() || args.len() > 2 {
+                return Err("restart takes an agent and optionally \"memory\"".into());
+            }
+            Fault::Restart {
+                agent: robot(args[0])?,
+                memory,
+            }
+        }
+        "freeze" => {
+            need(2)?;
+            Fault::Freeze {
+                agent: robot(args[0])?,
+                pause: parse_duration(args[1])?,
+            }
+        }
+        "cut" => {
+            need(2)?;
+            Fault::Cut(peer(args[0])?, peer(args[1])?)
+        }
+        "heal" => {
+            need(2)?;
+            Fault::Heal(peer(args[0])?, peer(args[1])?)
+        }
+        "isolate" => {
+            need(1)?;
+            Fault::Isolate(robot(args[0])?)
+        }
+        "rejoin" => {
+            need(1)?;
+            Fault::Rejoin(robot(args[0])?)
+        }
+        "heal-all" => {
+            need(0)?;
+            Fault::HealAll
+        }
+        "loss" => {
+            need(2)?;
+            let rate: f64 = args[1]
+                .parse()
+                .ok()
+                .filter(|r: &f64| (0.0..=1.0).contains(r))
+                .ok_or_else(|| format!("loss rate {:?} must be within 0..=1", args[1]))?;
+            Fault::Loss {
+                agent: robot(args[0])?,
+                rate,
+            }
+        }
+        "mission" => {
+            if args.is_empty() {
+                return Err("mission takes its text".into());
+            }
+            Fault::Mission(args.join(" "))
+        }
+        other => {
+            return Err(format!(
+                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, mission"
+            ))
+        }
+    };
+    Ok(FaultEvent { at, fault })
+}
+
+/// Parses a schedule: faults separated by `;` or new lines, sorted by time
+/// (stable, so faults at one time keep their order).
+pub fn parse_schedule(text: &str) -> Result<Vec<FaultEvent>, FaultError> {
+    let mut out = Vec::new();
+    for (index, part) in text
+        .split([';', '\n'])
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .enumerate()
+    {
+        let ev = parse_one(part).map_err(|why| FaultError {
+            index: index + 1,
+            text: part.to_string(),
+            why,
+        })?;
+        out.push(ev);
+    }
+    out.sort_by_key(|e| e.at);
+    Ok(out)
+}
+
+/// Writes a schedule back in the syntax [`parse_schedule`] reads.
+pub fn format_schedule(events: &[FaultEvent]) -> String {
+    events
+        .iter()
+        .map(|e| e.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A seeded random schedule over `agents` between `from` and `to`:
+/// `n` faults drawn from kill → restart (fresh, 1–3 s later), freeze for
+/// 0.8–1.6 s (straddling a 1 s lease), a 1.5 s single-pair cut, and an
+/// isolation healed 2 s later. Never more than one agent down at once, so
+/// the fleet keeps its quorum.
+pub fn random_schedule(
+    rng: &mut SplitMix64,
+    agents: &[RobotId],
+    from: Duration,
+    to: Duration,
+    n: usize,
+) -> Vec<FaultEvent> {
+    let mut out = Vec::new();
+    if agents.len() < 2 || to <= from || n == 0 {
+        return out;
+    }
+    let span = (to - from).as_secs_f64();
+    let slot = span / n as f64;
+    for k in 0..n {
+        let at = from + Duration::from_secs_f64(slot * k as f64 + slot * 0.1);
+        let a = agents[rng.below(agents.len() as u64) as usize].clone();
+        let mut b = agents[rng.below(agents.len() as u64) as usize].clone();
+        if b == a {
+            b = agents[(agents.iter().position(|x| x == &a).unwrap_or(0) + 1) % agents.len()]
+                .clone();
+        }
+        let budget = slot * 0.8;
+        match rng.below(4) {
+            0 => {
+                let back = (1.0 + 2.0 * rng.unit()).min(budget);
+                out.push(FaultEvent {
+                    at,
+                    fault: Fault::Kill(a.clone()),
+                });
+                out.push(FaultEvent {
+                    at: at + Duration::from_secs_f64(back),
+                    fault: Fault::Restart {
+                        agent: a,
+                        memory: false,
+                    },
+                });
+            }
+            1 => out.push(FaultEvent {
+                at,
+                fault: Fault::Freeze {
+                    agent: a,
+                    pause: Duration::from_millis(800 + rng.below(801)),
+                },
+            }),
+            2 => {
+                out.push(FaultEvent {
+                    at,
+                    fault: Fault::Cut(Peer::Agent(a.clone()), Peer::Agent(b.clone())),
+                });
+                out.push(FaultEvent {
+                    at: at + Duration::from_secs_f64(1.5f64.min(budget)),
+                    fault: Fault::Heal(Peer::Agent(a), Peer::Agent(b)),
+                });
+            }
+            _ => {
+                out.push(FaultEvent {
+                    at,
+                    fault: Fault::Isolate(a.clone()),
+                });
+                out.push(FaultEvent {
+                    at: at + Duration::from_secs_f64(2.0f64.min(budget)),
+                    fault: Fault::Rejoin(a),
+                });
+            }
+        }
+    }
+    out.sort_by_key(|e| e.at);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_schedule_round_trips_through_its_text() {
+        let text = "5s kill worker-1; 8s restart worker-1; 9s restart worker-2 memory; 1500ms freeze leader-1 1200ms; 3s cut worker-1 world; 6s heal worker-1 world; 3s isolate worker-3; 7s rejoin worker-3; 7s heal-all; 4s loss worker-2 0.05; 2s mission Go to the kitchen";
+        let s = parse_schedule(text).unwrap();
+        assert_eq!(s.len(), 11);
+        assert_eq!(s[0].at, Duration::from_millis(1500), "sorted by time");
+        let again = parse_schedule(&format_schedule(&s)).unwrap();
+        assert_eq!(s, again);
+    }
+
+    #[test]
+    fn bad_faults_say_which_and_why() {
+        let e = parse_schedule("5s kill worker-1; 6s explode worker-2").unwrap_err();
+        assert_eq!(e.index, 2);
+        assert!(e.why.contains("unknown fault"), "{e}");
+        let e = parse_schedule("soon kill worker-1").unwrap_err();
+        assert!(e.why.contains("not a time"), "{e}");
+        let e = parse_schedule("1s loss worker-1 2").unwrap_err();
+        assert!(e.why.contains("0..=1"), "{e}");
+        let e = parse_schedule("1s freeze worker-1").unwrap_err();
+        assert!(e.why.contains("2 argument"), "{e}");
+    }
+
+    #[test]
+    fn random_schedules_repeat_per_seed() {
+        let agents: Vec<RobotId> = ["a-1", "a-2", "a-3"]
+            .iter()
+            .map(|s| RobotId::new(s.to_string()).unwrap())
+            .collect();
+        let s = |seed| {
+            random_schedule(
+                &mut SplitMix64::new(seed),
+                &agents,
+                Duration::from_secs(2),
+                Duration::from_secs(30),
+                6,
+            )
+        };
+        assert_eq!(s(4), s(4));
+        assert_ne!(s(4), s(5));
+        assert!(s(4).len() >= 6);
+    }
+}

@@ -1,0 +1,27 @@
+//! Flotilla's deterministic fleet simulation: the shipped agent cores, the
+//! real rapier world and the real gateway logic, run in lockstep over a
+//! seeded simulated network and clock. The same seed gives the same run,
+//! bit for bit; a failing seed replays with a trace. Faults (kill,
+//! restart with or without memory, freeze, cut, heal, loss) are events of
+//! the run, and checkers judge it from the world's own record.
+//!
+//! # Layout
+//! - [`rng`]: the run's one random source (SplitMix64).
+//! - [`net`]: the simulated network — endpoints, per-link delay, jitter
+//!   (reordering), loss, duplication, cuts.
+//! - [`fault`]: faults as events, their text syntax and seeded schedules.
+//! - [`check`]: checkers over the world's record (contacts, grasps,
+//!   visits, double execution, claims, converged tables).
+//! - [`fleet`]: scenarios and fleets scaled to N agents.
+//! - [`sim`]: the simulation itself ([`sim::FleetSim`]) and its report.
+//!
+//! The harness is written up in `docs/simulation.md`.
+
+pub mod check;
+pub mod fault;
+pub mod fleet;
+pub mod net;
+pub mod rng;
+pub mod sim;
+
+pub use sim::{FleetSim, Report, SimConfig, SimError};

@@ -1,0 +1,282 @@
+//! `fleet-sim`: runs the fleet — the real agent cores, world and gateway —
+//! on a simulated network and clock, faster than real time and exactly
+//! repeatable. Prints a summary, every violation, `figure:` lines and the
+//! command that replays the run.
+//!
+//! Exit codes: 0 when no checker found a violation (and, with
+//! `--require-complete`, every mission completed), 1 otherwise, 2 on bad
+//! flags, a bad scenario or fleet file, or a bad fault schedule.
+
+use anyhow::Context as _;
+use clap::Parser;
+use fleet_sim::fault::{parse_schedule, random_schedule};
+use fleet_sim::net::LinkConfig;
+use fleet_sim::rng::SplitMix64;
+use fleet_sim::{fleet, FleetSim, Report, SimConfig};
+use flotilla_agent::config::FleetConfig;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Missions sent when none is given (warehouse words).
+const DEFAULT_MISSIONS: [&str; 3] = [
+    "Pick up the red cup and place it on the table",
+    "Go to the kitchen",
+    "Pick up the green book and place it on the packing station",
+];
+
+/// Run the Flotilla fleet on a deterministic simulated network and clock.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Cli {
+    /// Scenario file (default: the shipped warehouse).
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Fleet file (default: the eight agents of agent/fleet.json).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Fleet size: the fleet file cut down, or grown with more workers.
+    #[arg(long)]
+    agents: Option<usize>,
+    /// The run's seed: every random choice derives from it.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Simulated seconds at most.
+    #[arg(long, default_value_t = 120.0)]
+    seconds: f64,
+    /// Stop this many simulated seconds after every mission finished.
+    #[arg(long, default_value_t = 3.0)]
+    calm: f64,
+    /// A mission, sent at 1 s, 2 s, … in the order given (repeatable).
+    #[arg(long = "mission", value_name = "TEXT")]
+    missions: Vec<String>,
+    /// Faults, e.g. "5s kill worker-1; 8s restart worker-1" (see
+    /// docs/simulation.md for the syntax).
+    #[arg(long, value_name = "SCHEDULE", default_value = "")]
+    faults: String,
+    /// Add this many seeded random faults (kill/restart, freeze, cut,
+    /// isolate) between 3 s and the end.
+    #[arg(long, default_value_t = 0)]
+    random_faults: usize,
+    /// Every link's loss rate.
+    #[arg(long, default_value_t = 0.0)]
+    loss: f64,
+    /// Every link's duplication rate.
+    #[arg(long, default_value_t = 0.0)]
+    duplicate: f64,
+    /// Every link's least delay (µs).
+    #[arg(long, default_value_t = 40)]
+    delay_us: u64,
+    /// Every link's jitter (µs): reorders messages sent close together.
+    #[arg(long, default_value_t = 40)]
+    jitter_us: u64,
+    /// The agents' lease (ms).
+    #[arg(long, default_value_t = 1000)]
+    lease_ms: u64,
+    /// Print faults and every protocol delivery on stderr.
+    #[arg(long)]
+    trace: bool,
+    /// Write the report as JSON.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Run the same seed this many times and check the digests agree.
+    #[arg(long, default_value_t = 1)]
+    repeat: usize,
+    /// Count missions not completed as a failure of the run.
+    #[arg(long)]
+    require_complete: bool,
+    /// Instead of one run: simulated seconds per wall second for these
+    /// fleet sizes (comma-separated), 3 runs each, median.
+    #[arg(long, value_name = "SIZES", value_delimiter = ',')]
+    speed: Vec<usize>,
+}
+
+fn main() -> ExitCode {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("error"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("fleet-sim: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConfig> {
+    let path = cli
+        .scenario
+        .clone()
+        .unwrap_or_else(|| sim_world::scenario_file::shipped_dir().join("warehouse.json"));
+    let scenario = sim_world::scenario_file::load(&path)?;
+    let fleet = FleetConfig::load(cli.config.as_deref())?;
+    let (scenario, fleet) = match agents {
+        Some(n) => fleet::scaled(&scenario, &fleet, n)?,
+        None => (scenario, fleet),
+    };
+    if !(0.0..=1.0).contains(&cli.loss) || !(0.0..=1.0).contains(&cli.duplicate) {
+        anyhow::bail!("--loss and --duplicate are rates within 0..=1");
+    }
+    if !(cli.seconds.is_finite() && cli.seconds > 0.0 && cli.seconds <= 86_400.0) {
+        anyhow::bail!("--seconds must be within (0, 86400]");
+    }
+    let mut cfg = SimConfig::new(scenario, fleet, seed);
+    cfg.link = LinkConfig {
+        delay: Duration::from_micros(cli.delay_us),
+        jitter: Duration::from_micros(cli.jitter_us),
+        loss: cli.loss,
+        duplicate: cli.duplicate,
+    };
+    cfg.lease = Duration::from_millis(cli.lease_ms.max(1));
+    cfg.trace = cli.trace;
+    Ok(cfg)
+}
+
+fn one_run(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<(Report, f64)> {
+    let cfg = config(cli, agents, seed)?;
+    let ids: Vec<_> = cfg.fleet.agents.iter().map(|a| a.id.clone()).collect();
+    let mut faults = parse_schedule(&cli.faults).context("--faults")?;
+    if cli.random_faults > 0 {
+        let mut rng = SplitMix64::new(seed ^ 0xFA17);
+        faults.extend(random_schedule(
+            &mut rng,
+            &ids,
+            Duration::from_secs(3),
+            Duration::from_secs_f64(cli.seconds * 0.7),
+            cli.random_faults,
+        ));
+    }
+    let mut sim = FleetSim::new(cfg)?;
+    sim.schedule(faults)?;
+    let missions: Vec<String> = if cli.missions.is_empty() {
+        DEFAULT_MISSIONS.iter().map(|s| s.to_string()).collect()
+    } else {
+        cli.missions.clone()
+    };
+    for (k, m) in missions.iter().enumerate() {
+        sim.mission_at(Duration::from_secs(1 + k as u64), m);
+    }
+    let started = Instant::now();
+    sim.run_until_done(
+        Duration::from_secs_f64(cli.seconds),
+        Duration::from_secs_f64(cli.calm),
+    );
+    let wall = started.elapsed().as_secs_f64();
+    Ok((sim.report(), wall))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(0.0)
+}
+
+fn run(cli: &Cli) -> anyhow::Result<bool> {
+    if !cli.speed.is_empty() {
+        println!("| agents | sim s | wall s (median of 3) | sim s per wall s | digests equal |");
+        println!("|---|---|---|---|---|");
+        let mut figures = Vec::new();
+        for &n in &cli.speed {
+            let mut walls = Vec::new();
+            let mut digests = Vec::new();
+            let mut sim_s = 0.0;
+            for _ in 0..3 {
+                let (r, wall) = one_run(cli, Some(n), cli.seed)?;
+                eprintln!(
+                    "[fleet-sim] {n} agents: {:.1} sim s in {wall:.2} s",
+                    r.sim_s
+                );
+                sim_s = r.sim_s;
+                walls.push(wall);
+                digests.push(r.digest);
+            }
+            let w = median(walls);
+            let same = digests.windows(2).all(|d| d[0] == d[1]);
+            println!("| {n} | {sim_s:.1} | {w:.2} | {:.1} | {same} |", sim_s / w);
+            figures.push(format!("figure: sim_speed_{n}_agents {:.1} x", sim_s / w));
+        }
+        for f in figures {
+            println!("{f}");
+        }
+        return Ok(true);
+    }
+    let mut digests = Vec::new();
+    let mut last = None;
+    for k in 0..cli.repeat.max(1) {
+        let (r, wall) = one_run(cli, cli.agents, cli.seed)?;
+        eprintln!(
+            "[fleet-sim] run {}: {:.1} sim s in {wall:.2} s wall ({:.0}× real time), digest {}",
+            k + 1,
+            r.sim_s,
+            r.sim_s / wall.max(1e-9),
+            r.digest
+        );
+        digests.push(r.digest.clone());
+        last = Some((r, wall));
+    }
+    let Some((report, wall)) = last else {
+        return Ok(false);
+    };
+    println!("{}", report.summary());
+    for m in &report.missions {
+        println!(
+            "  mission {:?}: {}{} ({} tasks, sent {:.1} s{})",
+            m.text,
+            m.state,
+            m.reason
+                .as_deref()
+                .map(|r| format!(" — {r}"))
+                .unwrap_or_default(),
+            m.tasks,
+            m.submitted_s,
+            m.finished_s
+                .map(|f| format!(", finished {f:.1} s"))
+                .unwrap_or_default()
+        );
+    }
+    for (text, why) in &report.refused {
+        println!("  refused {text:?}: {why}");
+    }
+    let violations = report.violations();
+    for v in &violations {
+        println!("VIOLATION: {v}");
+    }
+    let same = digests.windows(2).all(|d| d[0] == d[1]);
+    if cli.repeat > 1 {
+        println!(
+            "{} runs of seed {}: digests {}",
+            digests.len(),
+            cli.seed,
+            if same { "identical" } else { "DIFFER" }
+        );
+    }
+    println!("figure: sim_speed {:.1} x", report.sim_s / wall.max(1e-9));
+    println!("figure: missions_completed {} count", report.completed());
+    println!("figure: violations {} count", violations.len());
+    if let Some(path) = &cli.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    let complete = report.completed() == report.missions.len() && report.refused.is_empty();
+    let ok = violations.is_empty() && same && (!cli.require_complete || complete);
+    if !ok {
+        println!(
+            "replay: fleet-sim --seed {}{}{} --faults {:?} --trace",
+            report.seed,
+            cli.agents
+                .map(|n| format!(" --agents {n}"))
+                .unwrap_or_default(),
+            cli.missions
+                .iter()
+                .map(|m| format!(" --mission {m:?}"))
+                .collect::<String>(),
+            report.faults
+        );
+    }
+    Ok(ok)
+}
