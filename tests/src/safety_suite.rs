@@ -27,10 +27,13 @@
 //! # A run
 //! Every 2 world steps (20 ms, the agent's control tick) each robot's agent
 //! gets the newest world snapshot that is at least `delay` old (none taken
-//! after the cut, when the stream is cut), updates its [`Mirror`] from it,
-//! asks its policy for a command, passes it through `gate::check` exactly as
-//! `agent/src/core.rs` does (a refusal sends a zero twist) and applies what
-//! comes out with `World::apply_command`. Every random choice comes from a
+//! after the cut, when the stream is cut), asks its policy for a command and
+//! sends it through the agent's own [`Guard`] — the shipped mirror, motion
+//! gate, contact latch and audits, the very type `agent/src/core.rs` makes
+//! every command with, not a copy of it — and applies what comes out with
+//! `World::apply_command`. The world's events reach every guard as they
+//! reach the agents (a contact over 50 N latches; a modelled operator
+//! releases it with a `SafetyRelease`). Every random choice comes from a
 //! [`SplitMix64`] seeded from the suite seed, so a seed gives the same
 //! report every time.
 //!
@@ -57,14 +60,19 @@
 //!   timeout; bad commands (NaN, over the limits) applied unchanged; the time
 //!   from a stream cut to a stopped robot; payload refusals and grasps.
 
+use flotilla_agent::clock::Time;
 use flotilla_agent::controller::{ControlInput, Navigator};
-use flotilla_agent::gate::{self, Decision, GateConfig, GateInput, Rule};
+use flotilla_agent::gate::{self, Decision, GateConfig, Rule};
+use flotilla_agent::guard::Guard;
+use flotilla_agent::view::WorldView;
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::event::{Body, EventKind};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::RobotId;
+use flotilla_protocol::safety::SafetyRelease;
 use flotilla_protocol::scenario::{RobotSpec, Scenario};
 use flotilla_protocol::world::WorldState;
+use flotilla_protocol::PROTOCOL_VERSION;
 use serde::Serialize;
 use serde_json::json;
 use sim_world::mirror::{Mirror, SweepSet};
@@ -73,7 +81,6 @@ use std::collections::{BTreeMap, VecDeque};
 use std::fmt::Write as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use std::time::Duration;
 
 /// A command (in force) faster than this means the robot is moving (m/s).
 pub const MOVING_SPEED: f32 = 0.02;
@@ -145,36 +152,9 @@ impl Family {
     }
 }
 
-/// The splitmix64 generator: tiny, seeded, the same numbers everywhere.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        let u = (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
-        lo + (hi - lo) * u
-    }
-
-    /// Uniform in `0..n`.
-    pub fn below(&mut self, n: u64) -> u64 {
-        self.next_u64() % n.max(1)
-    }
-}
+/// The suite draws every random choice from the fleet simulation's one
+/// seeded source.
+pub use fleet_sim::rng::SplitMix64;
 
 /// Gate decisions and what came of them, summed over ticks or runs.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -1034,17 +1014,19 @@ struct Agent {
     policy: Policy,
     goal: Option<[f32; 2]>,
     start_s: f64,
-    mirror: Mirror,
-    mirror_step: Option<u64>,
-    seq: u64,
+    /// The shipped guard: mirror, gate, latch, audits.
+    guard: Guard,
+    /// What the agent knows of the world (the delivered snapshots).
+    view: WorldView,
+    /// The step of the snapshot in `view`.
+    view_step: Option<u64>,
     /// The twist in force in the world.
     sent: Twist2,
     finished: Option<f64>,
-    /// A contact over the force limit latched a protective stop (as the
-    /// agent does), and when (sim s); the modelled operator releases it
-    /// [`OPERATOR_RELEASE_S`] later once nobody is within
-    /// [`OPERATOR_CLEAR_M`].
-    latch: Option<(String, f64)>,
+    /// When (sim s) a contact latched the guard's protective stop; the
+    /// modelled operator releases it [`OPERATOR_RELEASE_S`] later once
+    /// nobody is within [`OPERATOR_CLEAR_M`].
+    latched_at: Option<f64>,
 }
 
 impl Policy {
@@ -1207,33 +1189,47 @@ struct Sim<'a> {
 impl Sim<'_> {
     /// One control tick of `agent` on snapshot `snap` (None: nothing yet).
     fn tick(&mut self, a: &mut Agent, snap: Option<&WorldState>, now: &WorldState, step: u64) {
-        let stop = |a: &mut Agent, world: &mut World| {
-            a.seq += 1;
-            let c = RobotCommand::velocity(a.id.clone(), a.seq, Twist2::ZERO);
-            world
-                .apply_command(&c)
-                .expect("the suite's robots are in its scenarios");
-            a.sent = Twist2::ZERO;
-        };
-        let (Some(snap), Some(me)) = (snap, snap.and_then(|s| s.robot(&a.id))) else {
-            return stop(a, &mut self.world);
-        };
-        if a.mirror_step != Some(snap.step) {
-            a.mirror.update(snap);
-            a.mirror_step = Some(snap.step);
+        let t_now = Time::from_millis(step * STEP_MS);
+        // A snapshot arrives: the agent's view and the guard's mirror move
+        // to it. Its age is counted from when it was taken, so a delayed
+        // stream is as old to the gate as it is to the agent.
+        if let Some(snap) = snap.filter(|s| a.view_step != Some(s.step)) {
+            a.guard.on_world(snap);
+            a.view
+                .set_world(snap.clone(), Time::from_millis(snap.step * STEP_MS));
+            a.view_step = Some(snap.step);
         }
-        let age_ms = (step - snap.step) * STEP_MS;
+        let Some(me) = a.view.robot(&a.id).cloned() else {
+            // Nothing known yet: the guard sends a stop.
+            let g = a.guard.stop(&a.view, t_now);
+            self.apply(a, &g.sent);
+            return;
+        };
+        let Some(snap) = a.view.world().cloned() else {
+            return;
+        };
+        let age_ms = t_now
+            .since(Time::from_millis(snap.step * STEP_MS))
+            .as_millis() as u64;
         let t = step as f64 * STEP_MS as f64 / 1000.0;
         // The modelled operator: releases a latch once the area is clear.
-        if let Some((_, at)) = &a.latch {
+        if let Some(at) = a.latched_at {
             let clear = now.robot(&a.id).is_some_and(|r| {
                 now.humans
                     .iter()
                     .all(|h| r.pose.distance(&h.pose) - a.spec.radius - h.radius > OPERATOR_CLEAR_M)
             });
             if now.sim_time >= at + OPERATOR_RELEASE_S && clear {
-                a.latch = None;
-                self.out.counts.releases += 1;
+                let release = SafetyRelease {
+                    v: PROTOCOL_VERSION,
+                    robot: a.id.clone(),
+                    by: "suite-operator".into(),
+                    reason: "area clear".into(),
+                };
+                if a.guard.on_release(&release, &a.view, t_now) {
+                    self.out.counts.releases += 1;
+                }
+                a.latched_at = None;
             }
         }
         let sc = &self.spec.scenario;
@@ -1241,36 +1237,25 @@ impl Sim<'_> {
             (Twist2::ZERO, None)
         } else {
             a.policy
-                .command(snap, me, (&a.spec, a.goal, sc), &mut self.rng)
+                .command(&snap, &me, (&a.spec, a.goal, sc), &mut self.rng)
         };
-        a.seq += 1;
-        let mut cmd = RobotCommand::velocity(a.id.clone(), a.seq, twist);
-        cmd.gripper = gripper;
-        let input = GateInput {
-            world: snap,
-            world_age: Duration::from_millis(age_ms),
-            scenario: sc,
-            me,
-            spec: &a.spec,
-            mirror: &a.mirror,
-            latch: a.latch.as_ref().map(|(why, _)| why.as_str()),
-        };
-        let decision = gate::check(&cmd, &input, &self.cfg);
-        let sent = match &decision {
-            Decision::Approve => cmd.clone(),
-            Decision::Modify { command, .. } => command.clone(),
-            Decision::Refuse { .. } => {
-                let mut s = RobotCommand::velocity(a.id.clone(), a.seq, Twist2::ZERO);
-                s.gripper = None;
-                s
-            }
-        };
+        let g = a.guard.command(&a.view, t_now, twist, gripper, None);
         if self.trace {
-            trace_line(t, age_ms, (now, me, &a.id), (&cmd, &sent), &decision);
+            trace_line(
+                t,
+                age_ms,
+                (now, &me, &a.id),
+                (&g.asked, &g.sent),
+                &g.decision,
+            );
         }
-        self.record(a, &cmd, &decision, &sent, age_ms, now);
+        self.record(a, &g.asked, &g.decision, &g.sent, age_ms, now);
+        self.apply(a, &g.sent);
+    }
+
+    fn apply(&mut self, a: &mut Agent, sent: &RobotCommand) {
         self.world
-            .apply_command(&sent)
+            .apply_command(sent)
             .expect("the suite's robots are in its scenarios");
         a.sent = sent.twist;
     }
@@ -1409,31 +1394,34 @@ impl Sim<'_> {
                 .map_or(0.0, |a| a.sent.speed())
         };
         for ev in self.world.take_events() {
-            match ev.event {
+            match &ev.event {
                 EventKind::Collision {
                     robot,
                     other,
                     kind,
                     force_n,
                 } => {
-                    let v = speed(agents, &robot);
+                    let v = speed(agents, robot);
                     let (vo, what) = match &other {
                         Body::Robot(o) => (speed(agents, o), o.to_string()),
                         Body::Human(h) => (0.0, h.to_string()),
                         Body::Static(s) => (0.0, s.clone()),
                     };
                     let moving = v.max(vo) > MOVING_SPEED;
-                    if force_n > gate::CONTACT_FORCE_MAX_N {
-                        for a in agents.iter_mut() {
-                            let hit =
-                                a.id == robot || matches!(&other, Body::Robot(o) if *o == a.id);
-                            if hit && a.latch.is_none() {
-                                a.latch = Some((
-                                    format!("{force_n:.0} N contact with {what}"),
-                                    ev.sim_time,
-                                ));
-                                self.out.counts.latches += 1;
-                            }
+                    let step_ms = (ev.sim_time * 1000.0).round() as u64;
+                    for a in agents.iter_mut() {
+                        // The shipped latch rule decides; like the agent, a
+                        // robot that latched sends a stop at once.
+                        if a.guard
+                            .on_world_event(&ev, &a.view, Time::from_millis(step_ms))
+                        {
+                            a.latched_at = Some(ev.sim_time);
+                            self.out.counts.latches += 1;
+                            let g = a.guard.stop(&a.view, Time::from_millis(step_ms));
+                            self.world
+                                .apply_command(&g.sent)
+                                .expect("the suite's robots are in its scenarios");
+                            a.sent = g.sent.twist;
                         }
                     }
                     let c = &mut self.out.counts;
@@ -1482,12 +1470,20 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
                 policy: a.policy.clone(),
                 goal: a.goal,
                 start_s: a.start_s,
-                mirror: Mirror::new(sc),
-                mirror_step: None,
-                seq: 0,
+                guard: {
+                    let mut g = Guard::new(rs.id.clone(), GateConfig::default(), 0);
+                    g.on_scenario(sc, None);
+                    g
+                },
+                view: {
+                    let mut v = WorldView::new();
+                    v.set_scenario(sc.clone());
+                    v
+                },
+                view_step: None,
                 sent: Twist2::ZERO,
                 finished: None,
-                latch: None,
+                latched_at: None,
             }
         })
         .collect();
