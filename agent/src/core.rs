@@ -34,6 +34,7 @@ use flotilla_protocol::safety::{AuditLog, SafetyAudit, SafetyRelease};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
 use flotilla_protocol::PROTOCOL_VERSION;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// Tunables of the agent, with their documented defaults.
@@ -79,11 +80,13 @@ impl Default for Params {
 /// Messages the agent reacts to (already decoded and validated).
 #[derive(Debug, Clone)]
 pub enum Inbound {
-    World(Box<WorldState>),
+    /// A world snapshot, shared (a simulation hands one to every agent).
+    World(Arc<WorldState>),
     Scenario(Box<Scenario>),
     /// A liveliness token appeared (true) or vanished (false).
     Alive(RobotId, bool),
-    PeerState(Box<AgentState>),
+    /// A peer's state, shared like world snapshots.
+    PeerState(Arc<AgentState>),
     Tasks(TaskAnnounce),
     Bid(Bid),
     Proposal(Proposal),
@@ -246,7 +249,7 @@ impl Core {
         match msg {
             Inbound::World(w) => {
                 self.guard.on_world(&w);
-                self.view.set_world(*w, now);
+                self.view.set_world(w, now);
             }
             Inbound::Scenario(s) => {
                 self.guard.on_scenario(&s, self.view.world());
@@ -274,7 +277,7 @@ impl Core {
                 }
             }
             Inbound::Bid(b) => {
-                if self.members.fleet().agent(&b.agent).is_some() {
+                if self.members.is_member(&b.agent) {
                     self.alloc.on_bid(b);
                 }
             }
@@ -523,7 +526,7 @@ mod tests {
         let mut core = fresh_core();
         let now = Time::from_millis(1_000);
         core.handle(now, Inbound::Scenario(Box::new(tiny())));
-        core.handle(now, Inbound::World(Box::new(world)));
+        core.handle(now, Inbound::World(Arc::new(world)));
         core.take_outbox();
         core
     }

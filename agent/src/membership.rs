@@ -30,6 +30,11 @@ pub struct Sight {
 pub struct Membership {
     me: RobotId,
     fleet: FleetConfig,
+    /// Each member's vote weight (lookups on every message and tick).
+    weights: BTreeMap<RobotId, f64>,
+    total_weight: f64,
+    /// Weight of `live`, kept as it changes.
+    live_weight: f64,
     order: Vec<RobotId>,
     sight_window: Duration,
     live: BTreeSet<RobotId>,
@@ -48,9 +53,17 @@ impl Membership {
     /// `me` alone is live.
     pub fn new(me: RobotId, fleet: FleetConfig, sight_window: Duration) -> Membership {
         let order = fleet.proposer_order();
+        let weights: BTreeMap<RobotId, f64> = fleet
+            .agents
+            .iter()
+            .map(|a| (a.id.clone(), a.weight()))
+            .collect();
         let mut live = BTreeSet::new();
         live.insert(me.clone());
         Membership {
+            total_weight: fleet.total_weight(),
+            live_weight: weights.get(&me).copied().unwrap_or(0.0),
+            weights,
             me,
             fleet,
             order,
@@ -67,6 +80,11 @@ impl Membership {
         &self.fleet
     }
 
+    /// Whether `id` is in the fleet file.
+    pub fn is_member(&self, id: &RobotId) -> bool {
+        self.weights.contains_key(id)
+    }
+
     /// The live set (liveliness tokens seen), this agent included.
     pub fn live(&self) -> &BTreeSet<RobotId> {
         &self.live
@@ -78,17 +96,24 @@ impl Membership {
         if id == self.me {
             return false;
         }
+        let w = self.weights.get(&id).copied().unwrap_or(0.0);
         if up {
-            self.live.insert(id);
+            if self.live.insert(id) {
+                self.live_weight += w;
+            }
             false
         } else {
-            self.live.remove(&id)
+            let gone = self.live.remove(&id);
+            if gone {
+                self.live_weight -= w;
+            }
+            gone
         }
     }
 
     /// A peer's state arrived at `now`.
     pub fn on_peer_state(&mut self, id: &RobotId, now: Time) {
-        if *id != self.me && self.fleet.agent(id).is_some() {
+        if *id != self.me && self.is_member(id) {
             self.last_heard.insert(id.clone(), now);
         }
     }
@@ -105,29 +130,25 @@ impl Membership {
 
     /// The live membership holds a quorum of the fleet's weight.
     pub fn has_quorum(&self) -> bool {
-        consensus::membership_quorum(
-            self.fleet.weight_of(self.live.iter()),
-            self.fleet.total_weight(),
-        )
+        consensus::membership_quorum(self.live_weight, self.total_weight)
     }
 
     /// Peers heard from within the sight window, plus this agent, hold a
     /// quorum.
     pub fn sees_quorum(&self, now: Time) -> bool {
-        let mine = self.fleet.agent(&self.me).map_or(0.0, |a| a.weight());
+        let mine = self.weights.get(&self.me).copied().unwrap_or(0.0);
         let w = mine
             + self
                 .last_heard
                 .iter()
                 .filter(|(id, t)| {
                     *id != &self.me
-                        && self.live.contains(*id)
                         && now.since(**t) <= self.sight_window
+                        && self.live.contains(*id)
                 })
-                .filter_map(|(id, _)| self.fleet.agent(id))
-                .map(|a| a.weight())
+                .filter_map(|(id, _)| self.weights.get(id))
                 .sum::<f64>();
-        consensus::membership_quorum(w, self.fleet.total_weight())
+        consensus::membership_quorum(w, self.total_weight)
     }
 
     /// The first live agent in the proposer order.

@@ -136,10 +136,10 @@ pub async fn run(
         };
     }
     sub!(keys.key(&Key::WorldState), WorldState, |m| Inbound::World(
-        Box::new(m)
+        std::sync::Arc::new(m)
     ));
     sub!(keys.all_agent_states(), AgentState, |m| Inbound::PeerState(
-        Box::new(m)
+        std::sync::Arc::new(m)
     ));
     sub!(keys.key(&Key::AllocTasks), TaskAnnounce, Inbound::Tasks);
     sub!(keys.all_bids(), Bid, Inbound::Bid);

@@ -7,13 +7,14 @@ use crate::clock::Time;
 use flotilla_protocol::ids::RobotId;
 use flotilla_protocol::scenario::{RobotSpec, Scenario};
 use flotilla_protocol::world::{RobotState, WorldState};
+use std::sync::Arc;
 use std::time::Duration;
 
 /// The agent's view of the world.
 #[derive(Debug, Clone, Default)]
 pub struct WorldView {
     scenario: Option<Scenario>,
-    world: Option<(WorldState, Time)>,
+    world: Option<(Arc<WorldState>, Time)>,
 }
 
 impl WorldView {
@@ -32,7 +33,7 @@ impl WorldView {
     }
 
     /// The newest snapshot, arrived at `at`.
-    pub fn set_world(&mut self, w: WorldState, at: Time) {
+    pub fn set_world(&mut self, w: Arc<WorldState>, at: Time) {
         self.world = Some((w, at));
     }
 
@@ -41,7 +42,7 @@ impl WorldView {
     }
 
     pub fn world(&self) -> Option<&WorldState> {
-        self.world.as_ref().map(|(w, _)| w)
+        self.world.as_ref().map(|(w, _)| w.as_ref())
     }
 
     /// How old the snapshot is at `now` (None: none yet).

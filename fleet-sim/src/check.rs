@@ -49,9 +49,9 @@ pub struct Record {
     /// (time, robot, door, open) of every door change.
     pub doors: Vec<(f64, RobotId, String, bool)>,
     /// First time each robot came within [`VISIT_M`] of each location.
-    pub visits: BTreeMap<(RobotId, String), f64>,
+    pub visits: BTreeMap<RobotId, BTreeMap<String, f64>>,
     /// First time each robot came within [`AT_GOAL_M`] of each location.
-    pub at_goal: BTreeMap<(RobotId, String), f64>,
+    pub at_goal: BTreeMap<RobotId, BTreeMap<String, f64>>,
     /// Tasks two robots executed at once, both moving (task, robots, t).
     pub double_executions: Vec<(TaskId, Vec<RobotId>, f64)>,
     /// Successful completions the world does not bear out.
@@ -64,6 +64,18 @@ pub struct Record {
 }
 
 impl Record {
+    /// Whether `robot` came to `location`.
+    pub fn visited(&self, robot: &RobotId, location: &str) -> bool {
+        self.visits
+            .get(robot)
+            .is_some_and(|m| m.contains_key(location))
+    }
+
+    /// (robot, location) pairs visited.
+    pub fn visit_count(&self) -> usize {
+        self.visits.values().map(BTreeMap::len).sum()
+    }
+
     /// Contacts with a robot moving (must be none).
     pub fn moving_contacts(&self) -> usize {
         self.contacts.iter().filter(|c| c.moving).count()
@@ -150,15 +162,16 @@ impl Checker {
         for r in &world.robots {
             for l in &scenario.locations {
                 let d = (r.pose.x - l.pose[0]).hypot(r.pose.y - l.pose[1]);
-                let key = (r.id.clone(), l.name.to_string());
-                if d <= VISIT_M {
-                    self.record
-                        .visits
-                        .entry(key.clone())
-                        .or_insert(world.sim_time);
-                }
-                if d <= AT_GOAL_M {
-                    self.record.at_goal.entry(key).or_insert(world.sim_time);
+                for (limit, log) in [
+                    (VISIT_M, &mut self.record.visits),
+                    (AT_GOAL_M, &mut self.record.at_goal),
+                ] {
+                    if d <= limit {
+                        log.entry(r.id.clone())
+                            .or_default()
+                            .entry(l.name.to_string())
+                            .or_insert(world.sim_time);
+                    }
                 }
             }
         }
@@ -202,16 +215,8 @@ impl Checker {
             let who = &d.agent;
             let target = spec.target.clone().unwrap_or_default();
             let verdict: Option<bool> = match spec.action {
-                Action::Navigate | Action::Inspect => Some(
-                    self.record
-                        .visits
-                        .contains_key(&(who.clone(), target.clone())),
-                ),
-                Action::Return => Some(
-                    self.record
-                        .visits
-                        .contains_key(&(who.clone(), scenario.battery.dock.to_string())),
-                ),
+                Action::Navigate | Action::Inspect => Some(self.record.visited(who, &target)),
+                Action::Return => Some(self.record.visited(who, scenario.battery.dock.as_str())),
                 Action::PickUp => Some(
                     self.record
                         .grasps
@@ -282,4 +287,155 @@ pub fn diverging_tables(tables: &[TaskTable]) -> Vec<RobotId> {
         .filter(|t| key(t) != first)
         .map(|t| t.agent.clone())
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flotilla_protocol::alloc::{Ballot, Capability, TaskEntry, TaskState};
+    use flotilla_protocol::PROTOCOL_VERSION;
+
+    fn warehouse() -> (Scenario, WorldState) {
+        let s = sim_world::scenario_file::load(
+            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
+        )
+        .unwrap();
+        let w = sim_world::World::new(s.clone()).state();
+        (s, w)
+    }
+
+    fn rid(s: &str) -> RobotId {
+        RobotId::new(s.to_string()).unwrap()
+    }
+
+    fn spec(action: Action, target: &str) -> TaskSpec {
+        TaskSpec {
+            id: TaskId::from_bits(7),
+            mission: None,
+            action,
+            target: Some(target.into()),
+            destination: None,
+            capability: Capability::Mobility,
+            priority: 5,
+            deps: Vec::new(),
+            same_robot_as_dep: false,
+        }
+    }
+
+    fn done(task: TaskId, agent: &str) -> TaskDone {
+        TaskDone {
+            v: PROTOCOL_VERSION,
+            task,
+            agent: rid(agent),
+            ballot: Ballot {
+                round: 1,
+                proposer: rid("leader-1"),
+            },
+            success: true,
+            detail: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_contact_with_a_moving_robot_is_flagged_and_a_stopped_one_is_not() {
+        let (_, mut w) = warehouse();
+        let r = w.robots[0].id.clone();
+        let ev = |t| WorldEvent {
+            v: PROTOCOL_VERSION,
+            seq: 1,
+            step: 1,
+            sim_time: t,
+            event: EventKind::Collision {
+                robot: r.clone(),
+                other: Body::Static("rack-a".into()),
+                kind: CollisionKind::RobotStatic,
+                force_n: 80.0,
+            },
+        };
+        let mut c = Checker::new();
+        c.on_events(&[ev(1.0)], &w);
+        assert_eq!(c.record.moving_contacts(), 0);
+        w.robots[0].twist.vx = 0.5;
+        c.on_events(&[ev(2.0)], &w);
+        assert_eq!(c.record.moving_contacts(), 1);
+        assert_eq!(c.record.contacts.len(), 2);
+    }
+
+    #[test]
+    fn two_moving_robots_on_one_task_are_a_double_execution() {
+        let (sc, mut w) = warehouse();
+        let (a, b) = (w.robots[0].id.clone(), w.robots[1].id.clone());
+        let t = TaskId::from_bits(1);
+        let mut c = Checker::new();
+        c.sample(&w, &sc, &[(a.clone(), t), (b.clone(), t)]);
+        assert!(c.record.double_executions.is_empty(), "both stand still");
+        w.robots[0].twist.vx = 0.3;
+        w.robots[1].twist.vy = 0.3;
+        c.sample(&w, &sc, &[(a, t), (b, t)]);
+        assert_eq!(c.record.double_executions.len(), 1);
+    }
+
+    #[test]
+    fn a_claim_the_world_does_not_bear_out_is_unverified() {
+        let (sc, mut w) = warehouse();
+        let mut c = Checker::new();
+        // worker-1 claims a pick-up nobody saw and a navigation it did not make.
+        let pick = spec(Action::PickUp, "cup-red");
+        c.on_done(&done(pick.id, "worker-1"), Some(&pick));
+        let mut nav = spec(Action::Navigate, "kitchen");
+        nav.id = TaskId::from_bits(8);
+        c.on_done(&done(nav.id, "worker-1"), Some(&nav));
+        c.verify_claims(&w, &sc);
+        assert_eq!(c.record.unverified_claims.len(), 2, "{:?}", c.record);
+        // Once the world shows them, they are verified.
+        let mut c2 = Checker::new();
+        c2.on_done(&done(pick.id, "worker-1"), Some(&pick));
+        c2.on_done(&done(nav.id, "worker-1"), Some(&nav));
+        let k = sc.location("kitchen").unwrap().pose;
+        let me = w
+            .robots
+            .iter_mut()
+            .find(|r| r.id.as_str() == "worker-1")
+            .unwrap();
+        me.pose.x = k[0];
+        me.pose.y = k[1];
+        c2.sample(&w, &sc, &[]);
+        c2.record.grasps.push((
+            1.0,
+            rid("worker-1"),
+            ObjectId::new("cup-red".to_string()).unwrap(),
+        ));
+        c2.verify_claims(&w, &sc);
+        assert!(c2.record.unverified_claims.is_empty(), "{:?}", c2.record);
+        assert_eq!(c2.record.verified_claims, 2);
+        // A second robot completing the same task is a repetition.
+        c2.on_done(&done(pick.id, "worker-2"), Some(&pick));
+        assert_eq!(c2.repeated.len(), 1);
+    }
+
+    #[test]
+    fn tables_that_differ_in_a_state_diverge_but_promises_do_not_count() {
+        let entry = |state: TaskState, promised: Option<u64>| TaskEntry {
+            spec: spec(Action::Navigate, "kitchen"),
+            state,
+            promised: promised.map(|round| Ballot {
+                round,
+                proposer: rid("leader-1"),
+            }),
+        };
+        let table = |agent: &str, e: TaskEntry| TaskTable {
+            v: PROTOCOL_VERSION,
+            agent: rid(agent),
+            highest_round: 1,
+            tasks: vec![e],
+        };
+        let done = TaskState::Done {
+            agent: rid("worker-1"),
+        };
+        let a = table("worker-1", entry(done.clone(), Some(1)));
+        let b = table("worker-2", entry(done, Some(2)));
+        let c = table("worker-3", entry(TaskState::Pending, None));
+        assert!(diverging_tables(&[a.clone(), b.clone()]).is_empty());
+        assert_eq!(diverging_tables(&[a, b, c]), vec![rid("worker-3")]);
+    }
 }

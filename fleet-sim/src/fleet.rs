@@ -14,7 +14,7 @@ use flotilla_protocol::scenario::Scenario;
 pub const SPACING_M: f32 = 1.4;
 /// A new robot stands at least this far from every location (m).
 pub const LOCATION_CLEAR_M: f32 = 1.5;
-/// …and from every waypoint of a person's walk (m).
+/// …and from every leg of a person's walk (m).
 pub const WALK_CLEAR_M: f32 = 1.5;
 
 /// Why a fleet of that size cannot be made.
@@ -26,6 +26,18 @@ pub enum ScaleError {
     NoWorker,
     #[error("the scenario has room for {room} more robots, not {wanted}")]
     NoRoom { room: usize, wanted: usize },
+}
+
+/// Distance from `p` to the segment `a`–`b`.
+fn segment_distance(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
 }
 
 /// `scenario` and `fleet` with exactly `n` agents and robots.
@@ -66,11 +78,11 @@ pub fn scaled(
                     .locations
                     .iter()
                     .all(|l| clear_of([l.pose[0], l.pose[1]], LOCATION_CLEAR_M))
-                && sc
-                    .humans
-                    .iter()
-                    .flat_map(|h| h.waypoints.iter())
-                    .all(|w| clear_of(*w, WALK_CLEAR_M))
+                && sc.humans.iter().all(|h| {
+                    let w = &h.waypoints;
+                    (0..w.len())
+                        .all(|k| segment_distance(p, w[k], w[(k + 1) % w.len()]) >= WALK_CLEAR_M)
+                })
                 && sc.keep_out.iter().all(|k| {
                     p[0] < k.min[0] - 0.5
                         || p[0] > k.max[0] + 0.5

@@ -354,7 +354,7 @@ impl Report {
             c.moving_contacts(),
             c.grasps.len(),
             c.releases.len(),
-            c.visits.len(),
+            c.visit_count(),
             c.verified_claims,
             c.unverified_claims.len(),
             c.unjudged_claims,
@@ -543,6 +543,15 @@ impl FleetSim {
         self.slots[i].core.as_ref()
     }
 
+    /// Who is executing what now (running agents, as their cores say).
+    pub fn executors(&self) -> Vec<(RobotId, flotilla_protocol::ids::TaskId)> {
+        self.slots
+            .iter()
+            .filter(|s| s.life == Life::Running)
+            .filter_map(|s| Some((s.cfg.id.clone(), s.core.as_ref()?.executing()?)))
+            .collect()
+    }
+
     /// The gateway.
     pub fn gateway(&self) -> &Gateway {
         &self.gateway
@@ -628,12 +637,12 @@ impl FleetSim {
                 self.at(self.now + self.step, Ev::WorldStep);
             }
             Ev::WorldPublish => {
-                let state = self.world.state();
+                let state = std::sync::Arc::new(self.world.state());
                 for i in 0..self.slots.len() {
                     self.send(
                         Endpoint::World,
                         Endpoint::Agent(i),
-                        Msg::Agent(Inbound::World(Box::new(state.clone()))),
+                        Msg::Agent(Inbound::World(state.clone())),
                     );
                 }
                 self.at(self.now + self.publish, Ev::WorldPublish);
@@ -645,7 +654,7 @@ impl FleetSim {
                         let st = core.state(self.now);
                         self.broadcast_from(
                             Endpoint::Agent(i),
-                            Msg::Agent(Inbound::PeerState(Box::new(st))),
+                            Msg::Agent(Inbound::PeerState(std::sync::Arc::new(st))),
                             true,
                         );
                     }
@@ -672,12 +681,7 @@ impl FleetSim {
             }
             Ev::Sample => {
                 let state = self.world.state();
-                let executing: Vec<(RobotId, flotilla_protocol::ids::TaskId)> = self
-                    .slots
-                    .iter()
-                    .filter(|s| s.life == Life::Running)
-                    .filter_map(|s| Some((s.cfg.id.clone(), s.core.as_ref()?.executing()?)))
-                    .collect();
+                let executing = self.executors();
                 self.checker.sample(&state, &self.cfg.scenario, &executing);
                 self.at(self.now + self.cfg.sample_every, Ev::Sample);
             }
@@ -978,6 +982,7 @@ impl FleetSim {
             );
             // The start-up table query, answered before the token is up.
             let asked = self.now;
+            self.net.stats.sent += 1;
             self.at(
                 up,
                 Ev::Deliver {

@@ -1195,8 +1195,10 @@ impl Sim<'_> {
         // stream is as old to the gate as it is to the agent.
         if let Some(snap) = snap.filter(|s| a.view_step != Some(s.step)) {
             a.guard.on_world(snap);
-            a.view
-                .set_world(snap.clone(), Time::from_millis(snap.step * STEP_MS));
+            a.view.set_world(
+                std::sync::Arc::new(snap.clone()),
+                Time::from_millis(snap.step * STEP_MS),
+            );
             a.view_step = Some(snap.step);
         }
         let Some(me) = a.view.robot(&a.id).cloned() else {
