@@ -83,7 +83,7 @@ pub struct FaultError {
 
 fn fmt_secs(d: Duration) -> String {
     let ms = d.as_millis();
-    if ms % 1000 == 0 {
+    if ms.is_multiple_of(1000) {
         format!("{}s", ms / 1000)
     } else {
         format!("{ms}ms")
@@ -121,7 +121,7 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
         return Err(bad());
     };
     let v: f64 = num.parse().map_err(|_| bad())?;
-    if !v.is_finite() || v < 0.0 || v > 1.0e6 {
+    if !v.is_finite() || !(0.0..=1.0e6).contains(&v) {
         return Err(bad());
     }
     Ok(Duration::from_secs_f64(v * scale))
@@ -327,6 +327,10 @@ pub fn random_schedule(
             }
         }
     }
+    // Whole milliseconds, so the schedule's text replays it exactly.
+    for e in &mut out {
+        e.at = Duration::from_millis(u64::try_from(e.at.as_millis()).unwrap_or(u64::MAX));
+    }
     out.sort_by_key(|e| e.at);
     out
 }
@@ -374,6 +378,11 @@ mod tests {
             )
         };
         assert_eq!(s(4), s(4));
+        assert_eq!(
+            parse_schedule(&format_schedule(&s(4))).unwrap(),
+            s(4),
+            "text replays"
+        );
         assert_ne!(s(4), s(5));
         assert!(s(4).len() >= 6);
     }

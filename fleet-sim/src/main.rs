@@ -171,6 +171,39 @@ fn one_run(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<(Repor
     Ok((sim.report(), wall))
 }
 
+/// The command line that replays `report`'s run exactly (the random
+/// faults written out).
+fn replay(cli: &Cli, report: &Report) -> String {
+    let mut c = format!("fleet-sim --seed {}", report.seed);
+    if let Some(p) = &cli.scenario {
+        c += &format!(" --scenario {:?}", p.display().to_string());
+    }
+    if let Some(p) = &cli.config {
+        c += &format!(" --config {:?}", p.display().to_string());
+    }
+    if let Some(n) = cli.agents {
+        c += &format!(" --agents {n}");
+    }
+    for m in &cli.missions {
+        c += &format!(" --mission {m:?}");
+    }
+    c += &format!(
+        " --seconds {} --calm {} --loss {} --duplicate {} --delay-us {} --jitter-us {} --lease-ms {}",
+        cli.seconds, cli.calm, cli.loss, cli.duplicate, cli.delay_us, cli.jitter_us, cli.lease_ms
+    );
+    // Missions come back from the flags above; the rest of the schedule
+    // (random faults included) is written out.
+    let faults: Vec<&str> = report
+        .faults
+        .split("; ")
+        .filter(|f| !f.is_empty() && f.split_whitespace().nth(1) != Some("mission"))
+        .collect();
+    if !faults.is_empty() {
+        c += &format!(" --faults {:?}", faults.join("; "));
+    }
+    c
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v.get(v.len() / 2).copied().unwrap_or(0.0)
@@ -265,18 +298,7 @@ fn run(cli: &Cli) -> anyhow::Result<bool> {
     let complete = report.completed() == report.missions.len() && report.refused.is_empty();
     let ok = violations.is_empty() && same && (!cli.require_complete || complete);
     if !ok {
-        println!(
-            "replay: fleet-sim --seed {}{}{} --faults {:?} --trace",
-            report.seed,
-            cli.agents
-                .map(|n| format!(" --agents {n}"))
-                .unwrap_or_default(),
-            cli.missions
-                .iter()
-                .map(|m| format!(" --mission {m:?}"))
-                .collect::<String>(),
-            report.faults
-        );
+        println!("replay: {} --trace", replay(cli, &report));
     }
     Ok(ok)
 }

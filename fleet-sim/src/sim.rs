@@ -715,7 +715,7 @@ impl FleetSim {
                 };
                 if holds {
                     let id = self.slots[about].cfg.id.clone();
-                    self.to_agent(
+                    self.deliver_to_agent(
                         Endpoint::Agent(about),
                         to,
                         Msg::Agent(Inbound::Alive(id, up)),
@@ -777,12 +777,12 @@ impl FleetSim {
                     }
                 }
             }
-            Endpoint::Ops => self.to_ops(msg),
-            Endpoint::Agent(i) => self.to_agent(from, i, msg),
+            Endpoint::Ops => self.deliver_to_ops(msg),
+            Endpoint::Agent(i) => self.deliver_to_agent(from, i, msg),
         }
     }
 
-    fn to_ops(&mut self, msg: Msg) {
+    fn deliver_to_ops(&mut self, msg: Msg) {
         let now_ms = self.now.as_millis();
         let effects = match msg {
             Msg::Commit(c) => self.gateway.on_commit(&c, now_ms),
@@ -835,7 +835,7 @@ impl FleetSim {
         }
     }
 
-    fn to_agent(&mut self, from: Endpoint, i: usize, msg: Msg) {
+    fn deliver_to_agent(&mut self, from: Endpoint, i: usize, msg: Msg) {
         match self.slots[i].life {
             Life::Dead => return,
             Life::Frozen { .. } => {
@@ -1226,7 +1226,7 @@ impl FleetSim {
             self.drain(i);
         } else {
             for (from, msg) in inbox {
-                self.to_agent(from, i, msg);
+                self.deliver_to_agent(from, i, msg);
             }
         }
         // A missed tick fires at once after SIGCONT (tokio's Skip).
