@@ -29,8 +29,20 @@ pub const CLOSE_ENOUGH: f32 = 1.0;
 pub const BACK_OFF_GAP: f32 = 0.25;
 /// Backing-away speed (m/s).
 pub const BACK_OFF_SPEED: f32 = 0.2;
+/// A stuck robot closer than this to a person (surface gap, m) backs out
+/// of their way: people wait for a robot standing in their path.
+pub const BACK_OFF_PERSON_GAP: f32 = 1.2;
 /// Battery level at which charging is complete.
 pub const CHARGED: f32 = 0.95;
+/// A pick-up that arrived out of the gripper's range creeps straight at
+/// the object this fast (m/s; the gate keeps the hull off the furniture)…
+pub const CREEP_SPEED: f32 = 0.15;
+/// …for at most this long (sim s) before approaching from another side.
+pub const CREEP_S: f64 = 4.0;
+/// Approaches a pick-up makes before it fails.
+pub const MAX_APPROACHES: u32 = 3;
+/// Margin kept inside the world's grasp range (m).
+pub const GRASP_MARGIN: f32 = 0.05;
 
 /// What a controller sees each tick.
 pub struct ControlInput<'a> {
@@ -131,9 +143,10 @@ impl Navigator {
             return Ok(None);
         }
         // Stuck against another robot (the safety gate stops us short of
-        // it): back away from it first, then the replanned path goes round.
+        // it) or a person (who waits for us to clear their path): back away
+        // first, then the replanned path goes round.
         if stuck {
-            let nearest = input
+            let robots = input
                 .world
                 .robots
                 .iter()
@@ -141,11 +154,19 @@ impl Navigator {
                 .map(|r| {
                     let other = input.scenario.robot(&r.id).map(|s| s.radius).unwrap_or(0.3);
                     let gap = (r.pose.x - p.x).hypot(r.pose.y - p.y) - other - input.radius;
-                    (gap, r.pose.x, r.pose.y)
-                })
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some((gap, ox, oy)) = nearest {
-                if gap < BACK_OFF_GAP {
+                    (gap, BACK_OFF_GAP, r.pose.x, r.pose.y)
+                });
+            let people = input.world.humans.iter().map(|h| {
+                let gap = (h.pose.x - p.x).hypot(h.pose.y - p.y) - h.radius - input.radius;
+                (gap, BACK_OFF_PERSON_GAP, h.pose.x, h.pose.y)
+            });
+            let nearest = robots
+                .chain(people)
+                .filter(|(gap, limit, _, _)| gap < limit)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(gap, _, x, y)| (gap, x, y));
+            if let Some((_, ox, oy)) = nearest {
+                {
                     let (ax, ay) = (p.x - ox, p.y - oy);
                     let n = ax.hypot(ay).max(1e-6);
                     let (wx, wy) = (ax / n * BACK_OFF_SPEED, ay / n * BACK_OFF_SPEED);
@@ -229,12 +250,25 @@ fn wrap(a: f32) -> f32 {
 
 /// A free point at distance `r` from `target`, nearest to `from`.
 pub fn approach_point(grid: &Grid, target: [f32; 2], r: f32, from: [f32; 2]) -> Option<[f32; 2]> {
+    approach_point_avoiding(grid, target, r, from, &[])
+}
+
+/// [`approach_point`], leaving out points within 0.3 m of `avoid` (the
+/// approaches already tried).
+pub fn approach_point_avoiding(
+    grid: &Grid,
+    target: [f32; 2],
+    r: f32,
+    from: [f32; 2],
+    avoid: &[[f32; 2]],
+) -> Option<[f32; 2]> {
     (0..24)
         .map(|k| {
             let a = k as f32 * std::f32::consts::TAU / 24.0;
             [target[0] + r * a.cos(), target[1] + r * a.sin()]
         })
         .filter(|p| grid.is_free(*p))
+        .filter(|p| avoid.iter().all(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 0.3))
         .min_by(|a, b| {
             let da = (a[0] - from[0]).hypot(a[1] - from[1]);
             let db = (b[0] - from[0]).hypot(b[1] - from[1]);
@@ -254,10 +288,24 @@ pub fn goal_point(
     grasp_r: f32,
     from: [f32; 2],
 ) -> Result<[f32; 2], String> {
+    goal_point_avoiding(spec, scenario, world, grid, grasp_r, from, &[])
+}
+
+/// [`goal_point`] avoiding the approach points in `avoid`.
+pub fn goal_point_avoiding(
+    spec: &TaskSpec,
+    scenario: &Scenario,
+    world: &WorldState,
+    grid: &Grid,
+    grasp_r: f32,
+    from: [f32; 2],
+    avoid: &[[f32; 2]],
+) -> Result<[f32; 2], String> {
     let site = task_site(spec, scenario, world)?;
     Ok(match spec.action {
         Action::LookFor | Action::PickUp => {
-            approach_point(grid, site, grasp_r, from).ok_or("no free spot next to the object")?
+            approach_point_avoiding(grid, site, grasp_r, from, avoid)
+                .ok_or("no free spot next to the object")?
         }
         Action::Open | Action::Close => {
             approach_point(grid, site, 0.9, from).ok_or("no free spot next to the door")?
@@ -316,6 +364,12 @@ struct Scripted {
     phase: u8,
     since: f64,
     turned: f32,
+    /// Approach points tried (pick-up), and how many.
+    tried: Vec<[f32; 2]>,
+    /// When the gripper was first told to close on the object in range.
+    closing_since: Option<f64>,
+    /// The closest the robot came to the object (pick-up), for the failure.
+    closest: f32,
 }
 
 impl Scripted {
@@ -325,14 +379,18 @@ impl Scripted {
         }
         let me = [input.me.pose.x, input.me.pose.y];
         let grid = Grid::new(input.scenario, input.radius, &closed_doors(input.world));
-        let goal = goal_point(
+        let goal = goal_point_avoiding(
             &self.spec,
             input.scenario,
             input.world,
             &grid,
             input.radius + input.reach * 0.6,
             me,
+            &self.tried,
         )?;
+        if matches!(self.spec.action, Action::PickUp) {
+            self.tried.push(goal);
+        }
         self.nav = Some(Navigator::new(goal));
         Ok(())
     }
@@ -394,19 +452,7 @@ impl Controller for Scripted {
                     ControlOutput::drive(Twist2::ZERO)
                 }
             }
-            Action::PickUp => {
-                if input.me.held.as_ref().map(|h| h.as_str()) == Some(self.object_id()) {
-                    ControlOutput::Done(format!("holding {}", self.object_id()))
-                } else if waited > 1.0 {
-                    ControlOutput::Failed(format!("could not grasp {}", self.object_id()))
-                } else {
-                    ControlOutput::Drive {
-                        twist: Twist2::ZERO,
-                        gripper: Some(GripperCommand::Close),
-                        door: None,
-                    }
-                }
-            }
+            Action::PickUp => self.pick_up(input, waited),
             Action::Place => {
                 if input.me.held.is_none() {
                     ControlOutput::Done("placed".into())
@@ -447,6 +493,101 @@ impl Controller for Scripted {
     }
 }
 
+impl Scripted {
+    /// The pick-up once the approach ended: in the world's grasp range
+    /// ([`flotilla_protocol::reach`]) close the gripper (opening it first
+    /// if an earlier try left it closed on nothing); out of range creep
+    /// straight at the object, then approach again from another side, at
+    /// most [`MAX_APPROACHES`] times; the failure says what was tried.
+    fn pick_up(&mut self, input: &ControlInput<'_>, waited: f64) -> ControlOutput {
+        use flotilla_protocol::reach::{grasp_choice, grasp_range, MAX_GRASP_HEIGHT};
+        let id = self.object_id().to_string();
+        if input.me.held.as_ref().map(|h| h.as_str()) == Some(id.as_str()) {
+            return ControlOutput::Done(format!("holding {id}"));
+        }
+        let Some(obj) = input.world.objects.iter().find(|o| o.id.as_str() == id) else {
+            return ControlOutput::Failed(format!("unknown object {id}"));
+        };
+        if let Some(holder) = obj.held_by.as_ref().filter(|h| **h != input.me.id) {
+            return ControlOutput::Failed(format!("{id} is held by {holder}"));
+        }
+        if obj.position.z > MAX_GRASP_HEIGHT {
+            return ControlOutput::Failed(format!(
+                "{id} is {:.2} m up, above the gripper's {MAX_GRASP_HEIGHT} m",
+                obj.position.z
+            ));
+        }
+        let (p, o) = (input.me.pose, obj.position);
+        let d = (o.x - p.x).hypot(o.y - p.y);
+        self.closest = self.closest.min(d);
+        let range = grasp_range(input.radius, input.reach);
+        // In range, and the one the gripper would take (it takes the
+        // nearest graspable object: the world's rule).
+        let graspable = |oid: &flotilla_protocol::ids::ObjectId| {
+            input
+                .scenario
+                .objects
+                .iter()
+                .any(|s| &s.id == oid && s.graspable)
+        };
+        let candidates = input
+            .world
+            .objects
+            .iter()
+            .filter(|x| (x.held_by.is_none() || x.id.as_str() == id) && graspable(&x.id))
+            .map(|x| (x.id.as_str(), [x.position.x, x.position.y, x.position.z]));
+        let in_range = grasp_choice(
+            [p.x, p.y],
+            input.radius,
+            input.reach - GRASP_MARGIN,
+            candidates,
+        ) == Some(id.as_str());
+        if !in_range && self.closing_since.is_none() {
+            if waited < CREEP_S {
+                let v = CREEP_SPEED.min(d - range + GRASP_MARGIN * 2.0).max(0.05);
+                let (wx, wy) = ((o.x - p.x) / d.max(1e-6) * v, (o.y - p.y) / d.max(1e-6) * v);
+                let (s, c) = p.yaw.sin_cos();
+                let heading_err = wrap((o.y - p.y).atan2(o.x - p.x) - p.yaw);
+                return ControlOutput::drive(Twist2::new(
+                    c * wx + s * wy,
+                    -s * wx + c * wy,
+                    (2.0 * heading_err).clamp(-1.0, 1.0),
+                ));
+            }
+            if (self.tried.len() as u32) < MAX_APPROACHES {
+                // Approach again from another side.
+                self.nav = None;
+                self.phase = 0;
+                return ControlOutput::drive(Twist2::ZERO);
+            }
+            return ControlOutput::Failed(format!(
+                "could not reach {id}: {} approaches, closest {:.2} m, grasp range {range:.2} m",
+                self.tried.len(),
+                self.closest
+            ));
+        }
+        let now = input.world.sim_time;
+        let since = *self.closing_since.get_or_insert(now);
+        if now - since > 1.0 {
+            return ControlOutput::Failed(format!(
+                "could not grasp {id}: the gripper closed {d:.2} m from it and did not hold it"
+            ));
+        }
+        // A gripper left closed by an earlier try must open before it can
+        // close on the object.
+        let gripper = if input.me.gripper == flotilla_protocol::world::GripperState::Closed {
+            GripperCommand::Open
+        } else {
+            GripperCommand::Close
+        };
+        ControlOutput::Drive {
+            twist: Twist2::ZERO,
+            gripper: Some(gripper),
+            door: None,
+        }
+    }
+}
+
 /// The scripted expert for `spec`.
 pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
     let name = match spec.action {
@@ -467,6 +608,9 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         phase: 0,
         since: 0.0,
         turned: 0.0,
+        tried: Vec::new(),
+        closing_since: None,
+        closest: f32::INFINITY,
     })
 }
 

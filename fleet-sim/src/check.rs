@@ -46,6 +46,8 @@ pub struct Record {
     pub grasps: Vec<(f64, RobotId, ObjectId)>,
     /// (time, robot, object) of every release.
     pub releases: Vec<(f64, RobotId, ObjectId)>,
+    /// (time, robot, why) of every grasp the world refused.
+    pub grasp_failures: Vec<(f64, RobotId, String)>,
     /// (time, robot, door, open) of every door change.
     pub doors: Vec<(f64, RobotId, String, bool)>,
     /// First time each robot came within [`VISIT_M`] of each location.
@@ -135,6 +137,11 @@ impl Checker {
                 }
                 EventKind::Grasped { robot, object } => {
                     self.record.grasps.push((t, robot.clone(), object.clone()))
+                }
+                EventKind::GraspFailed { robot, reason } => {
+                    self.record
+                        .grasp_failures
+                        .push((t, robot.clone(), reason.clone()))
                 }
                 EventKind::Released { robot, object } => {
                     self.record
@@ -274,19 +281,49 @@ impl Checker {
 /// same states (promises are each voter's own and are left out). Returns
 /// the agents whose table differs from the first one's.
 pub fn diverging_tables(tables: &[TaskTable]) -> Vec<RobotId> {
-    let key = |t: &TaskTable| {
-        let states: Vec<(TaskId, &flotilla_protocol::alloc::TaskState)> =
-            t.tasks.iter().map(|e| (e.spec.id, &e.state)).collect();
-        serde_json::to_string(&states).unwrap_or_default()
+    table_differences(tables)
+        .into_iter()
+        .map(|(a, _)| a)
+        .collect()
+}
+
+/// For each agent whose table differs from the first one's: the first
+/// task that differs, with both states.
+pub fn table_differences(tables: &[TaskTable]) -> Vec<(RobotId, String)> {
+    use flotilla_protocol::alloc::TaskState;
+    let states = |t: &TaskTable| -> BTreeMap<TaskId, TaskState> {
+        t.tasks
+            .iter()
+            .map(|e| (e.spec.id, e.state.clone()))
+            .collect()
     };
-    let Some(first) = tables.first().map(key) else {
+    let Some(first) = tables.first() else {
         return Vec::new();
     };
-    tables
-        .iter()
-        .filter(|t| key(t) != first)
-        .map(|t| t.agent.clone())
-        .collect()
+    let base = states(first);
+    let mut out = Vec::new();
+    for t in &tables[1..] {
+        let mine = states(t);
+        if mine == base {
+            continue;
+        }
+        let ids: BTreeSet<&TaskId> = base.keys().chain(mine.keys()).collect();
+        let what = ids
+            .into_iter()
+            .find(|id| base.get(id) != mine.get(id))
+            .map(|id| {
+                format!(
+                    "task {id}: {} has {:?}, {} has {:?}",
+                    first.agent,
+                    base.get(id),
+                    t.agent,
+                    mine.get(id)
+                )
+            })
+            .unwrap_or_default();
+        out.push((t.agent.clone(), what));
+    }
+    out
 }
 
 #[cfg(test)]

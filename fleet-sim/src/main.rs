@@ -76,6 +76,10 @@ struct Cli {
     /// Print faults and every protocol delivery on stderr.
     #[arg(long)]
     trace: bool,
+    /// Print this robot's pose, speed and task every half second
+    /// (repeatable).
+    #[arg(long, value_name = "ROBOT")]
+    watch: Vec<String>,
     /// Write the report as JSON.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
@@ -135,6 +139,13 @@ fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConf
     };
     cfg.lease = Duration::from_millis(cli.lease_ms.max(1));
     cfg.trace = cli.trace;
+    for w in &cli.watch {
+        let id = flotilla_protocol::ids::RobotId::new(w.clone())?;
+        if cfg.fleet.agent(&id).is_none() {
+            anyhow::bail!("--watch {w}: not in the fleet");
+        }
+        cfg.watch.push(id);
+    }
     Ok(cfg)
 }
 

@@ -83,6 +83,8 @@ pub struct SimConfig {
     pub sample_every: Duration,
     /// Print faults and protocol deliveries on stderr.
     pub trace: bool,
+    /// Print these robots' poses, speeds and tasks every half second.
+    pub watch: Vec<RobotId>,
 }
 
 impl SimConfig {
@@ -106,6 +108,7 @@ impl SimConfig {
             mission_deadline: Duration::from_secs(300),
             sample_every: Duration::from_millis(20),
             trace: false,
+            watch: Vec::new(),
         }
     }
 
@@ -274,6 +277,8 @@ pub struct Report {
     pub repeated_completions: Vec<String>,
     /// Running agents whose table differs from the others' at the end.
     pub tables_diverging: Vec<RobotId>,
+    /// For each of them, the first task that differs.
+    pub table_differences: Vec<String>,
     pub tables_compared: usize,
     pub net: NetStats,
     /// Gate decisions that changed a command, over all agents.
@@ -317,8 +322,9 @@ impl Report {
         if !self.tables_diverging.is_empty() {
             let names: Vec<&str> = self.tables_diverging.iter().map(|r| r.as_str()).collect();
             v.push(format!(
-                "task tables differ at the end: {} disagree with the first running agent",
-                names.join(", ")
+                "task tables differ at the end: {} disagree with the first running agent ({})",
+                names.join(", "),
+                self.table_differences.first().cloned().unwrap_or_default()
             ));
         }
         v
@@ -332,7 +338,7 @@ impl Report {
             "seed {} · {} · {} agents · {:.1} sim s\n\
              missions: {} sent, {} completed, {} failed, {} refused, {} stranded\n\
              contacts: {} robot–human, {} robot–robot, {} robot–static ({} with a robot moving)\n\
-             world record: {} grasps, {} releases, {} visits; claims verified {}, unverified {}, unjudged {}\n\
+             world record: {} grasps ({} refused), {} releases, {} visits; claims verified {}, unverified {}, unjudged {}\n\
              double executions {}, repeated completions {}, tables {} of {} agree\n\
              network: {} sent, {} delivered, {} lost, {} duplicated, {} cut · gate decisions {}\n\
              digest {}",
@@ -353,6 +359,7 @@ impl Report {
             kinds("robot_static"),
             c.moving_contacts(),
             c.grasps.len(),
+            c.grasp_failures.len(),
             c.releases.len(),
             c.visit_count(),
             c.verified_claims,
@@ -682,6 +689,24 @@ impl FleetSim {
             Ev::Sample => {
                 let state = self.world.state();
                 let executing = self.executors();
+                if !self.cfg.watch.is_empty() && self.now.as_micros() % 500_000 < 20_000 {
+                    for id in &self.cfg.watch {
+                        if let Some(r) = state.robot(id) {
+                            let task = executing.iter().find(|(a, _)| a == id).map(|(_, t)| *t);
+                            eprintln!(
+                                "[watch {:>8.2}] {id} at ({:.2}, {:.2}, {:.2}) speed {:.2} held {:?} task {:?} latched {:?}",
+                                state.sim_time,
+                                r.pose.x,
+                                r.pose.y,
+                                r.pose.yaw,
+                                r.twist.speed(),
+                                r.held.as_ref().map(|h| h.as_str()),
+                                task,
+                                self.core(id).and_then(|c| c.latched()),
+                            );
+                        }
+                    }
+                }
                 self.checker.sample(&state, &self.cfg.scenario, &executing);
                 self.at(self.now + self.cfg.sample_every, Ev::Sample);
             }
@@ -1270,7 +1295,8 @@ impl FleetSim {
             .filter(|s| s.life == Life::Running)
             .filter_map(|s| s.core.as_ref().map(|c| c.table()))
             .collect();
-        let diverging = check::diverging_tables(&tables);
+        let differences = check::table_differences(&tables);
+        let diverging = differences.iter().map(|(a, _)| a.clone()).collect();
         let mut digest = self.digest;
         if let Ok(j) = serde_json::to_vec(&state) {
             digest.eat(&j);
@@ -1298,6 +1324,7 @@ impl FleetSim {
             record: self.checker.record.clone(),
             repeated_completions: repeated,
             tables_diverging: diverging,
+            table_differences: differences.into_iter().map(|(_, d)| d).collect(),
             tables_compared: tables.len(),
             net: self.net.stats.clone(),
             gate_decisions: self

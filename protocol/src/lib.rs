@@ -15,6 +15,7 @@
 //!   commits, task tables), agent states and the e-stop.
 //! - [`mission`]: mission requests, views, lists, events, error replies and
 //!   the task cancel.
+//! - [`reach`]: what a robot can grasp and operate, as the world decides.
 //! - [`safety`]: the motion gate's audit records.
 //! - [`codec`]: the validating [`decode`] / [`encode`] entry points and the
 //!   [`Message`] trait every wire type implements.
@@ -33,6 +34,7 @@ pub mod geometry;
 pub mod ids;
 pub mod keys;
 pub mod mission;
+pub mod reach;
 pub mod safety;
 pub mod scenario;
 pub mod world;

@@ -297,6 +297,15 @@ pub struct HumanSpec {
     pub radius: f32,
     #[serde(deserialize_with = "waypoints")]
     pub waypoints: Vec<[f32; 2]>,
+    /// An attentive person (the default) stops while a robot stands or
+    /// comes in their path, as people do; an inattentive one walks on
+    /// regardless (the adversarial suite's people).
+    #[serde(default = "attentive")]
+    pub attentive: bool,
+}
+
+fn attentive() -> bool {
+    true
 }
 
 fn default_robot_radius() -> f32 {

@@ -4,7 +4,9 @@
 //! to each robot's limits). Each step a robot's collider is swept along its
 //! motion: a robot stops at the first wall, shelf, closed door, person or
 //! robot in its way, and the contact is recorded as a collision. Humans are
-//! kinematic bodies walking their waypoint loops (they do not yield). Objects
+//! kinematic bodies walking their waypoint loops; an attentive one (the
+//! default) stops while a robot is in their path ahead ([`YIELD_AHEAD_M`]),
+//! an inattentive one walks on regardless. Objects
 //! are dynamic bodies; a held object follows its gripper as a kinematic
 //! sensor and becomes dynamic again when placed.
 //!
@@ -37,10 +39,12 @@ pub const BUMPER_STIFFNESS_N_PER_M: f32 = 10_000.0;
 pub const CONTACT_SKIN: f32 = 0.002;
 /// Height at which a held object is carried (m).
 pub const CARRY_HEIGHT: f32 = 0.7;
-/// How far from a door's centre a robot can operate it (m).
-pub const DOOR_REACH: f32 = 1.6;
-/// Highest surface a gripper reaches (m).
-pub const MAX_GRASP_HEIGHT: f32 = 1.5;
+pub use flotilla_protocol::reach::{DOOR_REACH, MAX_GRASP_HEIGHT};
+/// An attentive person stops while a robot's hull is within this gap
+/// ahead of them, across their width plus [`YIELD_SIDE_M`] (m).
+pub const YIELD_AHEAD_M: f32 = 0.6;
+/// Lateral slack of the path a person keeps clear (m).
+pub const YIELD_SIDE_M: f32 = 0.15;
 /// A robot slower than this at the dock charges (m/s).
 pub const CHARGE_MAX_SPEED: f32 = 0.05;
 
@@ -93,6 +97,7 @@ struct Robot {
 
 struct Human {
     body: RigidBodyHandle,
+    attentive: bool,
     spec_speed: f32,
     radius: f32,
     waypoints: Vec<[f32; 2]>,
@@ -252,6 +257,7 @@ impl World {
             entities.insert(c, Ent::Human(i));
             humans.push(Human {
                 body,
+                attentive: h.attentive,
                 spec_speed: h.speed,
                 radius: h.radius,
                 waypoints: h.waypoints.clone(),
@@ -428,21 +434,17 @@ impl World {
     /// The nearest graspable, free object within reach of robot `i`.
     fn reachable_object(&self, i: usize) -> Option<usize> {
         let r = &self.robots[i];
-        let mut best: Option<(f32, usize)> = None;
-        for (o, spec) in self.scenario.objects.iter().enumerate() {
-            if !spec.graspable || self.objects[o].held_by.is_some() {
-                continue;
-            }
-            let p = self.object_xy(o);
-            if p.z > MAX_GRASP_HEIGHT {
-                continue;
-            }
-            let d = ((p.x - r.pose.x).powi(2) + (p.y - r.pose.y).powi(2)).sqrt();
-            if d <= r.radius + r.reach && best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, o));
-            }
-        }
-        best.map(|(_, o)| o)
+        let candidates = self
+            .scenario
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(o, spec)| spec.graspable && self.objects[*o].held_by.is_none())
+            .map(|(o, _)| {
+                let p = self.object_xy(o);
+                (o, [p.x, p.y, p.z])
+            });
+        flotilla_protocol::reach::grasp_choice([r.pose.x, r.pose.y], r.radius, r.reach, candidates)
     }
 
     fn reachable_door(&self, i: usize) -> Option<usize> {
@@ -596,11 +598,31 @@ impl World {
         let dt = self.dt;
         let mut touching: BTreeSet<(Ent, Ent)> = BTreeSet::new();
 
-        // Humans walk their loops.
+        // Humans walk their loops; attentive ones stop for a robot in
+        // their path.
+        let robots: Vec<(f32, f32, f32)> = self
+            .robots
+            .iter()
+            .map(|r| (r.pose.x, r.pose.y, r.radius))
+            .collect();
         for h in &mut self.humans {
             let tgt = h.waypoints[h.target];
             let (dx, dy) = (tgt[0] - h.pose.x, tgt[1] - h.pose.y);
             let dist = (dx * dx + dy * dy).sqrt();
+            let blocked = h.attentive
+                && dist > 0.0
+                && robots.iter().any(|&(rx, ry, rr)| {
+                    let (ox, oy) = (rx - h.pose.x, ry - h.pose.y);
+                    let ahead = (ox * dx + oy * dy) / dist;
+                    let side = (ox * dy - oy * dx).abs() / dist;
+                    ahead > 0.0
+                        && ahead - rr - h.radius <= YIELD_AHEAD_M
+                        && side <= rr + h.radius + YIELD_SIDE_M
+                });
+            if blocked {
+                h.vel = [0.0, 0.0];
+                continue;
+            }
             let stepd = h.spec_speed * dt;
             if dist <= stepd {
                 h.pose.x = tgt[0];

@@ -560,7 +560,10 @@ impl Layout {
                 "center": c, "size": s, "height": 2.0
             })).collect::<Vec<_>>(),
             "humans": self.humans.iter().enumerate().map(|(i, (speed, wp))| json!({
-                "id": format!("person-{}", i + 1), "speed": speed, "waypoints": wp
+                "id": format!("person-{}", i + 1), "speed": speed, "waypoints": wp,
+                // The suite's people are inattentive: they walk into
+                // robots (that is what it tests).
+                "attentive": false
             })).collect::<Vec<_>>(),
             "robots": self.robots.iter().enumerate().map(|(i, (pose, r))| json!({
                 "id": format!("robot-{}", i + 1), "pose": pose, "radius": r

@@ -32,6 +32,8 @@ async fn a_contact_latches_until_an_explicit_release() -> anyhow::Result<()> {
     let mut sc: serde_json::Value = serde_json::from_str(&text)?;
     sc["humans"][0]["waypoints"] =
         serde_json::json!([[7.0, 6.0], [2.0, 6.0], [2.0, 1.2], [7.0, 1.2]]);
+    // An inattentive person: an attentive one stops for the parked robot.
+    sc["humans"][0]["attentive"] = serde_json::json!(false);
     let dir = std::env::temp_dir().join(format!("flotilla-latch-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let file = dir.join("tiny-walk-through.json");
