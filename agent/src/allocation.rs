@@ -51,6 +51,9 @@ pub struct Allocation {
     ready_since: Option<(Vec<TaskId>, Time)>,
     bids: BTreeMap<RobotId, Bid>,
     excluded: BTreeMap<(TaskId, RobotId), Time>,
+    /// (task, agent) pairs given back, and when: not proposed again for
+    /// `Params::returned_exclusion`.
+    returned: BTreeMap<(TaskId, RobotId), Time>,
     last_bid: Option<(Vec<TaskId>, bool, Time)>,
     /// The static grid inflated by this robot's radius, keyed by the set
     /// of closed doors it was built with.
@@ -70,6 +73,7 @@ impl Allocation {
             ready_since: None,
             bids: BTreeMap::new(),
             excluded: BTreeMap::new(),
+            returned: BTreeMap::new(),
             last_bid: None,
             grid: None,
         }
@@ -78,6 +82,11 @@ impl Allocation {
     /// A bid from a fleet member.
     pub fn on_bid(&mut self, b: Bid) {
         self.bids.insert(b.agent.clone(), b);
+    }
+
+    /// `agent` gave `task` back: others get the next try.
+    pub fn on_handed_back(&mut self, task: TaskId, agent: RobotId, now: Time) {
+        self.returned.insert((task, agent), now);
     }
 
     /// A peer left: its bid no longer counts.
@@ -147,6 +156,8 @@ impl Allocation {
     ) -> Option<Commit> {
         let exclusion = cx.params.exclusion;
         self.excluded.retain(|_, t| now.since(*t) < exclusion);
+        let returned = cx.params.returned_exclusion;
+        self.returned.retain(|_, t| now.since(*t) < returned);
         let quorum = cx.members.has_quorum();
         let ready = if quorum {
             table.ready(cx.members.live())
@@ -273,7 +284,12 @@ impl Allocation {
                     round: table.highest_round() + 1,
                     proposer: cx.me.id.clone(),
                 };
-                let excluded: BTreeSet<(TaskId, RobotId)> = self.excluded.keys().cloned().collect();
+                let excluded: BTreeSet<(TaskId, RobotId)> = self
+                    .excluded
+                    .keys()
+                    .chain(self.returned.keys())
+                    .cloned()
+                    .collect();
                 let p = consensus::build_proposal(
                     ballot,
                     table,

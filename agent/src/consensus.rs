@@ -78,7 +78,7 @@ pub fn build_proposal(
                 bids.iter()
                     .any(|b| &b.agent == *id && !b.busy && !b.costs.contains_key(t))
             });
-        if nobody_can && matches!(e.state, TaskState::Pending) {
+        if nobody_can && matches!(e.state, TaskState::Pending | TaskState::Returned { .. }) {
             unassignable.push(Unassignable {
                 task: *t,
                 reason: format!(
@@ -88,7 +88,7 @@ pub fn build_proposal(
             });
         } else if capable {
             tasks.push(e);
-        } else if matches!(e.state, TaskState::Pending) {
+        } else if matches!(e.state, TaskState::Pending | TaskState::Returned { .. }) {
             unassignable.push(Unassignable {
                 task: *t,
                 reason: format!("no live agent has {cap}"),

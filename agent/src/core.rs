@@ -37,6 +37,9 @@ use flotilla_protocol::PROTOCOL_VERSION;
 use std::sync::Arc;
 use std::time::Duration;
 
+/// A battery at or below this is empty: the robot cannot move.
+pub const EMPTY_BATTERY: f32 = 0.001;
+
 /// Tunables of the agent, with their documented defaults.
 #[derive(Debug, Clone)]
 pub struct Params {
@@ -51,6 +54,9 @@ pub struct Params {
     pub bid_refresh: Duration,
     /// A rejected (task, agent) pair is not proposed again for this long.
     pub exclusion: Duration,
+    /// A task given back by an agent is not proposed to it again for this
+    /// long (others get the next try; then it may try again).
+    pub returned_exclusion: Duration,
     /// Battery reserve: below it the agent takes nothing new and charges.
     pub reserve: f32,
     /// Cost of zero proficiency, in seconds of travel.
@@ -69,6 +75,7 @@ impl Default for Params {
             vote_wait: Duration::from_millis(300),
             bid_refresh: Duration::from_millis(500),
             exclusion: Duration::from_secs(5),
+            returned_exclusion: Duration::from_secs(20),
             reserve: 0.2,
             proficiency_s: 30.0,
             battery_s: 20.0,
@@ -297,6 +304,9 @@ impl Core {
             Inbound::Vote(v) => self.alloc.on_vote(v),
             Inbound::Commit(c) => self.on_commit(now, &c),
             Inbound::Done(d) => {
+                if d.handed_back {
+                    self.alloc.on_handed_back(d.task, d.agent.clone(), now);
+                }
                 if self.table.apply_done(&d) {
                     tracing::debug!(agent = %self.me.id, task = %d.task, by = %d.agent, ok = d.success, "task finished");
                 }
@@ -421,6 +431,25 @@ impl Core {
         } else {
             AgentStatus::Idle
         };
+        // A robot that cannot act gives its task back, unless it holds the
+        // mission's object (nobody else could go on with it).
+        let me_state = self.view.robot(&self.me.id);
+        let cannot_act = if let Some(why) = self.guard.latched() {
+            Some(format!("protective stop latched ({why})"))
+        } else if me_state.is_some_and(|r| r.battery <= EMPTY_BATTERY) {
+            Some("battery empty".to_string())
+        } else {
+            None
+        };
+        let holds_nothing = me_state.is_some_and(|r| r.held.is_none());
+        if let (Some(why), true) = (cannot_act, holds_nothing) {
+            if let Some(done) = self.exec.hand_back(&why) {
+                self.alloc
+                    .on_handed_back(done.task, self.me.id.clone(), now);
+                self.table.apply_done(&done);
+                self.out.push(Outbound::Done(done));
+            }
+        }
         let hold = self.estop || latched || !sight || !world_fresh || resync;
         if self.view.robot(&self.me.id).is_none() {
             if self.view.world().is_none() || self.view.scenario().is_none() {
@@ -445,6 +474,10 @@ impl Core {
                 self.command(now, twist, gripper, door);
             }
             Drive::Finished(done) => {
+                if done.handed_back {
+                    self.alloc
+                        .on_handed_back(done.task, self.me.id.clone(), now);
+                }
                 self.table.apply_done(&done);
                 self.out.push(Outbound::Done(done));
                 self.command(now, Twist2::ZERO, None, None);

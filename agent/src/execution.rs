@@ -7,7 +7,7 @@
 use crate::controller::{self, ControlInput, ControlOutput, Controller, Navigator};
 use crate::table::Table;
 use crate::view::WorldView;
-use flotilla_protocol::alloc::{Ballot, TaskDone, TaskState};
+use flotilla_protocol::alloc::{Action, Ballot, TaskDone, TaskState};
 use flotilla_protocol::command::{DoorCommand, GripperCommand};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::{RobotId, TaskId};
@@ -15,8 +15,14 @@ use flotilla_protocol::PROTOCOL_VERSION;
 
 struct Exec {
     task: TaskId,
+    action: Action,
     ballot: Ballot,
     controller: Box<dyn Controller>,
+}
+
+/// Whether a failed step of this kind is worth another robot's try.
+pub fn retryable(action: Action) -> bool {
+    !matches!(action, Action::Place)
 }
 
 /// What a control tick asks the robot to do.
@@ -88,6 +94,7 @@ impl Execution {
             tracing::info!(agent = %self.me, task = %spec.id, action = ?spec.action, ballot = %ballot, "executing");
             self.exec = Some(Exec {
                 task: spec.id,
+                action: spec.action,
                 controller: controller::scripted(spec),
                 ballot,
             });
@@ -110,6 +117,22 @@ impl Execution {
             self.exec = None;
         }
         !still_mine
+    }
+
+    /// Gives the task in hand back undone (this robot cannot act: `why`):
+    /// the completion to publish, which returns it to the fleet.
+    pub fn hand_back(&mut self, why: &str) -> Option<TaskDone> {
+        let ex = self.exec.take()?;
+        tracing::warn!(agent = %self.me, task = %ex.task, why, "handing the task back");
+        Some(TaskDone {
+            v: PROTOCOL_VERSION,
+            task: ex.task,
+            agent: self.me.clone(),
+            ballot: ex.ballot,
+            success: false,
+            detail: format!("cannot act: {why}"),
+            handed_back: true,
+        })
     }
 
     /// Drops the task in hand if it is among `tasks` (returns whether).
@@ -142,6 +165,7 @@ impl Execution {
             reach,
         };
         if let Some(ex) = self.exec.as_mut() {
+            let action = ex.action;
             let (success, detail) = match ex.controller.tick(&input) {
                 ControlOutput::Drive {
                     twist,
@@ -157,6 +181,10 @@ impl Execution {
                 ControlOutput::Done(d) => (true, d),
                 ControlOutput::Failed(d) => (false, d),
             };
+            // A failure another robot may not meet is handed back (the
+            // fleet tries again elsewhere; the gateway counts the tries); a
+            // place that fails leaves the object with this robot: final.
+            let handed_back = !success && retryable(action);
             let done = TaskDone {
                 v: PROTOCOL_VERSION,
                 task: ex.task,
@@ -164,6 +192,7 @@ impl Execution {
                 ballot: ex.ballot.clone(),
                 success,
                 detail,
+                handed_back,
             };
             tracing::info!(agent = %self.me, task = %ex.task, success, detail = %done.detail, "task finished");
             self.exec = None;

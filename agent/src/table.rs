@@ -86,7 +86,7 @@ impl Table {
         let mut out: Vec<TaskId> = self
             .entries()
             .filter(|e| match &e.state {
-                TaskState::Pending => true,
+                TaskState::Pending | TaskState::Returned { .. } => true,
                 TaskState::Assigned { agent, .. } => !live.contains(agent),
                 _ => false,
             })
@@ -142,7 +142,9 @@ impl Table {
             };
             let newer = match &e.state {
                 TaskState::Pending => true,
-                TaskState::Assigned { ballot, .. } => ballot < &c.ballot,
+                TaskState::Assigned { ballot, .. } | TaskState::Returned { ballot, .. } => {
+                    ballot < &c.ballot
+                }
                 TaskState::Unassignable { .. }
                 | TaskState::Done { .. }
                 | TaskState::Failed { .. }
@@ -163,7 +165,7 @@ impl Table {
         }
         for u in &c.unassignable {
             if let Some(e) = self.tasks.get_mut(&u.task) {
-                if matches!(e.state, TaskState::Pending) {
+                if matches!(e.state, TaskState::Pending | TaskState::Returned { .. }) {
                     e.state = TaskState::Unassignable {
                         reason: u.reason.clone(),
                     };
@@ -183,6 +185,7 @@ impl Table {
                     e.state,
                     TaskState::Pending
                         | TaskState::Assigned { .. }
+                        | TaskState::Returned { .. }
                         | TaskState::Unassignable { .. }
                 ) {
                     e.state = TaskState::Cancelled {
@@ -203,7 +206,13 @@ impl Table {
         };
         match &e.state {
             TaskState::Assigned { agent, ballot } if agent == &d.agent && ballot == &d.ballot => {
-                e.state = if d.success {
+                e.state = if d.handed_back {
+                    TaskState::Returned {
+                        agent: d.agent.clone(),
+                        ballot: d.ballot.clone(),
+                        reason: d.detail.clone(),
+                    }
+                } else if d.success {
                     TaskState::Done {
                         agent: d.agent.clone(),
                     }
@@ -238,15 +247,22 @@ impl Table {
             };
             let rank = |s: &TaskState| match s {
                 TaskState::Pending => 0,
-                TaskState::Assigned { .. } => 1,
+                TaskState::Assigned { .. } | TaskState::Returned { .. } => 1,
                 TaskState::Unassignable { .. } => 2,
                 TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => {
                     3
                 }
             };
             let take = match (&e.state, &pe.state) {
-                (TaskState::Assigned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. }) => {
+                (TaskState::Assigned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. })
+                | (TaskState::Returned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. })
+                | (TaskState::Returned { ballot: a, .. }, TaskState::Returned { ballot: b, .. }) => {
                     b > a
+                }
+                // Given back under the ballot it was held by: the
+                // assignment is over.
+                (TaskState::Assigned { ballot: a, .. }, TaskState::Returned { ballot: b, .. }) => {
+                    b >= a
                 }
                 (mine, theirs) => rank(theirs) > rank(mine),
             };
@@ -327,6 +343,7 @@ mod tests {
             ballot: ballot(1, "l"),
             success: true,
             detail: String::new(),
+            handed_back: false,
         };
         assert!(t.apply_done(&done));
         assert_eq!(t.ready(&live), vec![b.id]);
@@ -371,6 +388,7 @@ mod tests {
             ballot: ballot(1, "l"),
             success: true,
             detail: String::new(),
+            handed_back: false,
         };
         assert!(!t.apply_done(&old));
     }
@@ -389,5 +407,42 @@ mod tests {
         t.merge(&peer.snapshot(), peer.highest_round());
         assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w3"));
         assert_eq!(t.highest_round(), 7);
+    }
+
+    /// A task given back is ready again; a commit under a newer ballot
+    /// takes it; a stale replica's assignment under the old ballot does
+    /// not bring it back in a merge (the hand-back fences it).
+    #[test]
+    fn a_handed_back_task_is_ready_again_and_fenced_against_its_old_ballot() {
+        let mut t = Table::new();
+        let a = task(vec![]);
+        t.announce(std::slice::from_ref(&a));
+        t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        let mut stale = Table::new();
+        stale.announce(std::slice::from_ref(&a));
+        stale.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        let back = TaskDone {
+            v: PROTOCOL_VERSION,
+            task: a.id,
+            agent: rid("w1"),
+            ballot: ballot(1, "l"),
+            success: false,
+            detail: "cannot act: protective stop latched".into(),
+            handed_back: true,
+        };
+        assert!(t.apply_done(&back));
+        let live: BTreeSet<RobotId> = [rid("w1"), rid("w2")].into();
+        assert_eq!(t.ready(&live), vec![a.id], "w1 is live but gave it back");
+        t.merge(&stale.snapshot(), stale.highest_round());
+        assert!(
+            matches!(t.get(&a.id).unwrap().state, TaskState::Returned { .. }),
+            "a stale assignment came back"
+        );
+        // The stale replica learns the hand-back from the merge.
+        stale.merge(&t.snapshot(), t.highest_round());
+        assert_eq!(stale.ready(&live), vec![a.id]);
+        t.apply_commit(&commit(ballot(2, "l"), a.id, "w2"));
+        assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w2"));
+        assert!(t.ready(&live).is_empty());
     }
 }

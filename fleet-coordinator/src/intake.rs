@@ -564,6 +564,7 @@ mod tests {
             ballot,
             success: true,
             detail: String::new(),
+            handed_back: false,
         };
         let eff = g.on_done(&d, 3);
         assert!(events(&eff)

@@ -370,6 +370,7 @@ mod tests {
             },
             success: true,
             detail: String::new(),
+            handed_back: false,
         }
     }
 

@@ -7,6 +7,7 @@
 //! 5s freeze leader-1 1.2s   3s cut worker-1 worker-2   6s heal worker-1 worker-2
 //! 3s isolate worker-3       7s rejoin worker-3         7s heal-all
 //! 4s loss worker-2 0.05     2s mission Pick up the cup and place it on the table
+//! 6s bump worker-3          9s release worker-3
 //! ```
 //!
 //! `cut`/`heal` take two endpoints (an agent id, `world` or `ops`);
@@ -63,6 +64,12 @@ pub enum Fault {
     Loss { agent: RobotId, rate: f64 },
     /// The gateway receives a mission.
     Mission(String),
+    /// A person bumps into the robot: the world reports a contact over the
+    /// force limit to the agents (not to the checkers: it is staged), so
+    /// the robot's guard latches a protective stop.
+    Bump(RobotId),
+    /// An operator releases the robot's latched stop (`flotilla release`).
+    Release(RobotId),
 }
 
 /// A fault at a time.
@@ -106,6 +113,8 @@ impl fmt::Display for FaultEvent {
             Fault::HealAll => f.write_str("heal-all"),
             Fault::Loss { agent, rate } => write!(f, "loss {agent} {rate}"),
             Fault::Mission(t) => write!(f, "mission {t}"),
+            Fault::Bump(a) => write!(f, "bump {a}"),
+            Fault::Release(a) => write!(f, "release {a}"),
         }
     }
 }
@@ -211,6 +220,14 @@ fn parse_one(text: &str) -> Result<FaultEvent, String> {
                 rate,
             }
         }
+        "bump" => {
+            need(1)?;
+            Fault::Bump(robot(args[0])?)
+        }
+        "release" => {
+            need(1)?;
+            Fault::Release(robot(args[0])?)
+        }
         "mission" => {
             if args.is_empty() {
                 return Err("mission takes its text".into());
@@ -219,7 +236,7 @@ fn parse_one(text: &str) -> Result<FaultEvent, String> {
         }
         other => {
             return Err(format!(
-                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, mission"
+                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, bump, release, mission"
             ))
         }
     };
@@ -341,9 +358,9 @@ mod tests {
 
     #[test]
     fn a_schedule_round_trips_through_its_text() {
-        let text = "5s kill worker-1; 8s restart worker-1; 9s restart worker-2 memory; 1500ms freeze leader-1 1200ms; 3s cut worker-1 world; 6s heal worker-1 world; 3s isolate worker-3; 7s rejoin worker-3; 7s heal-all; 4s loss worker-2 0.05; 2s mission Go to the kitchen";
+        let text = "5s kill worker-1; 8s restart worker-1; 9s restart worker-2 memory; 1500ms freeze leader-1 1200ms; 3s cut worker-1 world; 6s heal worker-1 world; 3s isolate worker-3; 7s rejoin worker-3; 7s heal-all; 4s loss worker-2 0.05; 2s mission Go to the kitchen; 6s bump worker-3; 9s release worker-3";
         let s = parse_schedule(text).unwrap();
-        assert_eq!(s.len(), 11);
+        assert_eq!(s.len(), 13);
         assert_eq!(s[0].at, Duration::from_millis(1500), "sorted by time");
         let again = parse_schedule(&format_schedule(&s)).unwrap();
         assert_eq!(s, again);

@@ -498,6 +498,8 @@ impl FleetSim {
                 | Fault::Freeze { agent: a, .. }
                 | Fault::Isolate(a)
                 | Fault::Rejoin(a)
+                | Fault::Bump(a)
+                | Fault::Release(a)
                 | Fault::Loss { agent: a, .. } => vec![a.clone()],
                 Fault::Cut(x, y) | Fault::Heal(x, y) => [x, y]
                     .into_iter()
@@ -1134,6 +1136,43 @@ impl FleetSim {
                         self.net.set_link(i, p, l);
                     }
                 }
+            }
+            Fault::Bump(a) => {
+                let Some(person) = self.cfg.scenario.humans.first().map(|h| h.id.clone()) else {
+                    return;
+                };
+                let state = self.world.state();
+                let ev = flotilla_protocol::event::WorldEvent {
+                    v: PROTOCOL_VERSION,
+                    seq: 0,
+                    step: state.step,
+                    sim_time: state.sim_time,
+                    event: flotilla_protocol::event::EventKind::Collision {
+                        robot: a.clone(),
+                        other: flotilla_protocol::event::Body::Human(person),
+                        kind: flotilla_protocol::event::CollisionKind::RobotHuman,
+                        force_n: 120.0,
+                    },
+                };
+                self.broadcast_from(
+                    Endpoint::World,
+                    Msg::Agent(Inbound::WorldEvent(Box::new(ev))),
+                    false,
+                );
+            }
+            Fault::Release(a) => {
+                let r = flotilla_protocol::safety::SafetyRelease {
+                    v: PROTOCOL_VERSION,
+                    robot: a.clone(),
+                    by: "fleet-sim".into(),
+                    reason: "scheduled release".into(),
+                };
+                let i = self.index[a];
+                self.send(
+                    Endpoint::Ops,
+                    Endpoint::Agent(i),
+                    Msg::Agent(Inbound::Release(r)),
+                );
             }
             Fault::Mission(text) => {
                 let req = MissionRequest {

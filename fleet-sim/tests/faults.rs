@@ -149,3 +149,55 @@ fn a_fleet_of_32_runs_the_same_missions_without_a_violation() {
     let r = finish(sim, "--seed 25 --agents 32");
     assert_eq!(r.agents, 32);
 }
+
+#[test]
+fn a_latched_executor_hands_its_task_back_and_another_robot_does_it() {
+    let mut sim = with_missions(26, None);
+    let victim = executor_at(&mut sim, secs(3.0));
+    println!("--- a person bumps {victim} at 3 s (its stop latches until an operator comes)");
+    sim.schedule(vec![at(3.0, Fault::Bump(victim.clone()))])
+        .expect("schedule");
+    sim.run_until(secs(3.2));
+    assert!(
+        sim.core(&victim).and_then(|c| c.latched()).is_some(),
+        "{victim} did not latch"
+    );
+    assert!(
+        sim.executors().iter().all(|(r, _)| r != &victim),
+        "a latched robot still holds its task"
+    );
+    finish(sim, &format!("--seed 26 --faults \"3s bump {victim}\""));
+}
+
+#[test]
+fn a_step_nobody_can_do_fails_its_mission_after_three_tries_saying_what_was_tried() {
+    let mut cfg = config(27, None);
+    // The red cup on a 1.8 m shelf: above every gripper.
+    let cup = cfg
+        .scenario
+        .objects
+        .iter_mut()
+        .find(|o| o.id.as_str() == "cup-red")
+        .expect("the warehouse has a red cup");
+    cup.surface = 1.8;
+    let mut sim = FleetSim::new(cfg).expect("the simulation starts");
+    sim.mission_at(secs(0.5), "Pick up the red cup");
+    sim.run_until_done(secs(400.0), secs(1.0));
+    let r = sim.report();
+    println!("{}", r.summary());
+    let m = &r.missions[0];
+    assert_eq!(m.state, MissionState::Failed, "{m:?}");
+    let why = m.reason.clone().unwrap_or_default();
+    assert!(why.contains("after 3 tries"), "{why}");
+    assert_eq!(why.matches("above the gripper").count(), 3, "{why}");
+    let robots: std::collections::BTreeSet<&str> = why
+        .split("; ")
+        .filter_map(|t| {
+            t.rsplit(": ")
+                .nth(1)
+                .and_then(|x| x.split_whitespace().last())
+        })
+        .collect();
+    assert!(robots.len() >= 2, "the same robot tried every time: {why}");
+    assert!(r.violations().is_empty(), "{:?}", r.violations());
+}

@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 pub const ESTIMATE_SPEED: f64 = 0.8;
 /// Paths are longer than straight lines; estimates stretch them by this.
 pub const PATH_FACTOR: f64 = 1.3;
+/// A task given back undone this many times fails its mission, with
+/// what was tried.
+pub const MAX_ATTEMPTS: usize = 3;
 
 /// A mission as stored: the view users see plus the event counter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -149,6 +152,7 @@ impl MissionRecord {
                     agent: None,
                     commits: 0,
                     detail: None,
+                    attempts: Vec::new(),
                 })
                 .collect(),
         };
@@ -289,6 +293,36 @@ impl MissionRecord {
         if t.agent.as_ref().is_some_and(|a| a != &d.agent) {
             return Vec::new();
         }
+        if d.handed_back {
+            // Given back undone: the fleet proposes it again, to another
+            // robot; after MAX_ATTEMPTS the mission fails with the tries.
+            if t.progress != TaskProgress::Assigned {
+                return Vec::new();
+            }
+            t.progress = TaskProgress::Pending;
+            t.agent = None;
+            t.attempts.push(format!("{}: {}", d.agent, d.detail));
+            t.detail = Some(d.detail.clone());
+            let what = describe(&t.spec);
+            let action = t.spec.action;
+            let tried = t.attempts.join("; ");
+            let n = t.attempts.len();
+            let mut out = vec![Change {
+                kind: MissionEventKind::TaskHandedBack,
+                task: Some(d.task),
+                action: Some(action),
+                agent: Some(d.agent.clone()),
+                message: format!(
+                    "{what} handed back ({n} of {MAX_ATTEMPTS} tries): {}",
+                    d.detail
+                ),
+            }];
+            self.view.updated_ms = now_ms;
+            if n >= MAX_ATTEMPTS {
+                out.extend(self.fail(format!("{what} failed after {n} tries: {tried}"), now_ms));
+            }
+            return out;
+        }
         t.agent = Some(d.agent.clone());
         t.detail = (!d.detail.is_empty()).then(|| d.detail.clone());
         let what = describe(&t.spec);
@@ -327,6 +361,22 @@ impl MissionRecord {
     pub fn on_table_entry(&mut self, e: &TaskEntry, now_ms: u64) -> Vec<Change> {
         match &e.state {
             TaskState::Pending | TaskState::Cancelled { .. } => Vec::new(),
+            TaskState::Returned {
+                agent,
+                ballot,
+                reason,
+            } => {
+                let d = TaskDone {
+                    v: PROTOCOL_VERSION,
+                    task: e.spec.id,
+                    agent: agent.clone(),
+                    ballot: ballot.clone(),
+                    success: false,
+                    detail: reason.clone(),
+                    handed_back: true,
+                };
+                self.on_done(&d, now_ms)
+            }
             TaskState::Assigned { agent, ballot } => self.apply(
                 &[(
                     e.spec.id,
@@ -360,6 +410,7 @@ impl MissionRecord {
                     },
                     success,
                     detail,
+                    handed_back: false,
                 };
                 self.on_done(&d, now_ms)
             }
@@ -520,6 +571,7 @@ mod tests {
             } else {
                 "dropped it".into()
             },
+            handed_back: false,
         }
     }
 
@@ -597,6 +649,38 @@ mod tests {
         r.on_done(&done(a, "worker-1", false), 3);
         assert_eq!(r.view.state, MissionState::Failed);
         assert!(r.view.reason.as_deref().unwrap().contains("dropped it"));
+    }
+
+    #[test]
+    fn hand_backs_return_the_task_until_the_third_fails_the_mission_with_every_try() {
+        let (mut r, a, _) = record();
+        r.announced(1);
+        let back = |agent: &str| TaskDone {
+            handed_back: true,
+            detail: format!("could not reach it ({agent})"),
+            ..done(a, agent, false)
+        };
+        for (k, agent) in ["worker-1", "worker-2"].into_iter().enumerate() {
+            r.on_commit(&commit(&[(a, agent)], &[]), 2 + k as u64);
+            let ch = r.on_done(&back(agent), 3 + k as u64);
+            assert_eq!(ch[0].kind, MissionEventKind::TaskHandedBack, "{ch:?}");
+            let t = r.view.task(a).unwrap();
+            assert_eq!(
+                (t.progress.clone(), t.agent.clone()),
+                (TaskProgress::Pending, None)
+            );
+            assert_eq!(r.view.state, MissionState::Executing);
+        }
+        // A hand-back from a robot that no longer holds it changes nothing.
+        assert!(r.on_done(&back("worker-1"), 6).is_empty());
+        r.on_commit(&commit(&[(a, "worker-3")], &[]), 7);
+        r.on_done(&back("worker-3"), 8);
+        assert_eq!(r.view.state, MissionState::Failed);
+        let why = r.view.reason.clone().unwrap_or_default();
+        assert!(why.contains("after 3 tries"), "{why}");
+        for w in ["worker-1", "worker-2", "worker-3"] {
+            assert!(why.contains(&format!("{w}: could not reach it")), "{why}");
+        }
     }
 
     #[test]

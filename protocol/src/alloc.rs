@@ -341,6 +341,12 @@ pub struct TaskDone {
     pub ballot: Ballot,
     pub success: bool,
     pub detail: String,
+    /// The executor gives the task back undone — it cannot act (a latched
+    /// protective stop, an empty battery) or its attempt failed in a way
+    /// another robot may not (`detail` says why): the fleet proposes it
+    /// again, to another agent; the gateway counts the attempts.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub handed_back: bool,
 }
 
 impl Message for TaskDone {
@@ -366,6 +372,15 @@ pub enum TaskState {
     Assigned {
         agent: RobotId,
         ballot: Ballot,
+    },
+    /// Given back undone by `agent`, who held it under `ballot` (`reason`
+    /// says why): ready to be proposed again, to another agent. A commit
+    /// under a newer ballot takes it; an assignment under `ballot` or an
+    /// older one does not come back in a merge.
+    Returned {
+        agent: RobotId,
+        ballot: Ballot,
+        reason: String,
     },
     Done {
         agent: RobotId,

@@ -257,6 +257,9 @@ pub struct MissionTask {
     /// Why it failed or was cancelled, or the executor's last word.
     #[serde(default)]
     pub detail: Option<String>,
+    /// Every time a robot gave it back undone: who and why.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub attempts: Vec<String>,
 }
 
 /// The constitutional check's verdict on a mission (docs/constitution.md).
@@ -381,6 +384,9 @@ pub enum MissionEventKind {
     TaskAssigned,
     TaskDone,
     TaskFailed,
+    /// A task was given back undone by its executor (it will be
+    /// proposed again, to another robot).
+    TaskHandedBack,
     /// The fleet reported a task nobody live can do.
     TaskUnassignable,
     /// The mission changed state.

@@ -444,6 +444,7 @@ mod alloc_families {
                 ballot: ballot(),
                 success: true,
                 detail: "arrived".into(),
+                handed_back: false,
             },
             &[("/task", json!("not-a-uuid"))],
         );
