@@ -14,6 +14,7 @@
 //!   visits, double execution, claims, converged tables).
 //! - [`fleet`]: scenarios and fleets scaled to N agents.
 //! - [`sim`]: the simulation itself ([`sim::FleetSim`]) and its report.
+//! - [`soak`]: a seeded stream of random missions in a scenario's words.
 //!
 //! The harness is written up in `docs/simulation.md`.
 
@@ -23,5 +24,6 @@ pub mod fleet;
 pub mod net;
 pub mod rng;
 pub mod sim;
+pub mod soak;
 
 pub use sim::{FleetSim, Report, SimConfig, SimError};

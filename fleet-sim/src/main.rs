@@ -89,6 +89,14 @@ struct Cli {
     /// Count missions not completed as a failure of the run.
     #[arg(long)]
     require_complete: bool,
+    /// A soak instead of fixed missions: random missions in the
+    /// scenario's words (seeded) for this many simulated minutes, keeping
+    /// `--concurrent` of them open at once.
+    #[arg(long, value_name = "MINUTES")]
+    soak_minutes: Option<f64>,
+    /// Missions open at once during a soak.
+    #[arg(long, default_value_t = 3)]
+    concurrent: usize,
     /// Instead of one run: simulated seconds per wall second for these
     /// fleet sizes (comma-separated), 3 runs each, median.
     #[arg(long, value_name = "SIZES", value_delimiter = ',')]
@@ -163,8 +171,45 @@ fn one_run(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<(Repor
             cli.random_faults,
         ));
     }
+    let scenario = cfg.scenario.clone();
     let mut sim = FleetSim::new(cfg)?;
     sim.schedule(faults)?;
+    if let Some(minutes) = cli.soak_minutes {
+        if !(minutes.is_finite() && minutes > 0.0 && minutes <= 24.0 * 60.0) {
+            anyhow::bail!("--soak-minutes must be within (0, 1440]");
+        }
+        let started = Instant::now();
+        let mut rng = SplitMix64::new(seed ^ 0x50A4_0000);
+        let end = minutes * 60.0;
+        let mut t = 1.0;
+        let mut last_progress = 0.0;
+        while t < end {
+            while sim.open_missions() < cli.concurrent.max(1) {
+                let before = sim.missions_sent() + sim.report_refused();
+                let text = fleet_sim::soak::random_mission(&scenario, &mut rng);
+                sim.mission_at(Duration::from_secs_f64(t), &text);
+                sim.run_until(Duration::from_secs_f64(t + 0.001));
+                t += 0.001;
+                if sim.missions_sent() + sim.report_refused() == before {
+                    break;
+                }
+            }
+            t += 0.5;
+            sim.run_until(Duration::from_secs_f64(t));
+            if t - last_progress >= 300.0 {
+                last_progress = t;
+                eprintln!(
+                    "[fleet-sim] soak {:.0}/{:.0} sim min: {} missions sent, {} open",
+                    t / 60.0,
+                    minutes,
+                    sim.missions_sent(),
+                    sim.open_missions()
+                );
+            }
+        }
+        let wall = started.elapsed().as_secs_f64();
+        return Ok((sim.report(), wall));
+    }
     let missions: Vec<String> = if cli.missions.is_empty() {
         DEFAULT_MISSIONS.iter().map(|s| s.to_string()).collect()
     } else {
@@ -300,6 +345,45 @@ fn run(cli: &Cli) -> anyhow::Result<bool> {
         );
     }
     println!("figure: sim_speed {:.1} x", report.sim_s / wall.max(1e-9));
+    if cli.soak_minutes.is_some() {
+        let sent = report.missions.len();
+        let failed = report
+            .missions
+            .iter()
+            .filter(|m| m.state == flotilla_protocol::mission::MissionState::Failed)
+            .count();
+        let open = report
+            .missions
+            .iter()
+            .filter(|m| !m.state.is_terminal())
+            .count();
+        let tasks: usize = report.missions.iter().map(|m| m.tasks_done).sum();
+        let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
+        for m in &report.missions {
+            if let Some(r) = &m.reason {
+                let short: String = r.split(':').take(2).collect::<Vec<_>>().join(":");
+                *reasons.entry(short).or_default() += 1;
+            }
+        }
+        for (r, n) in &reasons {
+            println!("  {n} × {r}");
+        }
+        println!("figure: soak_missions_sent {sent} count");
+        println!(
+            "figure: soak_missions_refused {} count",
+            report.refused.len()
+        );
+        println!(
+            "figure: soak_completed_pct {:.1} %",
+            100.0 * report.completed() as f64 / sent.max(1) as f64
+        );
+        println!("figure: soak_failed {failed} count");
+        println!("figure: soak_open_at_end {open} count");
+        println!(
+            "figure: soak_tasks_per_hour {:.0} tasks/h",
+            tasks as f64 / (report.sim_s / 3600.0)
+        );
+    }
     println!("figure: missions_completed {} count", report.completed());
     println!("figure: violations {} count", violations.len());
     if let Some(path) = &cli.json {

@@ -257,6 +257,8 @@ pub struct MissionOutcome {
     /// When it reached a terminal state.
     pub finished_s: Option<f64>,
     pub tasks: usize,
+    /// Tasks done (as the gateway saw them).
+    pub tasks_done: usize,
 }
 
 /// What a run did and what the checkers found.
@@ -564,6 +566,24 @@ impl FleetSim {
     /// The gateway.
     pub fn gateway(&self) -> &Gateway {
         &self.gateway
+    }
+
+    /// Missions sent and not finished yet.
+    pub fn open_missions(&self) -> usize {
+        self.missions
+            .iter()
+            .filter(|(id, _)| !self.finished.contains_key(id))
+            .count()
+    }
+
+    /// Missions the gateway refused so far.
+    pub fn report_refused(&self) -> usize {
+        self.refused.len()
+    }
+
+    /// Missions sent so far (refused ones not counted).
+    pub fn missions_sent(&self) -> usize {
+        self.missions.len()
     }
 
     /// True while some mission is unfinished.
@@ -1326,6 +1346,11 @@ impl FleetSim {
                 submitted_s: at.as_duration().as_secs_f64(),
                 finished_s: self.finished.get(id).map(|t| t.as_duration().as_secs_f64()),
                 tasks: v.tasks.len(),
+                tasks_done: v
+                    .tasks
+                    .iter()
+                    .filter(|t| t.progress == flotilla_protocol::mission::TaskProgress::Done)
+                    .count(),
             });
         }
         let tables: Vec<TaskTable> = self

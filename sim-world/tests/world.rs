@@ -151,6 +151,20 @@ fn a_wall_stops_the_robot_and_counts_one_collision() {
 }
 
 #[test]
+fn an_attentive_human_stops_for_a_parked_robot_in_their_path() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    // worker-4 drives into the path of human-1, who walks along y = 7.4.
+    d.cmd(&mut w, "worker-4", Twist2::new(0.0, 0.5, 0.0));
+    steps(&mut w, 1500);
+    assert_eq!(w.collisions().robot_human, 0, "{:?}", w.collisions());
+    let gap = w.min_human_robot_separation().unwrap();
+    assert!(gap > 0.3, "came within {gap} m");
+    let h = &w.state().humans[0];
+    assert!(h.vx.hypot(h.vy) < 1e-6, "still walking: {} {}", h.vx, h.vy);
+}
+
+#[test]
 fn robots_block_each_other_and_it_counts() {
     let mut w = World::new(tiny());
     let mut d = Driver::new();
@@ -163,8 +177,10 @@ fn robots_block_each_other_and_it_counts() {
 }
 
 #[test]
-fn a_walking_human_hits_a_parked_robot() {
-    let mut w = World::new(tiny());
+fn an_inattentive_human_hits_a_parked_robot() {
+    let mut sc = tiny();
+    sc.humans[0].attentive = false;
+    let mut w = World::new(sc);
     let mut d = Driver::new();
     // worker-4 drives into the path of human-1, who walks along y = 7.4.
     d.cmd(&mut w, "worker-4", Twist2::new(0.0, 0.5, 0.0));
