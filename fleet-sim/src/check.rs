@@ -44,8 +44,9 @@ pub struct Record {
     pub contacts: Vec<Contact>,
     /// (time, robot, object) of every grasp.
     pub grasps: Vec<(f64, RobotId, ObjectId)>,
-    /// (time, robot, object) of every release.
-    pub releases: Vec<(f64, RobotId, ObjectId)>,
+    /// (time, robot, object, where the object came to rest: x, y) of every
+    /// release.
+    pub releases: Vec<(f64, RobotId, ObjectId, [f32; 2])>,
     /// (time, robot, why) of every grasp the world refused.
     pub grasp_failures: Vec<(f64, RobotId, String)>,
     /// (time, robot, door, open) of every door change.
@@ -144,9 +145,14 @@ impl Checker {
                         .push((t, robot.clone(), reason.clone()))
                 }
                 EventKind::Released { robot, object } => {
+                    let at = world
+                        .objects
+                        .iter()
+                        .find(|o| &o.id == object)
+                        .map_or([f32::NAN, f32::NAN], |o| [o.position.x, o.position.y]);
                     self.record
                         .releases
-                        .push((t, robot.clone(), object.clone()))
+                        .push((t, robot.clone(), object.clone(), at))
                 }
                 EventKind::DoorChanged { robot, door, open } => {
                     self.record
@@ -231,23 +237,17 @@ impl Checker {
                         .any(|(_, r, o)| r == who && o.as_str() == target),
                 ),
                 Action::Place => {
-                    let released = self
-                        .record
-                        .releases
-                        .iter()
-                        .any(|(_, r, o)| r == who && o.as_str() == target);
+                    // Released by the claimant where the destination is
+                    // (judged where it came to rest then: a later mission
+                    // may move it again).
                     let dest = spec.destination.as_deref().unwrap_or_default();
-                    let there = match (
-                        scenario.location(dest),
-                        world.objects.iter().find(|o| o.id.as_str() == target),
-                    ) {
-                        (Some(l), Some(o)) => {
-                            (o.position.x - l.pose[0]).hypot(o.position.y - l.pose[1]) <= PLACE_M
-                                && o.held_by.is_none()
-                        }
-                        _ => false,
-                    };
-                    Some(released && there)
+                    Some(scenario.location(dest).is_some_and(|l| {
+                        self.record.releases.iter().any(|(_, r, o, at)| {
+                            r == who
+                                && o.as_str() == target
+                                && (at[0] - l.pose[0]).hypot(at[1] - l.pose[1]) <= PLACE_M
+                        })
+                    }))
                 }
                 Action::Open | Action::Close => {
                     let want = spec.action == Action::Open;

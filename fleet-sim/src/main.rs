@@ -243,6 +243,9 @@ fn replay(cli: &Cli, report: &Report) -> String {
     for m in &cli.missions {
         c += &format!(" --mission {m:?}");
     }
+    if let Some(m) = cli.soak_minutes {
+        c += &format!(" --soak-minutes {m} --concurrent {}", cli.concurrent);
+    }
     c += &format!(
         " --seconds {} --calm {} --loss {} --duplicate {} --delay-us {} --jitter-us {} --lease-ms {}",
         cli.seconds, cli.calm, cli.loss, cli.duplicate, cli.delay_us, cli.jitter_us, cli.lease_ms

@@ -1,6 +1,6 @@
 //! A seeded stream of random missions over a scenario's own words, for
 //! soaks: every verb the planner knows (navigate, look_for, pick_up and
-//! place, inspect, open) over every object and location, drawn from the
+//! place, inspect, open a door by its id) over every object and location, drawn from the
 //! run's seed. What is drawn may be impossible (a heavy crate, a place
 //! behind a closed door): the gateway refuses it or the fleet fails it,
 //! and the soak counts that as it is.
@@ -29,7 +29,10 @@ pub fn random_mission(scenario: &Scenario, rng: &mut SplitMix64) -> String {
         1 => format!("Inspect the {}", loc(rng)),
         2 | 3 => format!("Pick up {} and place it at the {}", obj(rng), loc(rng)),
         4 => format!("Find {}", obj(rng)),
-        _ if !scenario.doors.is_empty() => "Open the door and go outside".to_string(),
+        _ if !scenario.doors.is_empty() => {
+            let door = &scenario.doors[pick(rng, scenario.doors.len())].id;
+            format!("Open {door} and go to the {}", loc(rng))
+        }
         _ => format!("Go to the {}", loc(rng)),
     }
 }
@@ -52,7 +55,7 @@ mod tests {
         };
         assert_eq!(draw(3), draw(3));
         let all = draw(3).join("\n");
-        for verb in ["Go to", "Inspect", "Pick up", "Find", "Open the door"] {
+        for verb in ["Go to", "Inspect", "Pick up", "Find", "Open door-"] {
             assert!(all.contains(verb), "{verb} never drawn");
         }
     }
