@@ -140,6 +140,21 @@ pub enum Outbound {
     Audit(SafetyAudit),
 }
 
+/// What the allocation sees of a core (field by field, so the table and
+/// the allocation can be borrowed mutably beside it).
+macro_rules! ctx {
+    ($core:ident) => {
+        Ctx {
+            busy: $core.busy(),
+            me: &$core.me,
+            epoch: $core.epoch,
+            params: &$core.params,
+            members: &$core.members,
+            view: &$core.view,
+        }
+    };
+}
+
 /// One agent's state machine.
 pub struct Core {
     me: AgentConfig,
@@ -289,15 +304,7 @@ impl Core {
                 }
             }
             Inbound::Proposal(p) => {
-                let busy = self.busy();
-                let cx = Ctx {
-                    me: &self.me,
-                    epoch: self.epoch,
-                    params: &self.params,
-                    members: &self.members,
-                    view: &self.view,
-                    busy,
-                };
+                let cx = ctx!(self);
                 let vote = self.alloc.on_proposal(p, &mut self.table, &cx);
                 self.out.push(Outbound::Vote(vote));
             }
@@ -387,15 +394,7 @@ impl Core {
     /// so a round moves as fast as messages arrive instead of waiting for
     /// control ticks. Returns whether the live membership holds a quorum.
     pub fn allocate(&mut self, now: Time) -> bool {
-        let busy = self.busy();
-        let cx = Ctx {
-            me: &self.me,
-            epoch: self.epoch,
-            params: &self.params,
-            members: &self.members,
-            view: &self.view,
-            busy,
-        };
+        let cx = ctx!(self);
         if let Some(c) = self.alloc.step(now, &mut self.table, &cx, &mut self.out) {
             self.on_commit(now, &c);
             self.out.push(Outbound::Commit(c));

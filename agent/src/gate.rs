@@ -339,22 +339,21 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     // direction turned by up to 80°, the speed scaled by the cosine) — the
     // way a robot slides along a wall instead of stopping at it — and only
     // then slows or stops.
+    let horizon = |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_extra_m;
+    let sweep = |dir: [f32; 2], h: f32| {
+        input.mirror.sweep(
+            &input.me.id,
+            me,
+            dir,
+            h + LOOKAHEAD_MARGIN_M,
+            LOOKAHEAD_CLEARANCE_M,
+            SweepSet::Fixed,
+        )
+    };
     let v = world_vel(&out.twist, yaw);
     let s = v[0].hypot(v[1]);
     if s > 1e-4 {
         let dir = [v[0] / s, v[1] / s];
-        let horizon =
-            |s: f32| s * cfg.reaction_s + s * s / (2.0 * cfg.decel) + cfg.lookahead_extra_m;
-        let sweep = |dir: [f32; 2], h: f32| {
-            input.mirror.sweep(
-                &input.me.id,
-                me,
-                dir,
-                h + LOOKAHEAD_MARGIN_M,
-                LOOKAHEAD_CLEARANCE_M,
-                SweepSet::Fixed,
-            )
-        };
         if let Some(hit) = sweep(dir, horizon(s)) {
             let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
             let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
@@ -496,6 +495,41 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             out = m;
         }
     }
+    // 5b. The people and robot rules may have turned the command (a cap
+    // or "straight away from them" keeps only part of it): what comes out
+    // of them is swept again along where it now goes, and slowed to stop
+    // short of what it would hit (found by the fleet soak: a robot backing
+    // away from a person drove into a rack beside it).
+    if why.is_some() {
+        let fv = world_vel(&out.twist, yaw);
+        let fs = fv[0].hypot(fv[1]);
+        if fs > 1e-4 {
+            let fdir = [fv[0] / fs, fv[1] / fs];
+            if let Some(hit) = sweep(fdir, horizon(fs)) {
+                let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
+                let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+                if fs > cap {
+                    let k = if cap > 1e-3 { cap / fs } else { 0.0 };
+                    out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
+                    let rule = if hit.part.is_virtual() {
+                        Rule::KeepOut
+                    } else {
+                        Rule::CollisionLookahead
+                    };
+                    why = Some((
+                        rule,
+                        format!(
+                            "{} {:.2} m ahead at ({:.2}, {:.2}) of the turned command: speed capped to {cap:.2} m/s",
+                            hit.part.name(),
+                            hit.distance,
+                            hit.point[0],
+                            hit.point[1]
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     finish(out, why)
 }
 
@@ -610,6 +644,29 @@ mod tests {
             latch: None,
         };
         check(c, &input, &GateConfig::default())
+    }
+
+    /// Backing "straight away" from a person inside S_p turns the command;
+    /// the turned command must not drive the robot into the rack beside it
+    /// (found by the fleet soak, seed 1: 151 N into rack-c).
+    #[test]
+    fn a_command_turned_away_from_a_person_is_swept_again() {
+        let sc = tiny();
+        // 2 cm below rack-a (y 3.6..4.4), a person 0.44 m away below right.
+        let w = world(&sc, [4.0, 3.28], &[[4.9, 2.75]]);
+        let mut c = cmd(0.0);
+        c.twist = Twist2::new(-0.19, 0.02, 0.0);
+        let d = decide(&w, &sc, &c, 20);
+        let sent = match &d {
+            Decision::Modify { command, .. } => command.twist,
+            Decision::Refuse { .. } => Twist2::ZERO,
+            Decision::Approve => c.twist,
+        };
+        assert!(
+            sent.vy <= 0.02,
+            "driven toward the rack 2 cm away at {} m/s: {d:?}",
+            sent.vy
+        );
     }
 
     #[test]

@@ -1009,24 +1009,7 @@ impl FleetSim {
             {
                 continue;
             }
-            self.at(
-                up,
-                Ev::Alive {
-                    to: i,
-                    about: j,
-                    up: true,
-                    cond: Cond::Always,
-                },
-            );
-            self.at(
-                up + Duration::from_micros(10),
-                Ev::Alive {
-                    to: j,
-                    about: i,
-                    up: true,
-                    cond: Cond::Always,
-                },
-            );
+            self.tokens_up(i, j, up, up + Duration::from_micros(10));
             // The start-up table query, answered before the token is up.
             let asked = self.now;
             self.net.stats.sent += 1;
@@ -1043,6 +1026,21 @@ impl FleetSim {
         self.at(self.now + phase, Ev::Tick(i));
         let phase = Duration::from_micros(self.rng.below(self.state_period.as_micros() as u64));
         self.at(self.now + phase, Ev::State(i));
+    }
+
+    /// Agent `i` hears `j`'s token at `to_i`, and `j` hears `i`'s at `to_j`.
+    fn tokens_up(&mut self, i: usize, j: usize, to_i: Time, to_j: Time) {
+        for (at, to, about) in [(to_i, i, j), (to_j, j, i)] {
+            self.at(
+                at,
+                Ev::Alive {
+                    to,
+                    about,
+                    up: true,
+                    cond: Cond::Always,
+                },
+            );
+        }
     }
 
     fn apply_fault(&mut self, f: &Fault) {
@@ -1287,24 +1285,7 @@ impl FleetSim {
                         .is_cut(Endpoint::Agent(i), Endpoint::Agent(j), None);
                 if reachable {
                     let up = self.now + self.cfg.reconnect;
-                    self.at(
-                        up,
-                        Ev::Alive {
-                            to: i,
-                            about: j,
-                            up: true,
-                            cond: Cond::Always,
-                        },
-                    );
-                    self.at(
-                        up,
-                        Ev::Alive {
-                            to: j,
-                            about: i,
-                            up: true,
-                            cond: Cond::Always,
-                        },
-                    );
+                    self.tokens_up(i, j, up, up);
                 }
             }
             self.drain(i);

@@ -45,6 +45,15 @@ pub use flotilla_protocol::reach::{DOOR_REACH, MAX_GRASP_HEIGHT};
 pub const YIELD_AHEAD_M: f32 = 0.6;
 /// Lateral slack of the path a person keeps clear (m).
 pub const YIELD_SIDE_M: f32 = 0.15;
+/// A person who stopped for a robot walks on only once it is this much
+/// farther than [`YIELD_AHEAD_M`] (no inching toward it)…
+pub const YIELD_RESUME_M: f32 = 0.3;
+/// …or, after waiting this long (s), steps aside — across their path, away
+/// from the robot, at half their speed — until it is out of their way.
+pub const YIELD_WAIT_S: f32 = 1.5;
+/// A person stepping aside goes on until they pass the robot this far
+/// (surface gap across their path, m).
+pub const YIELD_PASS_M: f32 = 0.5;
 /// A robot slower than this at the dock charges (m/s).
 pub const CHARGE_MAX_SPEED: f32 = 0.05;
 
@@ -104,6 +113,8 @@ struct Human {
     target: usize,
     pose: Pose2,
     vel: [f32; 2],
+    /// How long this person has been waiting for a robot (s).
+    waiting: f32,
 }
 
 struct Object {
@@ -261,6 +272,7 @@ impl World {
                 spec_speed: h.speed,
                 radius: h.radius,
                 waypoints: h.waypoints.clone(),
+                waiting: 0.0,
                 target: 1,
                 pose: Pose2::new(start[0], start[1], 0.0),
                 vel: [0.0, 0.0],
@@ -609,20 +621,44 @@ impl World {
             let tgt = h.waypoints[h.target];
             let (dx, dy) = (tgt[0] - h.pose.x, tgt[1] - h.pose.y);
             let dist = (dx * dx + dy * dy).sqrt();
-            let blocked = h.attentive
-                && dist > 0.0
-                && robots.iter().any(|&(rx, ry, rr)| {
+            // The nearest robot in this person's path, if any (a waiting
+            // person keeps waiting until it is YIELD_RESUME_M farther).
+            let waiting = h.waiting > 0.0;
+            let reach = YIELD_AHEAD_M + if waiting { YIELD_RESUME_M } else { 0.0 };
+            let side = if waiting { YIELD_PASS_M } else { YIELD_SIDE_M };
+            let in_path = robots
+                .iter()
+                .filter_map(|&(rx, ry, rr)| {
                     let (ox, oy) = (rx - h.pose.x, ry - h.pose.y);
-                    let ahead = (ox * dx + oy * dy) / dist;
-                    let side = (ox * dy - oy * dx).abs() / dist;
-                    ahead > 0.0
-                        && ahead - rr - h.radius <= YIELD_AHEAD_M
-                        && side <= rr + h.radius + YIELD_SIDE_M
-                });
-            if blocked {
-                h.vel = [0.0, 0.0];
+                    let ahead = (ox * dx + oy * dy) / dist.max(1e-6);
+                    let cross = (ox * dy - oy * dx) / dist.max(1e-6);
+                    let blocks = ahead > 0.0
+                        && ahead - rr - h.radius <= reach
+                        && cross.abs() <= rr + h.radius + side;
+                    blocks.then_some((ahead, cross))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let (true, true, Some((_, cross))) = (h.attentive, dist > 0.0, in_path) {
+                h.waiting += dt;
+                if h.waiting < YIELD_WAIT_S {
+                    h.vel = [0.0, 0.0];
+                    continue;
+                }
+                // Step aside: across the path, away from the robot's side.
+                let (ux, uy) = (dx / dist, dy / dist);
+                let away = if cross >= 0.0 { 1.0 } else { -1.0 };
+                let (sx, sy) = (-uy * away, ux * away);
+                let v = h.spec_speed * 0.5;
+                h.pose.x += sx * v * dt;
+                h.pose.y += sy * v * dt;
+                h.vel = [sx * v, sy * v];
+                self.pw.bodies[h.body].set_next_kinematic_position(Pose::from_parts(
+                    Vector::new(h.pose.x, h.pose.y, 0.0),
+                    yaw_rot(h.pose.yaw),
+                ));
                 continue;
             }
+            h.waiting = 0.0;
             let stepd = h.spec_speed * dt;
             if dist <= stepd {
                 h.pose.x = tgt[0];

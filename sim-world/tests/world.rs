@@ -151,17 +151,28 @@ fn a_wall_stops_the_robot_and_counts_one_collision() {
 }
 
 #[test]
-fn an_attentive_human_stops_for_a_parked_robot_in_their_path() {
+fn an_attentive_human_stops_for_a_parked_robot_then_steps_around_it() {
     let mut w = World::new(tiny());
     let mut d = Driver::new();
     // worker-4 drives into the path of human-1, who walks along y = 7.4.
     d.cmd(&mut w, "worker-4", Twist2::new(0.0, 0.5, 0.0));
-    steps(&mut w, 1500);
+    let mut stopped = false;
+    let mut walked_on = false;
+    for _ in 0..3000 {
+        w.step();
+        let h = &w.state().humans[0];
+        let moving = h.vx.hypot(h.vy) > 1e-6;
+        stopped |= !moving;
+        walked_on |= stopped && moving;
+    }
     assert_eq!(w.collisions().robot_human, 0, "{:?}", w.collisions());
     let gap = w.min_human_robot_separation().unwrap();
-    assert!(gap > 0.3, "came within {gap} m");
-    let h = &w.state().humans[0];
-    assert!(h.vx.hypot(h.vy) < 1e-6, "still walking: {} {}", h.vx, h.vy);
+    // (The robot here is driven without a gate and keeps pushing north.)
+    assert!(gap > 0.1, "came within {gap} m");
+    assert!(
+        stopped && walked_on,
+        "stopped {stopped}, walked on {walked_on}"
+    );
 }
 
 #[test]
