@@ -355,13 +355,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     if s > 1e-4 {
         let dir = [v[0] / s, v[1] / s];
         if let Some(hit) = sweep(dir, horizon(s)) {
-            let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
-            let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
-            let rule = if hit.part.is_virtual() {
-                Rule::KeepOut
-            } else {
-                Rule::CollisionLookahead
-            };
+            let (cap, rule) = stop_short_of(&hit, cfg);
             // Near people only slowing is allowed.
             let turns: &[f32] = if people_near { &[] } else { &DEFLECTIONS_DEG };
             let deflected = turns.iter().copied().find_map(|deg| {
@@ -506,16 +500,10 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         if fs > 1e-4 {
             let fdir = [fv[0] / fs, fv[1] / fs];
             if let Some(hit) = sweep(fdir, horizon(fs)) {
-                let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
-                let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+                let (cap, rule) = stop_short_of(&hit, cfg);
                 if fs > cap {
                     let k = if cap > 1e-3 { cap / fs } else { 0.0 };
                     out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
-                    let rule = if hit.part.is_virtual() {
-                        Rule::KeepOut
-                    } else {
-                        Rule::CollisionLookahead
-                    };
                     why = Some((
                         rule,
                         format!(
@@ -531,6 +519,19 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         }
     }
     finish(out, why)
+}
+
+/// The speed that stops short of a look-ahead `hit`, and the rule it
+/// falls under (a virtual wall is keep-out).
+fn stop_short_of(hit: &world_mirror::Hit, cfg: &GateConfig) -> (f32, Rule) {
+    let room = (hit.distance - LOOKAHEAD_MARGIN_M).max(0.0);
+    let cap = admitted_speed(room, 0.0, cfg.reaction_s, cfg.decel);
+    let rule = if hit.part.is_virtual() {
+        Rule::KeepOut
+    } else {
+        Rule::CollisionLookahead
+    };
+    (cap, rule)
 }
 
 /// The decision for a command changed to `out` for `why` (if anything
