@@ -1,0 +1,256 @@
+//! The free space as a graph of square cells about a robot's footprint:
+//! a cell is a vertex when a robot can stand at its centre, two
+//! 4-neighbours are joined when a robot can drive from one centre to the
+//! other. Built from a predicate ("can a robot's centre be here?") so that
+//! the caller's occupancy grid, inflated by the robot's radius, decides.
+//! Distances to a goal are breadth-first tables, cached per goal.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+
+/// A vertex of the graph (index into the cell array).
+pub type Cell = u32;
+
+/// Unreachable in a distance table.
+pub const FAR: u32 = u32::MAX;
+
+/// The free-space graph.
+#[derive(Debug, Clone)]
+pub struct Graph {
+    origin: [f32; 2],
+    size: f32,
+    w: usize,
+    h: usize,
+    free: Vec<bool>,
+    /// 4-neighbours (east, north, west, south) joined by an edge.
+    adj: Vec<Vec<Cell>>,
+}
+
+impl Graph {
+    /// Cells of `size` metres over `[min, max]`; `free(p)` says whether a
+    /// robot's centre may be at `p` (the caller's inflated occupancy).
+    pub fn build(min: [f32; 2], max: [f32; 2], size: f32, free: impl Fn([f32; 2]) -> bool) -> Graph {
+        let size = size.max(0.05);
+        let w = (((max[0] - min[0]) / size).floor() as usize).max(1);
+        let h = (((max[1] - min[1]) / size).floor() as usize).max(1);
+        // Centre the lattice in the bounds.
+        let origin = [
+            min[0] + ((max[0] - min[0]) - w as f32 * size) / 2.0,
+            min[1] + ((max[1] - min[1]) - h as f32 * size) / 2.0,
+        ];
+        let mut g = Graph {
+            origin,
+            size,
+            w,
+            h,
+            free: vec![false; w * h],
+            adj: vec![Vec::new(); w * h],
+        };
+        for i in 0..w * h {
+            g.free[i] = free(g.center(i as Cell));
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if !g.free[i] {
+                    continue;
+                }
+                let mut nb = Vec::with_capacity(4);
+                let cand = [
+                    (x + 1 < w).then(|| i + 1),
+                    (y + 1 < h).then(|| i + w),
+                    (x > 0).then(|| i - 1),
+                    (y > 0).then(|| i - w),
+                ];
+                for j in cand.into_iter().flatten() {
+                    if !g.free[j] {
+                        continue;
+                    }
+                    let (a, b) = (g.center(i as Cell), g.center(j as Cell));
+                    // The straight drive between the two centres stays free.
+                    let clear = (1..8).all(|k| {
+                        let t = k as f32 / 8.0;
+                        free([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t])
+                    });
+                    if clear {
+                        nb.push(j as Cell);
+                    }
+                }
+                g.adj[i] = nb;
+            }
+        }
+        g
+    }
+
+    /// Cell edge length (m).
+    pub fn cell_size(&self) -> f32 {
+        self.size
+    }
+
+    /// Number of cells (free or not).
+    pub fn len(&self) -> usize {
+        self.free.len()
+    }
+
+    /// True when the graph has no cell.
+    pub fn is_empty(&self) -> bool {
+        self.free.is_empty()
+    }
+
+    /// Number of free cells.
+    pub fn free_cells(&self) -> usize {
+        self.free.iter().filter(|f| **f).count()
+    }
+
+    /// Whether `c` is a vertex.
+    pub fn is_free(&self, c: Cell) -> bool {
+        self.free.get(c as usize).copied().unwrap_or(false)
+    }
+
+    /// The centre of `c`.
+    pub fn center(&self, c: Cell) -> [f32; 2] {
+        let (x, y) = (c as usize % self.w, c as usize / self.w);
+        [
+            self.origin[0] + (x as f32 + 0.5) * self.size,
+            self.origin[1] + (y as f32 + 0.5) * self.size,
+        ]
+    }
+
+    /// The neighbours of `c` a robot can drive to.
+    pub fn neighbors(&self, c: Cell) -> &[Cell] {
+        self.adj.get(c as usize).map(|v| v.as_slice()).unwrap_or(&[])
+    }
+
+    /// The lattice cell containing `p` (free or not), if inside.
+    pub fn raw_cell(&self, p: [f32; 2]) -> Option<Cell> {
+        let fx = ((p[0] - self.origin[0]) / self.size).floor();
+        let fy = ((p[1] - self.origin[1]) / self.size).floor();
+        if !(fx.is_finite() && fy.is_finite()) || fx < 0.0 || fy < 0.0 {
+            return None;
+        }
+        let (x, y) = (fx as usize, fy as usize);
+        (x < self.w && y < self.h).then(|| (y * self.w + x) as Cell)
+    }
+
+    /// The vertex a robot at `p` stands on: its own cell when free, else the
+    /// free cell with the nearest centre within two cells (a robot pressed
+    /// against a shelf belongs to the aisle cell beside it).
+    pub fn cell_at(&self, p: [f32; 2]) -> Option<Cell> {
+        let fx = ((p[0] - self.origin[0]) / self.size).floor() as i64;
+        let fy = ((p[1] - self.origin[1]) / self.size).floor() as i64;
+        if let Some(c) = self.raw_cell(p) {
+            if self.free[c as usize] {
+                return Some(c);
+            }
+        }
+        let mut best: Option<(f32, Cell)> = None;
+        for dy in -2..=2i64 {
+            for dx in -2..=2i64 {
+                let (x, y) = (fx + dx, fy + dy);
+                if x < 0 || y < 0 || x >= self.w as i64 || y >= self.h as i64 {
+                    continue;
+                }
+                let c = (y as usize * self.w + x as usize) as Cell;
+                if !self.free[c as usize] {
+                    continue;
+                }
+                let q = self.center(c);
+                let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+                if best.is_none_or(|(bd, bc)| d < bd || (d == bd && c < bc)) {
+                    best = Some((d, c));
+                }
+            }
+        }
+        best.map(|(_, c)| c)
+    }
+
+    /// Breadth-first hop counts from every cell to `goal` ([`FAR`] where
+    /// unreachable).
+    pub fn distances_to(&self, goal: Cell) -> Vec<u32> {
+        self.distances_avoiding(goal, &[])
+    }
+
+    /// [`Graph::distances_to`] through no cell marked in `avoid` (indexed
+    /// by cell; shorter or empty means none).
+    pub fn distances_avoiding(&self, goal: Cell, avoid: &[bool]) -> Vec<u32> {
+        let mut d = vec![FAR; self.free.len()];
+        if !self.is_free(goal) {
+            return d;
+        }
+        let mut q = VecDeque::new();
+        d[goal as usize] = 0;
+        q.push_back(goal);
+        while let Some(c) = q.pop_front() {
+            let next = d[c as usize] + 1;
+            for &n in self.neighbors(c) {
+                if d[n as usize] == FAR && !avoid.get(n as usize).copied().unwrap_or(false) {
+                    d[n as usize] = next;
+                    q.push_back(n);
+                }
+            }
+        }
+        d
+    }
+}
+
+/// Distance tables per goal, kept between steps (goals change seldom).
+#[derive(Debug, Default, Clone)]
+pub struct Distances {
+    tables: HashMap<Cell, Arc<Vec<u32>>>,
+}
+
+/// Tables kept at most; the oldest goals are dropped beyond it.
+const MAX_TABLES: usize = 512;
+
+impl Distances {
+    /// An empty cache.
+    pub fn new() -> Distances {
+        Distances::default()
+    }
+
+    /// The table to `goal`, computed on first use.
+    pub fn to(&mut self, graph: &Graph, goal: Cell) -> Arc<Vec<u32>> {
+        if self.tables.len() >= MAX_TABLES && !self.tables.contains_key(&goal) {
+            self.tables.clear();
+        }
+        self.tables
+            .entry(goal)
+            .or_insert_with(|| Arc::new(graph.distances_to(goal)))
+            .clone()
+    }
+
+    /// Forget every table (the graph changed: a door opened or closed).
+    pub fn clear(&mut self) {
+        self.tables.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wall_splits_the_lattice_and_a_gap_joins_it() {
+        // 4 m × 2 m, a wall at x = 2 with a gap at y ∈ [1.2, 1.8].
+        let g = Graph::build([0.0, 0.0], [4.0, 2.0], 0.5, |p| {
+            !((1.8..2.2).contains(&p[0]) && !(1.2..1.8).contains(&p[1]))
+        });
+        let a = g.cell_at([0.25, 0.25]).unwrap();
+        let b = g.cell_at([3.75, 0.25]).unwrap();
+        let d = g.distances_to(b);
+        assert!(d[a as usize] != FAR, "the gap joins the halves");
+        // Through the gap: further than the straight 7 hops.
+        assert!(d[a as usize] > 7, "{}", d[a as usize]);
+        let closed = Graph::build([0.0, 0.0], [4.0, 2.0], 0.5, |p| !(1.8..2.2).contains(&p[0]));
+        let d = closed.distances_to(b);
+        assert_eq!(d[a as usize], FAR);
+    }
+
+    #[test]
+    fn a_point_in_a_blocked_cell_belongs_to_the_nearest_free_one() {
+        let g = Graph::build([0.0, 0.0], [3.0, 3.0], 1.0, |p| p[0] < 2.0);
+        let c = g.cell_at([2.2, 1.5]).unwrap();
+        assert_eq!(g.center(c), [1.5, 1.5]);
+        assert!(g.cell_at([-5.0, 1.0]).is_none());
+    }
+}

@@ -1,0 +1,434 @@
+//! Fleet traffic, decentralised like the allocation: every agent builds the
+//! same [`Graph`] of the free space from the scenario and, at each traffic
+//! step, computes the same next cell for every robot from the same inputs
+//! (the world's positions, each agent's published goal and priority, the
+//! people the world shows). Each agent then drives only its own robot to
+//! its cell; the safety gate stays the last word on every command.
+//!
+//! - [`graph`]: cells about a robot's footprint, edges a robot can drive,
+//!   breadth-first distance tables per goal.
+//! - [`pibt`]: one PIBT step (priority inheritance with backtracking).
+//! - [`Traffic`]: the stateful planner an agent keeps: people's predicted
+//!   cells become cells nobody enters, and when a robot has made no progress
+//!   for [`STALL_STEPS`] steps the robots it waits for (the wait-for cycle,
+//!   or the chain ending at a robot that cannot move) are moved by a
+//!   complete breadth-first search over their joint cells instead of
+//!   waiting.
+//!
+//! Plain logic, no I/O, no clock: the caller passes everything in.
+
+pub mod graph;
+pub mod pibt;
+
+pub use graph::{Cell, Distances, Graph, FAR};
+pub use pibt::Mover;
+
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// Steps without getting closer to its goal before a robot is stalled.
+pub const STALL_STEPS: u64 = 6;
+/// Robots a joint search moves at most.
+pub const SEARCH_ROBOTS: usize = 3;
+/// Joint configurations a search expands at most.
+pub const SEARCH_BUDGET: usize = 1_500;
+/// Joint searches per step at most (the highest-priority stalled robots).
+pub const SEARCHES_PER_STEP: usize = 1;
+/// How far ahead a person's path is reserved (s), and at which instants.
+pub const PERSON_HORIZON_S: [f32; 4] = [0.0, 0.5, 1.0, 1.5];
+/// Robots closer than this to a person (m) route round people's cells.
+pub const NEAR_PERSON_M: f32 = 4.0;
+/// Clearance around a person's predicted position within which a cell's
+/// centre is reserved for them (m, beyond the person's radius).
+pub const PERSON_CLEARANCE_M: f32 = 0.45;
+
+/// A robot as an agent reports it for a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Stable tie-break (index in the scenario's robot list).
+    pub rank: u32,
+    /// Position from the world's snapshot.
+    pub pos: [f32; 2],
+    /// Where it is heading; `None` to stay.
+    pub goal: Option<[f32; 2]>,
+    /// Larger goes first.
+    pub priority: f64,
+    /// False: not to be pushed (at work, latched, agent gone).
+    pub movable: bool,
+}
+
+/// A person as the world shows them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Person {
+    pub pos: [f32; 2],
+    pub vel: [f32; 2],
+    pub radius: f32,
+}
+
+/// What one robot is told for this step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Advice {
+    /// The cell it stands on.
+    pub at: Cell,
+    /// The cell it may drive to (its own: wait there).
+    pub next: Cell,
+    /// The centre of `next`.
+    pub to: [f32; 2],
+    /// True when its own cell is its goal's cell (it may leave the lattice
+    /// and drive to the exact goal point).
+    pub arrived: bool,
+    /// True when the joint search, not PIBT, chose `next`.
+    pub searched: bool,
+}
+
+/// The planner one agent keeps between steps.
+#[derive(Debug, Clone)]
+pub struct Traffic {
+    graph: Graph,
+    cache: Distances,
+    /// Per rank: best distance to the current goal, the goal, and the step
+    /// it was reached at.
+    progress: HashMap<u32, (u32, Cell, u64)>,
+    steps: u64,
+}
+
+impl Traffic {
+    /// A planner over `graph`.
+    pub fn new(graph: Graph) -> Traffic {
+        Traffic {
+            graph,
+            cache: Distances::new(),
+            progress: HashMap::new(),
+            steps: 0,
+        }
+    }
+
+    /// The graph it plans on.
+    pub fn graph(&self) -> &Graph {
+        &self.graph
+    }
+
+    /// Replace the graph (a door opened or closed); tables are rebuilt.
+    pub fn set_graph(&mut self, graph: Graph) {
+        self.graph = graph;
+        self.cache.clear();
+        self.progress.clear();
+    }
+
+    /// Steps computed so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The cells reserved for `people` over [`PERSON_HORIZON_S`].
+    pub fn person_cells(&self, people: &[Person]) -> Vec<Cell> {
+        let mut out = HashSet::new();
+        let reach = (self.graph.cell_size() / 2.0).ceil() as i32 + 1;
+        for p in people {
+            for t in PERSON_HORIZON_S {
+                let q = [p.pos[0] + p.vel[0] * t, p.pos[1] + p.vel[1] * t];
+                let r = p.radius + PERSON_CLEARANCE_M;
+                let s = self.graph.cell_size();
+                for dy in -reach..=reach {
+                    for dx in -reach..=reach {
+                        let probe = [q[0] + dx as f32 * s, q[1] + dy as f32 * s];
+                        if let Some(c) = self.graph.raw_cell(probe) {
+                            let m = self.graph.center(c);
+                            if self.graph.is_free(c) && (m[0] - q[0]).hypot(m[1] - q[1]) <= r + s * 0.5 {
+                                out.insert(c);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut v: Vec<Cell> = out.into_iter().collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// One step for every robot (in the order given); `None` for a robot
+    /// off the graph (it is then an obstacle the step does not know).
+    pub fn step(&mut self, robots: &[Robot], people: &[Person]) -> Vec<Option<Advice>> {
+        self.steps += 1;
+        let mut movers = Vec::with_capacity(robots.len());
+        let mut index = Vec::with_capacity(robots.len());
+        for (i, r) in robots.iter().enumerate() {
+            let Some(at) = self.graph.cell_at(r.pos) else {
+                continue;
+            };
+            let goal = r
+                .goal
+                .and_then(|g| self.graph.cell_at(g))
+                .filter(|g| self.cache.to(&self.graph, *g)[at as usize] != FAR)
+                .unwrap_or(at);
+            movers.push(Mover {
+                rank: r.rank,
+                at,
+                goal,
+                priority: r.priority,
+                movable: r.movable,
+            });
+            index.push(i);
+        }
+        let forbidden = self.person_cells(people);
+        // Progress: a robot stalls when its distance has not improved for
+        // STALL_STEPS steps.
+        let mut stalled = Vec::new();
+        for (k, m) in movers.iter().enumerate() {
+            let d = self.cache.to(&self.graph, m.goal)[m.at as usize];
+            let e = self.progress.entry(m.rank).or_insert((d, m.goal, self.steps));
+            if e.1 != m.goal || d < e.0 || d == 0 {
+                *e = (d, m.goal, self.steps);
+            } else if m.movable && self.steps - e.2 >= STALL_STEPS {
+                stalled.push(k);
+            }
+        }
+        stalled.sort_by(|&a, &b| {
+            movers[b]
+                .priority
+                .total_cmp(&movers[a].priority)
+                .then(movers[a].rank.cmp(&movers[b].rank))
+        });
+        // Stalled robots and those they wait for move by joint search;
+        // PIBT then moves everyone else around those moves.
+        let mut preset: Vec<Option<Cell>> = vec![None; movers.len()];
+        let mut searches = 0;
+        for s in stalled {
+            if preset[s].is_some() || searches == SEARCHES_PER_STEP {
+                continue;
+            }
+            searches += 1;
+            let involved: Vec<usize> = self
+                .waiting_for(s, &movers)
+                .into_iter()
+                .filter(|k| preset[*k].is_none())
+                .collect();
+            if involved.first() != Some(&s) {
+                continue;
+            }
+            // Beat the best it ever did, not where it was pushed to.
+            let best = self.progress.get(&movers[s].rank).map_or(FAR, |p| p.0);
+            match self.search(s, best, &involved, &movers, &preset, &forbidden) {
+                Some(cells) => {
+                    for (k, c) in involved.iter().zip(cells) {
+                        preset[*k] = Some(c);
+                    }
+                }
+                None => {
+                    // No way out within the budget: wait another stall
+                    // period before searching again.
+                    if let Some(p) = self.progress.get_mut(&movers[s].rank) {
+                        p.2 = self.steps;
+                    }
+                }
+            }
+        }
+        // Near people, a robot's distances route round their cells (else
+        // it would shuttle beside a person standing in its way).
+        let mut avoid = vec![false; self.graph.len()];
+        for &c in &forbidden {
+            avoid[c as usize] = true;
+        }
+        let mut near_people: HashMap<Cell, std::sync::Arc<Vec<u32>>> = HashMap::new();
+        let dist: Vec<std::sync::Arc<Vec<u32>>> = movers
+            .iter()
+            .zip(&index)
+            .map(|(m, &i)| {
+                let p = robots[i].pos;
+                let near = people
+                    .iter()
+                    .any(|h| (h.pos[0] - p[0]).hypot(h.pos[1] - p[1]) < NEAR_PERSON_M);
+                let around = near && !avoid[m.goal as usize];
+                if around {
+                    let t = near_people
+                        .entry(m.goal)
+                        .or_insert_with(|| std::sync::Arc::new(self.graph.distances_avoiding(m.goal, &avoid)))
+                        .clone();
+                    if t[m.at as usize] != FAR || avoid[m.at as usize] {
+                        return t;
+                    }
+                }
+                self.cache.to(&self.graph, m.goal)
+            })
+            .collect();
+        let next = pibt::step_with(&self.graph, &dist, &movers, &forbidden, &preset);
+        let searched: Vec<bool> = preset.iter().map(|p| p.is_some()).collect();
+        let mut out = vec![None; robots.len()];
+        for (k, m) in movers.iter().enumerate() {
+            out[index[k]] = Some(Advice {
+                at: m.at,
+                next: next[k],
+                to: self.graph.center(next[k]),
+                arrived: m.at == m.goal,
+                searched: searched[k],
+            });
+        }
+        out
+    }
+
+    /// The robots `s` waits for: whoever stands on its best next cell, and
+    /// whoever that one waits for, and so on (the strongly connected
+    /// component when the chain closes into a cycle), at most
+    /// [`SEARCH_ROBOTS`], `s` first.
+    fn waiting_for(&mut self, s: usize, movers: &[Mover]) -> Vec<usize> {
+        let on: HashMap<Cell, usize> = movers.iter().enumerate().map(|(k, m)| (m.at, k)).collect();
+        let mut wants: HashMap<usize, usize> = HashMap::new();
+        for (k, m) in movers.iter().enumerate() {
+            let d = self.cache.to(&self.graph, m.goal);
+            let best = self
+                .graph
+                .neighbors(m.at)
+                .iter()
+                .copied()
+                .filter(|c| d[*c as usize] < d[m.at as usize])
+                .min_by_key(|c| (d[*c as usize], *c));
+            if let Some(o) = best.and_then(|c| on.get(&c)) {
+                wants.insert(k, *o);
+            }
+        }
+        let cycle = pathfinding::directed::strongly_connected_components::strongly_connected_component(&s, |k| {
+            wants.get(k).copied()
+        });
+        let mut involved = vec![s];
+        if cycle.len() > 1 {
+            let mut rest: Vec<usize> = cycle.into_iter().filter(|k| *k != s).collect();
+            rest.sort_by_key(|k| movers[*k].rank);
+            involved.extend(rest);
+        } else {
+            let mut k = s;
+            while let Some(&o) = wants.get(&k) {
+                if involved.contains(&o) {
+                    break;
+                }
+                involved.push(o);
+                k = o;
+            }
+        }
+        // Movable neighbours give the search room to step aside.
+        let at = movers[s].at;
+        let mut near: Vec<usize> = movers
+            .iter()
+            .enumerate()
+            .filter(|(k, m)| !involved.contains(k) && m.movable && self.hops_within(at, m.at, 2))
+            .map(|(k, _)| k)
+            .collect();
+        near.sort_by_key(|k| movers[*k].rank);
+        involved.extend(near);
+        involved.retain(|k| movers[*k].movable);
+        involved.truncate(SEARCH_ROBOTS);
+        involved
+    }
+
+    fn hops_within(&self, a: Cell, b: Cell, hops: u32) -> bool {
+        let mut frontier = vec![a];
+        let mut seen = HashSet::from([a]);
+        for _ in 0..hops {
+            let mut next = Vec::new();
+            for c in frontier {
+                for &n in self.graph.neighbors(c) {
+                    if n == b {
+                        return true;
+                    }
+                    if seen.insert(n) {
+                        next.push(n);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        a == b
+    }
+
+    /// Breadth-first search over the joint cells of `involved` (everyone
+    /// else stays where it stands, or goes where an earlier search sent it)
+    /// for the shortest joint plan after
+    /// which `s` is closer to its goal than `best`; returns the plan's first joint
+    /// move. Complete within [`SEARCH_BUDGET`] configurations.
+    fn search(
+        &mut self,
+        s: usize,
+        best: u32,
+        involved: &[usize],
+        movers: &[Mover],
+        preset: &[Option<Cell>],
+        forbidden: &[Cell],
+    ) -> Option<Vec<Cell>> {
+        let ds = self.cache.to(&self.graph, movers[s].goal);
+        let start: Vec<Cell> = involved.iter().map(|k| movers[*k].at).collect();
+        let target = ds[start[0] as usize].min(best);
+        if self.graph.len() >= 1 << 21 || involved.len() > SEARCH_ROBOTS {
+            return None;
+        }
+        let mut blocked = vec![false; self.graph.len()];
+        for (k, m) in movers.iter().enumerate() {
+            if !involved.contains(&k) {
+                blocked[m.at as usize] = true;
+                if let Some(c) = preset[k] {
+                    blocked[c as usize] = true;
+                }
+            }
+        }
+        for &c in forbidden {
+            blocked[c as usize] = true;
+        }
+        // A joint configuration packed into one word: 21 bits a robot.
+        let n = start.len();
+        let pack = |cells: &[Cell]| cells.iter().fold(0u64, |k, &c| (k << 21) | c as u64);
+        let unpack = |key: u64| -> Vec<Cell> {
+            (0..n).rev().map(|r| ((key >> (21 * r)) & 0x1f_ffff) as Cell).collect()
+        };
+        let start_key = pack(&start);
+        let mut parent: HashMap<u64, u64> = HashMap::with_capacity(SEARCH_BUDGET * 2);
+        let mut queue = VecDeque::from([start_key]);
+        parent.insert(start_key, start_key);
+        let mut options: Vec<Vec<Cell>> = vec![Vec::with_capacity(5); n];
+        let mut cand = vec![0 as Cell; n];
+        while let Some(key) = queue.pop_front() {
+            let cur = unpack(key);
+            if ds[cur[0] as usize] < target {
+                // Walk back to the first move.
+                let mut c = key;
+                loop {
+                    let p = parent[&c];
+                    if p == start_key {
+                        return Some(unpack(c));
+                    }
+                    c = p;
+                }
+            }
+            if parent.len() > SEARCH_BUDGET {
+                return None;
+            }
+            for (o, &c) in options.iter_mut().zip(&cur) {
+                o.clear();
+                o.push(c);
+                o.extend(self.graph.neighbors(c).iter().copied().filter(|x| !blocked[*x as usize]));
+            }
+            let mut pick = vec![0usize; n];
+            'joint: loop {
+                for r in 0..n {
+                    cand[r] = options[r][pick[r]];
+                }
+                let valid = (0..n).all(|a| {
+                    (a + 1..n).all(|b| cand[a] != cand[b] && !(cand[a] == cur[b] && cand[b] == cur[a]))
+                });
+                if valid {
+                    let k = pack(&cand);
+                    parent.entry(k).or_insert_with(|| {
+                        queue.push_back(k);
+                        key
+                    });
+                }
+                for r in 0..n {
+                    pick[r] += 1;
+                    if pick[r] < options[r].len() {
+                        continue 'joint;
+                    }
+                    pick[r] = 0;
+                }
+                break;
+            }
+        }
+        None
+    }
+}

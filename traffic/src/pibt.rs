@@ -1,0 +1,242 @@
+//! One synchronous step of PIBT (priority inheritance with backtracking,
+//! Okumura et al., 2019): every robot picks its next cell, highest
+//! priority first, preferring cells closer to its goal; a robot that wants
+//! a cell someone stands on lends that someone its priority and pushes it
+//! on first; a pushed robot that finds no way out makes its pusher try the
+//! next cell. Deterministic: the same movers give the same cells, so every
+//! agent computes the same step.
+//!
+//! The guarantee (with priorities that grow while a robot is away from its
+//! goal): on a graph where every edge lies on a cycle, every robot reaches
+//! its goal in finite time. Fixed robots (pinned at work, dead, latched)
+//! and people's reserved cells are holes in the graph; where they cut it,
+//! the guarantee is for the part each robot is in, and [`crate::Traffic`]
+//! falls back on a joint search when progress stops.
+
+use crate::graph::{Cell, Distances, Graph, FAR};
+use std::sync::Arc;
+
+/// No agent / no cell.
+const NONE: u32 = u32::MAX;
+
+/// A robot as the step sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mover {
+    /// Stable tie-break, smaller first at equal priority (the robot's index
+    /// in the scenario).
+    pub rank: u32,
+    /// The cell it stands on.
+    pub at: Cell,
+    /// The cell it is heading for (its own cell when it has nowhere to go).
+    pub goal: Cell,
+    /// Larger goes first.
+    pub priority: f64,
+    /// False: it stays where it is and cannot be pushed (working at a
+    /// shelf, latched, its agent dead).
+    pub movable: bool,
+}
+
+/// Scratch state of one step.
+struct Step<'a> {
+    graph: &'a Graph,
+    movers: &'a [Mover],
+    dist: Vec<Arc<Vec<u32>>>,
+    /// Mover standing on a cell now (the first one, if several).
+    occupant: Vec<u32>,
+    /// Mover that reserved a cell for the next step.
+    reserved: Vec<u32>,
+    /// Cells nobody may enter (people's predicted cells).
+    forbidden: Vec<bool>,
+    next: Vec<u32>,
+}
+
+/// The next cell of every mover, in the order given. `forbidden` cells
+/// (a person's present and predicted cells) are never entered; a robot
+/// already on one leaves it if it can.
+pub fn step(graph: &Graph, cache: &mut Distances, movers: &[Mover], forbidden: &[Cell]) -> Vec<Cell> {
+    let dist: Vec<Arc<Vec<u32>>> = movers.iter().map(|m| cache.to(graph, m.goal)).collect();
+    step_with(graph, &dist, movers, forbidden, &[])
+}
+
+/// [`step`] with each mover's distance table given (`dist[i]`, e.g. one
+/// that routes round people) and some moves decided beforehand
+/// (`preset[i]`: the cell mover `i` goes to, e.g. from a joint search):
+/// nobody else takes those cells, pushes those movers or swaps with them.
+pub fn step_with(
+    graph: &Graph,
+    dist: &[Arc<Vec<u32>>],
+    movers: &[Mover],
+    forbidden: &[Cell],
+    preset: &[Option<Cell>],
+) -> Vec<Cell> {
+    let n = graph.len();
+    let mut s = Step {
+        graph,
+        movers,
+        dist: dist.to_vec(),
+        occupant: vec![NONE; n],
+        reserved: vec![NONE; n],
+        forbidden: vec![false; n],
+        next: vec![NONE; movers.len()],
+    };
+    for &c in forbidden {
+        if let Some(f) = s.forbidden.get_mut(c as usize) {
+            *f = true;
+        }
+    }
+    for (i, m) in movers.iter().enumerate() {
+        if let Some(o) = s.occupant.get_mut(m.at as usize) {
+            if *o == NONE {
+                *o = i as u32;
+            }
+        }
+    }
+    // Fixed robots hold their cells first, preset moves are made.
+    for (i, m) in movers.iter().enumerate() {
+        let c = match preset.get(i).copied().flatten() {
+            Some(c) => c,
+            None if !m.movable => m.at,
+            None => continue,
+        };
+        s.next[i] = c;
+        if let Some(r) = s.reserved.get_mut(c as usize) {
+            *r = i as u32;
+        }
+    }
+    let mut order: Vec<usize> = (0..movers.len()).collect();
+    order.sort_by(|&a, &b| {
+        movers[b]
+            .priority
+            .total_cmp(&movers[a].priority)
+            .then(movers[a].rank.cmp(&movers[b].rank))
+    });
+    for i in order {
+        if s.next[i] == NONE {
+            s.pibt(i, None);
+        }
+    }
+    s.next
+}
+
+impl Step<'_> {
+    fn d(&self, i: usize, c: Cell) -> u32 {
+        self.dist[i].get(c as usize).copied().unwrap_or(FAR)
+    }
+
+    /// Candidate cells of `i`: its neighbours and its own cell, closest to
+    /// its goal first; at equal distance an empty cell before an occupied
+    /// one, then the lower cell index.
+    fn candidates(&self, i: usize) -> Vec<Cell> {
+        let at = self.movers[i].at;
+        let mut c: Vec<Cell> = self.graph.neighbors(at).to_vec();
+        c.push(at);
+        c.sort_by_key(|&v| {
+            let occupied = self.occupant[v as usize] != NONE && v != at;
+            (self.d(i, v), occupied, v)
+        });
+        c
+    }
+
+    fn take(&mut self, i: usize, c: Cell) {
+        self.next[i] = c;
+        if let Some(r) = self.reserved.get_mut(c as usize) {
+            *r = i as u32;
+        }
+    }
+
+    /// Finds a next cell for `i`, pushed by `parent` (whose cell it may not
+    /// take: no swaps). False when `i` has to stay.
+    fn pibt(&mut self, i: usize, parent: Option<usize>) -> bool {
+        let at = self.movers[i].at;
+        for v in self.candidates(i) {
+            if (v as usize) >= self.reserved.len() || self.reserved[v as usize] != NONE {
+                continue;
+            }
+            if let Some(p) = parent {
+                if v == self.movers[p].at {
+                    continue;
+                }
+            }
+            if self.forbidden[v as usize] && v != at {
+                continue;
+            }
+            let o = self.occupant[v as usize];
+            if o != NONE && o as usize != i && self.next[o as usize] == at {
+                // Its occupant is already coming to our cell: a swap.
+                continue;
+            }
+            if v == at && (parent.is_some() || self.forbidden[v as usize]) {
+                // Staying is the fallback, not a choice, when pushed or
+                // standing where a person is about to be.
+                continue;
+            }
+            self.take(i, v);
+            if o != NONE && o as usize != i && self.next[o as usize] == NONE && !self.pibt(o as usize, Some(i)) {
+                continue;
+            }
+            return true;
+        }
+        if self.reserved.get(at as usize).is_some_and(|r| *r == NONE || *r == i as u32) {
+            self.take(i, at);
+        } else {
+            // Someone already took our cell (two robots on one cell, or a
+            // failed push): stay anyway; the gate keeps the bodies apart.
+            self.next[i] = at;
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn open(w: f32, h: f32) -> Graph {
+        Graph::build([0.0, 0.0], [w, h], 1.0, |_| true)
+    }
+
+    fn cell(g: &Graph, x: f32, y: f32) -> Cell {
+        g.cell_at([x, y]).unwrap()
+    }
+
+    fn m(rank: u32, at: Cell, goal: Cell, priority: f64) -> Mover {
+        Mover {
+            rank,
+            at,
+            goal,
+            priority,
+            movable: true,
+        }
+    }
+
+    #[test]
+    fn no_two_robots_take_one_cell_and_none_swap() {
+        // A corridor 5 × 1: two robots head-on.
+        let g = open(5.0, 1.0);
+        let mut cache = Distances::new();
+        let a = m(0, cell(&g, 1.5, 0.5), cell(&g, 4.5, 0.5), 2.0);
+        let b = m(1, cell(&g, 2.5, 0.5), cell(&g, 0.5, 0.5), 1.0);
+        let next = step(&g, &mut cache, &[a.clone(), b.clone()], &[]);
+        assert_ne!(next[0], next[1]);
+        assert!(!(next[0] == b.at && next[1] == a.at), "a swap");
+        // The higher priority goes on, the other is pushed back.
+        assert_eq!(next[0], b.at);
+        assert_eq!(next[1], cell(&g, 3.5, 0.5));
+    }
+
+    #[test]
+    fn a_fixed_robot_is_never_pushed_and_forbidden_cells_are_left() {
+        let g = open(3.0, 3.0);
+        let mut cache = Distances::new();
+        let mut blocker = m(1, cell(&g, 1.5, 1.5), cell(&g, 1.5, 1.5), 0.0);
+        blocker.movable = false;
+        let a = m(0, cell(&g, 0.5, 1.5), cell(&g, 2.5, 1.5), 5.0);
+        let next = step(&g, &mut cache, &[a.clone(), blocker.clone()], &[]);
+        assert_eq!(next[1], blocker.at);
+        assert_ne!(next[0], blocker.at);
+        // A robot on a person's cell moves off it.
+        let idle = m(2, cell(&g, 0.5, 0.5), cell(&g, 0.5, 0.5), 0.0);
+        let next = step(&g, &mut cache, &[idle.clone()], &[idle.at]);
+        assert_ne!(next[0], idle.at);
+    }
+}

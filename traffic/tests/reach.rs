@@ -1,0 +1,126 @@
+//! PIBT's guarantee, checked: on graphs where every edge lies on a cycle,
+//! with priorities that grow while a robot is away from its goal, every
+//! robot reaches its goal; no step ever puts two robots on one cell or
+//! swaps two of them. And the joint search gets robots out of a dead end
+//! PIBT alone cannot clear.
+
+use flotilla_traffic::{pibt, Cell, Distances, Graph, Robot, Traffic};
+use proptest::prelude::*;
+
+/// A `w` × `h` lattice of 1 m cells with isolated one-cell pillars (every
+/// edge stays on a cycle).
+fn pillared(w: usize, h: usize, pillars: &[(usize, usize)]) -> Graph {
+    let blocked: Vec<(usize, usize)> = pillars
+        .iter()
+        .map(|&(x, y)| (1 + 2 * (x % ((w - 1) / 2).max(1)), 1 + 2 * (y % ((h - 1) / 2).max(1))))
+        .filter(|&(x, y)| x + 1 < w && y + 1 < h)
+        .collect();
+    Graph::build([0.0, 0.0], [w as f32, h as f32], 1.0, move |p| {
+        !blocked.contains(&(p[0] as usize, p[1] as usize))
+    })
+}
+
+fn check_step(prev: &[Cell], next: &[Cell], g: &Graph) {
+    for a in 0..next.len() {
+        assert!(next[a] == prev[a] || g.neighbors(prev[a]).contains(&next[a]), "a jump");
+        for b in a + 1..next.len() {
+            assert_ne!(next[a], next[b], "two robots on one cell");
+            assert!(!(next[a] == prev[b] && next[b] == prev[a]), "a swap");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_robot_reaches_its_goal(
+        w in 5usize..12, h in 5usize..10,
+        pillars in proptest::collection::vec((0usize..10, 0usize..10), 0..6),
+        seed in any::<u64>(), share in 0.2f64..0.6,
+    ) {
+        let g = pillared(w, h, &pillars);
+        let free: Vec<Cell> = (0..g.len() as Cell).filter(|c| g.is_free(*c)).collect();
+        let n = ((free.len() as f64 * share) as usize).clamp(2, 40);
+        // Seeded distinct starts and goals.
+        let mut x = seed | 1;
+        let mut rnd = || { x ^= x << 13; x ^= x >> 7; x ^= x << 17; x };
+        let mut pick = |taken: &mut Vec<Cell>| loop {
+            let c = free[(rnd() % free.len() as u64) as usize];
+            if !taken.contains(&c) { taken.push(c); return c; }
+        };
+        let mut used = Vec::new();
+        let mut at: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+        let mut used = Vec::new();
+        let goals: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+        let mut reached = vec![false; n];
+        let mut prio = vec![0.0f64; n];
+        let mut cache = Distances::new();
+        for _ in 0..2000 {
+            for i in 0..n {
+                if at[i] == goals[i] { reached[i] = true; prio[i] = 0.0 } else { prio[i] += 1.0 }
+            }
+            if reached.iter().all(|r| *r) { break; }
+            let movers: Vec<pibt::Mover> = (0..n).map(|i| pibt::Mover {
+                rank: i as u32, at: at[i], goal: goals[i], priority: prio[i], movable: true,
+            }).collect();
+            let next = pibt::step(&g, &mut cache, &movers, &[]);
+            check_step(&at, &next, &g);
+            at = next;
+        }
+        let missing: Vec<usize> = (0..n).filter(|i| !reached[*i]).collect();
+        prop_assert!(missing.is_empty(), "{} robots never reached their goals: {:?}", missing.len(), missing);
+    }
+}
+
+#[test]
+fn a_dead_end_pibt_shuttles_in_is_cleared_by_the_joint_search() {
+    // A corridor of four cells ending in a wall, a side bay above the
+    // third. Robot 0 wants the last cell; robot 1 is parked on the third.
+    // PIBT pushes robot 1 into the dead end and the two shuttle for ever;
+    // the joint search sends robot 1 into the bay instead.
+    let g = Graph::build([0.0, 0.0], [4.0, 2.0], 1.0, |p| p[1] < 1.0 || (2.0..3.0).contains(&p[0]));
+    let mut t = Traffic::new(g);
+    let mut robots = vec![
+        Robot { rank: 0, pos: [1.5, 0.5], goal: Some([3.5, 0.5]), priority: 10.0, movable: true },
+        Robot { rank: 1, pos: [2.5, 0.5], goal: Some([2.5, 0.5]), priority: 0.0, movable: true },
+    ];
+    let (mut reached, mut searched) = (false, false);
+    for _ in 0..60 {
+        let advice = t.step(&robots, &[]);
+        for (r, a) in robots.iter_mut().zip(&advice) {
+            let a = a.expect("on the graph");
+            searched |= a.searched;
+            r.priority = if a.arrived { 0.0 } else { r.priority + 1.0 };
+            r.pos = a.to;
+        }
+        assert_ne!(robots[0].pos, robots[1].pos);
+        if robots[0].pos == [3.5, 0.5] {
+            reached = true;
+            break;
+        }
+    }
+    assert!(reached, "robot 0 never reached the end: {robots:?}");
+    assert!(searched, "PIBT alone did it: the test no longer shows the search");
+}
+
+#[test]
+fn a_robot_never_enters_a_persons_predicted_cells() {
+    let g = Graph::build([0.0, 0.0], [8.0, 5.0], 1.0, |_| true);
+    let mut t = Traffic::new(g);
+    let person = flotilla_traffic::Person { pos: [4.5, 2.5], vel: [0.0, 0.0], radius: 0.25 };
+    let held = t.person_cells(&[person]);
+    assert!(!held.is_empty());
+    let mut r = vec![Robot { rank: 0, pos: [0.5, 2.5], goal: Some([7.5, 2.5]), priority: 1.0, movable: true }];
+    let mut reached = false;
+    for _ in 0..40 {
+        let a = t.step(&r, &[person])[0].expect("on the graph");
+        assert!(!held.contains(&a.next) || a.next == a.at, "entered a person's cell");
+        r[0].pos = a.to;
+        if r[0].pos == [7.5, 2.5] {
+            reached = true;
+            break;
+        }
+    }
+    assert!(reached, "the robot did not go round the person");
+}
