@@ -8,6 +8,7 @@
 //! nothing else.
 
 use crate::planner::{Grid, Path};
+use crate::traffic::MyAdvice;
 use flotilla_protocol::alloc::{Action, TaskSpec};
 use flotilla_protocol::command::{DoorCommand, GripperCommand};
 use flotilla_protocol::geometry::{Pose2, Twist2};
@@ -51,6 +52,21 @@ pub struct ControlInput<'a> {
     pub scenario: &'a Scenario,
     pub radius: f32,
     pub reach: f32,
+    /// True when the fleet's traffic layer moves this robot between cells
+    /// (docs/traffic.md); false: free navigation as before.
+    pub traffic_on: bool,
+    /// This step's traffic advice, for the goal it was computed for.
+    pub traffic: Option<MyAdvice>,
+}
+
+/// Where a controller is taking its robot, for the traffic layer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Heading {
+    /// Driving to this point.
+    To([f32; 2]),
+    /// Working on the spot (grasping, placing, a door, a turn): not to be
+    /// pushed.
+    Working,
 }
 
 /// What a controller asks for.
@@ -81,6 +97,10 @@ pub trait Controller: Send {
     fn name(&self) -> &'static str;
     /// One control tick.
     fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput;
+    /// Where it is taking the robot (`None`: nowhere yet).
+    fn heading(&self) -> Option<Heading> {
+        None
+    }
 }
 
 fn closed_doors(world: &WorldState) -> Vec<&str> {
@@ -117,6 +137,11 @@ impl Navigator {
         }
     }
 
+    /// The point it drives to.
+    pub fn goal(&self) -> [f32; 2] {
+        self.goal
+    }
+
     /// Distance left to the goal (straight line).
     pub fn remaining(&self, pose: &Pose2) -> f32 {
         (self.goal[0] - pose.x).hypot(self.goal[1] - pose.y)
@@ -126,6 +151,37 @@ impl Navigator {
     pub fn step(&mut self, input: &ControlInput<'_>) -> Result<Option<Twist2>, String> {
         let p = input.me.pose;
         let d = self.remaining(&p);
+        let now = input.world.sim_time;
+        if input.traffic_on {
+            match input.traffic.filter(|a| a.goal == self.goal) {
+                // No step for this goal yet: hold until the next one.
+                None if d > GOAL_TOLERANCE => {
+                    self.best_at = now;
+                    return Ok(Some(Twist2::ZERO));
+                }
+                // Between cells: drive to the cell the step gave us (our
+                // own: wait on it), not along our own path.
+                Some(a) if !a.advice.arrived || a.advice.next != a.advice.at => {
+                    self.best_at = now;
+                    self.best = self.best.min(d);
+                    self.path = None;
+                    let to = a.advice.to;
+                    let n = (to[0] - p.x).hypot(to[1] - p.y);
+                    let waiting = a.advice.next == a.advice.at;
+                    if waiting && n < 0.05 {
+                        return Ok(Some(Twist2::ZERO));
+                    }
+                    let speed = if waiting {
+                        CRUISE_SPEED.min(0.1 + 1.0 * n)
+                    } else {
+                        CRUISE_SPEED.min(0.2 + 1.2 * d)
+                    };
+                    return Ok(Some(toward(&p, to, speed)));
+                }
+                // On the goal's cell: free navigation to the exact point.
+                _ => {}
+            }
+        }
         if d <= GOAL_TOLERANCE {
             return Ok(None);
         }
@@ -133,7 +189,6 @@ impl Navigator {
             .iter()
             .map(|s| s.to_string())
             .collect();
-        let now = input.world.sim_time;
         if d < self.best - 0.05 {
             self.best = d;
             self.best_at = now;
@@ -223,18 +278,25 @@ impl Navigator {
             self.next += 1;
         }
         let target = path.points[self.next.min(path.points.len() - 1)];
-        let (ex, ey) = (target[0] - p.x, target[1] - p.y);
-        let n = ex.hypot(ey).max(1e-6);
+        let n = (target[0] - p.x).hypot(target[1] - p.y).max(1e-6);
         let speed = CRUISE_SPEED.min(0.2 + 1.2 * d).min(0.15 + 1.5 * n);
-        let (wx, wy) = (ex / n * speed, ey / n * speed);
-        let (s, c) = p.yaw.sin_cos();
-        let heading_err = wrap(ey.atan2(ex) - p.yaw);
-        Ok(Some(Twist2::new(
-            c * wx + s * wy,
-            -s * wx + c * wy,
-            (2.0 * heading_err).clamp(-1.5, 1.5),
-        )))
+        Ok(Some(toward(&p, target, speed)))
     }
+}
+
+/// The body-frame twist that drives from `p` straight at `target` at
+/// `speed`, turning to face it.
+fn toward(p: &Pose2, target: [f32; 2], speed: f32) -> Twist2 {
+    let (ex, ey) = (target[0] - p.x, target[1] - p.y);
+    let n = ex.hypot(ey).max(1e-6);
+    let (wx, wy) = (ex / n * speed, ey / n * speed);
+    let (s, c) = p.yaw.sin_cos();
+    let heading_err = wrap(ey.atan2(ex) - p.yaw);
+    Twist2::new(
+        c * wx + s * wy,
+        -s * wx + c * wy,
+        (2.0 * heading_err).clamp(-1.5, 1.5),
+    )
 }
 
 fn wrap(a: f32) -> f32 {
@@ -403,6 +465,14 @@ impl Scripted {
 impl Controller for Scripted {
     fn name(&self) -> &'static str {
         self.name
+    }
+
+    fn heading(&self) -> Option<Heading> {
+        if self.phase == 0 {
+            self.nav.as_ref().map(|n| Heading::To(n.goal()))
+        } else {
+            Some(Heading::Working)
+        }
     }
 
     fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput {

@@ -15,7 +15,9 @@
 use crate::allocation::{Allocation, Ctx};
 use crate::clock::Time;
 use crate::config::{AgentConfig, FleetConfig};
+use crate::controller::Heading;
 use crate::execution::{Drive, Execution};
+use crate::traffic::{FleetTraffic, MyAdvice};
 use crate::gate::GateConfig;
 use crate::guard::Guard;
 use crate::membership::Membership;
@@ -23,7 +25,7 @@ use crate::table::Table;
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{
     AgentState, AgentStatus, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskState,
-    TaskTable, Vote,
+    TaskTable, TrafficIntent, Vote,
 };
 use flotilla_protocol::command::{DoorCommand, GripperCommand, RobotCommand};
 use flotilla_protocol::event::WorldEvent;
@@ -65,6 +67,9 @@ pub struct Params {
     pub battery_s: f64,
     /// A world state older than this stops the robot.
     pub world_timeout: Duration,
+    /// Move between cells by the fleet's traffic step and park when idle
+    /// (docs/traffic.md); false: free navigation, idle robots stay put.
+    pub traffic: bool,
 }
 
 impl Default for Params {
@@ -80,6 +85,7 @@ impl Default for Params {
             proficiency_s: 30.0,
             battery_s: 20.0,
             world_timeout: Duration::from_millis(500),
+            traffic: true,
         }
     }
 }
@@ -170,6 +176,9 @@ pub struct Core {
     state_seq: u64,
     status: AgentStatus,
     out: Vec<Outbound>,
+    traffic: FleetTraffic,
+    /// The traffic intent published in this agent's state.
+    intent: Option<TrafficIntent>,
 }
 
 impl Core {
@@ -198,6 +207,8 @@ impl Core {
             state_seq: 0,
             status: AgentStatus::NoQuorum,
             out: Vec::new(),
+            traffic: FleetTraffic::new(),
+            intent: None,
         }
     }
 
@@ -290,8 +301,14 @@ impl Core {
                     tracing::info!(agent = %self.me.id, peer = %id, "peer gone");
                     self.alloc.on_peer_gone(&id);
                 }
+                if !up {
+                    self.traffic.forget(&id);
+                }
             }
-            Inbound::PeerState(s) => self.members.on_peer_state(&s.id, now),
+            Inbound::PeerState(s) => {
+                self.members.on_peer_state(&s.id, now);
+                self.traffic.on_peer_state(&s, now);
+            }
             Inbound::Tasks(t) => {
                 let n = self.table.announce(&t.tasks);
                 if n > 0 {
@@ -457,11 +474,14 @@ impl Core {
             return;
         }
         if hold {
+            // Not to be pushed while held.
+            let _ = self.traffic_advice(now, true);
             self.command(now, Twist2::ZERO, None, None);
             return;
         }
         let to_dock = self.exec.current().is_none() && (low || self.exec.charging());
-        match self.exec.drive(&self.view, self.params.reserve) {
+        let advice = self.traffic_advice(now, false);
+        match self.exec.drive(&self.view, self.params.reserve, advice) {
             Drive::Move {
                 twist,
                 gripper,
@@ -483,6 +503,48 @@ impl Core {
             }
             Drive::Stop => self.command(now, Twist2::ZERO, None, None),
         }
+    }
+
+    /// This tick's traffic intent (published in the state) and, with the
+    /// traffic layer on, the step's advice for this robot: `None` with
+    /// traffic off, `Some(None)` while no step was computed for its goal.
+    fn traffic_advice(&mut self, now: Time, held: bool) -> Option<Option<MyAdvice>> {
+        if !self.params.traffic {
+            self.intent = None;
+            return None;
+        }
+        let (Some(world), Some(scenario)) = (self.view.world(), self.view.scenario()) else {
+            return Some(None);
+        };
+        let Some(me) = world.robot(&self.me.id) else {
+            return Some(None);
+        };
+        let here = [me.pose.x, me.pose.y];
+        let home = scenario.robot(&self.me.id).map(|r| [r.pose[0], r.pose[1]]);
+        self.exec.set_parking(home);
+        let heading = self.exec.heading();
+        let (goal, parking, pinned) = match heading {
+            _ if held || me.charging => (here, false, true),
+            Some((Heading::Working, _)) => (here, false, true),
+            Some((Heading::To(g), parking)) => (g, parking, false),
+            // Nothing yet (a task just taken): hold where it is.
+            None => (here, false, true),
+        };
+        let since = match self.intent {
+            Some(i) if !i.pinned && !pinned && (i.goal[0] - goal[0]).hypot(i.goal[1] - goal[1]) < 0.01 => i.since,
+            _ => world.sim_time,
+        };
+        let intent = TrafficIntent {
+            goal,
+            since,
+            parking,
+            pinned,
+        };
+        self.intent = Some(intent);
+        if pinned {
+            return Some(None);
+        }
+        Some(self.traffic.advise(now, &self.view, &self.me.id, Some(intent)))
     }
 
     /// The state this agent publishes at `now`.
@@ -515,6 +577,7 @@ impl Core {
             live: self.members.live().iter().cloned().collect(),
             proposer: self.members.proposer(),
             tasks_done: self.exec.tasks_done(),
+            traffic: self.intent,
         }
     }
 

@@ -4,7 +4,8 @@
 //! each control tick it reads the [`WorldView`] and says what to drive;
 //! the core sends that through the guard.
 
-use crate::controller::{self, ControlInput, ControlOutput, Controller, Navigator};
+use crate::controller::{self, ControlInput, ControlOutput, Controller, Heading, Navigator};
+use crate::traffic::MyAdvice;
 use crate::table::Table;
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{Action, Ballot, TaskDone, TaskState};
@@ -45,6 +46,10 @@ pub struct Execution {
     me: RobotId,
     exec: Option<Exec>,
     charger: Option<Navigator>,
+    /// Where the robot waits when idle (with the traffic layer on), and the
+    /// navigator taking it there.
+    park_at: Option<[f32; 2]>,
+    parker: Option<Navigator>,
     tasks_done: u64,
 }
 
@@ -54,8 +59,29 @@ impl Execution {
             me,
             exec: None,
             charger: None,
+            park_at: None,
+            parker: None,
             tasks_done: 0,
         }
+    }
+
+    /// Where an idle robot parks (`None`: it stays where it finished).
+    pub fn set_parking(&mut self, at: Option<[f32; 2]>) {
+        if self.park_at != at {
+            self.parker = None;
+        }
+        self.park_at = at;
+    }
+
+    /// Where the robot is being taken, and whether that is to park.
+    pub fn heading(&self) -> Option<(Heading, bool)> {
+        if let Some(ex) = &self.exec {
+            return ex.controller.heading().map(|h| (h, false));
+        }
+        if let Some(c) = &self.charger {
+            return Some((Heading::To(c.goal()), false));
+        }
+        self.parker.as_ref().map(|p| (Heading::To(p.goal()), true))
     }
 
     /// The task in hand and the ballot it was committed under.
@@ -149,7 +175,7 @@ impl Execution {
 
     /// One control tick on the view: the task in hand's controller, or the
     /// way to the dock when the battery is below `reserve`, or a stop.
-    pub fn drive(&mut self, view: &WorldView, reserve: f32) -> Drive {
+    pub fn drive(&mut self, view: &WorldView, reserve: f32, traffic: Option<Option<MyAdvice>>) -> Drive {
         let (Some(world), Some(scenario)) = (view.world(), view.scenario()) else {
             return Drive::Stop;
         };
@@ -163,8 +189,11 @@ impl Execution {
             scenario,
             radius,
             reach,
+            traffic_on: traffic.is_some(),
+            traffic: traffic.flatten(),
         };
         if let Some(ex) = self.exec.as_mut() {
+            self.parker = None;
             let action = ex.action;
             let (success, detail) = match ex.controller.tick(&input) {
                 ControlOutput::Drive {
@@ -219,6 +248,23 @@ impl Execution {
                 twist,
                 gripper: None,
                 door: None,
+            };
+        }
+        if let Some(home) = self.park_at {
+            // Idle: wait at the parking spot, still on the traffic graph
+            // (pushed aside, it comes back).
+            let nav = self.parker.get_or_insert_with(|| Navigator::new(home));
+            return match nav.step(&input) {
+                Ok(Some(twist)) => Drive::Move {
+                    twist,
+                    gripper: None,
+                    door: None,
+                },
+                Ok(None) => Drive::Stop,
+                Err(e) => {
+                    tracing::debug!(agent = %self.me, error = %e, "cannot reach the parking spot");
+                    Drive::Stop
+                }
             };
         }
         Drive::Stop

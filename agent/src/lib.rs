@@ -39,4 +39,5 @@ pub mod membership;
 pub mod node;
 pub mod planner;
 pub mod table;
+pub mod traffic;
 pub mod view;

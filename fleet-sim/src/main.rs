@@ -26,7 +26,7 @@ const DEFAULT_MISSIONS: [&str; 3] = [
 ];
 
 /// Run the Flotilla fleet on a deterministic simulated network and clock.
-#[derive(Debug, Parser)]
+#[derive(Debug, Clone, Parser)]
 #[command(version, about)]
 struct Cli {
     /// Scenario file (default: the shipped warehouse).
@@ -101,6 +101,14 @@ struct Cli {
     /// fleet sizes (comma-separated), 3 runs each, median.
     #[arg(long, value_name = "SIZES", value_delimiter = ',')]
     speed: Vec<usize>,
+    /// Agents drive freely instead of by the fleet's traffic step, and
+    /// idle robots do not park (the layer before docs/traffic.md).
+    #[arg(long)]
+    no_traffic: bool,
+    /// With --soak-minutes: run the same stream again with --no-traffic
+    /// and print its figures beside (suffix `_no_traffic`).
+    #[arg(long)]
+    baseline: bool,
 }
 
 fn main() -> ExitCode {
@@ -146,6 +154,7 @@ fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConf
         duplicate: cli.duplicate,
     };
     cfg.lease = Duration::from_millis(cli.lease_ms.max(1));
+    cfg.params.traffic = !cli.no_traffic;
     cfg.trace = cli.trace;
     for w in &cli.watch {
         let id = flotilla_protocol::ids::RobotId::new(w.clone())?;
@@ -349,6 +358,32 @@ fn run(cli: &Cli) -> anyhow::Result<bool> {
     }
     println!("figure: sim_speed {:.1} x", report.sim_s / wall.max(1e-9));
     if cli.soak_minutes.is_some() {
+        soak_figures(&report, "");
+        if cli.baseline {
+            let mut base = cli.clone();
+            base.no_traffic = true;
+            eprintln!("[fleet-sim] the same stream without the traffic layer");
+            let (r, _) = one_run(&base, cli.agents, cli.seed)?;
+            println!("{} (without traffic)", r.summary());
+            soak_figures(&r, "_no_traffic");
+        }
+    }
+    println!("figure: missions_completed {} count", report.completed());
+    println!("figure: violations {} count", violations.len());
+    if let Some(path) = &cli.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    let complete = report.completed() == report.missions.len() && report.refused.is_empty();
+    let ok = violations.is_empty() && same && (!cli.require_complete || complete);
+    if !ok {
+        println!("replay: {} --trace", replay(cli, &report));
+    }
+    Ok(ok)
+}
+
+/// The soak's figures of `report`, names ending in `sfx`.
+fn soak_figures(report: &Report, sfx: &str) {
         let sent = report.missions.len();
         let failed = report
             .missions
@@ -371,32 +406,22 @@ fn run(cli: &Cli) -> anyhow::Result<bool> {
         for (r, n) in &reasons {
             println!("  {n} × {r}");
         }
-        println!("figure: soak_missions_sent {sent} count");
+        println!("figure: soak_missions_sent{sfx} {sent} count");
         println!(
-            "figure: soak_missions_refused {} count",
+            "figure: soak_missions_refused{} {} count",
+            sfx,
             report.refused.len()
         );
         println!(
-            "figure: soak_completed_pct {:.1} %",
+            "figure: soak_completed_pct{} {:.1} %",
+            sfx,
             100.0 * report.completed() as f64 / sent.max(1) as f64
         );
-        println!("figure: soak_failed {failed} count");
-        println!("figure: soak_open_at_end {open} count");
+        println!("figure: soak_failed{sfx} {failed} count");
+        println!("figure: soak_open_at_end{sfx} {open} count");
         println!(
-            "figure: soak_tasks_per_hour {:.0} tasks/h",
+            "figure: soak_tasks_per_hour{} {:.0} tasks/h",
+            sfx,
             tasks as f64 / (report.sim_s / 3600.0)
         );
-    }
-    println!("figure: missions_completed {} count", report.completed());
-    println!("figure: violations {} count", violations.len());
-    if let Some(path) = &cli.json {
-        std::fs::write(path, serde_json::to_string_pretty(&report)?)
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    let complete = report.completed() == report.missions.len() && report.refused.is_empty();
-    let ok = violations.is_empty() && same && (!cli.require_complete || complete);
-    if !ok {
-        println!("replay: {} --trace", replay(cli, &report));
-    }
-    Ok(ok)
 }

@@ -463,6 +463,28 @@ pub struct AgentState {
     /// The proposer this agent believes in.
     pub proposer: Option<RobotId>,
     pub tasks_done: u64,
+    /// Where this agent's robot is heading, for the fleet's traffic step
+    /// (docs/traffic.md); absent when it publishes none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic: Option<TrafficIntent>,
+}
+
+/// An agent's traffic intent, read by every agent's traffic step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrafficIntent {
+    /// The point the robot is driving to (world frame, m).
+    pub goal: [f32; 2],
+    /// World sim time the goal was set (s): older goals go first.
+    pub since: f64,
+    /// True when the goal is a parking spot (an idle robot): lowest
+    /// priority, pushed aside by any robot at work.
+    #[serde(default)]
+    pub parking: bool,
+    /// True when the robot must not be pushed (at work on the spot,
+    /// latched, stopped): others go round it.
+    #[serde(default)]
+    pub pinned: bool,
 }
 
 impl Message for AgentState {
@@ -472,6 +494,11 @@ impl Message for AgentState {
     fn validate(&self) -> Result<(), ProtocolError> {
         let c = Check::new(Self::KIND);
         self.pose.check(&c, "pose")?;
+        if let Some(t) = &self.traffic {
+            c.range("traffic.goal[0]", t.goal[0].into(), -crate::geometry::MAX_COORD_M, crate::geometry::MAX_COORD_M)?;
+            c.range("traffic.goal[1]", t.goal[1].into(), -crate::geometry::MAX_COORD_M, crate::geometry::MAX_COORD_M)?;
+            c.range("traffic.since", t.since, 0.0, 1e9)?;
+        }
         c.range("battery", self.battery.into(), 0.0, 1.0)
     }
 }

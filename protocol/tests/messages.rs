@@ -488,9 +488,17 @@ mod alloc_families {
                 live: vec![rid("worker-1")],
                 proposer: Some(rid("leader-1")),
                 tasks_done: 4,
+                traffic: Some(flotilla_protocol::alloc::TrafficIntent {
+                    goal: [3.0, 4.0],
+                    since: 12.5,
+                    parking: false,
+                    pinned: false,
+                }),
             },
             &[
                 ("/battery", json!(2.0)),
+                ("/traffic/goal/0", json!(1e7)),
+                ("/traffic/since", json!(-1.0)),
                 ("/role", json!("king")),
                 ("/pose/x", json!(1e7)),
             ],

@@ -1062,6 +1062,8 @@ impl Policy {
                     scenario,
                     radius: spec.radius,
                     reach: spec.reach,
+                    traffic_on: false,
+                    traffic: None,
                 };
                 nav.step(&input).ok().flatten().unwrap_or(Twist2::ZERO)
             }

@@ -1,0 +1,190 @@
+//! The agent's side of fleet traffic (docs/traffic.md): it keeps the
+//! [`flotilla_traffic::Traffic`] planner on the scenario's cell graph,
+//! the traffic intents its peers publish in their states, and at every
+//! traffic step (each [`STEP_S`] of world time) computes the fleet's PIBT
+//! step from the world's snapshot (positions, doors, people) and those
+//! intents — the same inputs every agent has, so every agent computes the
+//! same step — and keeps the advice for its own robot. Plain logic: no
+//! I/O, the clock passed in.
+
+use crate::clock::Time;
+use crate::planner::Grid;
+use crate::view::WorldView;
+use flotilla_protocol::alloc::{AgentState, TrafficIntent};
+use flotilla_protocol::ids::RobotId;
+use flotilla_traffic::{Advice, Graph, Person, Robot, Traffic};
+use std::collections::HashMap;
+use std::time::Duration;
+
+/// World time between traffic steps (s).
+pub const STEP_S: f64 = 0.5;
+/// Cell edge (m): a robot's footprint (0.6 m) and a margin.
+pub const CELL_M: f32 = 0.75;
+/// A peer's intent older than this is not used: its robot is an obstacle
+/// that cannot be pushed (its agent may be dead or cut off).
+pub const INTENT_FRESH: Duration = Duration::from_millis(1000);
+/// Priority of a robot sitting on its goal's cell or parking: below any
+/// robot on its way.
+const SETTLED: f64 = 0.0;
+/// Priority base of a robot on its way to work (plus the seconds since its
+/// goal was set).
+const WORKING: f64 = 1.0e4;
+/// Priority base of a robot on its way to park.
+const PARKING: f64 = 1.0;
+
+/// The traffic advice for this agent's robot, for the goal it was computed
+/// for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MyAdvice {
+    pub goal: [f32; 2],
+    pub advice: Advice,
+}
+
+/// The agent's traffic state.
+#[derive(Debug, Default)]
+pub struct FleetTraffic {
+    planner: Option<Traffic>,
+    /// Closed doors the graph was built with.
+    doors: Vec<String>,
+    peers: HashMap<RobotId, (TrafficIntent, Time)>,
+    last_step: Option<i64>,
+    mine: Option<MyAdvice>,
+}
+
+impl FleetTraffic {
+    /// No planner yet (built on the first step with a scenario).
+    pub fn new() -> FleetTraffic {
+        FleetTraffic::default()
+    }
+
+    /// A peer's state arrived: keep its intent.
+    pub fn on_peer_state(&mut self, s: &AgentState, now: Time) {
+        match s.traffic {
+            Some(t) => {
+                self.peers.insert(s.id.clone(), (t, now));
+            }
+            None => {
+                self.peers.remove(&s.id);
+            }
+        }
+    }
+
+    /// A peer's liveliness token vanished: its robot is an obstacle now.
+    pub fn forget(&mut self, id: &RobotId) {
+        self.peers.remove(id);
+    }
+
+    /// Steps computed so far.
+    pub fn steps(&self) -> u64 {
+        self.planner.as_ref().map_or(0, |p| p.steps())
+    }
+
+    /// The advice for this robot heading by `mine`: a new step when a step
+    /// boundary of world time passed or this robot's goal changed, else the
+    /// step's advice kept. `None` without a world, a scenario, an intent,
+    /// or when the robot stands off the graph.
+    pub fn advise(
+        &mut self,
+        now: Time,
+        view: &WorldView,
+        me: &RobotId,
+        mine: Option<TrafficIntent>,
+    ) -> Option<MyAdvice> {
+        let mine = mine?;
+        let (world, scenario) = (view.world()?, view.scenario()?);
+        let step = (world.sim_time / STEP_S).floor() as i64;
+        let same_goal = self.mine.is_some_and(|m| m.goal == mine.goal);
+        if self.last_step == Some(step) && same_goal {
+            return self.mine;
+        }
+        self.last_step = Some(step);
+        let mut closed: Vec<String> = world
+            .doors
+            .iter()
+            .filter(|d| !d.open)
+            .map(|d| d.id.to_string())
+            .collect();
+        closed.sort();
+        if self.planner.is_none() || closed != self.doors {
+            // Every agent builds the same graph: the widest robot's
+            // inflation, whatever its own size.
+            let radius = scenario.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
+            let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
+            let grid = Grid::new(scenario, radius, &refs);
+            let b = &scenario.bounds;
+            let graph = Graph::build(b.min, b.max, CELL_M, |p| grid.is_free(p));
+            match self.planner.as_mut() {
+                Some(p) => p.set_graph(graph),
+                None => self.planner = Some(Traffic::new(graph)),
+            }
+            self.doors = closed;
+        }
+        let planner = self.planner.as_mut()?;
+        let mut robots = Vec::with_capacity(world.robots.len());
+        let mut my_index = None;
+        for r in &world.robots {
+            let Some(rank) = scenario.robots.iter().position(|s| s.id == r.id) else {
+                continue;
+            };
+            let intent = if r.id == *me {
+                my_index = Some(robots.len());
+                Some(mine)
+            } else {
+                self.peers
+                    .get(&r.id)
+                    .filter(|(_, at)| now.since(*at) <= INTENT_FRESH)
+                    .map(|(t, _)| *t)
+            };
+            let pos = [r.pose.x, r.pose.y];
+            let robot = match intent {
+                Some(t) => {
+                    let on_goal = planner.graph().cell_at(pos) == planner.graph().cell_at(t.goal);
+                    let waited = (world.sim_time - t.since).max(0.0);
+                    let priority = if on_goal {
+                        SETTLED
+                    } else if t.parking {
+                        PARKING + waited * 1e-3
+                    } else {
+                        WORKING + waited
+                    };
+                    Robot {
+                        rank: rank as u32,
+                        pos,
+                        goal: Some(t.goal),
+                        priority,
+                        movable: !t.pinned,
+                    }
+                }
+                // No fresh intent: an obstacle nobody pushes.
+                None => Robot {
+                    rank: rank as u32,
+                    pos,
+                    goal: None,
+                    priority: SETTLED,
+                    movable: false,
+                },
+            };
+            robots.push(robot);
+        }
+        let people: Vec<Person> = world
+            .humans
+            .iter()
+            .map(|h| Person {
+                pos: [h.pose.x, h.pose.y],
+                vel: [h.vx, h.vy],
+                radius: h.radius,
+            })
+            .collect();
+        let advice = planner.step(&robots, &people);
+        self.mine = my_index
+            .and_then(|i| advice.get(i).copied().flatten())
+            .map(|advice| MyAdvice {
+                goal: mine.goal,
+                advice,
+            });
+        if let Some(m) = &self.mine {
+            tracing::trace!(agent = %me, at = m.advice.at, next = m.advice.next, arrived = m.advice.arrived, searched = m.advice.searched, "traffic step");
+        }
+        self.mine
+    }
+}
