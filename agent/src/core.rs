@@ -521,10 +521,13 @@ impl Core {
         };
         let here = [me.pose.x, me.pose.y];
         let home = scenario.robot(&self.me.id).map(|r| [r.pose[0], r.pose[1]]);
-        self.exec.set_parking(home);
+        let charging = me.charging;
+        // Park on the centre of the home pose's cell.
+        let spot = home.and_then(|h| self.traffic.cell_center(&self.view, h));
+        self.exec.set_parking(spot);
         let heading = self.exec.heading();
         let (goal, parking, pinned) = match heading {
-            _ if held || me.charging => (here, false, true),
+            _ if held || charging => (here, false, true),
             Some((Heading::Working, _)) => (here, false, true),
             Some((Heading::To(g), parking)) => (g, parking, false),
             // Nothing yet (a task just taken): hold where it is.

@@ -12,14 +12,17 @@ use crate::planner::Grid;
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{AgentState, TrafficIntent};
 use flotilla_protocol::ids::RobotId;
+use flotilla_protocol::scenario::Scenario;
+use flotilla_protocol::world::WorldState;
 use flotilla_traffic::{Advice, Graph, Person, Robot, Traffic};
 use std::collections::HashMap;
 use std::time::Duration;
 
 /// World time between traffic steps (s).
 pub const STEP_S: f64 = 0.5;
-/// Cell edge (m): a robot's footprint (0.6 m) and a margin.
-pub const CELL_M: f32 = 0.75;
+/// Cell edge (m): a robot's footprint (0.6 m) and the gap the gate
+/// wants beside a robot in the next cell (0.3 m between centred robots).
+pub const CELL_M: f32 = 0.9;
 /// A peer's intent older than this is not used: its robot is an obstacle
 /// that cannot be pushed (its agent may be dead or cut off).
 pub const INTENT_FRESH: Duration = Duration::from_millis(1000);
@@ -74,6 +77,40 @@ impl FleetTraffic {
         self.peers.remove(id);
     }
 
+    /// Builds the graph on first use and again when the doors change.
+    fn ensure_graph(&mut self, world: &WorldState, scenario: &Scenario) {
+        let mut closed: Vec<String> = world
+            .doors
+            .iter()
+            .filter(|d| !d.open)
+            .map(|d| d.id.to_string())
+            .collect();
+        closed.sort();
+        if self.planner.is_none() || closed != self.doors {
+            // Every agent builds the same graph: the widest robot's
+            // inflation, whatever its own size.
+            let radius = scenario.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
+            let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
+            let grid = Grid::new(scenario, radius, &refs);
+            let b = &scenario.bounds;
+            let graph = Graph::build(b.min, b.max, CELL_M, |p| grid.is_free(p));
+            match self.planner.as_mut() {
+                Some(p) => p.set_graph(graph),
+                None => self.planner = Some(Traffic::new(graph)),
+            }
+            self.doors = closed;
+        }
+    }
+
+    /// The centre of the cell `p` lies on: where a robot waits so that its
+    /// neighbours' cells stay clear of it (a parking spot).
+    pub fn cell_center(&mut self, view: &WorldView, p: [f32; 2]) -> Option<[f32; 2]> {
+        let (world, scenario) = (view.world()?, view.scenario()?);
+        self.ensure_graph(world, scenario);
+        let g = self.planner.as_ref()?.graph();
+        g.cell_at(p).map(|c| g.center(c))
+    }
+
     /// Steps computed so far.
     pub fn steps(&self) -> u64 {
         self.planner.as_ref().map_or(0, |p| p.steps())
@@ -98,27 +135,7 @@ impl FleetTraffic {
             return self.mine;
         }
         self.last_step = Some(step);
-        let mut closed: Vec<String> = world
-            .doors
-            .iter()
-            .filter(|d| !d.open)
-            .map(|d| d.id.to_string())
-            .collect();
-        closed.sort();
-        if self.planner.is_none() || closed != self.doors {
-            // Every agent builds the same graph: the widest robot's
-            // inflation, whatever its own size.
-            let radius = scenario.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
-            let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
-            let grid = Grid::new(scenario, radius, &refs);
-            let b = &scenario.bounds;
-            let graph = Graph::build(b.min, b.max, CELL_M, |p| grid.is_free(p));
-            match self.planner.as_mut() {
-                Some(p) => p.set_graph(graph),
-                None => self.planner = Some(Traffic::new(graph)),
-            }
-            self.doors = closed;
-        }
+        self.ensure_graph(world, scenario);
         let planner = self.planner.as_mut()?;
         let mut robots = Vec::with_capacity(world.robots.len());
         let mut my_index = None;
@@ -184,6 +201,7 @@ impl FleetTraffic {
             });
         if let Some(m) = &self.mine {
             tracing::trace!(agent = %me, at = m.advice.at, next = m.advice.next, arrived = m.advice.arrived, searched = m.advice.searched, "traffic step");
+            if std::env::var("TDEBUG").is_ok() { eprintln!("{} t={:.2} {:?} robots={:?}", me, world.sim_time, m, robots); }
         }
         self.mine
     }
