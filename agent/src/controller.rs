@@ -122,7 +122,12 @@ pub struct Navigator {
     doors: Vec<String>,
     best: f32,
     best_at: f64,
+    /// Since when the traffic layer gave no advice for this goal.
+    unadvised: Option<f64>,
 }
+
+/// Without traffic advice for this long (s), a navigator drives alone.
+pub const NO_ADVICE_S: f64 = 2.0;
 
 impl Navigator {
     /// A navigator to `goal`.
@@ -134,6 +139,7 @@ impl Navigator {
             doors: Vec::new(),
             best: f32::INFINITY,
             best_at: 0.0,
+            unadvised: None,
         }
     }
 
@@ -154,14 +160,17 @@ impl Navigator {
         let now = input.world.sim_time;
         if input.traffic_on {
             match input.traffic.filter(|a| a.goal == self.goal) {
-                // No step for this goal yet: hold until the next one.
-                None if d > GOAL_TOLERANCE => {
+                // No step for this goal yet: hold until the next one (at
+                // most NO_ADVICE_S, then drive on alone: a robot off the
+                // graph still gets home).
+                None if d > GOAL_TOLERANCE && now - *self.unadvised.get_or_insert(now) < NO_ADVICE_S => {
                     self.best_at = now;
                     return Ok(Some(Twist2::ZERO));
                 }
                 // Between cells: drive to the cell the step gave us (our
                 // own: wait on it), not along our own path.
                 Some(a) if !a.advice.arrived || a.advice.next != a.advice.at => {
+                    self.unadvised = None;
                     self.best_at = now;
                     self.best = self.best.min(d);
                     self.path = None;

@@ -527,7 +527,9 @@ impl Core {
         self.exec.set_parking(spot);
         let heading = self.exec.heading();
         let (goal, parking, pinned) = match heading {
-            _ if held || charging => (here, false, true),
+            _ if held => (here, false, true),
+            // On the charger with nowhere to go: not to be pushed off it.
+            None if charging => (here, false, true),
             Some((Heading::Working, _)) => (here, false, true),
             Some((Heading::To(g), parking)) => (g, parking, false),
             // Nothing yet (a task just taken): hold where it is.
