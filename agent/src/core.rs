@@ -531,12 +531,18 @@ impl Core {
             // On the charger with nowhere to go: not to be pushed off it.
             None if charging => (here, false, true),
             Some((Heading::Working, _)) => (here, false, true),
-            Some((Heading::To(g), parking)) => (g, parking, false),
+            // On its goal's cell for work: the final approach is not to be
+            // interrupted (two robots sent to one cell would push each
+            // other off it in turn); the other waits beside it.
+            Some((Heading::To(g), parking)) => {
+                let settling = !parking && self.traffic.same_cell(&self.view, here, g);
+                (g, parking, settling)
+            }
             // Nothing yet (a task just taken): hold where it is.
             None => (here, false, true),
         };
         let since = match self.intent {
-            Some(i) if !i.pinned && !pinned && (i.goal[0] - goal[0]).hypot(i.goal[1] - goal[1]) < 0.01 => i.since,
+            Some(i) if (i.goal[0] - goal[0]).hypot(i.goal[1] - goal[1]) < 0.01 => i.since,
             _ => world.sim_time,
         };
         let intent = TrafficIntent {
@@ -546,7 +552,7 @@ impl Core {
             pinned,
         };
         self.intent = Some(intent);
-        if pinned {
+        if held {
             return Some(None);
         }
         Some(self.traffic.advise(now, &self.view, &self.me.id, Some(intent)))

@@ -111,6 +111,18 @@ impl FleetTraffic {
         g.cell_at(p).map(|c| g.center(c))
     }
 
+    /// Whether `a` and `b` lie on one cell.
+    pub fn same_cell(&mut self, view: &WorldView, a: [f32; 2], b: [f32; 2]) -> bool {
+        let (Some(world), Some(scenario)) = (view.world(), view.scenario()) else {
+            return false;
+        };
+        self.ensure_graph(world, scenario);
+        self.planner.as_ref().is_some_and(|p| {
+            let g = p.graph();
+            g.cell_at(a).is_some() && g.cell_at(a) == g.cell_at(b)
+        })
+    }
+
     /// Steps computed so far.
     pub fn steps(&self) -> u64 {
         self.planner.as_ref().map_or(0, |p| p.steps())
