@@ -96,7 +96,7 @@ impl FleetTraffic {
             let graph = Graph::build(b.min, b.max, CELL_M, |p| grid.is_free(p));
             match self.planner.as_mut() {
                 Some(p) => p.set_graph(graph),
-                None => self.planner = Some(Traffic::new(graph)),
+                None => self.planner = Some(Traffic::new(graph).with_footprint(radius + 0.05)),
             }
             self.doors = closed;
         }

@@ -89,7 +89,12 @@ pub struct Traffic {
     /// it was reached at.
     progress: HashMap<u32, (u32, Cell, u64)>,
     steps: u64,
+    /// A robot's radius plus a margin (m): the cells it holds.
+    footprint: f32,
 }
+
+/// Default footprint: a 0.3 m robot and 5 cm.
+pub const FOOTPRINT_M: f32 = 0.35;
 
 impl Traffic {
     /// A planner over `graph`.
@@ -99,7 +104,14 @@ impl Traffic {
             cache: Distances::new(),
             progress: HashMap::new(),
             steps: 0,
+            footprint: FOOTPRINT_M,
         }
+    }
+
+    /// The same planner for robots of this footprint radius (m).
+    pub fn with_footprint(mut self, radius: f32) -> Traffic {
+        self.footprint = radius.max(0.0);
+        self
     }
 
     /// The graph it plans on.
@@ -191,6 +203,7 @@ impl Traffic {
         });
         // Stalled robots and those they wait for move by joint search;
         // PIBT then moves everyone else around those moves.
+        let held = self.held_cells(robots, &index, &movers);
         let mut preset: Vec<Option<Cell>> = vec![None; movers.len()];
         let mut searches = 0;
         for s in stalled {
@@ -208,7 +221,7 @@ impl Traffic {
             }
             // Beat the best it ever did, not where it was pushed to.
             let best = self.progress.get(&movers[s].rank).map_or(FAR, |p| p.0);
-            match self.search(s, best, &involved, &movers, &preset, &forbidden) {
+            match self.search(s, best, &involved, &movers, &preset, &forbidden, &held) {
                 Some(cells) => {
                     for (k, c) in involved.iter().zip(cells) {
                         preset[*k] = Some(c);
@@ -251,7 +264,7 @@ impl Traffic {
                 self.cache.to(&self.graph, m.goal)
             })
             .collect();
-        let next = pibt::step_with(&self.graph, &dist, &movers, &forbidden, &preset);
+        let next = pibt::step_with(&self.graph, &dist, &movers, &forbidden, &preset, &held);
         let searched: Vec<bool> = preset.iter().map(|p| p.is_some()).collect();
         let mut out = vec![None; robots.len()];
         for (k, m) in movers.iter().enumerate() {
@@ -262,6 +275,35 @@ impl Traffic {
                 arrived: m.at == m.goal,
                 searched: searched[k],
             });
+        }
+        out
+    }
+
+    /// `(cell, mover)` for every cell a robot's body reaches into beyond
+    /// the one it stands on (a robot between two cells holds both).
+    fn held_cells(&self, robots: &[Robot], index: &[usize], movers: &[Mover]) -> Vec<(Cell, usize)> {
+        let half = self.graph.cell_size() / 2.0;
+        let mut out = Vec::new();
+        for (k, m) in movers.iter().enumerate() {
+            let p = robots[index[k]].pos;
+            for dy in [-1.0f32, 0.0, 1.0] {
+                for dx in [-1.0f32, 0.0, 1.0] {
+                    let probe = [p[0] + dx * self.footprint, p[1] + dy * self.footprint];
+                    let Some(c) = self.graph.raw_cell(probe) else {
+                        continue;
+                    };
+                    if c == m.at || !self.graph.is_free(c) {
+                        continue;
+                    }
+                    // The body reaches the cell's square.
+                    let q = self.graph.center(c);
+                    let ex = ((p[0] - q[0]).abs() - half).max(0.0);
+                    let ey = ((p[1] - q[1]).abs() - half).max(0.0);
+                    if ex.hypot(ey) < self.footprint && !out.contains(&(c, k)) {
+                        out.push((c, k));
+                    }
+                }
+            }
         }
         out
     }
@@ -352,6 +394,7 @@ impl Traffic {
         movers: &[Mover],
         preset: &[Option<Cell>],
         forbidden: &[Cell],
+        held: &[(Cell, usize)],
     ) -> Option<Vec<Cell>> {
         let ds = self.cache.to(&self.graph, movers[s].goal);
         let start: Vec<Cell> = involved.iter().map(|k| movers[*k].at).collect();
@@ -370,6 +413,11 @@ impl Traffic {
         }
         for &c in forbidden {
             blocked[c as usize] = true;
+        }
+        for &(c, k) in held {
+            if !involved.contains(&k) {
+                blocked[c as usize] = true;
+            }
         }
         // A joint configuration packed into one word: 21 bits a robot.
         let n = start.len();

@@ -47,6 +47,8 @@ struct Step<'a> {
     reserved: Vec<u32>,
     /// Cells nobody may enter (people's predicted cells).
     forbidden: Vec<bool>,
+    /// Cells a mover's body reaches into beyond its own: only it may enter.
+    held_by: Vec<u32>,
     next: Vec<u32>,
 }
 
@@ -55,19 +57,22 @@ struct Step<'a> {
 /// already on one leaves it if it can.
 pub fn step(graph: &Graph, cache: &mut Distances, movers: &[Mover], forbidden: &[Cell]) -> Vec<Cell> {
     let dist: Vec<Arc<Vec<u32>>> = movers.iter().map(|m| cache.to(graph, m.goal)).collect();
-    step_with(graph, &dist, movers, forbidden, &[])
+    step_with(graph, &dist, movers, forbidden, &[], &[])
 }
 
 /// [`step`] with each mover's distance table given (`dist[i]`, e.g. one
 /// that routes round people) and some moves decided beforehand
 /// (`preset[i]`: the cell mover `i` goes to, e.g. from a joint search):
 /// nobody else takes those cells, pushes those movers or swaps with them.
+/// `held` lists `(cell, mover)`: a cell the mover's body reaches into
+/// although it stands on another (between two cells); nobody else enters it.
 pub fn step_with(
     graph: &Graph,
     dist: &[Arc<Vec<u32>>],
     movers: &[Mover],
     forbidden: &[Cell],
     preset: &[Option<Cell>],
+    held: &[(Cell, usize)],
 ) -> Vec<Cell> {
     let n = graph.len();
     let mut s = Step {
@@ -77,8 +82,14 @@ pub fn step_with(
         occupant: vec![NONE; n],
         reserved: vec![NONE; n],
         forbidden: vec![false; n],
+        held_by: vec![NONE; n],
         next: vec![NONE; movers.len()],
     };
+    for &(c, i) in held {
+        if let Some(h) = s.held_by.get_mut(c as usize) {
+            *h = i as u32;
+        }
+    }
     for &c in forbidden {
         if let Some(f) = s.forbidden.get_mut(c as usize) {
             *f = true;
@@ -158,6 +169,10 @@ impl Step<'_> {
                 }
             }
             if self.forbidden[v as usize] && v != at {
+                continue;
+            }
+            let h = self.held_by[v as usize];
+            if h != NONE && h as usize != i && v != at {
                 continue;
             }
             let o = self.occupant[v as usize];
