@@ -124,6 +124,8 @@ pub struct Navigator {
     best_at: f64,
     /// Since when the traffic layer gave no advice for this goal.
     unadvised: Option<f64>,
+    /// The closed doors the goal was last found reachable with (traffic).
+    checked: Option<Vec<String>>,
 }
 
 /// Without traffic advice for this long (s), a navigator drives alone.
@@ -140,6 +142,7 @@ impl Navigator {
             best: f32::INFINITY,
             best_at: 0.0,
             unadvised: None,
+            checked: None,
         }
     }
 
@@ -158,6 +161,19 @@ impl Navigator {
         let p = input.me.pose;
         let d = self.remaining(&p);
         let now = input.world.sim_time;
+        if input.traffic_on && d > GOAL_TOLERANCE {
+            // Reachable at all (walls, shelves, closed doors)? Checked
+            // again when the doors change; the cells come from the step.
+            let doors: Vec<String> = closed_doors(input.world)
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+            if self.checked.as_ref() != Some(&doors) {
+                let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
+                reachable(&Grid::new(input.scenario, input.radius, &refs), [p.x, p.y], self.goal)?;
+                self.checked = Some(doors);
+            }
+        }
         if input.traffic_on {
             match input.traffic.filter(|a| a.goal == self.goal) {
                 // No step for this goal yet: hold until the next one (at
@@ -243,19 +259,7 @@ impl Navigator {
             let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
             let base = Grid::new(input.scenario, input.radius, &refs);
             // Reachable at all (walls, shelves, closed doors)?
-            let Some(static_path) = base.plan([p.x, p.y], self.goal) else {
-                return Err(format!(
-                    "no path from ({:.1}, {:.1}) to ({:.1}, {:.1})",
-                    p.x, p.y, self.goal[0], self.goal[1]
-                ));
-            };
-            let end = static_path.points.last().copied().unwrap_or(self.goal);
-            if (end[0] - self.goal[0]).hypot(end[1] - self.goal[1]) > 0.3 {
-                return Err(format!(
-                    "({:.1}, {:.1}) cannot be reached from here (a closed door or an obstacle is in the way)",
-                    self.goal[0], self.goal[1]
-                ));
-            }
+            let static_path = reachable(&base, [p.x, p.y], self.goal)?;
             // Other robots are obstacles where they stand now, people with a
             // wider berth; a blocked robot replans around them.
             let mut grid = base;
@@ -291,6 +295,24 @@ impl Navigator {
         let speed = CRUISE_SPEED.min(0.2 + 1.2 * d).min(0.15 + 1.5 * n);
         Ok(Some(toward(&p, target, speed)))
     }
+}
+
+/// The static path from `from` to `goal` on `grid`, or why there is none.
+fn reachable(grid: &Grid, from: [f32; 2], goal: [f32; 2]) -> Result<Path, String> {
+    let Some(path) = grid.plan(from, goal) else {
+        return Err(format!(
+            "no path from ({:.1}, {:.1}) to ({:.1}, {:.1})",
+            from[0], from[1], goal[0], goal[1]
+        ));
+    };
+    let end = path.points.last().copied().unwrap_or(goal);
+    if (end[0] - goal[0]).hypot(end[1] - goal[1]) > 0.3 {
+        return Err(format!(
+            "({:.1}, {:.1}) cannot be reached from here (a closed door or an obstacle is in the way)",
+            goal[0], goal[1]
+        ));
+    }
+    Ok(path)
 }
 
 /// The body-frame twist that drives from `p` straight at `target` at

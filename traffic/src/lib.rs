@@ -264,7 +264,7 @@ impl Traffic {
                 self.cache.to(&self.graph, m.goal)
             })
             .collect();
-        let next = pibt::step_with(&self.graph, &dist, &movers, &forbidden, &preset, &held);
+        let next = pibt::step_with(&self.graph, &dist, &movers, &forbidden, &preset, &held, false);
         let searched: Vec<bool> = preset.iter().map(|p| p.is_some()).collect();
         let mut out = vec![None; robots.len()];
         for (k, m) in movers.iter().enumerate() {
@@ -457,9 +457,9 @@ impl Traffic {
                 for r in 0..n {
                     cand[r] = options[r][pick[r]];
                 }
-                let valid = (0..n).all(|a| {
-                    (a + 1..n).all(|b| cand[a] != cand[b] && !(cand[a] == cur[b] && cand[b] == cur[a]))
-                });
+                // No two on a cell, and (bodies move at their own pace)
+                // nobody enters a cell another leaves in the same move.
+                let valid = (0..n).all(|a| (0..n).all(|b| a == b || (cand[a] != cand[b] && cand[a] != cur[b])));
                 if valid {
                     let k = pack(&cand);
                     parent.entry(k).or_insert_with(|| {

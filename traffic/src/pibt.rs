@@ -50,6 +50,10 @@ struct Step<'a> {
     /// Cells a mover's body reaches into beyond its own: only it may enter.
     held_by: Vec<u32>,
     next: Vec<u32>,
+    /// Classic PIBT: a robot may follow into a cell its occupant leaves in
+    /// the same step. Off: it pushes the occupant on and waits a step
+    /// (bodies that move at their own pace never meet in a cell).
+    follow: bool,
 }
 
 /// The next cell of every mover, in the order given. `forbidden` cells
@@ -57,7 +61,7 @@ struct Step<'a> {
 /// already on one leaves it if it can.
 pub fn step(graph: &Graph, cache: &mut Distances, movers: &[Mover], forbidden: &[Cell]) -> Vec<Cell> {
     let dist: Vec<Arc<Vec<u32>>> = movers.iter().map(|m| cache.to(graph, m.goal)).collect();
-    step_with(graph, &dist, movers, forbidden, &[], &[])
+    step_with(graph, &dist, movers, forbidden, &[], &[], true)
 }
 
 /// [`step`] with each mover's distance table given (`dist[i]`, e.g. one
@@ -73,6 +77,7 @@ pub fn step_with(
     forbidden: &[Cell],
     preset: &[Option<Cell>],
     held: &[(Cell, usize)],
+    follow: bool,
 ) -> Vec<Cell> {
     let n = graph.len();
     let mut s = Step {
@@ -84,6 +89,7 @@ pub fn step_with(
         forbidden: vec![false; n],
         held_by: vec![NONE; n],
         next: vec![NONE; movers.len()],
+        follow,
     };
     for &(c, i) in held {
         if let Some(h) = s.held_by.get_mut(c as usize) {
@@ -137,13 +143,16 @@ impl Step<'_> {
     /// Candidate cells of `i`: its neighbours and its own cell, closest to
     /// its goal first; at equal distance an empty cell before an occupied
     /// one, then the lower cell index.
-    fn candidates(&self, i: usize) -> Vec<Cell> {
+    fn candidates(&self, i: usize, pushed: bool) -> Vec<Cell> {
         let at = self.movers[i].at;
         let mut c: Vec<Cell> = self.graph.neighbors(at).to_vec();
         c.push(at);
+        // Without following, a pushed robot that picks an occupied cell
+        // does not clear its own: empty cells first.
+        let empty_first = pushed && !self.follow;
         c.sort_by_key(|&v| {
             let occupied = self.occupant[v as usize] != NONE && v != at;
-            (self.d(i, v), occupied, v)
+            (empty_first && occupied, self.d(i, v), occupied, v)
         });
         c
     }
@@ -159,7 +168,7 @@ impl Step<'_> {
     /// take: no swaps). False when `i` has to stay.
     fn pibt(&mut self, i: usize, parent: Option<usize>) -> bool {
         let at = self.movers[i].at;
-        for v in self.candidates(i) {
+        for v in self.candidates(i, parent.is_some()) {
             if (v as usize) >= self.reserved.len() || self.reserved[v as usize] != NONE {
                 continue;
             }
@@ -185,8 +194,24 @@ impl Step<'_> {
                 // standing where a person is about to be.
                 continue;
             }
+            let occupied = o != NONE && o as usize != i;
+            if occupied && !self.follow {
+                // Push the occupant on and wait here for the cell.
+                let moving = match self.next[o as usize] {
+                    NONE => self.pibt(o as usize, Some(i)),
+                    n => n != v,
+                };
+                if !moving {
+                    continue;
+                }
+                if self.reserved[at as usize] == NONE || self.reserved[at as usize] == i as u32 {
+                    self.take(i, at);
+                    return true;
+                }
+                continue;
+            }
             self.take(i, v);
-            if o != NONE && o as usize != i && self.next[o as usize] == NONE && !self.pibt(o as usize, Some(i)) {
+            if occupied && self.next[o as usize] == NONE && !self.pibt(o as usize, Some(i)) {
                 continue;
             }
             return true;

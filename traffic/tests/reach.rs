@@ -73,6 +73,57 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// The planner the agents run (no following into a cell being left,
+    /// the joint search when stalled) still gets every robot to its goal.
+    #[test]
+    fn every_robot_reaches_its_goal_without_following(
+        w in 5usize..10, h in 5usize..9,
+        pillars in proptest::collection::vec((0usize..10, 0usize..10), 0..4),
+        seed in any::<u64>(), share in 0.1f64..0.35,
+    ) {
+        let g = pillared(w, h, &pillars);
+        let free: Vec<Cell> = (0..g.len() as Cell).filter(|c| g.is_free(*c)).collect();
+        let n = ((free.len() as f64 * share) as usize).clamp(2, 20);
+        let mut x = seed | 1;
+        let mut rnd = || { x ^= x << 13; x ^= x >> 7; x ^= x << 17; x };
+        let mut pick = |taken: &mut Vec<Cell>| loop {
+            let c = free[(rnd() % free.len() as u64) as usize];
+            if !taken.contains(&c) { taken.push(c); return c; }
+        };
+        let mut used = Vec::new();
+        let starts: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+        let mut used = Vec::new();
+        let goals: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+        let mut robots: Vec<Robot> = (0..n).map(|i| Robot {
+            rank: i as u32, pos: g.center(starts[i]), goal: Some(g.center(goals[i])), priority: 0.0, movable: true,
+        }).collect();
+        let mut t = Traffic::new(g.clone()).with_footprint(0.0);
+        let mut reached = vec![false; n];
+        for _ in 0..3000 {
+            if reached.iter().all(|r| *r) { break; }
+            let before: Vec<Cell> = robots.iter().map(|r| g.cell_at(r.pos).unwrap()).collect();
+            let advice = t.step(&robots, &[]);
+            let after: Vec<Cell> = advice.iter().map(|a| a.unwrap().next).collect();
+            check_step(&before, &after, &g);
+            for k in 0..n {
+                for j in 0..n {
+                    prop_assert!(j == k || after[k] == before[k] || after[k] != before[j], "followed into a cell being left");
+                }
+            }
+            for (i, (r, a)) in robots.iter_mut().zip(&advice).enumerate() {
+                let a = a.unwrap();
+                if a.arrived { reached[i] = true; r.priority = 0.0 } else { r.priority += 1.0 }
+                r.pos = a.to;
+            }
+        }
+        let missing: Vec<usize> = (0..n).filter(|i| !reached[*i]).collect();
+        prop_assert!(missing.is_empty(), "{} robots never reached their goals: {:?}", missing.len(), missing);
+    }
+}
+
 #[test]
 fn a_dead_end_pibt_shuttles_in_is_cleared_by_the_joint_search() {
     // A corridor of four cells ending in a wall, a side bay above the
