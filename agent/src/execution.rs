@@ -17,6 +17,8 @@ use flotilla_protocol::PROTOCOL_VERSION;
 struct Exec {
     task: TaskId,
     action: Action,
+    /// The object or place the task names.
+    target: Option<String>,
     ballot: Ballot,
     controller: Box<dyn Controller>,
 }
@@ -121,6 +123,7 @@ impl Execution {
             self.exec = Some(Exec {
                 task: spec.id,
                 action: spec.action,
+                target: spec.target.clone(),
                 controller: controller::scripted(spec),
                 ballot,
             });
@@ -208,6 +211,16 @@ impl Execution {
                     }
                 }
                 ControlOutput::Done(d) => (true, d),
+                // The world's record decides: a pick-up that gave up with
+                // the object in the gripper did pick it up (handing it back
+                // would leave nobody able to go on with it).
+                ControlOutput::Failed(d)
+                    if action == Action::PickUp
+                        && ex.target.is_some()
+                        && me.held.as_ref().map(|h| h.as_str()) == ex.target.as_deref() =>
+                {
+                    (true, format!("holding {} ({d})", ex.target.as_deref().unwrap_or("")))
+                }
                 ControlOutput::Failed(d) => (false, d),
             };
             // A failure another robot may not meet is handed back (the
