@@ -170,7 +170,11 @@ impl Navigator {
                 .collect();
             if self.checked.as_ref() != Some(&doors) {
                 let refs: Vec<&str> = doors.iter().map(|s| s.as_str()).collect();
-                reachable(&Grid::new(input.scenario, input.radius, &refs), [p.x, p.y], self.goal)?;
+                reachable(
+                    &Grid::new(input.scenario, input.radius, &refs),
+                    [p.x, p.y],
+                    self.goal,
+                )?;
                 self.checked = Some(doors);
             }
         }
@@ -179,7 +183,9 @@ impl Navigator {
                 // No step for this goal yet: hold until the next one (at
                 // most NO_ADVICE_S, then drive on alone: a robot off the
                 // graph still gets home).
-                None if d > GOAL_TOLERANCE && now - *self.unadvised.get_or_insert(now) < NO_ADVICE_S => {
+                None if d > GOAL_TOLERANCE
+                    && now - *self.unadvised.get_or_insert(now) < NO_ADVICE_S =>
+                {
                     self.best_at = now;
                     return Ok(Some(Twist2::ZERO));
                 }

@@ -17,11 +17,11 @@ use crate::clock::Time;
 use crate::config::{AgentConfig, FleetConfig};
 use crate::controller::Heading;
 use crate::execution::{Drive, Execution};
-use crate::traffic::{FleetTraffic, MyAdvice};
 use crate::gate::GateConfig;
 use crate::guard::Guard;
 use crate::membership::Membership;
 use crate::table::Table;
+use crate::traffic::{FleetTraffic, MyAdvice};
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{
     AgentState, AgentStatus, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskState,
@@ -555,7 +555,10 @@ impl Core {
         if held {
             return Some(None);
         }
-        Some(self.traffic.advise(now, &self.view, &self.me.id, Some(intent)))
+        Some(
+            self.traffic
+                .advise(now, &self.view, &self.me.id, Some(intent)),
+        )
     }
 
     /// The state this agent publishes at `now`.

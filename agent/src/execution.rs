@@ -5,8 +5,8 @@
 //! the core sends that through the guard.
 
 use crate::controller::{self, ControlInput, ControlOutput, Controller, Heading, Navigator};
-use crate::traffic::MyAdvice;
 use crate::table::Table;
+use crate::traffic::MyAdvice;
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{Action, Ballot, TaskDone, TaskState};
 use flotilla_protocol::command::{DoorCommand, GripperCommand};
@@ -178,7 +178,12 @@ impl Execution {
 
     /// One control tick on the view: the task in hand's controller, or the
     /// way to the dock when the battery is below `reserve`, or a stop.
-    pub fn drive(&mut self, view: &WorldView, reserve: f32, traffic: Option<Option<MyAdvice>>) -> Drive {
+    pub fn drive(
+        &mut self,
+        view: &WorldView,
+        reserve: f32,
+        traffic: Option<Option<MyAdvice>>,
+    ) -> Drive {
         let (Some(world), Some(scenario)) = (view.world(), view.scenario()) else {
             return Drive::Stop;
         };
@@ -219,7 +224,10 @@ impl Execution {
                         && ex.target.is_some()
                         && me.held.as_ref().map(|h| h.as_str()) == ex.target.as_deref() =>
                 {
-                    (true, format!("holding {} ({d})", ex.target.as_deref().unwrap_or("")))
+                    (
+                        true,
+                        format!("holding {} ({d})", ex.target.as_deref().unwrap_or("")),
+                    )
                 }
                 ControlOutput::Failed(d) => (false, d),
             };

@@ -89,7 +89,11 @@ impl FleetTraffic {
         if self.planner.is_none() || closed != self.doors {
             // Every agent builds the same graph: the widest robot's
             // inflation, whatever its own size.
-            let radius = scenario.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
+            let radius = scenario
+                .robots
+                .iter()
+                .map(|r| r.radius)
+                .fold(0.0f32, f32::max);
             let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
             let grid = Grid::new(scenario, radius, &refs);
             let b = &scenario.bounds;
@@ -213,7 +217,8 @@ impl FleetTraffic {
             });
         if let Some(m) = &self.mine {
             tracing::trace!(agent = %me, at = m.advice.at, next = m.advice.next, arrived = m.advice.arrived, searched = m.advice.searched, "traffic step");
-            if std::env::var("TDEBUG").is_ok() { eprintln!("{} t={:.2} {:?} robots={:?}", me, world.sim_time, m, robots); }
+                eprintln!("{} t={:.2} {:?} robots={:?}", me, world.sim_time, m, robots);
+            }
         }
         self.mine
     }

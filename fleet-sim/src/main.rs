@@ -384,44 +384,44 @@ fn run(cli: &Cli) -> anyhow::Result<bool> {
 
 /// The soak's figures of `report`, names ending in `sfx`.
 fn soak_figures(report: &Report, sfx: &str) {
-        let sent = report.missions.len();
-        let failed = report
-            .missions
-            .iter()
-            .filter(|m| m.state == flotilla_protocol::mission::MissionState::Failed)
-            .count();
-        let open = report
-            .missions
-            .iter()
-            .filter(|m| !m.state.is_terminal())
-            .count();
-        let tasks: usize = report.missions.iter().map(|m| m.tasks_done).sum();
-        let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
-        for m in &report.missions {
-            if let Some(r) = &m.reason {
-                let short: String = r.split(':').take(2).collect::<Vec<_>>().join(":");
-                *reasons.entry(short).or_default() += 1;
-            }
+    let sent = report.missions.len();
+    let failed = report
+        .missions
+        .iter()
+        .filter(|m| m.state == flotilla_protocol::mission::MissionState::Failed)
+        .count();
+    let open = report
+        .missions
+        .iter()
+        .filter(|m| !m.state.is_terminal())
+        .count();
+    let tasks: usize = report.missions.iter().map(|m| m.tasks_done).sum();
+    let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
+    for m in &report.missions {
+        if let Some(r) = &m.reason {
+            let short: String = r.split(':').take(2).collect::<Vec<_>>().join(":");
+            *reasons.entry(short).or_default() += 1;
         }
-        for (r, n) in &reasons {
-            println!("  {n} × {r}");
-        }
-        println!("figure: soak_missions_sent{sfx} {sent} count");
-        println!(
-            "figure: soak_missions_refused{} {} count",
-            sfx,
-            report.refused.len()
-        );
-        println!(
-            "figure: soak_completed_pct{} {:.1} %",
-            sfx,
-            100.0 * report.completed() as f64 / sent.max(1) as f64
-        );
-        println!("figure: soak_failed{sfx} {failed} count");
-        println!("figure: soak_open_at_end{sfx} {open} count");
-        println!(
-            "figure: soak_tasks_per_hour{} {:.0} tasks/h",
-            sfx,
-            tasks as f64 / (report.sim_s / 3600.0)
-        );
+    }
+    for (r, n) in &reasons {
+        println!("  {n} × {r}");
+    }
+    println!("figure: soak_missions_sent{sfx} {sent} count");
+    println!(
+        "figure: soak_missions_refused{} {} count",
+        sfx,
+        report.refused.len()
+    );
+    println!(
+        "figure: soak_completed_pct{} {:.1} %",
+        sfx,
+        100.0 * report.completed() as f64 / sent.max(1) as f64
+    );
+    println!("figure: soak_failed{sfx} {failed} count");
+    println!("figure: soak_open_at_end{sfx} {open} count");
+    println!(
+        "figure: soak_tasks_per_hour{} {:.0} tasks/h",
+        sfx,
+        tasks as f64 / (report.sim_s / 3600.0)
+    );
 }

@@ -495,8 +495,18 @@ impl Message for AgentState {
         let c = Check::new(Self::KIND);
         self.pose.check(&c, "pose")?;
         if let Some(t) = &self.traffic {
-            c.range("traffic.goal[0]", t.goal[0].into(), -crate::geometry::MAX_COORD_M, crate::geometry::MAX_COORD_M)?;
-            c.range("traffic.goal[1]", t.goal[1].into(), -crate::geometry::MAX_COORD_M, crate::geometry::MAX_COORD_M)?;
+            c.range(
+                "traffic.goal[0]",
+                t.goal[0].into(),
+                -crate::geometry::MAX_COORD_M,
+                crate::geometry::MAX_COORD_M,
+            )?;
+            c.range(
+                "traffic.goal[1]",
+                t.goal[1].into(),
+                -crate::geometry::MAX_COORD_M,
+                crate::geometry::MAX_COORD_M,
+            )?;
             c.range("traffic.since", t.since, 0.0, 1e9)?;
         }
         c.range("battery", self.battery.into(), 0.0, 1.0)

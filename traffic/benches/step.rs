@@ -10,11 +10,20 @@ fn main() {
     // 34 m × 20 m at 0.75 m with four 8 m × 1 m racks, like warehouse.json.
     let racks = [3.0f32, 7.0, 11.0, 15.0];
     let graph = Graph::build([0.0, 0.0], [34.0, 20.0], 0.75, |p| {
-        let in_rack = racks.iter().any(|y| (p[1] - y).abs() < 0.85 && (4.65..13.35).contains(&p[0]));
+        let in_rack = racks
+            .iter()
+            .any(|y| (p[1] - y).abs() < 0.85 && (4.65..13.35).contains(&p[0]));
         !in_rack && p[0] > 0.35 && p[1] > 0.35 && p[0] < 29.65 && p[1] < 19.65
     });
-    println!("graph: {} free cells of {}", graph.free_cells(), graph.len());
-    println!("{:>7} {:>10} {:>10} {:>10}", "robots", "p50 µs", "p99 µs", "max µs");
+    println!(
+        "graph: {} free cells of {}",
+        graph.free_cells(),
+        graph.len()
+    );
+    println!(
+        "{:>7} {:>10} {:>10} {:>10}",
+        "robots", "p50 µs", "p99 µs", "max µs"
+    );
     for n in [8usize, 16, 32, 64, 256] {
         let mut t = Traffic::new(graph.clone());
         let free: Vec<[f32; 2]> = (0..graph.len() as u32)
@@ -57,7 +66,13 @@ fn main() {
         }
         times.sort_by(f64::total_cmp);
         let p = |q: f64| times[((times.len() - 1) as f64 * q) as usize];
-        println!("{:>7} {:>10.1} {:>10.1} {:>10.1}", n, p(0.5), p(0.99), p(1.0));
+        println!(
+            "{:>7} {:>10.1} {:>10.1} {:>10.1}",
+            n,
+            p(0.5),
+            p(0.99),
+            p(1.0)
+        );
         println!("figure: traffic_step_p99_{n} {:.1} us", p(0.99));
     }
 }

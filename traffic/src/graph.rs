@@ -29,7 +29,12 @@ pub struct Graph {
 impl Graph {
     /// Cells of `size` metres over `[min, max]`; `free(p)` says whether a
     /// robot's centre may be at `p` (the caller's inflated occupancy).
-    pub fn build(min: [f32; 2], max: [f32; 2], size: f32, free: impl Fn([f32; 2]) -> bool) -> Graph {
+    pub fn build(
+        min: [f32; 2],
+        max: [f32; 2],
+        size: f32,
+        free: impl Fn([f32; 2]) -> bool,
+    ) -> Graph {
         let size = size.max(0.05);
         let w = (((max[0] - min[0]) / size).floor() as usize).max(1);
         let h = (((max[1] - min[1]) / size).floor() as usize).max(1);
@@ -118,7 +123,10 @@ impl Graph {
 
     /// The neighbours of `c` a robot can drive to.
     pub fn neighbors(&self, c: Cell) -> &[Cell] {
-        self.adj.get(c as usize).map(|v| v.as_slice()).unwrap_or(&[])
+        self.adj
+            .get(c as usize)
+            .map(|v| v.as_slice())
+            .unwrap_or(&[])
     }
 
     /// The lattice cell containing `p` (free or not), if inside.
@@ -233,7 +241,7 @@ mod tests {
     fn a_wall_splits_the_lattice_and_a_gap_joins_it() {
         // 4 m × 2 m, a wall at x = 2 with a gap at y ∈ [1.2, 1.8].
         let g = Graph::build([0.0, 0.0], [4.0, 2.0], 0.5, |p| {
-            !((1.8..2.2).contains(&p[0]) && !(1.2..1.8).contains(&p[1]))
+            !(1.8..2.2).contains(&p[0]) || (1.2..1.8).contains(&p[1])
         });
         let a = g.cell_at([0.25, 0.25]).unwrap();
         let b = g.cell_at([3.75, 0.25]).unwrap();

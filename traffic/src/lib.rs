@@ -80,6 +80,15 @@ pub struct Advice {
     pub searched: bool,
 }
 
+/// What a joint search must keep clear of.
+#[derive(Clone, Copy)]
+struct Around<'a> {
+    movers: &'a [Mover],
+    preset: &'a [Option<Cell>],
+    forbidden: &'a [Cell],
+    held: &'a [(Cell, usize)],
+}
+
 /// The planner one agent keeps between steps.
 #[derive(Debug, Clone)]
 pub struct Traffic {
@@ -145,7 +154,9 @@ impl Traffic {
                         let probe = [q[0] + dx as f32 * s, q[1] + dy as f32 * s];
                         if let Some(c) = self.graph.raw_cell(probe) {
                             let m = self.graph.center(c);
-                            if self.graph.is_free(c) && (m[0] - q[0]).hypot(m[1] - q[1]) <= r + s * 0.5 {
+                            if self.graph.is_free(c)
+                                && (m[0] - q[0]).hypot(m[1] - q[1]) <= r + s * 0.5
+                            {
                                 out.insert(c);
                             }
                         }
@@ -188,7 +199,10 @@ impl Traffic {
         let mut stalled = Vec::new();
         for (k, m) in movers.iter().enumerate() {
             let d = self.cache.to(&self.graph, m.goal)[m.at as usize];
-            let e = self.progress.entry(m.rank).or_insert((d, m.goal, self.steps));
+            let e = self
+                .progress
+                .entry(m.rank)
+                .or_insert((d, m.goal, self.steps));
             if e.1 != m.goal || d < e.0 || d == 0 {
                 *e = (d, m.goal, self.steps);
             } else if m.movable && self.steps - e.2 >= STALL_STEPS {
@@ -221,7 +235,17 @@ impl Traffic {
             }
             // Beat the best it ever did, not where it was pushed to.
             let best = self.progress.get(&movers[s].rank).map_or(FAR, |p| p.0);
-            match self.search(s, best, &involved, &movers, &preset, &forbidden, &held) {
+            match self.search(
+                s,
+                best,
+                &involved,
+                Around {
+                    movers: &movers,
+                    preset: &preset,
+                    forbidden: &forbidden,
+                    held: &held,
+                },
+            ) {
                 Some(cells) => {
                     for (k, c) in involved.iter().zip(cells) {
                         preset[*k] = Some(c);
@@ -255,7 +279,9 @@ impl Traffic {
                 if around {
                     let t = near_people
                         .entry(m.goal)
-                        .or_insert_with(|| std::sync::Arc::new(self.graph.distances_avoiding(m.goal, &avoid)))
+                        .or_insert_with(|| {
+                            std::sync::Arc::new(self.graph.distances_avoiding(m.goal, &avoid))
+                        })
                         .clone();
                     if t[m.at as usize] != FAR || avoid[m.at as usize] {
                         return t;
@@ -264,7 +290,15 @@ impl Traffic {
                 self.cache.to(&self.graph, m.goal)
             })
             .collect();
-        let next = pibt::step_with(&self.graph, &dist, &movers, &forbidden, &preset, &held, false);
+        let next = pibt::step_with(
+            &self.graph,
+            &dist,
+            &movers,
+            &forbidden,
+            &preset,
+            &held,
+            false,
+        );
         let searched: Vec<bool> = preset.iter().map(|p| p.is_some()).collect();
         let mut out = vec![None; robots.len()];
         for (k, m) in movers.iter().enumerate() {
@@ -281,7 +315,12 @@ impl Traffic {
 
     /// `(cell, mover)` for every cell a robot's body reaches into beyond
     /// the one it stands on (a robot between two cells holds both).
-    fn held_cells(&self, robots: &[Robot], index: &[usize], movers: &[Mover]) -> Vec<(Cell, usize)> {
+    fn held_cells(
+        &self,
+        robots: &[Robot],
+        index: &[usize],
+        movers: &[Mover],
+    ) -> Vec<(Cell, usize)> {
         let half = self.graph.cell_size() / 2.0;
         let mut out = Vec::new();
         for (k, m) in movers.iter().enumerate() {
@@ -328,9 +367,11 @@ impl Traffic {
                 wants.insert(k, *o);
             }
         }
-        let cycle = pathfinding::directed::strongly_connected_components::strongly_connected_component(&s, |k| {
-            wants.get(k).copied()
-        });
+        let cycle =
+            pathfinding::directed::strongly_connected_components::strongly_connected_component(
+                &s,
+                |k| wants.get(k).copied(),
+            );
         let mut involved = vec![s];
         if cycle.len() > 1 {
             let mut rest: Vec<usize> = cycle.into_iter().filter(|k| *k != s).collect();
@@ -391,11 +432,14 @@ impl Traffic {
         s: usize,
         best: u32,
         involved: &[usize],
-        movers: &[Mover],
-        preset: &[Option<Cell>],
-        forbidden: &[Cell],
-        held: &[(Cell, usize)],
+        around: Around<'_>,
     ) -> Option<Vec<Cell>> {
+        let Around {
+            movers,
+            preset,
+            forbidden,
+            held,
+        } = around;
         let ds = self.cache.to(&self.graph, movers[s].goal);
         let start: Vec<Cell> = involved.iter().map(|k| movers[*k].at).collect();
         let target = ds[start[0] as usize].min(best);
@@ -423,7 +467,10 @@ impl Traffic {
         let n = start.len();
         let pack = |cells: &[Cell]| cells.iter().fold(0u64, |k, &c| (k << 21) | c as u64);
         let unpack = |key: u64| -> Vec<Cell> {
-            (0..n).rev().map(|r| ((key >> (21 * r)) & 0x1f_ffff) as Cell).collect()
+            (0..n)
+                .rev()
+                .map(|r| ((key >> (21 * r)) & 0x1f_ffff) as Cell)
+                .collect()
         };
         let start_key = pack(&start);
         let mut parent: HashMap<u64, u64> = HashMap::with_capacity(SEARCH_BUDGET * 2);
@@ -450,7 +497,13 @@ impl Traffic {
             for (o, &c) in options.iter_mut().zip(&cur) {
                 o.clear();
                 o.push(c);
-                o.extend(self.graph.neighbors(c).iter().copied().filter(|x| !blocked[*x as usize]));
+                o.extend(
+                    self.graph
+                        .neighbors(c)
+                        .iter()
+                        .copied()
+                        .filter(|x| !blocked[*x as usize]),
+                );
             }
             let mut pick = vec![0usize; n];
             'joint: loop {
@@ -459,7 +512,8 @@ impl Traffic {
                 }
                 // No two on a cell, and (bodies move at their own pace)
                 // nobody enters a cell another leaves in the same move.
-                let valid = (0..n).all(|a| (0..n).all(|b| a == b || (cand[a] != cand[b] && cand[a] != cur[b])));
+                let valid = (0..n)
+                    .all(|a| (0..n).all(|b| a == b || (cand[a] != cand[b] && cand[a] != cur[b])));
                 if valid {
                     let k = pack(&cand);
                     parent.entry(k).or_insert_with(|| {

@@ -59,7 +59,12 @@ struct Step<'a> {
 /// The next cell of every mover, in the order given. `forbidden` cells
 /// (a person's present and predicted cells) are never entered; a robot
 /// already on one leaves it if it can.
-pub fn step(graph: &Graph, cache: &mut Distances, movers: &[Mover], forbidden: &[Cell]) -> Vec<Cell> {
+pub fn step(
+    graph: &Graph,
+    cache: &mut Distances,
+    movers: &[Mover],
+    forbidden: &[Cell],
+) -> Vec<Cell> {
     let dist: Vec<Arc<Vec<u32>>> = movers.iter().map(|m| cache.to(graph, m.goal)).collect();
     step_with(graph, &dist, movers, forbidden, &[], &[], true)
 }
@@ -216,7 +221,11 @@ impl Step<'_> {
             }
             return true;
         }
-        if self.reserved.get(at as usize).is_some_and(|r| *r == NONE || *r == i as u32) {
+        if self
+            .reserved
+            .get(at as usize)
+            .is_some_and(|r| *r == NONE || *r == i as u32)
+        {
             self.take(i, at);
         } else {
             // Someone already took our cell (two robots on one cell, or a
@@ -276,7 +285,7 @@ mod tests {
         assert_ne!(next[0], blocker.at);
         // A robot on a person's cell moves off it.
         let idle = m(2, cell(&g, 0.5, 0.5), cell(&g, 0.5, 0.5), 0.0);
-        let next = step(&g, &mut cache, &[idle.clone()], &[idle.at]);
+        let next = step(&g, &mut cache, std::slice::from_ref(&idle), &[idle.at]);
         assert_ne!(next[0], idle.at);
     }
 }

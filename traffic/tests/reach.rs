@@ -12,7 +12,12 @@ use proptest::prelude::*;
 fn pillared(w: usize, h: usize, pillars: &[(usize, usize)]) -> Graph {
     let blocked: Vec<(usize, usize)> = pillars
         .iter()
-        .map(|&(x, y)| (1 + 2 * (x % ((w - 1) / 2).max(1)), 1 + 2 * (y % ((h - 1) / 2).max(1))))
+        .map(|&(x, y)| {
+            (
+                1 + 2 * (x % ((w - 1) / 2).max(1)),
+                1 + 2 * (y % ((h - 1) / 2).max(1)),
+            )
+        })
         .filter(|&(x, y)| x + 1 < w && y + 1 < h)
         .collect();
     Graph::build([0.0, 0.0], [w as f32, h as f32], 1.0, move |p| {
@@ -22,7 +27,10 @@ fn pillared(w: usize, h: usize, pillars: &[(usize, usize)]) -> Graph {
 
 fn check_step(prev: &[Cell], next: &[Cell], g: &Graph) {
     for a in 0..next.len() {
-        assert!(next[a] == prev[a] || g.neighbors(prev[a]).contains(&next[a]), "a jump");
+        assert!(
+            next[a] == prev[a] || g.neighbors(prev[a]).contains(&next[a]),
+            "a jump"
+        );
         for b in a + 1..next.len() {
             assert_ne!(next[a], next[b], "two robots on one cell");
             assert!(!(next[a] == prev[b] && next[b] == prev[a]), "a swap");
@@ -130,11 +138,25 @@ fn a_dead_end_pibt_shuttles_in_is_cleared_by_the_joint_search() {
     // third. Robot 0 wants the last cell; robot 1 is parked on the third.
     // PIBT pushes robot 1 into the dead end and the two shuttle for ever;
     // the joint search sends robot 1 into the bay instead.
-    let g = Graph::build([0.0, 0.0], [4.0, 2.0], 1.0, |p| p[1] < 1.0 || (2.0..3.0).contains(&p[0]));
+    let g = Graph::build([0.0, 0.0], [4.0, 2.0], 1.0, |p| {
+        p[1] < 1.0 || (2.0..3.0).contains(&p[0])
+    });
     let mut t = Traffic::new(g);
     let mut robots = vec![
-        Robot { rank: 0, pos: [1.5, 0.5], goal: Some([3.5, 0.5]), priority: 10.0, movable: true },
-        Robot { rank: 1, pos: [2.5, 0.5], goal: Some([2.5, 0.5]), priority: 0.0, movable: true },
+        Robot {
+            rank: 0,
+            pos: [1.5, 0.5],
+            goal: Some([3.5, 0.5]),
+            priority: 10.0,
+            movable: true,
+        },
+        Robot {
+            rank: 1,
+            pos: [2.5, 0.5],
+            goal: Some([2.5, 0.5]),
+            priority: 0.0,
+            movable: true,
+        },
     ];
     let (mut reached, mut searched) = (false, false);
     for _ in 0..60 {
@@ -152,21 +174,37 @@ fn a_dead_end_pibt_shuttles_in_is_cleared_by_the_joint_search() {
         }
     }
     assert!(reached, "robot 0 never reached the end: {robots:?}");
-    assert!(searched, "PIBT alone did it: the test no longer shows the search");
+    assert!(
+        searched,
+        "PIBT alone did it: the test no longer shows the search"
+    );
 }
 
 #[test]
 fn a_robot_never_enters_a_persons_predicted_cells() {
     let g = Graph::build([0.0, 0.0], [8.0, 5.0], 1.0, |_| true);
     let mut t = Traffic::new(g);
-    let person = flotilla_traffic::Person { pos: [4.5, 2.5], vel: [0.0, 0.0], radius: 0.25 };
+    let person = flotilla_traffic::Person {
+        pos: [4.5, 2.5],
+        vel: [0.0, 0.0],
+        radius: 0.25,
+    };
     let held = t.person_cells(&[person]);
     assert!(!held.is_empty());
-    let mut r = vec![Robot { rank: 0, pos: [0.5, 2.5], goal: Some([7.5, 2.5]), priority: 1.0, movable: true }];
+    let mut r = vec![Robot {
+        rank: 0,
+        pos: [0.5, 2.5],
+        goal: Some([7.5, 2.5]),
+        priority: 1.0,
+        movable: true,
+    }];
     let mut reached = false;
     for _ in 0..40 {
         let a = t.step(&r, &[person])[0].expect("on the graph");
-        assert!(!held.contains(&a.next) || a.next == a.at, "entered a person's cell");
+        assert!(
+            !held.contains(&a.next) || a.next == a.at,
+            "entered a person's cell"
+        );
         r[0].pos = a.to;
         if r[0].pos == [7.5, 2.5] {
             reached = true;
