@@ -217,8 +217,6 @@ impl FleetTraffic {
             });
         if let Some(m) = &self.mine {
             tracing::trace!(agent = %me, at = m.advice.at, next = m.advice.next, arrived = m.advice.arrived, searched = m.advice.searched, "traffic step");
-                eprintln!("{} t={:.2} {:?} robots={:?}", me, world.sim_time, m, robots);
-            }
         }
         self.mine
     }
