@@ -52,8 +52,15 @@ pub struct Execution {
     /// navigator taking it there.
     park_at: Option<[f32; 2]>,
     parker: Option<Navigator>,
+    /// World time the robot became idle.
+    idle_since: Option<f64>,
     tasks_done: u64,
 }
+
+/// An idle robot waits this long where it stopped (world s) before it
+/// drives to its parking spot: a cancelled robot stands still, and one that
+/// gets its next task at once does not set off home first.
+pub const PARK_AFTER_S: f64 = 5.0;
 
 impl Execution {
     pub fn new(me: RobotId) -> Execution {
@@ -63,6 +70,7 @@ impl Execution {
             charger: None,
             park_at: None,
             parker: None,
+            idle_since: None,
             tasks_done: 0,
         }
     }
@@ -202,6 +210,7 @@ impl Execution {
         };
         if let Some(ex) = self.exec.as_mut() {
             self.parker = None;
+            self.idle_since = None;
             let action = ex.action;
             let (success, detail) = match ex.controller.tick(&input) {
                 ControlOutput::Drive {
@@ -250,6 +259,7 @@ impl Execution {
             return Drive::Finished(done);
         }
         if me.battery < reserve || self.charger.is_some() {
+            self.idle_since = None;
             let dock = scenario
                 .location(scenario.battery.dock.as_str())
                 .map_or([me.pose.x, me.pose.y], |l| [l.pose[0], l.pose[1]]);
@@ -274,6 +284,10 @@ impl Execution {
         if let Some(home) = self.park_at {
             // Idle: wait at the parking spot, still on the traffic graph
             // (pushed aside, it comes back).
+            let since = *self.idle_since.get_or_insert(world.sim_time);
+            if self.parker.is_none() && world.sim_time - since < PARK_AFTER_S {
+                return Drive::Stop;
+            }
             let nav = self.parker.get_or_insert_with(|| Navigator::new(home));
             return match nav.step(&input) {
                 Ok(Some(twist)) => Drive::Move {
