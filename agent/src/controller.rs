@@ -126,7 +126,17 @@ pub struct Navigator {
     unadvised: Option<f64>,
     /// The closed doors the goal was last found reachable with (traffic).
     checked: Option<Vec<String>>,
+    /// Since when the traffic step has brought it no closer, and until
+    /// when it drives alone.
+    kept_since: f64,
+    alone_until: f64,
 }
+
+/// Without getting closer under the traffic step for this long (s), a
+/// navigator drives alone for [`ALONE_S`].
+pub const TRAFFIC_PATIENCE_S: f64 = 10.0;
+/// How long it then drives alone (s).
+pub const ALONE_S: f64 = 6.0;
 
 /// Without traffic advice for this long (s), a navigator drives alone.
 pub const NO_ADVICE_S: f64 = 2.0;
@@ -143,6 +153,8 @@ impl Navigator {
             best_at: 0.0,
             unadvised: None,
             checked: None,
+            kept_since: f64::NEG_INFINITY,
+            alone_until: f64::NEG_INFINITY,
         }
     }
 
@@ -178,7 +190,11 @@ impl Navigator {
                 self.checked = Some(doors);
             }
         }
-        if input.traffic_on {
+        // Kept waiting by the traffic step too long (a dead robot or a
+        // person on the only cells of a doorway): drive alone for a while,
+        // the gate keeping it safe, then rejoin.
+        let alone = now < self.alone_until;
+        if input.traffic_on && !alone {
             match input.traffic.filter(|a| a.goal == self.goal) {
                 // No step for this goal yet: hold until the next one (at
                 // most NO_ADVICE_S, then drive on alone: a robot off the
@@ -194,11 +210,19 @@ impl Navigator {
                 Some(a) if !a.advice.arrived || a.advice.next != a.advice.at => {
                     self.unadvised = None;
                     self.best_at = now;
-                    self.best = self.best.min(d);
                     self.path = None;
                     let to = a.advice.to;
                     let n = (to[0] - p.x).hypot(to[1] - p.y);
                     let waiting = a.advice.next == a.advice.at;
+                    // Patience is measured in progress to the goal.
+                    if d < self.best - 0.05 {
+                        self.best = d;
+                        self.kept_since = now;
+                    } else if now - self.kept_since > TRAFFIC_PATIENCE_S {
+                        tracing::debug!(goal = ?self.goal, "kept waiting by traffic: driving alone for a while");
+                        self.alone_until = now + ALONE_S;
+                        self.kept_since = now + ALONE_S;
+                    }
                     if waiting && n < 0.05 {
                         return Ok(Some(Twist2::ZERO));
                     }

@@ -25,7 +25,7 @@ use crate::traffic::{FleetTraffic, MyAdvice};
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{
     AgentState, AgentStatus, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskState,
-    TaskTable, TrafficIntent, Vote,
+    AgentBlocked, TaskTable, TrafficIntent, Vote,
 };
 use flotilla_protocol::command::{DoorCommand, GripperCommand, RobotCommand};
 use flotilla_protocol::event::WorldEvent;
@@ -592,7 +592,33 @@ impl Core {
             proposer: self.members.proposer(),
             tasks_done: self.exec.tasks_done(),
             traffic: self.intent,
+            blocked: self.blocked(),
         }
+    }
+
+    /// Set while this robot holds its task's object but cannot act (it
+    /// keeps the task: nobody else could go on with the object).
+    fn blocked(&self) -> Option<AgentBlocked> {
+        let (task, _) = self.exec.current()?;
+        let me = self.view.robot(&self.me.id)?;
+        let held = me.held.as_ref()?;
+        let (why, unblock) = if let Some(why) = self.guard.latched() {
+            (
+                format!("is holding {held} under a latched protective stop ({why})"),
+                format!(
+                    "check the area, then: flotilla release {} --by NAME --reason TEXT",
+                    self.me.id
+                ),
+            )
+        } else if me.battery <= EMPTY_BATTERY {
+            (
+                format!("is holding {held} with an empty battery"),
+                format!("recharge {} where it stands (it cannot drive)", self.me.id),
+            )
+        } else {
+            return None;
+        };
+        Some(AgentBlocked { task, why, unblock })
     }
 
     /// The last gate decisions that changed a command, oldest first.

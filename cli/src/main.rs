@@ -316,6 +316,9 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                             client::bar(m.done, m.tasks),
                             m.text
                         );
+                        if let Some(b) = &m.blocked {
+                            println!("      blocked: {} {} — to unblock: {}", b.robot, b.why, b.unblock);
+                        }
                     }
                 }
                 Answer::Refused(e) => println!("missions: {}", client::explain(&e)),

@@ -8,7 +8,7 @@ use flotilla_mission::constitution::{self, Assessment, Context, Verdict};
 use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
 use flotilla_mission::parser::{parse, ParseError};
 use flotilla_mission::vocab::Vocabulary;
-use flotilla_protocol::alloc::{Commit, TaskDone, TaskSpec, TaskTable};
+use flotilla_protocol::alloc::{AgentState, Commit, TaskDone, TaskSpec, TaskTable};
 use flotilla_protocol::ids::{MissionId, TaskId};
 use flotilla_protocol::mission::{
     CandidateView, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
@@ -341,6 +341,33 @@ impl Gateway {
         self.route(tasks, now_ms, |r| r.on_commit(c, now_ms))
     }
 
+    /// An agent's state: a mission whose object it holds while it cannot
+    /// act is blocked (naming the robot and what unblocks it); when the
+    /// block lifts, the mission goes on.
+    pub fn on_agent_state(&mut self, st: &AgentState, now_ms: u64) -> Vec<Effect> {
+        if let Some(b) = &st.blocked {
+            return self.route([b.task], now_ms, |r| r.on_blocked(&st.id, Some(b), now_ms));
+        }
+        if !self.missions.values().any(|r| r.view.blocked.is_some()) {
+            return Vec::new();
+        }
+        let blocked: Vec<MissionId> = self
+            .missions
+            .iter()
+            .filter(|(_, r)| r.view.blocked.as_ref().is_some_and(|b| b.robot == st.id))
+            .map(|(id, _)| *id)
+            .collect();
+        let mut out = Vec::new();
+        for id in blocked {
+            let changes = match self.missions.get_mut(&id) {
+                Some(r) => r.on_blocked(&st.id, None, now_ms),
+                None => continue,
+            };
+            out.extend(self.finish(id, changes, now_ms));
+        }
+        out
+    }
+
     /// A completion from the fleet.
     pub fn on_done(&mut self, d: &TaskDone, now_ms: u64) -> Vec<Effect> {
         self.route([d.task], now_ms, |r| r.on_done(d, now_ms))
@@ -411,6 +438,7 @@ impl Gateway {
                 tasks: r.view.tasks.len(),
                 done: r.view.done(),
                 created_ms: r.view.created_ms,
+                blocked: r.view.blocked.clone(),
             })
             .collect();
         missions.sort_by_key(|m| std::cmp::Reverse(m.created_ms));

@@ -6,7 +6,7 @@
 use crate::intake::{Effect, Gateway};
 use crate::store::Store;
 use flotilla_net::query_all;
-use flotilla_protocol::alloc::{Commit, TaskAnnounce, TaskDone, TaskTable};
+use flotilla_protocol::alloc::{AgentState, Commit, TaskAnnounce, TaskDone, TaskTable};
 use flotilla_protocol::keys::{FleetKeys, Key};
 use flotilla_protocol::mission::{MissionError, MissionRequest, TaskCancel};
 use flotilla_protocol::scenario::{Scenario, ScenarioReply};
@@ -53,6 +53,7 @@ enum Event {
     Intake(zenoh::query::Query),
     Missions(zenoh::query::Query),
     Commit(Commit),
+    State(Box<AgentState>),
     Done(TaskDone),
     Table(Box<TaskTable>),
     Objects(ObjectsReply),
@@ -262,6 +263,18 @@ pub async fn run(
         .await
         .map_err(zerr)?;
 
+    let stx = tx.clone();
+    let _states = session
+        .declare_subscriber(keys.all_agent_states())
+        .callback(move |s| match decode::<AgentState>(&s.payload().to_bytes()) {
+            // The gateway acts only on a block or the lifting of one.
+            Ok(st) => {
+                let _ = stx.try_send(Event::State(Box::new(st)));
+            }
+            Err(e) => tracing::debug!(error = %e, "bad agent state"),
+        })
+        .await
+        .map_err(zerr)?;
     let io = Io {
         session: &session,
         keys: &keys,
@@ -341,6 +354,10 @@ pub async fn run(
                     }
                     Event::Done(d) => {
                         let e = gateway.on_done(&d, now);
+                        io.apply(&gateway, e).await;
+                    }
+                    Event::State(st) => {
+                        let e = gateway.on_agent_state(&st, now);
                         io.apply(&gateway, e).await;
                     }
                     Event::Table(t) => {

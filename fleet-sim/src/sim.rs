@@ -228,6 +228,8 @@ struct Slot {
     /// Inbound messages waiting while frozen.
     inbox: Vec<(Endpoint, Msg)>,
     incarnation: u32,
+    /// Its last state told the gateway a mission was blocked.
+    blocked_told: bool,
 }
 
 /// FNV-1a digest of everything a run did.
@@ -479,6 +481,7 @@ impl FleetSim {
                 life: Life::Dead,
                 inbox: Vec::new(),
                 incarnation: 0,
+                blocked_told: false,
             });
         }
         for i in 0..sim.slots.len() {
@@ -680,12 +683,20 @@ impl FleetSim {
             Ev::State(i) => {
                 if self.slots[i].life == Life::Running {
                     if let Some(core) = self.slots[i].core.as_mut() {
-                        let st = core.state(self.now);
-                        self.broadcast_from(
-                            Endpoint::Agent(i),
-                            Msg::Agent(Inbound::PeerState(std::sync::Arc::new(st))),
-                            true,
-                        );
+                        let st = std::sync::Arc::new(core.state(self.now));
+                        // The gateway hears states that say a mission is
+                        // blocked, and the first one after.
+                        let blocked = st.blocked.is_some();
+                        let tell_gateway = blocked || self.slots[i].blocked_told;
+                        self.slots[i].blocked_told = blocked;
+                        if tell_gateway {
+                            self.send(
+                                Endpoint::Agent(i),
+                                Endpoint::Ops,
+                                Msg::Agent(Inbound::PeerState(st.clone())),
+                            );
+                        }
+                        self.broadcast_from(Endpoint::Agent(i), Msg::Agent(Inbound::PeerState(st)), true);
                     }
                 }
                 if self.slots[i].life != Life::Dead {
@@ -833,6 +844,7 @@ impl FleetSim {
         let now_ms = self.now.as_millis();
         let effects = match msg {
             Msg::Commit(c) => self.gateway.on_commit(&c, now_ms),
+            Msg::Agent(Inbound::PeerState(st)) => self.gateway.on_agent_state(&st, now_ms),
             Msg::Done(d) => {
                 self.checker.on_done(&d, self.specs.get(&d.task));
                 self.gateway.on_done(&d, now_ms)

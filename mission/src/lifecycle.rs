@@ -4,10 +4,11 @@
 //! arrive. Every call returns the [`Change`]s it made, which the gateway
 //! publishes as events; nothing here does I/O.
 
-use flotilla_protocol::alloc::{Action, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
+use flotilla_protocol::alloc::{AgentBlocked, Action, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
 use flotilla_protocol::ids::{MissionId, RobotId, TaskId};
 use flotilla_protocol::mission::{
-    MissionEventKind, MissionPriority, MissionState, MissionTask, MissionView, TaskProgress,
+    MissionBlock, MissionEventKind, MissionPriority, MissionState, MissionTask, MissionView,
+    TaskProgress,
 };
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::PROTOCOL_VERSION;
@@ -155,6 +156,7 @@ impl MissionRecord {
                     attempts: Vec::new(),
                 })
                 .collect(),
+            blocked: None,
         };
         (
             MissionRecord { view, seq: 0 },
@@ -442,6 +444,53 @@ impl MissionRecord {
         self.set_state(MissionState::Failed, Some(reason), now_ms)
     }
 
+    /// `robot` reported it cannot act while holding one of this mission's
+    /// objects (`block`), or no longer (`None`): the mission is blocked,
+    /// naming the robot and what unblocks it, or goes on executing.
+    pub fn on_blocked(&mut self, robot: &RobotId, block: Option<&AgentBlocked>, now_ms: u64) -> Vec<Change> {
+        if self.view.state.is_terminal() {
+            return Vec::new();
+        }
+        match block {
+            Some(b) if self.has(b.task) => {
+                let same = self
+                    .view
+                    .blocked
+                    .as_ref()
+                    .is_some_and(|m| m.robot == *robot && m.task == b.task && m.why == b.why);
+                if same {
+                    return Vec::new();
+                }
+                self.view.blocked = Some(MissionBlock {
+                    robot: robot.clone(),
+                    task: b.task,
+                    why: b.why.clone(),
+                    unblock: b.unblock.clone(),
+                });
+                let mut out = vec![Change::mission(
+                    MissionEventKind::Blocked,
+                    format!("blocked: {robot} {} — to unblock: {}", b.why, b.unblock),
+                )];
+                out.extend(self.set_state(MissionState::Blocked, Some(format!("{robot} {}", b.why)), now_ms));
+                out
+            }
+            _ => {
+                if !self.view.blocked.as_ref().is_some_and(|m| m.robot == *robot) {
+                    return Vec::new();
+                }
+                self.view.blocked = None;
+                let mut out = vec![Change::mission(
+                    MissionEventKind::Unblocked,
+                    format!("unblocked: {robot} can act again"),
+                )];
+                self.view.reason = None;
+                out.extend(self.set_state(MissionState::Executing, None, now_ms));
+                out.extend(self.settle(now_ms));
+                out
+            }
+        }
+    }
+
     /// The state the tasks imply (not failure: that is set explicitly).
     fn settle(&mut self, now_ms: u64) -> Vec<Change> {
         let all_done = self
@@ -455,7 +504,10 @@ impl MissionRecord {
             .iter()
             .any(|t| matches!(t.progress, TaskProgress::Assigned | TaskProgress::Done));
         let next = if all_done {
+            self.view.blocked = None;
             MissionState::Completed
+        } else if self.view.blocked.is_some() {
+            return Vec::new();
         } else if any_started {
             MissionState::Executing
         } else {
@@ -590,6 +642,40 @@ mod tests {
         );
         assert_eq!(ch.kind, MissionEventKind::Accepted);
         (r, ida, idb)
+    }
+
+    #[test]
+    fn a_block_by_the_holder_shows_and_lifts() {
+        let (mut r, a, b) = record();
+        r.announced(2);
+        r.on_commit(&commit(&[(a, "worker-1")], &[]), 3);
+        let block = AgentBlocked {
+            task: a,
+            why: "is holding cup-1 under a latched protective stop".into(),
+            unblock: "flotilla release worker-1 --by NAME --reason TEXT".into(),
+        };
+        let ch = r.on_blocked(&rid("worker-1"), Some(&block), 4);
+        assert_eq!(ch[0].kind, MissionEventKind::Blocked);
+        assert!(ch[0].message.contains("flotilla release worker-1"), "{}", ch[0].message);
+        assert_eq!(r.view.state, MissionState::Blocked);
+        assert_eq!(r.view.blocked.as_ref().map(|b| b.robot.as_str()), Some("worker-1"));
+        // The same block again says nothing new; another robot's state
+        // does not lift it.
+        assert!(r.on_blocked(&rid("worker-1"), Some(&block), 5).is_empty());
+        assert!(r.on_blocked(&rid("worker-2"), None, 5).is_empty());
+        // A task of another mission is not ours.
+        let other = AgentBlocked { task: TaskId::new_random(), ..block.clone() };
+        assert!(r.on_blocked(&rid("worker-3"), Some(&other), 5).is_empty());
+        assert_eq!(r.view.state, MissionState::Blocked);
+        // Released: executing again, and on to completion.
+        let ch = r.on_blocked(&rid("worker-1"), None, 6);
+        assert_eq!(ch[0].kind, MissionEventKind::Unblocked);
+        assert_eq!(r.view.state, MissionState::Executing);
+        assert!(r.view.blocked.is_none());
+        r.on_done(&done(a, "worker-1", true), 7);
+        r.on_commit(&commit(&[(b, "worker-2")], &[]), 8);
+        r.on_done(&done(b, "worker-2", true), 9);
+        assert_eq!(r.view.state, MissionState::Completed);
     }
 
     #[test]

@@ -467,6 +467,20 @@ pub struct AgentState {
     /// (docs/traffic.md); absent when it publishes none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub traffic: Option<TrafficIntent>,
+    /// Set while this agent holds its task's object but cannot act: the
+    /// gateway shows the mission as blocked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocked: Option<AgentBlocked>,
+}
+
+/// An agent that cannot act while it holds its task's object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentBlocked {
+    pub task: TaskId,
+    pub why: String,
+    /// The operator command that unblocks it.
+    pub unblock: String,
 }
 
 /// An agent's traffic intent, read by every agent's traffic step.
@@ -508,6 +522,11 @@ impl Message for AgentState {
                 crate::geometry::MAX_COORD_M,
             )?;
             c.range("traffic.since", t.since, 0.0, 1e9)?;
+        }
+        if let Some(b) = &self.blocked {
+            if b.why.len() > crate::mission::MAX_BLOCK_TEXT || b.unblock.len() > crate::mission::MAX_BLOCK_TEXT {
+                return Err(c.invalid("blocked.why or blocked.unblock too long"));
+            }
         }
         c.range("battery", self.battery.into(), 0.0, 1.0)
     }

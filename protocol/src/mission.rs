@@ -197,6 +197,10 @@ pub enum MissionState {
     Allocating,
     /// At least one task committed, not all finished.
     Executing,
+    /// A robot holding the mission's object cannot act (a latched
+    /// protective stop, an empty battery): nobody else can go on with the
+    /// object until it is unblocked ([`MissionView::blocked`] says how).
+    Blocked,
     Completed,
     Failed,
     Cancelled,
@@ -218,6 +222,7 @@ impl fmt::Display for MissionState {
             MissionState::Pending => "pending",
             MissionState::Allocating => "allocating",
             MissionState::Executing => "executing",
+            MissionState::Blocked => "blocked",
             MissionState::Completed => "completed",
             MissionState::Failed => "failed",
             MissionState::Cancelled => "cancelled",
@@ -303,6 +308,20 @@ pub struct MissionView {
     pub created_ms: u64,
     pub updated_ms: u64,
     pub tasks: Vec<MissionTask>,
+    /// While the mission is blocked: the robot, why, and what unblocks it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocked: Option<MissionBlock>,
+}
+
+/// Why a mission is blocked and the command that unblocks it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionBlock {
+    pub robot: RobotId,
+    pub task: TaskId,
+    pub why: String,
+    /// E.g. `flotilla release worker-2 --by NAME --reason TEXT`.
+    pub unblock: String,
 }
 
 impl MissionView {
@@ -339,9 +358,17 @@ impl Message for MissionView {
             t.spec.check(&c, &format!("tasks[{i}].spec"))?;
             c.range(&format!("tasks[{i}].estimate_s"), t.estimate_s, 0.0, 1e7)?;
         }
+        if let Some(b) = &self.blocked {
+            if b.why.len() > MAX_BLOCK_TEXT || b.unblock.len() > MAX_BLOCK_TEXT {
+                return Err(c.invalid("blocked.why or blocked.unblock too long"));
+            }
+        }
         Ok(())
     }
 }
+
+/// Longest `why` / `unblock` text of a block (bytes).
+pub const MAX_BLOCK_TEXT: usize = 512;
 
 /// One line of a mission list.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -353,6 +380,9 @@ pub struct MissionSummary {
     pub tasks: usize,
     pub done: usize,
     pub created_ms: u64,
+    /// While blocked: the robot, why, and what unblocks it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocked: Option<MissionBlock>,
 }
 
 /// The answer on `missions/**`: every stored mission, newest first.
@@ -389,6 +419,10 @@ pub enum MissionEventKind {
     TaskHandedBack,
     /// The fleet reported a task nobody live can do.
     TaskUnassignable,
+    /// A robot holding the mission's object cannot act.
+    Blocked,
+    /// The block was lifted (released, recharged) or the task moved on.
+    Unblocked,
     /// The mission changed state.
     State,
 }

@@ -494,11 +494,17 @@ mod alloc_families {
                     parking: false,
                     pinned: false,
                 }),
+                blocked: Some(flotilla_protocol::alloc::AgentBlocked {
+                    task: TaskId::new_random(),
+                    why: "is holding cup-1 under a latched protective stop".into(),
+                    unblock: "flotilla release worker-1 --by NAME --reason TEXT".into(),
+                }),
             },
             &[
                 ("/battery", json!(2.0)),
                 ("/traffic/goal/0", json!(1e7)),
                 ("/traffic/since", json!(-1.0)),
+                ("/blocked/why", json!("x".repeat(600))),
                 ("/role", json!("king")),
                 ("/pose/x", json!(1e7)),
             ],

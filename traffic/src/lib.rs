@@ -35,7 +35,8 @@ pub const SEARCH_BUDGET: usize = 1_500;
 pub const SEARCHES_PER_STEP: usize = 1;
 /// How far ahead a person's path is reserved (s), and at which instants.
 pub const PERSON_HORIZON_S: [f32; 4] = [0.0, 0.5, 1.0, 1.5];
-/// Robots closer than this to a person (m) route round people's cells.
+/// Robots closer than this to a person or to a robot that cannot be
+/// pushed (m) route round their cells.
 pub const NEAR_PERSON_M: f32 = 4.0;
 /// Clearance around a person's predicted position within which a cell's
 /// centre is reserved for them (m, beyond the person's radius).
@@ -260,24 +261,37 @@ impl Traffic {
                 }
             }
         }
-        // Near people, a robot's distances route round their cells (else
-        // it would shuttle beside a person standing in its way).
+        // Near people and robots that cannot be pushed, a robot's
+        // distances route round their cells (else it would shuttle beside a
+        // person, or a dead robot, standing in its way).
         let mut avoid = vec![false; self.graph.len()];
+        let mut obstacles: Vec<[f32; 2]> = people.iter().map(|h| h.pos).collect();
         for &c in &forbidden {
             avoid[c as usize] = true;
         }
-        let mut near_people: HashMap<Cell, std::sync::Arc<Vec<u32>>> = HashMap::new();
+        for (k, m) in movers.iter().enumerate() {
+            if !m.movable {
+                avoid[m.at as usize] = true;
+                obstacles.push(robots[index[k]].pos);
+            }
+        }
+        for &(c, k) in &held {
+            if !movers[k].movable {
+                avoid[c as usize] = true;
+            }
+        }
+        let mut around_tables: HashMap<Cell, std::sync::Arc<Vec<u32>>> = HashMap::new();
         let dist: Vec<std::sync::Arc<Vec<u32>>> = movers
             .iter()
             .zip(&index)
             .map(|(m, &i)| {
                 let p = robots[i].pos;
-                let near = people
+                let near = obstacles
                     .iter()
-                    .any(|h| (h.pos[0] - p[0]).hypot(h.pos[1] - p[1]) < NEAR_PERSON_M);
-                let around = near && !avoid[m.goal as usize];
+                    .any(|o| (o[0] - p[0]).hypot(o[1] - p[1]) < NEAR_PERSON_M);
+                let around = m.movable && near && !avoid[m.goal as usize];
                 if around {
-                    let t = near_people
+                    let t = around_tables
                         .entry(m.goal)
                         .or_insert_with(|| {
                             std::sync::Arc::new(self.graph.distances_avoiding(m.goal, &avoid))
