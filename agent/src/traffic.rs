@@ -221,3 +221,59 @@ impl FleetTraffic {
         self.mine
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flotilla_traffic::FAR;
+
+    /// The warehouse's parking cells (the home poses' cells) are distinct,
+    /// on the graph, on no location's cell, and leave every location
+    /// reachable from every other when all eight robots are parked.
+    #[test]
+    fn warehouse_parking_blocks_no_path() {
+        let sc = sim_world::scenario_file::load(
+            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
+        )
+        .expect("the shipped warehouse loads");
+        let radius = sc.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
+        let closed: Vec<&str> = sc
+            .doors
+            .iter()
+            .filter(|d| !d.open)
+            .map(|d| d.id.as_str())
+            .collect();
+        let grid = Grid::new(&sc, radius, &closed);
+        let g = Graph::build(sc.bounds.min, sc.bounds.max, CELL_M, |p| grid.is_free(p));
+        let parks: Vec<_> = sc
+            .robots
+            .iter()
+            .map(|r| g.cell_at([r.pose[0], r.pose[1]]).expect("a home on the graph"))
+            .collect();
+        let mut sorted = parks.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), parks.len(), "two robots park on one cell");
+        let mut avoid = vec![false; g.len()];
+        for &p in &parks {
+            avoid[p as usize] = true;
+        }
+        let cells: Vec<(String, u32)> = sc
+            .locations
+            .iter()
+            .filter_map(|l| g.cell_at([l.pose[0], l.pose[1]]).map(|c| (l.name.to_string(), c)))
+            .collect();
+        for (name, c) in &cells {
+            assert!(!parks.contains(c), "a robot parks on {name}'s cell");
+        }
+        for (a, ca) in &cells {
+            let free = g.distances_to(*ca);
+            let parked = g.distances_avoiding(*ca, &avoid);
+            for (b, cb) in &cells {
+                if free[*cb as usize] != FAR {
+                    assert_ne!(parked[*cb as usize], FAR, "parked robots cut {b} off from {a}");
+                }
+            }
+        }
+    }
+}
