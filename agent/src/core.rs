@@ -24,8 +24,8 @@ use crate::table::Table;
 use crate::traffic::{FleetTraffic, MyAdvice};
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{
-    AgentState, AgentStatus, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone, TaskState,
-    AgentBlocked, TaskTable, TrafficIntent, Vote,
+    AgentBlocked, AgentState, AgentStatus, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone,
+    TaskState, TaskTable, TrafficIntent, Vote,
 };
 use flotilla_protocol::command::{DoorCommand, GripperCommand, RobotCommand};
 use flotilla_protocol::event::WorldEvent;

@@ -248,7 +248,10 @@ mod tests {
         let parks: Vec<_> = sc
             .robots
             .iter()
-            .map(|r| g.cell_at([r.pose[0], r.pose[1]]).expect("a home on the graph"))
+            .map(|r| {
+                g.cell_at([r.pose[0], r.pose[1]])
+                    .expect("a home on the graph")
+            })
             .collect();
         let mut sorted = parks.clone();
         sorted.sort_unstable();
@@ -261,7 +264,10 @@ mod tests {
         let cells: Vec<(String, u32)> = sc
             .locations
             .iter()
-            .filter_map(|l| g.cell_at([l.pose[0], l.pose[1]]).map(|c| (l.name.to_string(), c)))
+            .filter_map(|l| {
+                g.cell_at([l.pose[0], l.pose[1]])
+                    .map(|c| (l.name.to_string(), c))
+            })
             .collect();
         for (name, c) in &cells {
             assert!(!parks.contains(c), "a robot parks on {name}'s cell");
@@ -271,7 +277,10 @@ mod tests {
             let parked = g.distances_avoiding(*ca, &avoid);
             for (b, cb) in &cells {
                 if free[*cb as usize] != FAR {
-                    assert_ne!(parked[*cb as usize], FAR, "parked robots cut {b} off from {a}");
+                    assert_ne!(
+                        parked[*cb as usize], FAR,
+                        "parked robots cut {b} off from {a}"
+                    );
                 }
             }
         }

@@ -317,7 +317,10 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                             m.text
                         );
                         if let Some(b) = &m.blocked {
-                            println!("      blocked: {} {} — to unblock: {}", b.robot, b.why, b.unblock);
+                            println!(
+                                "      blocked: {} {} — to unblock: {}",
+                                b.robot, b.why, b.unblock
+                            );
                         }
                     }
                 }

@@ -266,13 +266,15 @@ pub async fn run(
     let stx = tx.clone();
     let _states = session
         .declare_subscriber(keys.all_agent_states())
-        .callback(move |s| match decode::<AgentState>(&s.payload().to_bytes()) {
-            // The gateway acts only on a block or the lifting of one.
-            Ok(st) => {
-                let _ = stx.try_send(Event::State(Box::new(st)));
-            }
-            Err(e) => tracing::debug!(error = %e, "bad agent state"),
-        })
+        .callback(
+            move |s| match decode::<AgentState>(&s.payload().to_bytes()) {
+                // The gateway acts only on a block or the lifting of one.
+                Ok(st) => {
+                    let _ = stx.try_send(Event::State(Box::new(st)));
+                }
+                Err(e) => tracing::debug!(error = %e, "bad agent state"),
+            },
+        )
         .await
         .map_err(zerr)?;
     let io = Io {

@@ -696,7 +696,11 @@ impl FleetSim {
                                 Msg::Agent(Inbound::PeerState(st.clone())),
                             );
                         }
-                        self.broadcast_from(Endpoint::Agent(i), Msg::Agent(Inbound::PeerState(st)), true);
+                        self.broadcast_from(
+                            Endpoint::Agent(i),
+                            Msg::Agent(Inbound::PeerState(st)),
+                            true,
+                        );
                     }
                 }
                 if self.slots[i].life != Life::Dead {

@@ -53,7 +53,10 @@ fn a_latched_robot_holding_the_object_blocks_its_mission_until_released() {
     assert!(b.why.contains("cup-red"), "{}", b.why);
     // Still blocked a while later: nobody else takes the object.
     sim.run_until(secs(t + 20.0));
-    assert_eq!(sim.gateway().list().missions[0].state, MissionState::Blocked);
+    assert_eq!(
+        sim.gateway().list().missions[0].state,
+        MissionState::Blocked
+    );
     // The operator releases it: the same robot goes on and finishes.
     sim.schedule(vec![FaultEvent {
         at: secs(t + 20.5),

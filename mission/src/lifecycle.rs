@@ -4,7 +4,9 @@
 //! arrive. Every call returns the [`Change`]s it made, which the gateway
 //! publishes as events; nothing here does I/O.
 
-use flotilla_protocol::alloc::{AgentBlocked, Action, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
+use flotilla_protocol::alloc::{
+    Action, AgentBlocked, Commit, TaskDone, TaskEntry, TaskSpec, TaskState,
+};
 use flotilla_protocol::ids::{MissionId, RobotId, TaskId};
 use flotilla_protocol::mission::{
     MissionBlock, MissionEventKind, MissionPriority, MissionState, MissionTask, MissionView,
@@ -447,7 +449,12 @@ impl MissionRecord {
     /// `robot` reported it cannot act while holding one of this mission's
     /// objects (`block`), or no longer (`None`): the mission is blocked,
     /// naming the robot and what unblocks it, or goes on executing.
-    pub fn on_blocked(&mut self, robot: &RobotId, block: Option<&AgentBlocked>, now_ms: u64) -> Vec<Change> {
+    pub fn on_blocked(
+        &mut self,
+        robot: &RobotId,
+        block: Option<&AgentBlocked>,
+        now_ms: u64,
+    ) -> Vec<Change> {
         if self.view.state.is_terminal() {
             return Vec::new();
         }
@@ -471,11 +478,20 @@ impl MissionRecord {
                     MissionEventKind::Blocked,
                     format!("blocked: {robot} {} — to unblock: {}", b.why, b.unblock),
                 )];
-                out.extend(self.set_state(MissionState::Blocked, Some(format!("{robot} {}", b.why)), now_ms));
+                out.extend(self.set_state(
+                    MissionState::Blocked,
+                    Some(format!("{robot} {}", b.why)),
+                    now_ms,
+                ));
                 out
             }
             _ => {
-                if !self.view.blocked.as_ref().is_some_and(|m| m.robot == *robot) {
+                if !self
+                    .view
+                    .blocked
+                    .as_ref()
+                    .is_some_and(|m| m.robot == *robot)
+                {
                     return Vec::new();
                 }
                 self.view.blocked = None;
@@ -656,15 +672,25 @@ mod tests {
         };
         let ch = r.on_blocked(&rid("worker-1"), Some(&block), 4);
         assert_eq!(ch[0].kind, MissionEventKind::Blocked);
-        assert!(ch[0].message.contains("flotilla release worker-1"), "{}", ch[0].message);
+        assert!(
+            ch[0].message.contains("flotilla release worker-1"),
+            "{}",
+            ch[0].message
+        );
         assert_eq!(r.view.state, MissionState::Blocked);
-        assert_eq!(r.view.blocked.as_ref().map(|b| b.robot.as_str()), Some("worker-1"));
+        assert_eq!(
+            r.view.blocked.as_ref().map(|b| b.robot.as_str()),
+            Some("worker-1")
+        );
         // The same block again says nothing new; another robot's state
         // does not lift it.
         assert!(r.on_blocked(&rid("worker-1"), Some(&block), 5).is_empty());
         assert!(r.on_blocked(&rid("worker-2"), None, 5).is_empty());
         // A task of another mission is not ours.
-        let other = AgentBlocked { task: TaskId::new_random(), ..block.clone() };
+        let other = AgentBlocked {
+            task: TaskId::new_random(),
+            ..block.clone()
+        };
         assert!(r.on_blocked(&rid("worker-3"), Some(&other), 5).is_empty());
         assert_eq!(r.view.state, MissionState::Blocked);
         // Released: executing again, and on to completion.

@@ -524,7 +524,9 @@ impl Message for AgentState {
             c.range("traffic.since", t.since, 0.0, 1e9)?;
         }
         if let Some(b) = &self.blocked {
-            if b.why.len() > crate::mission::MAX_BLOCK_TEXT || b.unblock.len() > crate::mission::MAX_BLOCK_TEXT {
+            if b.why.len() > crate::mission::MAX_BLOCK_TEXT
+                || b.unblock.len() > crate::mission::MAX_BLOCK_TEXT
+            {
                 return Err(c.invalid("blocked.why or blocked.unblock too long"));
             }
         }

@@ -25,6 +25,40 @@ fn pillared(w: usize, h: usize, pillars: &[(usize, usize)]) -> Graph {
     })
 }
 
+/// A pillared lattice and seeded distinct starts and goals for a `share`
+/// of its free cells (2 to `max` robots).
+fn instance(
+    w: usize,
+    h: usize,
+    pillars: &[(usize, usize)],
+    seed: u64,
+    share: f64,
+    max: usize,
+) -> (Graph, Vec<Cell>, Vec<Cell>) {
+    let g = pillared(w, h, pillars);
+    let free: Vec<Cell> = (0..g.len() as Cell).filter(|c| g.is_free(*c)).collect();
+    let n = ((free.len() as f64 * share) as usize).clamp(2, max);
+    let mut x = seed | 1;
+    let mut rnd = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let mut pick = |taken: &mut Vec<Cell>| loop {
+        let c = free[(rnd() % free.len() as u64) as usize];
+        if !taken.contains(&c) {
+            taken.push(c);
+            return c;
+        }
+    };
+    let mut used = Vec::new();
+    let starts: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+    let mut used = Vec::new();
+    let goals: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+    (g, starts, goals)
+}
+
 fn check_step(prev: &[Cell], next: &[Cell], g: &Graph) {
     for a in 0..next.len() {
         assert!(
@@ -47,20 +81,8 @@ proptest! {
         pillars in proptest::collection::vec((0usize..10, 0usize..10), 0..6),
         seed in any::<u64>(), share in 0.2f64..0.6,
     ) {
-        let g = pillared(w, h, &pillars);
-        let free: Vec<Cell> = (0..g.len() as Cell).filter(|c| g.is_free(*c)).collect();
-        let n = ((free.len() as f64 * share) as usize).clamp(2, 40);
-        // Seeded distinct starts and goals.
-        let mut x = seed | 1;
-        let mut rnd = || { x ^= x << 13; x ^= x >> 7; x ^= x << 17; x };
-        let mut pick = |taken: &mut Vec<Cell>| loop {
-            let c = free[(rnd() % free.len() as u64) as usize];
-            if !taken.contains(&c) { taken.push(c); return c; }
-        };
-        let mut used = Vec::new();
-        let mut at: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
-        let mut used = Vec::new();
-        let goals: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+        let (g, mut at, goals) = instance(w, h, &pillars, seed, share, 40);
+        let n = at.len();
         let mut reached = vec![false; n];
         let mut prio = vec![0.0f64; n];
         let mut cache = Distances::new();
@@ -92,19 +114,8 @@ proptest! {
         pillars in proptest::collection::vec((0usize..10, 0usize..10), 0..4),
         seed in any::<u64>(), share in 0.1f64..0.35,
     ) {
-        let g = pillared(w, h, &pillars);
-        let free: Vec<Cell> = (0..g.len() as Cell).filter(|c| g.is_free(*c)).collect();
-        let n = ((free.len() as f64 * share) as usize).clamp(2, 20);
-        let mut x = seed | 1;
-        let mut rnd = || { x ^= x << 13; x ^= x >> 7; x ^= x << 17; x };
-        let mut pick = |taken: &mut Vec<Cell>| loop {
-            let c = free[(rnd() % free.len() as u64) as usize];
-            if !taken.contains(&c) { taken.push(c); return c; }
-        };
-        let mut used = Vec::new();
-        let starts: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
-        let mut used = Vec::new();
-        let goals: Vec<Cell> = (0..n).map(|_| pick(&mut used)).collect();
+        let (g, starts, goals) = instance(w, h, &pillars, seed, share, 20);
+        let n = starts.len();
         let mut robots: Vec<Robot> = (0..n).map(|i| Robot {
             rank: i as u32, pos: g.center(starts[i]), goal: Some(g.center(goals[i])), priority: 0.0, movable: true,
         }).collect();
