@@ -486,12 +486,7 @@ impl MissionRecord {
                 out
             }
             _ => {
-                if !self
-                    .view
-                    .blocked
-                    .as_ref()
-                    .is_some_and(|m| m.robot == *robot)
-                {
+                if self.view.blocked.as_ref().is_none_or(|m| m.robot != *robot) {
                     return Vec::new();
                 }
                 self.view.blocked = None;
