@@ -30,7 +30,7 @@ fn seed() -> proptest::test_runner::RngSeed {
     std::env::var("PROPTEST_RNG_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(proptest::test_runner::RngSeed::Fixed(0x007A_FF1C))
+        .unwrap_or(proptest::test_runner::RngSeed::Fixed(0x7AFF_1C))
 }
 
 /// A pillared lattice and seeded distinct starts and goals for a `share`
