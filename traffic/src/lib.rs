@@ -26,7 +26,7 @@ pub use pibt::Mover;
 use std::collections::{HashMap, HashSet, VecDeque};
 
 /// Steps without getting closer to its goal before a robot is stalled.
-pub const STALL_STEPS: u64 = 4;
+pub const STALL_STEPS: u64 = 2;
 /// Robots a joint search moves at most.
 pub const SEARCH_ROBOTS: usize = 3;
 /// Joint configurations a search expands at most.
