@@ -146,9 +146,7 @@ impl FleetTraffic {
         let mine = mine?;
         let (world, scenario) = (view.world()?, view.scenario()?);
         let step = (world.sim_time / STEP_S).floor() as i64;
-        // A pinned robot's goal is where it stands (it moves a hair while
-        // it works): no new step for that.
-        let same_goal = mine.pinned || self.mine.is_some_and(|m| m.goal == mine.goal);
+        let same_goal = self.mine.is_some_and(|m| m.goal == mine.goal);
         if self.last_step == Some(step) && same_goal {
             return self.mine;
         }
@@ -210,7 +208,7 @@ impl FleetTraffic {
                 radius: h.radius,
             })
             .collect();
-        let advice = planner.step_at(step.max(0) as u64, &robots, &people);
+        let advice = planner.step(&robots, &people);
         self.mine = my_index
             .and_then(|i| advice.get(i).copied().flatten())
             .map(|advice| MyAdvice {

@@ -26,7 +26,7 @@ pub use pibt::Mover;
 use std::collections::{HashMap, HashSet, VecDeque};
 
 /// Steps without getting closer to its goal before a robot is stalled.
-pub const STALL_STEPS: u64 = 2;
+pub const STALL_STEPS: u64 = 6;
 /// Robots a joint search moves at most.
 pub const SEARCH_ROBOTS: usize = 3;
 /// Joint configurations a search expands at most.
@@ -136,7 +136,7 @@ impl Traffic {
         self.progress.clear();
     }
 
-    /// The latest step number.
+    /// Steps computed so far.
     pub fn steps(&self) -> u64 {
         self.steps
     }
@@ -172,22 +172,8 @@ impl Traffic {
 
     /// One step for every robot (in the order given); `None` for a robot
     /// off the graph (it is then an obstacle the step does not know).
-    /// Progress is counted per step: a second call in the same step (a
-    /// robot's goal changed) recomputes the moves without advancing it.
     pub fn step(&mut self, robots: &[Robot], people: &[Person]) -> Vec<Option<Advice>> {
-        let next = self.steps + 1;
-        self.step_at(next, robots, people)
-    }
-
-    /// [`Traffic::step`] numbered by the caller (e.g. world time over the
-    /// step period): only a larger `tick` counts toward a stall.
-    pub fn step_at(
-        &mut self,
-        tick: u64,
-        robots: &[Robot],
-        people: &[Person],
-    ) -> Vec<Option<Advice>> {
-        self.steps = self.steps.max(tick);
+        self.steps += 1;
         let mut movers = Vec::with_capacity(robots.len());
         let mut index = Vec::with_capacity(robots.len());
         for (i, r) in robots.iter().enumerate() {
