@@ -25,6 +25,14 @@ fn pillared(w: usize, h: usize, pillars: &[(usize, usize)]) -> Graph {
     })
 }
 
+/// The property tests' seed: `PROPTEST_RNG_SEED`, else a fixed one.
+fn seed() -> proptest::test_runner::RngSeed {
+    std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(proptest::test_runner::RngSeed::Fixed(0x007A_FF1C))
+}
+
 /// A pillared lattice and seeded distinct starts and goals for a `share`
 /// of its free cells (2 to `max` robots).
 fn instance(
@@ -73,7 +81,9 @@ fn check_step(prev: &[Cell], next: &[Cell], g: &Graph) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    // Fixed seeds: CI sees the same cases every run (set PROPTEST_RNG_SEED
+    // to another number to explore).
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn every_robot_reaches_its_goal(
@@ -104,7 +114,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 32, rng_seed: seed(), ..ProptestConfig::default() })]
 
     /// The planner the agents run (no following into a cell being left,
     /// the joint search when stalled) still gets every robot to its goal.
