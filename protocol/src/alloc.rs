@@ -509,26 +509,14 @@ impl Message for AgentState {
         let c = Check::new(Self::KIND);
         self.pose.check(&c, "pose")?;
         if let Some(t) = &self.traffic {
-            c.range(
-                "traffic.goal[0]",
-                t.goal[0].into(),
-                -crate::geometry::MAX_COORD_M,
-                crate::geometry::MAX_COORD_M,
-            )?;
-            c.range(
-                "traffic.goal[1]",
-                t.goal[1].into(),
-                -crate::geometry::MAX_COORD_M,
-                crate::geometry::MAX_COORD_M,
-            )?;
+            for (i, g) in t.goal.iter().enumerate() {
+                let m = crate::geometry::MAX_COORD_M;
+                c.range(&format!("traffic.goal[{i}]"), (*g).into(), -m, m)?;
+            }
             c.range("traffic.since", t.since, 0.0, 1e9)?;
         }
         if let Some(b) = &self.blocked {
-            if b.why.len() > crate::mission::MAX_BLOCK_TEXT
-                || b.unblock.len() > crate::mission::MAX_BLOCK_TEXT
-            {
-                return Err(c.invalid("blocked.why or blocked.unblock too long"));
-            }
+            crate::mission::check_block_text(&c, &b.why, &b.unblock)?;
         }
         c.range("battery", self.battery.into(), 0.0, 1.0)
     }

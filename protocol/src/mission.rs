@@ -359,9 +359,7 @@ impl Message for MissionView {
             c.range(&format!("tasks[{i}].estimate_s"), t.estimate_s, 0.0, 1e7)?;
         }
         if let Some(b) = &self.blocked {
-            if b.why.len() > MAX_BLOCK_TEXT || b.unblock.len() > MAX_BLOCK_TEXT {
-                return Err(c.invalid("blocked.why or blocked.unblock too long"));
-            }
+            check_block_text(&c, &b.why, &b.unblock)?;
         }
         Ok(())
     }
@@ -369,6 +367,14 @@ impl Message for MissionView {
 
 /// Longest `why` / `unblock` text of a block (bytes).
 pub const MAX_BLOCK_TEXT: usize = 512;
+
+/// A block's texts within [`MAX_BLOCK_TEXT`] (an agent's and a mission's).
+pub(crate) fn check_block_text(c: &Check, why: &str, unblock: &str) -> Result<(), ProtocolError> {
+    if why.len() > MAX_BLOCK_TEXT || unblock.len() > MAX_BLOCK_TEXT {
+        return Err(c.invalid("blocked.why or blocked.unblock too long"));
+    }
+    Ok(())
+}
 
 /// One line of a mission list.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
