@@ -127,6 +127,9 @@ impl Allocation {
             live: cx.members.live(),
         };
         let vote = consensus::validate(&voter, table, &p);
+        if let Some(b) = &vote.promised {
+            table.saw_round(b.round);
+        }
         if vote.accept || !vote.rejected_tasks.is_empty() {
             for a in &p.assignments {
                 if !vote.rejected_tasks.contains(&a.task) {

@@ -195,6 +195,7 @@ pub fn validate(v: &Voter<'_>, table: &Table, p: &Proposal) -> Vote {
                     p.ballot
                 )),
                 rejected_tasks: vec![],
+                promised: Some(promised),
             };
         }
     }
@@ -254,6 +255,7 @@ pub fn validate(v: &Voter<'_>, table: &Table, p: &Proposal) -> Vote {
             Some(reasons.join("; "))
         },
         rejected_tasks: rejected,
+        promised: None,
     }
 }
 

@@ -325,7 +325,14 @@ impl Core {
                 let vote = self.alloc.on_proposal(p, &mut self.table, &cx);
                 self.out.push(Outbound::Vote(vote));
             }
-            Inbound::Vote(v) => self.alloc.on_vote(v),
+            Inbound::Vote(v) => {
+                // A rejection names the higher ballot the voter promised:
+                // this agent's next round goes above it.
+                if let Some(b) = &v.promised {
+                    self.table.saw_round(b.round);
+                }
+                self.alloc.on_vote(v);
+            }
             Inbound::Commit(c) => self.on_commit(now, &c),
             Inbound::Done(d) => {
                 if d.handed_back {
@@ -794,6 +801,99 @@ mod tests {
         assert!(
             !core.members.stalled(later),
             "the tick itself ends the stall"
+        );
+    }
+
+    /// A proposer whose ballot lost to one it never saw (the leader's
+    /// proposal reached the voters, not it, and the leader died before
+    /// committing) learns the promised ballot from the rejections and
+    /// proposes above it, instead of retrying the same round forever.
+    #[test]
+    fn a_rejection_naming_a_higher_promise_lifts_the_next_round() {
+        use flotilla_protocol::alloc::{Ballot, TaskSpec};
+        use flotilla_protocol::ids::TaskId;
+        let fleet = FleetConfig::load(None).unwrap();
+        let me = fleet
+            .agent(&RobotId::new("leader-1".to_string()).unwrap())
+            .cloned()
+            .unwrap();
+        let sc = tiny();
+        let mut core = Core::new(me, fleet.clone(), Params::default(), 1, 1);
+        let mut now = Time::from_millis(1_000);
+        core.handle(now, Inbound::Scenario(Box::new(sc.clone())));
+        core.handle(now, Inbound::World(Arc::new(world(&sc, [4.0, 2.0], &[]))));
+        for a in &fleet.agents {
+            core.handle(now, Inbound::Alive(a.id.clone(), true));
+        }
+        let t = TaskSpec {
+            id: TaskId::new_random(),
+            mission: None,
+            action: flotilla_protocol::alloc::Action::Navigate,
+            target: Some("exit".into()),
+            destination: None,
+            capability: flotilla_protocol::alloc::Capability::Mobility,
+            priority: 5,
+            deps: vec![],
+            same_robot_as_dep: false,
+        };
+        core.handle(
+            now,
+            Inbound::Tasks(TaskAnnounce {
+                v: PROTOCOL_VERSION,
+                tasks: vec![t.clone()],
+            }),
+        );
+        let proposals = |core: &mut Core| -> Vec<Proposal> {
+            core.take_outbox()
+                .into_iter()
+                .filter_map(|o| match o {
+                    Outbound::Proposal(p) => Some(p),
+                    _ => None,
+                })
+                .collect()
+        };
+        let mut first = None;
+        for _ in 0..20 {
+            now = now + Duration::from_millis(50);
+            core.tick(now);
+            if let Some(p) = proposals(&mut core).pop() {
+                first = Some(p);
+                break;
+            }
+        }
+        let first = first.expect("the leader proposes once the bid wait is over");
+        let promised = Ballot {
+            round: first.ballot.round + 4,
+            proposer: RobotId::new("coordinator-1".to_string()).unwrap(),
+        };
+        for a in fleet.agents.iter().filter(|a| a.id.as_str() != "leader-1") {
+            core.handle(
+                now,
+                Inbound::Vote(Vote {
+                    v: PROTOCOL_VERSION,
+                    ballot: first.ballot.clone(),
+                    voter: a.id.clone(),
+                    accept: false,
+                    reason: Some("already promised".into()),
+                    rejected_tasks: vec![],
+                    promised: Some(promised.clone()),
+                }),
+            );
+        }
+        let mut next = None;
+        for _ in 0..40 {
+            now = now + Duration::from_millis(50);
+            core.tick(now);
+            if let Some(p) = proposals(&mut core).pop() {
+                next = Some(p);
+                break;
+            }
+        }
+        let next = next.expect("the leader proposes again");
+        assert!(
+            next.ballot > promised,
+            "{} is not above the promised {promised}",
+            next.ballot
         );
     }
 

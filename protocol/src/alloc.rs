@@ -288,6 +288,12 @@ pub struct Vote {
     pub reason: Option<String>,
     /// The assignments this voter objects to (the proposer drops them).
     pub rejected_tasks: Vec<TaskId>,
+    /// On a rejection for an older ballot: the higher ballot this voter
+    /// promised, so the proposer's next round goes above it (a proposer
+    /// that missed the proposal it lost to would otherwise retry the same
+    /// round forever).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub promised: Option<Ballot>,
 }
 
 impl Message for Vote {

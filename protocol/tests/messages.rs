@@ -414,6 +414,7 @@ mod alloc_families {
                 accept: false,
                 reason: Some("battery".into()),
                 rejected_tasks: vec![t.id],
+                promised: Some(ballot()),
             },
             &[("/accept", json!("yes"))],
         );

@@ -73,16 +73,20 @@ async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> 
     )
     .await?;
 
-    println!("--- kill -9 the leader as the round starts: the coordinator proposes");
+    println!("--- kill -9 the leader, then announce at once: the coordinator proposes");
     let batch = vec![
         task(Action::Navigate, "kitchen", Capability::Mobility, vec![]),
         task(Action::Navigate, "shelf-a", Capability::Mobility, vec![]),
     ];
     let n_commits = obs.with(|seen| seen.commits.len());
-    announce(&s, &keys, &batch).await?;
-    // Killed as the round starts: the announce is out, the leader cannot
-    // have proposed yet (it waits for the others' bids).
+    // Killed first: bids take milliseconds, so a leader killed after the
+    // announce may already have committed (the test would then prove
+    // nothing). The announce follows at once, before the others may have
+    // seen the leader's token vanish. A leader killed between its proposal
+    // and its commit is the core's unit test
+    // `a_rejection_naming_a_higher_promise_lifts_the_next_round`.
     fleet.kill("leader-1")?;
+    announce(&s, &keys, &batch).await?;
     for b in &batch {
         let (_, proposer) = wait_for("batch committed", Duration::from_secs(10), || {
             committed_to(&obs, b.id, n_commits)
