@@ -385,19 +385,44 @@ pub fn approach_point_avoiding(
     from: [f32; 2],
     avoid: &[[f32; 2]],
 ) -> Option<[f32; 2]> {
-    (0..24)
+    approach_point_preferring(grid, target, r, from, avoid, &[])
+}
+
+/// [`approach_point_avoiding`], preferring points from which `target` is
+/// nearer than every point of `others` (the other objects a closing
+/// gripper could take instead: the world's gripper takes the nearest);
+/// any free point when none is.
+pub fn approach_point_preferring(
+    grid: &Grid,
+    target: [f32; 2],
+    r: f32,
+    from: [f32; 2],
+    avoid: &[[f32; 2]],
+    others: &[[f32; 2]],
+) -> Option<[f32; 2]> {
+    let dist = |a: [f32; 2], b: [f32; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let free: Vec<[f32; 2]> = (0..24)
         .map(|k| {
             let a = k as f32 * std::f32::consts::TAU / 24.0;
             [target[0] + r * a.cos(), target[1] + r * a.sin()]
         })
         .filter(|p| grid.is_free(*p))
-        .filter(|p| avoid.iter().all(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 0.3))
-        .min_by(|a, b| {
-            let da = (a[0] - from[0]).hypot(a[1] - from[1]);
-            let db = (b[0] - from[0]).hypot(b[1] - from[1]);
-            da.total_cmp(&db)
-        })
+        .filter(|p| avoid.iter().all(|q| dist(*p, *q) > 0.3))
+        .collect();
+    let target_nearest = |p: &[f32; 2]| {
+        let d = dist(*p, target);
+        others.iter().all(|o| dist(*p, *o) > d + NEAREST_MARGIN)
+    };
+    let nearest = |c: &mut dyn Iterator<Item = [f32; 2]>| {
+        c.min_by(|a, b| dist(*a, from).total_cmp(&dist(*b, from)))
+    };
+    nearest(&mut free.iter().copied().filter(target_nearest))
+        .or_else(|| nearest(&mut free.iter().copied()))
 }
+
+/// How much nearer the target must be than any other object from an
+/// approach point (m).
+const NEAREST_MARGIN: f32 = 0.05;
 
 /// Where the robot must stand to do `spec`, coming from `from`: next to
 /// the object (`grasp_r` from it) or the door (0.9 m, on the near side),
@@ -426,8 +451,21 @@ pub fn goal_point_avoiding(
 ) -> Result<[f32; 2], String> {
     let site = task_site(spec, scenario, world)?;
     Ok(match spec.action {
-        Action::LookFor | Action::PickUp => {
-            approach_point_avoiding(grid, site, grasp_r, from, avoid)
+        Action::LookFor => approach_point_avoiding(grid, site, grasp_r, from, avoid)
+            .ok_or("no free spot next to the object")?,
+        Action::PickUp => {
+            // Objects placed at the same location lie side by side: stand
+            // where the target is the nearest, so the gripper takes it.
+            let target = spec.target.as_deref().unwrap_or("");
+            let others: Vec<[f32; 2]> = world
+                .objects
+                .iter()
+                .filter(|o| o.held_by.is_none() && o.id.as_str() != target)
+                .filter(|o| scenario.objects.iter().any(|s| s.id == o.id && s.graspable))
+                .map(|o| [o.position.x, o.position.y])
+                .filter(|o| (o[0] - site[0]).hypot(o[1] - site[1]) < 2.0 * grasp_r + 1.0)
+                .collect();
+            approach_point_preferring(grid, site, grasp_r, from, avoid, &others)
                 .ok_or("no free spot next to the object")?
         }
         Action::Open | Action::Close => {
@@ -748,4 +786,32 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
 /// Finds robot `id` in the world state.
 pub fn my_state<'a>(world: &'a WorldState, id: &RobotId) -> Option<&'a RobotState> {
     world.robot(id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two objects side by side (placed at the same location): the
+    /// approach point for one is where it, not its neighbour, is the
+    /// nearest, even when that is the far side.
+    #[test]
+    fn an_approach_point_makes_the_target_the_nearest_object() {
+        let sc = crate::gate::testkit::tiny();
+        let grid = Grid::new(&sc, 0.3, &[]);
+        let (target, other, from) = ([4.0, 3.5], [4.1, 3.5], [6.0, 3.5]);
+        let d = |a: [f32; 2], b: [f32; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+        let plain = approach_point(&grid, target, 0.6, from).unwrap();
+        assert!(
+            d(plain, other) < d(plain, target),
+            "the nearest point is east"
+        );
+        let p = approach_point_preferring(&grid, target, 0.6, from, &[], &[other]).unwrap();
+        assert!(
+            d(p, target) + NEAREST_MARGIN < d(p, other),
+            "{p:?}: target {} m, neighbour {} m",
+            d(p, target),
+            d(p, other)
+        );
+    }
 }

@@ -97,6 +97,10 @@ struct Cli {
     /// Missions open at once during a soak.
     #[arg(long, default_value_t = 3)]
     concurrent: usize,
+    /// After a soak's last mission is sent, simulated minutes the open
+    /// ones get to finish; those still open then count as stuck.
+    #[arg(long, value_name = "MINUTES", default_value_t = 5.0)]
+    drain_minutes: f64,
     /// Instead of one run: simulated seconds per wall second for these
     /// fleet sizes (comma-separated), 3 runs each, median.
     #[arg(long, value_name = "SIZES", value_delimiter = ',')]
@@ -216,6 +220,12 @@ fn one_run(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<(Repor
                 );
             }
         }
+        // No more missions: those open get `--drain-minutes` to finish.
+        let drain = cli.drain_minutes.clamp(0.0, 24.0 * 60.0) * 60.0;
+        sim.run_until_done(
+            Duration::from_secs_f64(t + drain),
+            Duration::from_secs_f64(cli.calm.min(drain)),
+        );
         let wall = started.elapsed().as_secs_f64();
         return Ok((sim.report(), wall));
     }
@@ -253,7 +263,10 @@ fn replay(cli: &Cli, report: &Report) -> String {
         c += &format!(" --mission {m:?}");
     }
     if let Some(m) = cli.soak_minutes {
-        c += &format!(" --soak-minutes {m} --concurrent {}", cli.concurrent);
+        c += &format!(
+            " --soak-minutes {m} --concurrent {} --drain-minutes {}",
+            cli.concurrent, cli.drain_minutes
+        );
     }
     c += &format!(
         " --seconds {} --calm {} --loss {} --duplicate {} --delay-us {} --jitter-us {} --lease-ms {}",
@@ -418,7 +431,7 @@ fn soak_figures(report: &Report, sfx: &str) {
         100.0 * report.completed() as f64 / sent.max(1) as f64
     );
     println!("figure: soak_failed{sfx} {failed} count");
-    println!("figure: soak_open_at_end{sfx} {open} count");
+    println!("figure: soak_stuck{sfx} {open} count");
     println!(
         "figure: soak_tasks_per_hour{} {:.0} tasks/h",
         sfx,

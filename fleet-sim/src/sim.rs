@@ -730,8 +730,26 @@ impl FleetSim {
                     for id in &self.cfg.watch {
                         if let Some(r) = state.robot(id) {
                             let task = executing.iter().find(|(a, _)| a == id).map(|(_, t)| *t);
+                            let person = state
+                                .humans
+                                .iter()
+                                .map(|h| {
+                                    let d = (h.pose.x - r.pose.x).hypot(h.pose.y - r.pose.y);
+                                    (d, h)
+                                })
+                                .min_by(|a, b| a.0.total_cmp(&b.0))
+                                .map(|(d, h)| {
+                                    format!(
+                                        " nearest person {} {d:.2} m at ({:.2}, {:.2}) speed {:.2}",
+                                        h.id,
+                                        h.pose.x,
+                                        h.pose.y,
+                                        h.vx.hypot(h.vy)
+                                    )
+                                })
+                                .unwrap_or_default();
                             eprintln!(
-                                "[watch {:>8.2}] {id} at ({:.2}, {:.2}, {:.2}) speed {:.2} held {:?} task {:?} latched {:?}",
+                                "[watch {:>8.2}] {id} at ({:.2}, {:.2}, {:.2}) speed {:.2} held {:?} task {:?} latched {:?}{person}",
                                 state.sim_time,
                                 r.pose.x,
                                 r.pose.y,

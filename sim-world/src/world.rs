@@ -6,7 +6,9 @@
 //! robot in its way, and the contact is recorded as a collision. Humans are
 //! kinematic bodies walking their waypoint loops; an attentive one (the
 //! default) stops while a robot is in their path ahead ([`YIELD_AHEAD_M`]),
-//! an inattentive one walks on regardless. Objects
+//! steps aside after a while, and turns to their next waypoint when a
+//! robot stands at the end of the leg; an inattentive one walks on
+//! regardless. Objects
 //! are dynamic bodies; a held object follows its gripper as a kinematic
 //! sensor and becomes dynamic again when placed.
 //!
@@ -635,10 +637,20 @@ impl World {
                     let blocks = ahead > 0.0
                         && ahead - rr - h.radius <= reach
                         && cross.abs() <= rr + h.radius + side;
-                    blocks.then_some((ahead, cross))
+                    blocks.then_some((ahead, cross, rx, ry, rr))
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
-            if let (true, true, Some((_, cross))) = (h.attentive, dist > 0.0, in_path) {
+            if let (true, true, Some((_, cross, rx, ry, rr))) = (h.attentive, dist > 0.0, in_path) {
+                // A robot standing at the end of this leg: the person turns
+                // to the next waypoint there, as people do where their way
+                // is taken (rather than waiting for a robot that may be
+                // waiting for them).
+                if (tgt[0] - rx).hypot(tgt[1] - ry) <= rr + h.radius + YIELD_AHEAD_M {
+                    h.target = (h.target + 1) % h.waypoints.len();
+                    h.waiting = 0.0;
+                    h.vel = [0.0, 0.0];
+                    continue;
+                }
                 h.waiting += dt;
                 if h.waiting < YIELD_WAIT_S {
                     h.vel = [0.0, 0.0];

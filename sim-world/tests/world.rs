@@ -175,6 +175,36 @@ fn an_attentive_human_stops_for_a_parked_robot_then_steps_around_it() {
     );
 }
 
+/// A robot standing at the end of a person's leg: the person turns to the
+/// next waypoint there and walks on (waiting for a robot that may be
+/// waiting for them is a deadlock the mission soak found).
+#[test]
+fn an_attentive_human_turns_where_a_robot_stands_at_the_end_of_the_leg() {
+    let mut sc = tiny();
+    // Up and down x = 5.1, the south end 0.8 m north of specialist-1
+    // (parked at (5.1, 5.5)).
+    sc.humans[0].waypoints = vec![[5.1, 7.4], [5.1, 6.3]];
+    let mut w = World::new(sc);
+    let mut back_north = 0;
+    let mut was_south = false;
+    for _ in 0..3000 {
+        w.step();
+        let h = &w.state().humans[0];
+        if h.pose.y < 6.9 {
+            was_south = true;
+        }
+        if was_south && h.pose.y > 7.3 {
+            back_north += 1;
+            was_south = false;
+        }
+    }
+    assert_eq!(w.collisions().robot_human, 0, "{:?}", w.collisions());
+    assert!(
+        back_north >= 2,
+        "walked back north {back_north} times in 30 s"
+    );
+}
+
 #[test]
 fn robots_block_each_other_and_it_counts() {
     let mut w = World::new(tiny());
