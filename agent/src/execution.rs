@@ -48,6 +48,9 @@ pub struct Execution {
     me: RobotId,
     exec: Option<Exec>,
     charger: Option<Navigator>,
+    /// Opportunity charging: an idle robot below [`TOP_UP_BELOW`] on its
+    /// way to (or at) a free dock; it stays available for tasks.
+    top_up: Option<Navigator>,
     /// Where the robot waits when idle (with the traffic layer on), and the
     /// navigator taking it there.
     park_at: Option<[f32; 2]>,
@@ -62,12 +65,20 @@ pub struct Execution {
 /// gets its next task at once does not set off home first.
 pub const PARK_AFTER_S: f64 = 5.0;
 
+/// An idle robot whose battery is below this tops up at the dock while
+/// the dock is free (opportunity charging, as fleets do between jobs):
+/// otherwise a fleet kept busy drifts down together until every robot
+/// lies just above the reserve, too low to afford any task and too high
+/// to charge.
+pub const TOP_UP_BELOW: f32 = 0.5;
+
 impl Execution {
     pub fn new(me: RobotId) -> Execution {
         Execution {
             me,
             exec: None,
             charger: None,
+            top_up: None,
             park_at: None,
             parker: None,
             idle_since: None,
@@ -88,7 +99,7 @@ impl Execution {
         if let Some(ex) = &self.exec {
             return ex.controller.heading().map(|h| (h, false));
         }
-        if let Some(c) = &self.charger {
+        if let Some(c) = self.charger.as_ref().or(self.top_up.as_ref()) {
             return Some((Heading::To(c.goal()), false));
         }
         self.parker.as_ref().map(|p| (Heading::To(p.goal()), true))
@@ -210,6 +221,7 @@ impl Execution {
         };
         if let Some(ex) = self.exec.as_mut() {
             self.parker = None;
+            self.top_up = None;
             self.idle_since = None;
             let action = ex.action;
             let (success, detail) = match ex.controller.tick(&input) {
@@ -260,6 +272,7 @@ impl Execution {
         }
         if me.battery < reserve || self.charger.is_some() {
             self.idle_since = None;
+            self.top_up = None;
             let dock = scenario
                 .location(scenario.battery.dock.as_str())
                 .map_or([me.pose.x, me.pose.y], |l| [l.pose[0], l.pose[1]]);
@@ -281,10 +294,17 @@ impl Execution {
                 door: None,
             };
         }
+        let since = *self.idle_since.get_or_insert(world.sim_time);
+        if let Some(twist) = self.top_up(world, scenario, me, since, &input) {
+            return Drive::Move {
+                twist,
+                gripper: None,
+                door: None,
+            };
+        }
         if let Some(home) = self.park_at {
             // Idle: wait at the parking spot, still on the traffic graph
             // (pushed aside, it comes back).
-            let since = *self.idle_since.get_or_insert(world.sim_time);
             if self.parker.is_none() && world.sim_time - since < PARK_AFTER_S {
                 return Drive::Stop;
             }
@@ -303,5 +323,121 @@ impl Execution {
             };
         }
         Drive::Stop
+    }
+
+    /// Opportunity charging of an idle robot (idle since `since`): to the
+    /// dock when below [`TOP_UP_BELOW`] and nobody else is on it, until
+    /// charged; given up when another robot takes the dock first. Returns
+    /// the twist while topping up.
+    fn top_up(
+        &mut self,
+        world: &flotilla_protocol::world::WorldState,
+        scenario: &flotilla_protocol::scenario::Scenario,
+        me: &flotilla_protocol::world::RobotState,
+        since: f64,
+        input: &ControlInput<'_>,
+    ) -> Option<Twist2> {
+        let dock = scenario.location(scenario.battery.dock.as_str())?;
+        let dock = [dock.pose[0], dock.pose[1]];
+        let radius = scenario.battery.dock_radius;
+        let taken = world.robots.iter().any(|r| {
+            r.id != self.me
+                && (r.charging || (r.pose.x - dock[0]).hypot(r.pose.y - dock[1]) <= radius)
+        });
+        match &self.top_up {
+            Some(_) if me.battery >= controller::CHARGED || (taken && !me.charging) => {
+                self.top_up = None;
+                self.idle_since = Some(world.sim_time);
+                return None;
+            }
+            Some(_) => {}
+            None if me.battery < TOP_UP_BELOW
+                && !taken
+                && world.sim_time - since >= PARK_AFTER_S =>
+            {
+                tracing::debug!(agent = %self.me, battery = me.battery, "topping up at the free dock");
+                self.top_up = Some(Navigator::new(dock));
+            }
+            None => return None,
+        }
+        let nav = self.top_up.as_mut()?;
+        Some(match nav.step(input) {
+            Ok(Some(t)) => t,
+            Ok(None) => Twist2::ZERO,
+            Err(e) => {
+                tracing::debug!(agent = %self.me, error = %e, "cannot reach the dock to top up");
+                self.top_up = None;
+                Twist2::ZERO
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clock::Time;
+    use crate::gate::testkit::{tiny, world};
+    use std::sync::Arc;
+
+    fn view_at(battery: f32, t: f64, other_on_dock: bool) -> WorldView {
+        let sc = tiny();
+        let mut w = world(&sc, [4.0, 2.0], &[]);
+        w.sim_time = t;
+        for r in w.robots.iter_mut() {
+            if r.id.as_str() == "worker-1" {
+                r.battery = battery;
+            } else if other_on_dock && r.id.as_str() == "worker-2" {
+                r.pose.x = 1.0;
+                r.pose.y = 1.0;
+                r.charging = true;
+            }
+        }
+        let mut v = WorldView::new();
+        v.set_scenario(sc);
+        v.set_world(Arc::new(w), Time::from_millis((t * 1000.0) as u64));
+        v
+    }
+
+    /// Where an idle robot is heading after `secs` of idling.
+    fn heading_after(battery: f32, other_on_dock: bool, secs: f64) -> Option<Heading> {
+        let mut ex = Execution::new(RobotId::new("worker-1").unwrap());
+        let mut t = 1.0;
+        while t < 1.0 + secs {
+            let v = view_at(battery, t, other_on_dock);
+            let _ = ex.drive(&v, 0.2, None);
+            t += 0.1;
+        }
+        ex.heading().map(|(h, _)| h)
+    }
+
+    /// An idle robot under [`TOP_UP_BELOW`] tops up at a free dock after
+    /// waiting [`PARK_AFTER_S`], and stays available for tasks (not busy);
+    /// with another robot on the dock, or charged enough, it does not go.
+    #[test]
+    fn an_idle_robot_low_on_battery_tops_up_at_a_free_dock() {
+        let dock = Heading::To([1.0, 1.0]);
+        assert_eq!(heading_after(0.4, false, 2.0), None, "waits first");
+        assert_eq!(heading_after(0.4, false, PARK_AFTER_S + 1.0), Some(dock));
+        assert_eq!(
+            heading_after(0.4, true, PARK_AFTER_S + 1.0),
+            None,
+            "dock taken"
+        );
+        assert_eq!(
+            heading_after(0.8, false, PARK_AFTER_S + 1.0),
+            None,
+            "charged enough"
+        );
+        let mut ex = Execution::new(RobotId::new("worker-1").unwrap());
+        let mut t = 1.0;
+        while t < 2.0 + PARK_AFTER_S {
+            let _ = ex.drive(&view_at(0.4, t, false), 0.2, None);
+            t += 0.1;
+        }
+        assert!(
+            ex.heading().is_some() && !ex.busy(),
+            "topping up, yet free for tasks"
+        );
     }
 }

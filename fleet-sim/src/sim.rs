@@ -749,12 +749,13 @@ impl FleetSim {
                                 })
                                 .unwrap_or_default();
                             eprintln!(
-                                "[watch {:>8.2}] {id} at ({:.2}, {:.2}, {:.2}) speed {:.2} held {:?} task {:?} latched {:?}{person}",
+                                "[watch {:>8.2}] {id} at ({:.2}, {:.2}, {:.2}) speed {:.2} battery {:.2} held {:?} task {:?} latched {:?}{person}",
                                 state.sim_time,
                                 r.pose.x,
                                 r.pose.y,
                                 r.pose.yaw,
                                 r.twist.speed(),
+                                r.battery,
                                 r.held.as_ref().map(|h| h.as_str()),
                                 task,
                                 self.core(id).and_then(|c| c.latched()),

@@ -16,6 +16,9 @@ use rapier3d::parry::shape::Cylinder;
 use rapier3d::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 
+/// How far behind the hull a sweep starts (m): see [`Mirror::sweep`].
+pub const SWEEP_BACKOFF_M: f32 = 0.05;
+
 /// Collision group of fixed geometry (walls, obstacles, doors, keep-out,
 /// bounds).
 const FIXED: Group = Group::GROUP_1;
@@ -225,11 +228,22 @@ impl Mirror {
             SweepSet::All => FIXED | ROBOTS | PEOPLE,
         };
         let q = self.pw.query_pipeline_with_filter(Self::filter(*own, mask));
+        // Cast from a little behind the hull: a hull already touching a
+        // part (within the clearance) is a degenerate start where rapier's
+        // cast finds nothing either way, and a robot was let on into a
+        // shelf's corner (a 410 N contact in the mission soak, seed 3).
+        // From behind, a part ahead is met a clean `SWEEP_BACKOFF_M` away;
+        // one behind the robot is left as it moves away from it.
+        let back = [
+            from[0] - dir[0] * SWEEP_BACKOFF_M,
+            from[1] - dir[1] * SWEEP_BACKOFF_M,
+        ];
+        let len = max_dist + SWEEP_BACKOFF_M;
+        let vel = Vector::new(dir[0] * len, dir[1] * len, 0.0);
         let opts = shapes::sweep_options();
-        let vel = Vector::new(dir[0] * max_dist, dir[1] * max_dist, 0.0);
-        let (h, hit) = q.cast_shape(&shapes::robot_hull_at(from[0], from[1]), vel, &hull, opts)?;
+        let (h, hit) = q.cast_shape(&shapes::robot_hull_at(back[0], back[1]), vel, &hull, opts)?;
         Some(Hit {
-            distance: hit.time_of_impact * max_dist,
+            distance: (hit.time_of_impact * len - SWEEP_BACKOFF_M).max(0.0),
             part: self.parts.get(&h).cloned().unwrap_or(Part::Bound),
             point: [hit.witness1.x, hit.witness1.y],
         })
@@ -259,5 +273,65 @@ impl Mirror {
             .next()
             .map(|(h, _)| h);
         first.and_then(|h| self.parts.get(&h).cloned())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn warehouse() -> Scenario {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/warehouse.json"
+        ))
+        .unwrap();
+        Scenario::from_json(&text).unwrap()
+    }
+
+    /// A hull (widened by its clearance) already touching the corner of
+    /// rack-d (east end at x = 13, north face at y = 15.5): moving on into
+    /// the corner is a hit right here; backing off it, or sliding along
+    /// the face, is free. The mission soak's 410 N contact came from a
+    /// cast that ignored the touch either way.
+    #[test]
+    fn a_hull_touching_a_corner_may_back_off_but_not_go_on_into_it() {
+        let m = Mirror::new(&warehouse());
+        let id = RobotId::new("worker-1").unwrap();
+        let r = m.robots.get(&id).unwrap().2;
+        // Centre on the corner's diagonal, r + 0.005 from it (inside the
+        // 0.01 clearance).
+        let dir = |x: f32, y: f32| {
+            let n = x.hypot(y);
+            [x / n, y / n]
+        };
+        // The soak's case, then a fan of gaps around the clearance.
+        let mut cases = vec![([13.169552, 15.759476], [0.28125933, -0.9596318])];
+        for i in 0..=20 {
+            let gap = 0.0 + 0.001 * i as f32;
+            for (ax, ay) in [(0.55, 0.83), (0.707, 0.707), (0.83, 0.55)] {
+                let d = r + gap;
+                cases.push(([13.0 + ax * d, 15.5 + ay * d], dir(0.28, -0.96)));
+            }
+        }
+        for (at, d) in cases {
+            let into = m
+                .sweep(&id, at, d, 0.5, 0.01, SweepSet::Fixed)
+                .unwrap_or_else(|| panic!("from {at:?} toward {d:?}: no hit"));
+            assert!(into.distance < 0.06, "{at:?}: {into:?}");
+            assert!(
+                matches!(&into.part, Part::Obstacle(n) if n == "rack-d"),
+                "{into:?}"
+            );
+        }
+        let k = (r + 0.005) / std::f32::consts::SQRT_2;
+        let at = [13.0 + k, 15.5 + k];
+        let away = m.sweep(&id, at, dir(1.0, 1.0), 0.5, 0.01, SweepSet::Fixed);
+        assert!(away.is_none(), "backing off: {away:?}");
+        // Beside the north face, 0.005 m inside the clearance: sliding
+        // west along it is free.
+        let beside = [10.0, 15.5 + r + 0.005];
+        let slide = m.sweep(&id, beside, [-1.0, 0.0], 0.5, 0.01, SweepSet::Fixed);
+        assert!(slide.is_none(), "sliding along the face: {slide:?}");
     }
 }
