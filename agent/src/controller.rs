@@ -42,6 +42,10 @@ pub const CREEP_SPEED: f32 = 0.15;
 pub const CREEP_S: f64 = 4.0;
 /// Approaches a pick-up makes before it fails.
 pub const MAX_APPROACHES: u32 = 3;
+/// A pick-up whose object another robot carries (another mission moving
+/// it) waits this long (world s) for it to be put down, then picks it up
+/// from where it lies; it fails only if it is still carried then.
+pub const HELD_WAIT_S: f64 = 180.0;
 /// Margin kept inside the world's grasp range (m).
 pub const GRASP_MARGIN: f32 = 0.05;
 
@@ -531,6 +535,8 @@ struct Scripted {
     closing_since: Option<f64>,
     /// The closest the robot came to the object (pick-up), for the failure.
     closest: f32,
+    /// Since when the object has been seen in another robot's gripper.
+    held_since: Option<f64>,
 }
 
 impl Scripted {
@@ -576,6 +582,30 @@ impl Controller for Scripted {
 
     fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput {
         let now = input.world.sim_time;
+        if self.spec.action == Action::PickUp {
+            let id = self.object_id().to_string();
+            let holder = input
+                .world
+                .objects
+                .iter()
+                .find(|o| o.id.as_str() == id)
+                .and_then(|o| o.held_by.clone())
+                .filter(|h| *h != input.me.id);
+            if let Some(holder) = holder {
+                // Another robot carries it: wait where we are (no chasing
+                // the carrier), then go to where it was put down.
+                let since = *self.held_since.get_or_insert(now);
+                if now - since > HELD_WAIT_S {
+                    return ControlOutput::Failed(format!(
+                        "{id} is held by {holder} (waited {HELD_WAIT_S:.0} s for it to be put down)"
+                    ));
+                }
+                self.nav = None;
+                self.phase = 0;
+                return ControlOutput::drive(Twist2::ZERO);
+            }
+            self.held_since = None;
+        }
         if self.phase == 0 {
             if self.spec.action == Action::Place
                 && input.me.held.as_ref().map(|h| h.as_str()) != Some(self.object_id())
@@ -780,6 +810,7 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         tried: Vec::new(),
         closing_since: None,
         closest: f32::INFINITY,
+        held_since: None,
     })
 }
 
