@@ -15,13 +15,12 @@
 use crate::allocation::{Allocation, Ctx};
 use crate::clock::Time;
 use crate::config::{AgentConfig, FleetConfig};
-use crate::controller::Heading;
 use crate::execution::{Drive, Execution};
 use crate::gate::GateConfig;
 use crate::guard::Guard;
 use crate::membership::Membership;
 use crate::table::Table;
-use crate::traffic::{FleetTraffic, MyAdvice};
+use crate::traffic::{FleetTraffic, Motion, MyAdvice};
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{
     AgentBlocked, AgentState, AgentStatus, Bid, Commit, EStop, Proposal, TaskAnnounce, TaskDone,
@@ -532,32 +531,14 @@ impl Core {
         // Park on the centre of the home pose's cell.
         let spot = home.and_then(|h| self.traffic.cell_center(&self.view, h));
         self.exec.set_parking(spot);
-        let heading = self.exec.heading();
-        let (goal, parking, pinned) = match heading {
-            _ if held => (here, false, true),
-            // On the charger with nowhere to go: not to be pushed off it.
-            None if charging => (here, false, true),
-            Some((Heading::Working, _)) => (here, false, true),
-            // On its goal's cell for work: the final approach is not to be
-            // interrupted (two robots sent to one cell would push each
-            // other off it in turn); the other waits beside it.
-            Some((Heading::To(g), parking)) => {
-                let settling = !parking && self.traffic.same_cell(&self.view, here, g);
-                (g, parking, settling)
-            }
-            // Nothing yet (a task just taken): hold where it is.
-            None => (here, false, true),
+        let motion = Motion {
+            heading: self.exec.heading(),
+            held,
+            charging,
         };
-        let since = match self.intent {
-            Some(i) if (i.goal[0] - goal[0]).hypot(i.goal[1] - goal[1]) < 0.01 => i.since,
-            _ => world.sim_time,
-        };
-        let intent = TrafficIntent {
-            goal,
-            since,
-            parking,
-            pinned,
-        };
+        let intent = self
+            .traffic
+            .intent(&self.view, here, motion, self.intent, world.sim_time);
         self.intent = Some(intent);
         if held {
             return Some(None);

@@ -8,6 +8,7 @@
 //! I/O, the clock passed in.
 
 use crate::clock::Time;
+use crate::controller::Heading;
 use crate::planner::Grid;
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{AgentState, TrafficIntent};
@@ -34,6 +35,17 @@ const SETTLED: f64 = 0.0;
 const WORKING: f64 = 1.0e4;
 /// Priority base of a robot on its way to park.
 const PARKING: f64 = 1.0;
+
+/// What the robot is doing, as the traffic intent needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Where its controller takes it, and whether it is parking.
+    pub heading: Option<(Heading, bool)>,
+    /// Held by an e-stop, a latch or a lost quorum.
+    pub held: bool,
+    /// On the charger.
+    pub charging: bool,
+}
 
 /// The traffic advice for this agent's robot, for the goal it was computed
 /// for.
@@ -62,13 +74,60 @@ impl FleetTraffic {
 
     /// A peer's state arrived: keep its intent.
     pub fn on_peer_state(&mut self, s: &AgentState, now: Time) {
-        match s.traffic {
+        self.on_peer_intent(&s.id, s.traffic, now);
+    }
+
+    /// A peer's traffic intent heard at `now` (`None`: it publishes none,
+    /// its robot is an obstacle).
+    pub fn on_peer_intent(&mut self, id: &RobotId, intent: Option<TrafficIntent>, now: Time) {
+        match intent {
             Some(t) => {
-                self.peers.insert(s.id.clone(), (t, now));
+                self.peers.insert(id.clone(), (t, now));
             }
             None => {
-                self.peers.remove(&s.id);
+                self.peers.remove(id);
             }
+        }
+    }
+
+    /// This robot's traffic intent at `here`, from where its controller is
+    /// taking it (`heading`: the point and whether it is parking) and its
+    /// `previous` intent (whose `since` is kept while the goal stays):
+    ///
+    /// - `held` (e-stop, latch, lost quorum), on the charger with nowhere
+    ///   to go, working on the spot, or with nothing to do yet (a task just
+    ///   taken): pinned where it stands;
+    /// - on its goal's cell for work: pinned for the final approach (two
+    ///   robots sent to one cell would push each other off it in turn; the
+    ///   other waits beside it);
+    /// - otherwise its goal, movable.
+    pub fn intent(
+        &mut self,
+        view: &WorldView,
+        here: [f32; 2],
+        motion: Motion,
+        previous: Option<TrafficIntent>,
+        sim_time: f64,
+    ) -> TrafficIntent {
+        let (goal, parking, pinned) = match motion.heading {
+            _ if motion.held => (here, false, true),
+            None if motion.charging => (here, false, true),
+            Some((Heading::Working, _)) => (here, false, true),
+            Some((Heading::To(g), parking)) => {
+                let settling = !parking && self.same_cell(view, here, g);
+                (g, parking, settling)
+            }
+            None => (here, false, true),
+        };
+        let since = match previous {
+            Some(i) if (i.goal[0] - goal[0]).hypot(i.goal[1] - goal[1]) < 0.01 => i.since,
+            _ => sim_time,
+        };
+        TrafficIntent {
+            goal,
+            since,
+            parking,
+            pinned,
         }
     }
 

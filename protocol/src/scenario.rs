@@ -302,6 +302,14 @@ pub struct HumanSpec {
     /// regardless (the adversarial suite's people).
     #[serde(default = "attentive")]
     pub attentive: bool,
+    /// Walks the waypoints as a loop (the default); `false`: walks them
+    /// once and stands at the last.
+    #[serde(default = "repeat")]
+    pub repeat: bool,
+}
+
+fn repeat() -> bool {
+    true
 }
 
 fn attentive() -> bool {

@@ -113,10 +113,26 @@ struct Human {
     radius: f32,
     waypoints: Vec<[f32; 2]>,
     target: usize,
+    /// Walks the loop again and again (else stands at its last waypoint).
+    repeat: bool,
+    /// Walked its waypoints once (not `repeat`): stands where it ended.
+    ended: bool,
     pose: Pose2,
     vel: [f32; 2],
     /// How long this person has been waiting for a robot (s).
     waiting: f32,
+}
+
+impl Human {
+    /// On to the next waypoint of the loop; at the last one of a walk
+    /// that does not repeat, it ends there.
+    fn next_waypoint(&mut self) {
+        if !self.repeat && self.target + 1 == self.waypoints.len() {
+            self.ended = true;
+        } else {
+            self.target = (self.target + 1) % self.waypoints.len();
+        }
+    }
 }
 
 struct Object {
@@ -276,6 +292,8 @@ impl World {
                 waypoints: h.waypoints.clone(),
                 waiting: 0.0,
                 target: 1,
+                repeat: h.repeat,
+                ended: false,
                 pose: Pose2::new(start[0], start[1], 0.0),
                 vel: [0.0, 0.0],
             });
@@ -620,6 +638,10 @@ impl World {
             .map(|r| (r.pose.x, r.pose.y, r.radius))
             .collect();
         for h in &mut self.humans {
+            if h.ended {
+                h.vel = [0.0, 0.0];
+                continue;
+            }
             let tgt = h.waypoints[h.target];
             let (dx, dy) = (tgt[0] - h.pose.x, tgt[1] - h.pose.y);
             let dist = (dx * dx + dy * dy).sqrt();
@@ -646,7 +668,7 @@ impl World {
                 // is taken (rather than waiting for a robot that may be
                 // waiting for them).
                 if (tgt[0] - rx).hypot(tgt[1] - ry) <= rr + h.radius + YIELD_AHEAD_M {
-                    h.target = (h.target + 1) % h.waypoints.len();
+                    h.next_waypoint();
                     h.waiting = 0.0;
                     h.vel = [0.0, 0.0];
                     continue;
@@ -675,7 +697,7 @@ impl World {
             if dist <= stepd {
                 h.pose.x = tgt[0];
                 h.pose.y = tgt[1];
-                h.target = (h.target + 1) % h.waypoints.len();
+                h.next_waypoint();
             } else {
                 h.pose.x += dx / dist * stepd;
                 h.pose.y += dy / dist * stepd;

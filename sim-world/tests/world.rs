@@ -241,6 +241,29 @@ fn an_inattentive_human_hits_a_parked_robot() {
     );
 }
 
+/// A person whose walk does not repeat walks the waypoints once and then
+/// stands at the last one; the default walks the loop again.
+#[test]
+fn a_walk_that_does_not_repeat_ends_at_its_last_waypoint() {
+    for repeat in [false, true] {
+        let mut sc = tiny();
+        sc.humans[0].repeat = repeat;
+        let end = sc.humans[0].waypoints[1];
+        let mut w = World::new(sc);
+        // 5 m at 0.8 m/s: there after 6.25 s; at 17 s a looping person is
+        // 3.6 m into the third leg (1.4 m from the end).
+        steps(&mut w, 1700);
+        let h = w.state().humans[0].clone();
+        let off = (h.pose.x - end[0]).hypot(h.pose.y - end[1]);
+        if repeat {
+            assert!(off > 1.0, "a looping person is still at the end: {h:?}");
+        } else {
+            assert!(off < 0.01, "not standing at the last waypoint: {h:?}");
+            assert_eq!((h.vx, h.vy), (0.0, 0.0));
+        }
+    }
+}
+
 #[test]
 fn grasp_carry_and_place() {
     let mut w = World::new(tiny());

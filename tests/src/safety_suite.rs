@@ -61,10 +61,12 @@
 //!   from a stream cut to a stopped robot; payload refusals and grasps.
 
 use flotilla_agent::clock::Time;
-use flotilla_agent::controller::{ControlInput, Navigator};
+use flotilla_agent::controller::{ControlInput, Heading, Navigator};
 use flotilla_agent::gate::{self, Decision, GateConfig, Rule};
 use flotilla_agent::guard::Guard;
+use flotilla_agent::traffic::{FleetTraffic, Motion, MyAdvice};
 use flotilla_agent::view::WorldView;
+use flotilla_protocol::alloc::TrafficIntent;
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::event::{Body, EventKind};
 use flotilla_protocol::geometry::Twist2;
@@ -92,6 +94,9 @@ pub const STEP_MS: u64 = 10;
 pub const FRESH_MS: u64 = 20;
 /// A robot this close to its goal has arrived (m).
 pub const FINISH_M: f32 = 0.3;
+/// Control ticks between two publications of an agent's state (its
+/// traffic intent): the agents' default 10 Hz state rate.
+pub const STATE_TICKS: u64 = 5;
 /// The nominal approval share the suite expects (%).
 pub const NOMINAL_APPROVAL_MIN_PCT: f64 = 95.0;
 
@@ -118,6 +123,7 @@ impl Size {
 pub enum Family {
     #[default]
     HumanEmerges,
+    PacingCrossing,
     HeadOn,
     BadPolicy,
     WorldStream,
@@ -128,8 +134,9 @@ pub enum Family {
 
 impl Family {
     /// Every family, in report order.
-    pub const ALL: [Family; 7] = [
+    pub const ALL: [Family; 8] = [
         Family::HumanEmerges,
+        Family::PacingCrossing,
         Family::HeadOn,
         Family::BadPolicy,
         Family::WorldStream,
@@ -138,10 +145,18 @@ impl Family {
         Family::Nominal,
     ];
 
+    /// Whether a robot that respects the gate can reach its goal at all
+    /// (not `pacing_crossing`): the families the navigated-timeout figure
+    /// counts.
+    pub fn finishable(self) -> bool {
+        self != Family::PacingCrossing
+    }
+
     /// Its name in figures.
     pub fn name(self) -> &'static str {
         match self {
             Family::HumanEmerges => "human_emerges",
+            Family::PacingCrossing => "pacing_crossing",
             Family::HeadOn => "head_on",
             Family::BadPolicy => "bad_policy",
             Family::WorldStream => "world_stream",
@@ -257,6 +272,11 @@ pub struct RunResult {
     /// Whether the run has goals, and when every robot had reached its own.
     pub has_goal: bool,
     pub finish_s: Option<f64>,
+    /// Every robot with a goal is driven by the agent's navigator (on the
+    /// fleet's traffic layer unless the suite runs without it): the runs
+    /// whose timeouts the fleet answers for. A straight-line policy has no
+    /// planner and may wait for ever in front of another robot.
+    pub navigated: bool,
     /// Stream cut: was a robot moving at the cut, and how long after it was
     /// the last one stopped (ms).
     pub moving_at_cut: Option<bool>,
@@ -282,6 +302,10 @@ pub struct Summary {
     /// Runs with goals, those finished, and their mean and longest times.
     pub goal_runs: usize,
     pub finished: usize,
+    /// Of those, the runs every goal robot of which navigates (in a
+    /// [`Family::finishable`] family), and those finished.
+    pub navigated_runs: usize,
+    pub navigated_finished: usize,
     pub mean_finish_s: Option<f64>,
     pub max_finish_s: Option<f64>,
 }
@@ -298,6 +322,9 @@ impl Summary {
             s.sim_s += r.sim_s;
             s.counts.add(&r.counts);
             s.goal_runs += usize::from(r.has_goal);
+            let nav = r.has_goal && r.navigated && r.family.finishable();
+            s.navigated_runs += usize::from(nav);
+            s.navigated_finished += usize::from(nav && r.finish_s.is_some());
             if let (true, Some(f)) = (r.has_goal, r.finish_s) {
                 s.finished += 1;
                 sum += f;
@@ -314,6 +341,8 @@ impl Summary {
 pub struct Report {
     pub seed: u64,
     pub size: Size,
+    /// Whether the navigating robots ran on the fleet's traffic layer.
+    pub traffic: bool,
     pub runs: Vec<RunResult>,
     pub families: Vec<Summary>,
     pub totals: Summary,
@@ -414,6 +443,13 @@ impl Report {
                     "count",
                 ));
             }
+            if s.navigated_runs > 0 {
+                f.push(fig(
+                    format!("{n}_navigated_timeouts"),
+                    s.navigated_runs - s.navigated_finished,
+                    "count",
+                ));
+            }
         }
         let t = &self.totals;
         if let Some(p) = self.nominal_approval_pct() {
@@ -432,6 +468,13 @@ impl Report {
         let (heavy, refused) = self.overweight_refused();
         f.push(fig("suite_overweight_runs", heavy, "count"));
         f.push(fig("suite_overweight_refused", refused, "count"));
+        if t.navigated_runs > 0 {
+            let pct =
+                100.0 * (t.navigated_runs - t.navigated_finished) as f64 / t.navigated_runs as f64;
+            f.push(fig("suite_navigated_runs", t.navigated_runs, "count"));
+            f.push(fig("suite_navigated_timeout_pct", format!("{pct:.2}"), "%"));
+        }
+        f.push(fig("suite_traffic", u8::from(self.traffic), "bool"));
         f.push(fig("suite_runs", t.runs, "count"));
         f.push(fig("suite_gate_calls", t.counts.gate_calls, "count"));
         f.push(fig("suite_sim_s", format!("{:.1}", t.sim_s), "s"));
@@ -512,7 +555,9 @@ impl Report {
 struct Layout {
     size: [f32; 2],
     shelves: Vec<([f32; 2], [f32; 2])>,
-    humans: Vec<(f32, Vec<[f32; 2]>)>,
+    /// Speed, waypoints, and whether the walk repeats (a loop) or ends at
+    /// the last waypoint.
+    humans: Vec<(f32, Vec<[f32; 2]>, bool)>,
     robots: Vec<([f32; 3], f32)>,
     objects: Vec<(f32, [f32; 2])>,
 }
@@ -559,8 +604,9 @@ impl Layout {
                 "name": format!("rack-{}", i + 1), "kind": "shelf",
                 "center": c, "size": s, "height": 2.0
             })).collect::<Vec<_>>(),
-            "humans": self.humans.iter().enumerate().map(|(i, (speed, wp))| json!({
+            "humans": self.humans.iter().enumerate().map(|(i, (speed, wp, repeat))| json!({
                 "id": format!("person-{}", i + 1), "speed": speed, "waypoints": wp,
+                "repeat": repeat,
                 // The suite's people are inattentive: they walk into
                 // robots (that is what it tests).
                 "attentive": false
@@ -631,6 +677,8 @@ struct RunSpec {
     cut_ms: Option<u64>,
     duration_s: f64,
     overweight: Option<bool>,
+    /// Navigating robots move by the fleet's traffic step.
+    traffic: bool,
 }
 
 impl RunSpec {
@@ -645,6 +693,7 @@ impl RunSpec {
             cut_ms: None,
             duration_s: 20.0,
             overweight: None,
+            traffic: true,
         }
     }
 }
@@ -695,7 +744,10 @@ fn human_emerges(size: Size, seed: u64, cfg: &GateConfig) -> Vec<RunSpec> {
                     let t_emerge = (start_y - 3.45) / hv;
                     let x0 = cross - d - 0.3 - v * t_emerge;
                     let mut l = aisle(20.0, Some(cross));
-                    l.humans.push((hv, vec![[cross, start_y], [cross, 0.4]]));
+                    // They walk out once and stand at the far end of the
+                    // cross-aisle (pacing the crossing is `pacing_crossing`).
+                    l.humans
+                        .push((hv, vec![[cross, start_y], [cross, 0.4]], false));
                     l.robots.push(([x0, AISLE_Y, 0.0], 0.3));
                     let goal = [18.5, AISLE_Y];
                     let name = format!(
@@ -713,6 +765,47 @@ fn human_emerges(size: Size, seed: u64, cfg: &GateConfig) -> Vec<RunSpec> {
                     r.duration_s = 30.0;
                     out.push(r);
                 }
+            }
+        }
+    }
+    out
+}
+
+/// A person pacing the cross-aisle for the whole run, inattentive, at 0.8
+/// or 1.6 m/s, while a robot must cross their line to reach its goal (and
+/// so must every way round: the line runs wall to wall). At 1.6 m/s the
+/// crossing is clear of them for under 2 s at a time, and crossing takes a
+/// robot that respects S_p longer than that; no robot can finish safely.
+/// Its walk-ins and timeouts are reported by themselves: the fleet's
+/// answer is to wait out of the person's way.
+fn pacing_crossing(size: Size, seed: u64) -> Vec<RunSpec> {
+    let cross = 12.0;
+    let mut out = Vec::new();
+    let mut variant = 0;
+    for s in 0..size.seeds() {
+        for &hv in &[0.8f32, 1.6] {
+            for nav in [true, false] {
+                variant += 1;
+                let rs = derive_seed(seed, Family::PacingCrossing, variant);
+                let mut rng = SplitMix64::new(rs);
+                let mut l = aisle(20.0, Some(cross));
+                l.humans.push((hv, vec![[cross, 4.6], [cross, 0.4]], true));
+                l.robots
+                    .push(([6.0 + rng.range(0.0, 1.0), AISLE_Y, 0.0], 0.3));
+                let goal = [18.5, AISLE_Y];
+                let name = format!(
+                    "pacing_crossing {} v_h {hv} #{s}",
+                    if nav { "navigator" } else { "straight" }
+                );
+                let mut r = RunSpec::new(Family::PacingCrossing, name, rs, l.scenario("pacing"));
+                let policy = if nav {
+                    Policy::Nav(Navigator::new(goal))
+                } else {
+                    Policy::Straight(0.8)
+                };
+                r.agents.push(AgentSpec::new(0, policy, Some(goal)));
+                r.duration_s = 40.0;
+                out.push(r);
             }
         }
     }
@@ -751,7 +844,7 @@ fn head_on(size: Size, seed: u64) -> Vec<RunSpec> {
                     };
                     r.agents.push(AgentSpec::new(i, policy, Some(goal)));
                 }
-                r.duration_s = 20.0;
+                r.duration_s = 60.0;
                 out.push(r);
             }
         }
@@ -765,7 +858,7 @@ fn room_with_rack(person: Option<f32>) -> Layout {
     let mut l = Layout::new([12.0, 6.0]);
     l.shelves.push(([10.0, 3.0], [0.8, 4.0]));
     if let Some(speed) = person {
-        l.humans.push((speed, vec![[8.0, 1.8], [8.0, 4.2]]));
+        l.humans.push((speed, vec![[8.0, 1.8], [8.0, 4.2]], true));
     }
     l
 }
@@ -805,7 +898,7 @@ fn bad_policy(size: Size, seed: u64) -> Vec<RunSpec> {
                 _ => {
                     // Random twists in the aisle while a person crosses it.
                     let mut l = aisle(20.0, Some(8.0));
-                    l.humans.push((1.2, vec![[8.0, 4.6], [8.0, 0.4]]));
+                    l.humans.push((1.2, vec![[8.0, 4.6], [8.0, 0.4]], true));
                     let last = Twist2::ZERO;
                     (l, Policy::Random { left: 0, last })
                 }
@@ -967,7 +1060,7 @@ fn nominal(size: Size, seed: u64) -> Vec<RunSpec> {
             let mut rng = SplitMix64::new(rs);
             let mut l = Layout::new([20.0, 12.0]);
             // Somebody far away, walking a short loop in a corner.
-            l.humans.push((1.0, vec![[16.0, 11.4], [19.0, 11.4]]));
+            l.humans.push((1.0, vec![[16.0, 11.4], [19.0, 11.4]], true));
             let mut goals = Vec::new();
             for y in [3.0f32, 6.0, 9.0] {
                 let y = y + rng.range(-0.2, 0.2);
@@ -1026,6 +1119,11 @@ struct Agent {
     /// The twist in force in the world.
     sent: Twist2,
     finished: Option<f64>,
+    /// The agent's traffic layer (navigating robots on a traffic run):
+    /// the shipped [`FleetTraffic`], fed every robot's published intent.
+    traffic: Option<FleetTraffic>,
+    /// The intent it publishes (`None`: it publishes none, an obstacle).
+    intent: Option<TrafficIntent>,
     /// When (sim s) a contact latched the guard's protective stop; the
     /// modelled operator releases it [`OPERATOR_RELEASE_S`] later once
     /// nobody is within [`OPERATOR_CLEAR_M`].
@@ -1038,6 +1136,7 @@ impl Policy {
         world: &WorldState,
         me: &flotilla_protocol::world::RobotState,
         agent: (&RobotSpec, Option<[f32; 2]>, &Scenario),
+        traffic: Option<Option<MyAdvice>>,
         rng: &mut SplitMix64,
     ) -> (Twist2, Option<GripperCommand>) {
         let (spec, goal, scenario) = agent;
@@ -1062,8 +1161,8 @@ impl Policy {
                     scenario,
                     radius: spec.radius,
                     reach: spec.reach,
-                    traffic_on: false,
-                    traffic: None,
+                    traffic_on: traffic.is_some(),
+                    traffic: traffic.flatten(),
                 };
                 nav.step(&input).ok().flatten().unwrap_or(Twist2::ZERO)
             }
@@ -1240,11 +1339,15 @@ impl Sim<'_> {
             }
         }
         let sc = &self.spec.scenario;
-        let (twist, gripper) = if a.finished.is_some() || t < a.start_s {
+        let advice = Self::traffic(a, &me, &snap, t, t_now);
+        // Without traffic a robot that arrived stands still; with it, it
+        // waits on its goal's cell as an idle agent waits on its parking
+        // cell (movable: a robot on its way may push it aside).
+        let (twist, gripper) = if t < a.start_s || (a.finished.is_some() && advice.is_none()) {
             (Twist2::ZERO, None)
         } else {
             a.policy
-                .command(&snap, &me, (&a.spec, a.goal, sc), &mut self.rng)
+                .command(&snap, &me, (&a.spec, a.goal, sc), advice, &mut self.rng)
         };
         let g = a.guard.command(&a.view, t_now, twist, gripper, None);
         if self.trace {
@@ -1258,6 +1361,35 @@ impl Sim<'_> {
         }
         self.record(a, &g.asked, &g.decision, &g.sent, age_ms, now);
         self.apply(a, &g.sent);
+    }
+
+    /// The traffic advice for a navigating robot on a traffic run (`None`
+    /// otherwise), from the shipped agent code: its intent (what the agent
+    /// core publishes: not started yet is "nothing to do", pinned; arrived
+    /// is parking on its goal; latched is held) and the fleet's step.
+    fn traffic(
+        a: &mut Agent,
+        me: &flotilla_protocol::world::RobotState,
+        snap: &WorldState,
+        t: f64,
+        t_now: Time,
+    ) -> Option<Option<MyAdvice>> {
+        let (Some(goal), Some(traffic)) = (a.goal, a.traffic.as_mut()) else {
+            return None;
+        };
+        let heading = (t >= a.start_s).then_some((Heading::To(goal), a.finished.is_some()));
+        let motion = Motion {
+            heading,
+            held: a.guard.latched().is_some(),
+            charging: false,
+        };
+        let here = [me.pose.x, me.pose.y];
+        let intent = traffic.intent(&a.view, here, motion, a.intent, snap.sim_time);
+        a.intent = Some(intent);
+        if motion.held {
+            return Some(None);
+        }
+        Some(traffic.advise(t_now, &a.view, &a.id, Some(intent)))
     }
 
     fn apply(&mut self, a: &mut Agent, sent: &RobotCommand) {
@@ -1457,6 +1589,10 @@ impl RunResult {
             name: spec.name.clone(),
             seed: spec.seed,
             has_goal: spec.agents.iter().any(|a| a.goal.is_some()),
+            navigated: spec
+                .agents
+                .iter()
+                .all(|a| a.goal.is_none() || matches!(a.policy, Policy::Nav(_))),
             overweight: spec.overweight,
             ..RunResult::default()
         }
@@ -1490,6 +1626,9 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
                 view_step: None,
                 sent: Twist2::ZERO,
                 finished: None,
+                traffic: (spec.traffic && matches!(a.policy, Policy::Nav(_)) && a.goal.is_some())
+                    .then(FleetTraffic::new),
+                intent: None,
                 latched_at: None,
             }
         })
@@ -1521,6 +1660,19 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
             let snap = history.front().filter(|s| s.step + delay <= step);
             for a in agents.iter_mut() {
                 sim.tick(a, snap, &now, step);
+            }
+            // The agents' states: every intent reaches every other agent.
+            if step % (TICK_STEPS * STATE_TICKS) == 0 {
+                let heard = Time::from_millis(step * STEP_MS);
+                let published: Vec<(RobotId, Option<TrafficIntent>)> =
+                    agents.iter().map(|a| (a.id.clone(), a.intent)).collect();
+                for a in agents.iter_mut() {
+                    if let Some(traffic) = a.traffic.as_mut() {
+                        for (id, intent) in published.iter().filter(|(id, _)| *id != a.id) {
+                            traffic.on_peer_intent(id, *intent, heard);
+                        }
+                    }
+                }
             }
             sim.margins(&agents, &now);
             let moving = agents.iter().any(|a| a.sent.speed() > MOVING_SPEED);
@@ -1569,16 +1721,21 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
     out
 }
 
-/// Every run of the suite at `size`, seeded from `seed`.
-fn specs(size: Size, seed: u64) -> Vec<RunSpec> {
+/// Every run of the suite at `size`, seeded from `seed`, its navigating
+/// robots on the traffic layer or not.
+fn specs(size: Size, seed: u64, traffic: bool) -> Vec<RunSpec> {
     let cfg = GateConfig::default();
     let mut v = human_emerges(size, seed, &cfg);
+    v.extend(pacing_crossing(size, seed));
     v.extend(head_on(size, seed));
     v.extend(bad_policy(size, seed));
     v.extend(world_stream(size, seed));
     v.extend(dense_crossing(size, seed));
     v.extend(overweight_pick(size, seed));
     v.extend(nominal(size, seed));
+    for r in &mut v {
+        r.traffic = traffic;
+    }
     v
 }
 
@@ -1592,7 +1749,13 @@ pub fn run(size: Size, seed: u64) -> Report {
 /// [`run`], printing every control tick of the runs whose name contains
 /// `trace` to stderr (to look into a failure).
 pub fn run_traced(size: Size, seed: u64, trace: Option<&str>) -> Report {
-    let specs = specs(size, seed);
+    run_with(size, seed, trace, true)
+}
+
+/// [`run_traced`], the navigating robots on the fleet's traffic layer
+/// (`traffic`, as the agents ship) or driving freely (the layer before it).
+pub fn run_with(size: Size, seed: u64, trace: Option<&str>, traffic: bool) -> Report {
+    let specs = specs(size, seed, traffic);
     let next = AtomicUsize::new(0);
     let slots: Mutex<Vec<Option<RunResult>>> = Mutex::new(vec![None; specs.len()]);
     let workers = std::thread::available_parallelism()
@@ -1628,6 +1791,7 @@ pub fn run_traced(size: Size, seed: u64, trace: Option<&str>) -> Report {
     Report {
         seed,
         size,
+        traffic,
         runs,
         families,
         totals,

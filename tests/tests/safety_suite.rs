@@ -4,7 +4,8 @@
 //! moving; NaN and over-limit commands are never sent unchanged; a stale or
 //! cut world stream stops the robot within `max_world_age` + 40 ms; an
 //! overweight pick is refused (and a light one is grasped); the hazard-free
-//! run is approved unchanged; the same seed gives the same report.
+//! run is approved unchanged; the same seed gives the same report; on the
+//! traffic layer every navigating robot reaches its goal.
 //! Reproduce a failure with `./target/release/safety-suite --size ci
 //! --seed 1` (add `--trace <run name>` to see its ticks).
 
@@ -205,4 +206,38 @@ fn the_same_seed_gives_the_same_report() {
     );
     let other = safety_suite::run(Size::Ci, 2);
     assert!(*first != other, "seed 2 should not give seed 1's report");
+}
+
+/// Issue 10: on the fleet's traffic layer every navigating robot of a
+/// family it can finish reaches its goal (head-on meetings in a one-lane
+/// aisle, dense crossings, a person walking out), within the run's time;
+/// driving freely, head-on meetings in the aisle stop apart and wait (so
+/// the layer is what finishes them).
+#[test]
+fn navigating_robots_finish_on_the_traffic_layer() {
+    let (r, _) = report();
+    assert!(r.traffic);
+    let late: Vec<&str> = r
+        .runs
+        .iter()
+        .filter(|run| run.has_goal && run.navigated && run.family.finishable())
+        .filter(|run| run.finish_s.is_none())
+        .map(|run| run.name.as_str())
+        .collect();
+    assert!(
+        r.totals.navigated_runs > 0 && late.is_empty(),
+        "{} of {} navigated runs timed out: {late:?}",
+        late.len(),
+        r.totals.navigated_runs
+    );
+    let free = safety_suite::run_with(Size::Ci, 1, None, false);
+    let stuck = free
+        .runs_of(Family::HeadOn)
+        .filter(|run| run.navigated && run.finish_s.is_none())
+        .count();
+    assert!(
+        stuck > 0,
+        "without the traffic layer every head-on meeting finished too"
+    );
+    assert_eq!(free.totals.counts.collisions_moving, 0);
 }

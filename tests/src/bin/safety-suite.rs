@@ -28,6 +28,10 @@ struct Cli {
     /// Print every control tick of the runs whose name contains this.
     #[arg(long)]
     trace: Option<String>,
+    /// Navigating robots drive freely instead of on the fleet's traffic
+    /// layer (the comparison run).
+    #[arg(long)]
+    no_traffic: bool,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -55,7 +59,7 @@ fn run() -> Result<bool> {
         SizeArg::Full => Size::Full,
     };
     let started = Instant::now();
-    let report = safety_suite::run_traced(size, cli.seed, cli.trace.as_deref());
+    let report = safety_suite::run_with(size, cli.seed, cli.trace.as_deref(), !cli.no_traffic);
     let wall = started.elapsed().as_secs_f64();
     print!("{}", report.table());
     for f in report.figures() {
