@@ -107,6 +107,16 @@ pub trait Controller: Send {
     }
 }
 
+/// Whether a person's surface is within `gap` of this robot's.
+fn person_within(input: &ControlInput<'_>, gap: f32) -> bool {
+    let p = input.me.pose;
+    input
+        .world
+        .humans
+        .iter()
+        .any(|h| (h.pose.x - p.x).hypot(h.pose.y - p.y) - h.radius - input.radius < gap)
+}
+
 fn closed_doors(world: &WorldState) -> Vec<&str> {
     world
         .doors
@@ -141,6 +151,12 @@ pub struct Navigator {
 pub const TRAFFIC_PATIENCE_S: f64 = 10.0;
 /// How long it then drives alone (s).
 pub const ALONE_S: f64 = 6.0;
+
+/// A robot kept waiting with a person this close (surface gap, m) keeps
+/// waiting instead of driving alone: the person's reserved cells are what
+/// holds it, and driving alone would take it into their path (a person
+/// pacing a crossing walked into robots that did).
+pub const PERSON_KEEPS_WAITING_M: f32 = 3.0;
 
 /// Without traffic advice for this long (s), a navigator drives alone.
 pub const NO_ADVICE_S: f64 = 2.0;
@@ -222,7 +238,9 @@ impl Navigator {
                     if d < self.best - 0.05 {
                         self.best = d;
                         self.kept_since = now;
-                    } else if now - self.kept_since > TRAFFIC_PATIENCE_S {
+                    } else if now - self.kept_since > TRAFFIC_PATIENCE_S
+                        && !person_within(input, PERSON_KEEPS_WAITING_M)
+                    {
                         tracing::debug!(goal = ?self.goal, "kept waiting by traffic: driving alone for a while");
                         self.alone_until = now + ALONE_S;
                         self.kept_since = now + ALONE_S;

@@ -241,3 +241,25 @@ fn navigating_robots_finish_on_the_traffic_layer() {
     );
     assert_eq!(free.totals.counts.collisions_moving, 0);
 }
+
+/// A navigating robot kept from a crossing by a person pacing it waits
+/// beside it, out of their way: it does not drive alone into their path
+/// after its traffic patience runs out (`PERSON_KEEPS_WAITING_M`), so the
+/// person never walks into it. (It never finishes either: at 1.6 m/s the
+/// crossing is never clear for long enough.)
+#[test]
+fn a_robot_waits_out_of_the_way_of_a_person_pacing_its_crossing() {
+    let (r, _) = report();
+    let runs: Vec<_> = r
+        .runs_of(Family::PacingCrossing)
+        .filter(|run| run.name.contains("navigator v_h 1.6"))
+        .collect();
+    assert!(!runs.is_empty());
+    for run in runs {
+        assert_eq!(
+            run.counts.collisions_stopped, 0,
+            "{}: walked into: {:?}",
+            run.name, run.collision_log
+        );
+    }
+}
