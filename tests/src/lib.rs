@@ -872,9 +872,15 @@ impl Mesh {
             agents: Default::default(),
             listen: Default::default(),
         };
+        // The agents' listen ports stay bound here while the relays bind
+        // theirs, so no relay can take one (that made an agent fail with
+        // "address already in use").
+        let mut held = Vec::new();
         for (id, _) in FLEET {
+            let l = std::net::TcpListener::bind("127.0.0.1:0")?;
             f.listen
-                .insert(id.to_string(), format!("tcp/127.0.0.1:{}", free_port()?));
+                .insert(id.to_string(), format!("tcp/{}", l.local_addr()?));
+            held.push(l);
         }
         let config = workspace_root()
             .join("target/test-logs")
@@ -891,6 +897,7 @@ impl Mesh {
                 relays.push(((a.to_string(), b.to_string()), r));
             }
         }
+        drop(held);
         for (id, _) in FLEET {
             let mut args = vec![
                 "--zenoh-config".to_string(),
