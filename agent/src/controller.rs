@@ -844,6 +844,54 @@ mod tests {
     /// Two objects side by side (placed at the same location): the
     /// approach point for one is where it, not its neighbour, is the
     /// nearest, even when that is the far side.
+    /// Kept waiting by the traffic step past its patience, a navigator
+    /// drives alone for a while (a dead robot on a doorway's one cell) —
+    /// but not with a person within [`PERSON_KEEPS_WAITING_M`]: their
+    /// reserved cells are what holds it, and driving alone took robots into
+    /// the path of a person pacing a crossing.
+    #[test]
+    fn a_navigator_kept_waiting_beside_a_person_does_not_drive_alone() {
+        let sc = crate::gate::testkit::tiny();
+        let (here, goal) = ([6.0, 1.5], [9.0, 1.5]);
+        let id = flotilla_protocol::ids::RobotId::new("worker-1").unwrap();
+        for (humans, drives_alone) in [(vec![], true), (vec![[7.5, 2.2]], false)] {
+            let mut w = crate::gate::testkit::world(&sc, here, &humans);
+            let mut nav = Navigator::new(goal);
+            let mut moved_at = None;
+            // 14 s of control ticks at 50 Hz, told to wait on its cell.
+            for k in 0..700 {
+                w.sim_time = 0.01 + k as f64 * 0.02;
+                let me = w.robot(&id).unwrap().clone();
+                let wait = flotilla_traffic::Advice {
+                    at: 0,
+                    next: 0,
+                    to: here,
+                    arrived: false,
+                    searched: false,
+                };
+                let input = ControlInput {
+                    world: &w,
+                    me: &me,
+                    scenario: &sc,
+                    radius: 0.3,
+                    reach: 0.5,
+                    traffic_on: true,
+                    traffic: Some(MyAdvice { goal, advice: wait }),
+                };
+                let t = nav.step(&input).unwrap().unwrap_or(Twist2::ZERO);
+                if t.speed() > 0.05 && moved_at.is_none() {
+                    moved_at = Some(w.sim_time);
+                }
+            }
+            if drives_alone {
+                let at = moved_at.expect("it drives alone after its patience");
+                assert!(at > TRAFFIC_PATIENCE_S, "it drove at {at} s");
+            } else {
+                assert_eq!(moved_at, None, "it drove off beside the person");
+            }
+        }
+    }
+
     #[test]
     fn an_approach_point_makes_the_target_the_nearest_object() {
         let sc = crate::gate::testkit::tiny();
