@@ -993,7 +993,7 @@ pub mod missions {
     use flotilla_protocol::decode;
     use flotilla_protocol::ids::MissionId;
     use flotilla_protocol::keys::{FleetKeys, Key};
-    use flotilla_protocol::mission::{MissionError, MissionList, MissionView};
+    use flotilla_protocol::mission::{MissionError, MissionList, MissionState, MissionView};
     use std::time::{Duration, Instant};
 
     /// A reply: the payload of an OK reply, or the decoded error reply.
@@ -1096,6 +1096,30 @@ pub mod missions {
             Some(Err(b)) => bail!("list refused: {}", String::from_utf8_lossy(&b)),
             None => bail!("no reply to the mission list"),
         }
+    }
+
+    /// Waits for mission `id` to finish, prints how it ended (time since
+    /// `t0`), and fails unless it completed; returns its final view.
+    pub async fn expect_completed(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        id: MissionId,
+        t0: Instant,
+        timeout: Duration,
+    ) -> Result<MissionView> {
+        let end = wait_finished(s, keys, id, timeout).await?;
+        let reason = end.reason.as_ref().map(|r| format!(" ({r})"));
+        println!(
+            "    {:?}: {} after {:.1} s{}",
+            end.text,
+            end.state,
+            t0.elapsed().as_secs_f64(),
+            reason.unwrap_or_default()
+        );
+        if end.state != MissionState::Completed {
+            bail!("{:?} ended {}: {:?}", end.text, end.state, end.reason);
+        }
+        Ok(end)
     }
 
     /// Polls mission `id` until it is finished; returns its final view.

@@ -11,7 +11,6 @@
 use flotilla_protocol::decode;
 use flotilla_protocol::ids::FleetName;
 use flotilla_protocol::keys::{FleetKeys, Key};
-use flotilla_protocol::mission::MissionState;
 use flotilla_protocol::world::{WorldMetrics, WorldState};
 use flotilla_tests::observer::Observer;
 use flotilla_tests::{
@@ -83,24 +82,7 @@ async fn two_robots_cross_one_aisle_in_opposite_directions() -> anyhow::Result<(
         sent.push(v);
     }
     for v in &sent {
-        let end = missions::wait_finished(&s, &keys, v.id, Duration::from_secs(300)).await?;
-        println!(
-            "    {:?}: {} after {:.1} s{}",
-            end.text,
-            end.state,
-            t0.elapsed().as_secs_f64(),
-            end.reason
-                .as_ref()
-                .map(|r| format!(" ({r})"))
-                .unwrap_or_default()
-        );
-        assert_eq!(
-            end.state,
-            MissionState::Completed,
-            "{:?}: {:?}",
-            end.text,
-            end.reason
-        );
+        missions::expect_completed(&s, &keys, v.id, t0, Duration::from_secs(300)).await?;
     }
 
     println!("--- the world's record");

@@ -53,24 +53,7 @@ async fn six_missions_complete_together() -> anyhow::Result<()> {
         sent.push(v);
     }
     for v in &sent {
-        let end = missions::wait_finished(&s, &keys, v.id, Duration::from_secs(240)).await?;
-        println!(
-            "    {:?}: {} after {:.1} s{}",
-            end.text,
-            end.state,
-            t0.elapsed().as_secs_f64(),
-            end.reason
-                .as_ref()
-                .map(|r| format!(" ({r})"))
-                .unwrap_or_default()
-        );
-        assert_eq!(
-            end.state,
-            MissionState::Completed,
-            "{:?}: {:?}",
-            end.text,
-            end.reason
-        );
+        let end = missions::expect_completed(&s, &keys, v.id, t0, Duration::from_secs(240)).await?;
         assert!(end.tasks.iter().all(|t| t.progress == TaskProgress::Done));
         assert!(end.tasks.iter().all(|t| t.agent.is_some()));
     }
