@@ -8,6 +8,8 @@
 //! - [`graph`]: cells about a robot's footprint, edges a robot can drive,
 //!   breadth-first distance tables per goal.
 //! - [`pibt`]: one PIBT step (priority inheritance with backtracking).
+//! - [`lease`]: one-lane corridors and bays, and the all-or-nothing
+//!   direction leases that keep robots from meeting head-on in them.
 //! - [`Traffic`]: the stateful planner an agent keeps: people's predicted
 //!   cells become cells nobody enters, and when a robot has made no progress
 //!   for [`STALL_STEPS`] steps the robots it waits for (the wait-for cycle,
@@ -18,9 +20,11 @@
 //! Plain logic, no I/O, no clock: the caller passes everything in.
 
 pub mod graph;
+pub mod lease;
 pub mod pibt;
 
 pub use graph::{Cell, Distances, Graph, FAR};
+pub use lease::{Entries, Segment, Segments};
 pub use pibt::Mover;
 
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -79,6 +83,10 @@ pub struct Advice {
     pub arrived: bool,
     /// True when the joint search, not PIBT, chose `next`.
     pub searched: bool,
+    /// True when it waits at the mouth of a one-lane segment leased the
+    /// other way (or to another robot): every cell that would take it
+    /// closer to its goal is a closed entry.
+    pub leased_out: bool,
 }
 
 /// What a joint search must keep clear of.
@@ -88,6 +96,7 @@ struct Around<'a> {
     preset: &'a [Option<Cell>],
     forbidden: &'a [Cell],
     held: &'a [(Cell, usize)],
+    entries: &'a Entries,
 }
 
 /// The planner one agent keeps between steps.
@@ -101,6 +110,8 @@ pub struct Traffic {
     steps: u64,
     /// A robot's radius plus a margin (m): the cells it holds.
     footprint: f32,
+    /// The graph's one-lane corridors and bays.
+    segments: Segments,
 }
 
 /// Default footprint: a 0.3 m robot and 5 cm.
@@ -110,6 +121,7 @@ impl Traffic {
     /// A planner over `graph`.
     pub fn new(graph: Graph) -> Traffic {
         Traffic {
+            segments: Segments::of_graph(&graph),
             graph,
             cache: Distances::new(),
             progress: HashMap::new(),
@@ -131,6 +143,7 @@ impl Traffic {
 
     /// Replace the graph (a door opened or closed); tables are rebuilt.
     pub fn set_graph(&mut self, graph: Graph) {
+        self.segments = Segments::of_graph(&graph);
         self.graph = graph;
         self.cache.clear();
         self.progress.clear();
@@ -139,6 +152,11 @@ impl Traffic {
     /// Steps computed so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// The graph's one-lane corridors and bays.
+    pub fn segments(&self) -> &Segments {
+        &self.segments
     }
 
     /// The cells reserved for `people` over [`PERSON_HORIZON_S`].
@@ -195,17 +213,32 @@ impl Traffic {
             index.push(i);
         }
         let forbidden = self.person_cells(people);
+        let held = self.held_cells(robots, &index, &movers);
+        let base: Vec<std::sync::Arc<Vec<u32>>> = movers
+            .iter()
+            .map(|m| self.cache.to(&self.graph, m.goal))
+            .collect();
+        // Direction leases of one-lane corridors and bays.
+        let entries = self.segments.entries(&movers, &base, &held);
+        let leased_out: Vec<bool> = movers
+            .iter()
+            .zip(&base)
+            .map(|(m, d)| m.movable && self.leased_out(m, d, &entries))
+            .collect();
         // Progress: a robot stalls when its distance has not improved for
-        // STALL_STEPS steps.
+        // STALL_STEPS steps (not while it waits for a lease: the robots in
+        // the segment are on their way).
         let mut stalled = Vec::new();
         for (k, m) in movers.iter().enumerate() {
-            let d = self.cache.to(&self.graph, m.goal)[m.at as usize];
+            let d = base[k][m.at as usize];
             let e = self
                 .progress
                 .entry(m.rank)
                 .or_insert((d, m.goal, self.steps));
             if e.1 != m.goal || d < e.0 || d == 0 {
                 *e = (d, m.goal, self.steps);
+            } else if leased_out[k] {
+                e.2 = self.steps;
             } else if m.movable && self.steps - e.2 >= STALL_STEPS {
                 stalled.push(k);
             }
@@ -218,7 +251,6 @@ impl Traffic {
         });
         // Stalled robots and those they wait for move by joint search;
         // PIBT then moves everyone else around those moves.
-        let held = self.held_cells(robots, &index, &movers);
         let mut preset: Vec<Option<Cell>> = vec![None; movers.len()];
         let mut searches = 0;
         for s in stalled {
@@ -245,6 +277,7 @@ impl Traffic {
                     preset: &preset,
                     forbidden: &forbidden,
                     held: &held,
+                    entries: &entries,
                 },
             ) {
                 Some(cells) => {
@@ -308,10 +341,13 @@ impl Traffic {
             &self.graph,
             &dist,
             &movers,
-            &forbidden,
-            &preset,
-            &held,
-            false,
+            pibt::Rules {
+                forbidden: &forbidden,
+                preset: &preset,
+                held: &held,
+                entries: Some(&entries),
+                follow: false,
+            },
         );
         let searched: Vec<bool> = preset.iter().map(|p| p.is_some()).collect();
         let mut out = vec![None; robots.len()];
@@ -322,9 +358,23 @@ impl Traffic {
                 to: self.graph.center(next[k]),
                 arrived: m.at == m.goal,
                 searched: searched[k],
+                leased_out: leased_out[k] && next[k] == m.at,
             });
         }
         out
+    }
+
+    /// Whether every cell that would take `m` closer to its goal (`d`) is
+    /// an entry closed to it (and there is one).
+    fn leased_out(&self, m: &Mover, d: &[u32], entries: &Entries) -> bool {
+        let here = d[m.at as usize];
+        let mut closer = self
+            .graph
+            .neighbors(m.at)
+            .iter()
+            .filter(|c| d[**c as usize] < here)
+            .peekable();
+        closer.peek().is_some() && closer.all(|c| !entries.may_enter(m.at, *c))
     }
 
     /// `(cell, mover)` for every cell a robot's body reaches into beyond
@@ -453,6 +503,7 @@ impl Traffic {
             preset,
             forbidden,
             held,
+            entries,
         } = around;
         let ds = self.cache.to(&self.graph, movers[s].goal);
         let start: Vec<Cell> = involved.iter().map(|k| movers[*k].at).collect();
@@ -516,7 +567,7 @@ impl Traffic {
                         .neighbors(c)
                         .iter()
                         .copied()
-                        .filter(|x| !blocked[*x as usize]),
+                        .filter(|x| !blocked[*x as usize] && entries.may_enter(c, *x)),
                 );
             }
             let mut pick = vec![0usize; n];

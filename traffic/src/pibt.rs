@@ -14,6 +14,7 @@
 //! falls back on a joint search when progress stops.
 
 use crate::graph::{Cell, Distances, Graph, FAR};
+use crate::lease::Entries;
 use std::sync::Arc;
 
 /// No agent / no cell.
@@ -49,6 +50,8 @@ struct Step<'a> {
     forbidden: Vec<bool>,
     /// Cells a mover's body reaches into beyond its own: only it may enter.
     held_by: Vec<u32>,
+    /// Segment ends closed by a direction lease.
+    entries: Option<&'a Entries>,
     next: Vec<u32>,
     /// Classic PIBT: a robot may follow into a cell its occupant leaves in
     /// the same step. Off: it pushes the occupant on and waits a step
@@ -66,24 +69,53 @@ pub fn step(
     forbidden: &[Cell],
 ) -> Vec<Cell> {
     let dist: Vec<Arc<Vec<u32>>> = movers.iter().map(|m| cache.to(graph, m.goal)).collect();
-    step_with(graph, &dist, movers, forbidden, &[], &[], true)
+    step_with(
+        graph,
+        &dist,
+        movers,
+        Rules {
+            forbidden,
+            follow: true,
+            ..Rules::default()
+        },
+    )
+}
+
+/// What constrains a step besides the graph and the movers.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Rules<'a> {
+    /// Cells nobody enters (a person's present and predicted cells); a
+    /// robot already on one leaves it if it can.
+    pub forbidden: &'a [Cell],
+    /// `preset[i]`: the cell mover `i` goes to, decided beforehand (e.g. by
+    /// a joint search): nobody else takes those cells, pushes those movers
+    /// or swaps with them.
+    pub preset: &'a [Option<Cell>],
+    /// `(cell, mover)`: a cell the mover's body reaches into although it
+    /// stands on another (between two cells); nobody else enters it.
+    pub held: &'a [(Cell, usize)],
+    /// Segment ends closed to robots outside by a direction lease.
+    pub entries: Option<&'a Entries>,
+    /// Classic PIBT: a robot may follow into a cell its occupant leaves in
+    /// the same step.
+    pub follow: bool,
 }
 
 /// [`step`] with each mover's distance table given (`dist[i]`, e.g. one
-/// that routes round people) and some moves decided beforehand
-/// (`preset[i]`: the cell mover `i` goes to, e.g. from a joint search):
-/// nobody else takes those cells, pushes those movers or swaps with them.
-/// `held` lists `(cell, mover)`: a cell the mover's body reaches into
-/// although it stands on another (between two cells); nobody else enters it.
+/// that routes round people) and the [`Rules`] of the step.
 pub fn step_with(
     graph: &Graph,
     dist: &[Arc<Vec<u32>>],
     movers: &[Mover],
-    forbidden: &[Cell],
-    preset: &[Option<Cell>],
-    held: &[(Cell, usize)],
-    follow: bool,
+    rules: Rules<'_>,
 ) -> Vec<Cell> {
+    let Rules {
+        forbidden,
+        preset,
+        held,
+        entries,
+        follow,
+    } = rules;
     let n = graph.len();
     let mut s = Step {
         graph,
@@ -93,6 +125,7 @@ pub fn step_with(
         reserved: vec![NONE; n],
         forbidden: vec![false; n],
         held_by: vec![NONE; n],
+        entries,
         next: vec![NONE; movers.len()],
         follow,
     };
@@ -183,6 +216,9 @@ impl Step<'_> {
                 }
             }
             if self.forbidden[v as usize] && v != at {
+                continue;
+            }
+            if self.entries.is_some_and(|e| !e.may_enter(at, v)) {
                 continue;
             }
             let h = self.held_by[v as usize];

@@ -1,0 +1,350 @@
+//! Direction leases for one-lane aisles and dead-end bays.
+//!
+//! A **segment** is a chain of cells one robot wide (every cell with at
+//! most two neighbours) of at least two cells:
+//!
+//! - a **corridor** when both ends open onto wider floor (its *mouths*)
+//!   and going round it is more than [`BYPASS_HOPS`] hops longer than
+//!   going through (else it is a bulge two robots can pass round);
+//! - a **bay** when one end leads nowhere.
+//!
+//! Two robots that meet head-on inside a segment cannot pass: one has to
+//! back out. A lease is all or nothing, so they never meet there:
+//!
+//! - a corridor's lease runs in one direction, taken by the robots inside
+//!   (their direction from their goal): robots may follow them in from the
+//!   same end (a convoy), nobody enters from the other end; robots inside
+//!   going both ways close both ends;
+//! - a free corridor is leased to the highest-priority robot waiting at a
+//!   mouth to enter (ties: rank), and its other end is closed that step;
+//! - a robot waiting at the closed end with a higher priority than every
+//!   robot waiting to follow the convoy closes the open end too: the
+//!   convoy drains and the lease turns (no robot waits for ever behind a
+//!   stream going the other way, as priorities grow while robots wait);
+//! - a bay is one robot's at a time: a robot in it on its way, at work or
+//!   that cannot be pushed closes its mouth (a robot parked in a bay does
+//!   not: a robot that needs the bay pushes it on).
+//!
+//! Leases are computed, like the step, from the snapshot every agent
+//! shares: there is nothing to hand over. A dead agent's robot is an
+//! obstacle nobody pushes: it holds no lease (its future ones are
+//! released), and the cells it stands on stay blocked for as long as the
+//! world shows it there. Which robots count at all is the caller's
+//! fencing (the agents drop a peer whose task was moved on under a newer
+//! ballot: docs/traffic.md).
+
+use crate::graph::{Cell, Graph, FAR};
+use crate::pibt::Mover;
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// No segment.
+pub const NO_SEGMENT: u32 = u32::MAX;
+/// A one-lane chain whose way round is at most this many hops longer than
+/// the way through is a bulge, not a corridor.
+pub const BYPASS_HOPS: u32 = 3;
+
+/// A one-lane chain of cells.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Segment {
+    /// Its cells from one end to the other.
+    pub cells: Vec<Cell>,
+    /// The cells outside its first and its last end (`None`: that end
+    /// leads nowhere).
+    pub mouths: [Option<Cell>; 2],
+}
+
+impl Segment {
+    /// True for a bay (one end leads nowhere).
+    pub fn is_bay(&self) -> bool {
+        self.mouths.iter().any(|m| m.is_none())
+    }
+}
+
+/// The segments of one graph.
+#[derive(Debug, Clone, Default)]
+pub struct Segments {
+    list: Vec<Segment>,
+    /// Per cell: its segment, or [`NO_SEGMENT`].
+    of: Vec<u32>,
+    /// Per cell: its place in its segment's `cells`.
+    place: Vec<u32>,
+}
+
+/// Which entries are closed this step.
+#[derive(Debug, Clone, Default)]
+pub struct Entries {
+    /// Per cell: the segment whose end cell this is when robots outside
+    /// that segment may not enter it, else [`NO_SEGMENT`].
+    closed: Vec<u32>,
+    /// Per cell: its segment.
+    of: Vec<u32>,
+}
+
+impl Entries {
+    /// No entry closed (a graph of `cells` cells).
+    pub fn open(cells: usize) -> Entries {
+        Entries {
+            closed: vec![NO_SEGMENT; cells],
+            of: vec![NO_SEGMENT; cells],
+        }
+    }
+
+    /// Whether a robot on `from` may drive to `to`.
+    pub fn may_enter(&self, from: Cell, to: Cell) -> bool {
+        match self.closed.get(to as usize) {
+            Some(&s) if s != NO_SEGMENT => self.of.get(from as usize) == Some(&s),
+            _ => true,
+        }
+    }
+
+    /// The end cells closed to robots outside their segment.
+    pub fn closed_cells(&self) -> Vec<Cell> {
+        (0..self.closed.len() as Cell)
+            .filter(|c| self.closed[*c as usize] != NO_SEGMENT)
+            .collect()
+    }
+}
+
+impl Segments {
+    /// The one-lane corridors and bays of `g`.
+    pub fn of_graph(g: &Graph) -> Segments {
+        let n = g.len();
+        let narrow: Vec<bool> = (0..n as Cell)
+            .map(|c| g.is_free(c) && g.neighbors(c).len() <= 2)
+            .collect();
+        let narrow_nb = |c: Cell| -> Vec<Cell> {
+            g.neighbors(c)
+                .iter()
+                .copied()
+                .filter(|x| narrow[*x as usize])
+                .collect()
+        };
+        let mut seen = vec![false; n];
+        let mut out = Segments {
+            list: Vec::new(),
+            of: vec![NO_SEGMENT; n],
+            place: vec![0; n],
+        };
+        for start in 0..n as Cell {
+            if !narrow[start as usize] || seen[start as usize] {
+                continue;
+            }
+            // The chain's component.
+            let mut comp = vec![start];
+            seen[start as usize] = true;
+            let mut i = 0;
+            while i < comp.len() {
+                for x in narrow_nb(comp[i]) {
+                    if !seen[x as usize] {
+                        seen[x as usize] = true;
+                        comp.push(x);
+                    }
+                }
+                i += 1;
+            }
+            if comp.len() < 2 {
+                continue;
+            }
+            // Walk it from an end (a ring has none: no segment).
+            let Some(&end) = comp.iter().min_by_key(|c| (narrow_nb(**c).len(), **c)) else {
+                continue;
+            };
+            if narrow_nb(end).len() >= 2 {
+                continue;
+            }
+            let mut cells = vec![end];
+            let mut prev = None;
+            let mut cur = end;
+            while let Some(nx) = narrow_nb(cur).into_iter().find(|x| Some(*x) != prev) {
+                if cells.contains(&nx) {
+                    break;
+                }
+                cells.push(nx);
+                prev = Some(cur);
+                cur = nx;
+            }
+            if cells.len() != comp.len() {
+                continue;
+            }
+            let mouth = |c: Cell| g.neighbors(c).iter().copied().find(|x| !narrow[*x as usize]);
+            let last = cells[cells.len() - 1];
+            let mouths = [mouth(cells[0]), mouth(last)];
+            match mouths {
+                [None, None] => continue,
+                [Some(a), Some(b)] => {
+                    // A bulge robots can go round is no corridor.
+                    let mut avoid = vec![false; n];
+                    for &c in &cells {
+                        avoid[c as usize] = true;
+                    }
+                    let round = bfs_avoiding(g, a, b, &avoid);
+                    let through = cells.len() as u32 + 1;
+                    if round != FAR && round <= through + BYPASS_HOPS {
+                        continue;
+                    }
+                }
+                _ => {}
+            }
+            let id = out.list.len() as u32;
+            for (k, &c) in cells.iter().enumerate() {
+                out.of[c as usize] = id;
+                out.place[c as usize] = k as u32;
+            }
+            out.list.push(Segment { cells, mouths });
+        }
+        out
+    }
+
+    /// Every segment.
+    pub fn list(&self) -> &[Segment] {
+        &self.list
+    }
+
+    /// The segment `c` lies in.
+    pub fn segment_of(&self, c: Cell) -> Option<u32> {
+        self.of.get(c as usize).copied().filter(|s| *s != NO_SEGMENT)
+    }
+
+    /// This step's closed entries for `movers` (`dist[k]`: mover `k`'s
+    /// distance table, `held`: `(cell, mover)` for cells a body reaches
+    /// into beyond its own).
+    pub fn entries(
+        &self,
+        movers: &[Mover],
+        dist: &[Arc<Vec<u32>>],
+        held: &[(Cell, usize)],
+    ) -> Entries {
+        let mut e = Entries {
+            closed: vec![NO_SEGMENT; self.of.len()],
+            of: self.of.clone(),
+        };
+        if self.list.is_empty() {
+            return e;
+        }
+        // Who is in which segment, at which place.
+        let mut inside: Vec<Vec<(usize, u32)>> = vec![Vec::new(); self.list.len()];
+        let mut put = |c: Cell, k: usize| {
+            if let Some(s) = self.segment_of(c) {
+                let v = &mut inside[s as usize];
+                if !v.iter().any(|(j, _)| *j == k) {
+                    v.push((k, self.place[c as usize]));
+                }
+            }
+        };
+        for (k, m) in movers.iter().enumerate() {
+            put(m.at, k);
+        }
+        for &(c, k) in held {
+            put(c, k);
+        }
+        let d = |k: usize, c: Cell| dist[k].get(c as usize).copied().unwrap_or(FAR);
+        for (s, seg) in self.list.iter().enumerate() {
+            let s32 = s as u32;
+            let first = seg.cells[0];
+            let last = seg.cells[seg.cells.len() - 1];
+            let close = |e: &mut Entries, c: Cell| e.closed[c as usize] = s32;
+            // Robots waiting at a mouth to come in: (priority, rank) by end.
+            let mut waiting: [Option<(f64, u32)>; 2] = [None, None];
+            for (end, (mouth, cell)) in seg.mouths.iter().zip([first, last]).enumerate() {
+                let Some(mouth) = *mouth else { continue };
+                for (k, m) in movers.iter().enumerate() {
+                    if m.at == mouth && m.movable && d(k, cell) < d(k, mouth) {
+                        let w = (m.priority, m.rank);
+                        if waiting[end].is_none_or(|b| better(w, b)) {
+                            waiting[end] = Some(w);
+                        }
+                    }
+                }
+            }
+            if seg.is_bay() {
+                let holder = inside[s]
+                    .iter()
+                    .any(|&(k, _)| !movers[k].movable || movers[k].at != movers[k].goal);
+                if holder {
+                    close(&mut e, first);
+                    close(&mut e, last);
+                }
+                continue;
+            }
+            // Directions of the robots on their way inside: 0 towards the
+            // first end, 1 towards the last.
+            let mut ways = [false; 2];
+            for &(k, at) in &inside[s] {
+                let m = &movers[k];
+                if !m.movable || m.at == m.goal {
+                    continue;
+                }
+                let way = match self.segment_of(m.goal) {
+                    Some(g) if g == s32 => {
+                        let gp = self.place[m.goal as usize];
+                        (gp != at).then_some(usize::from(gp > at))
+                    }
+                    _ => {
+                        let (a, b) = (d(k, first), d(k, last));
+                        (a != b).then_some(usize::from(b < a))
+                    }
+                };
+                match way {
+                    Some(w) => ways[w] = true,
+                    None => ways = [true, true],
+                }
+            }
+            // Way 1 (towards the last end) enters at the first end.
+            let entry = [last, first];
+            match ways {
+                [true, true] => {
+                    close(&mut e, first);
+                    close(&mut e, last);
+                }
+                [false, false] => {
+                    // Free: leased to the best robot waiting to come in.
+                    match waiting {
+                        [Some(a), Some(b)] => close(&mut e, if better(a, b) { last } else { first }),
+                        [Some(_), None] => close(&mut e, last),
+                        [None, Some(_)] => close(&mut e, first),
+                        [None, None] => {}
+                    }
+                }
+                [a, _] => {
+                    // One way: a robot going it may follow in from its
+                    // entry end; the far end is closed.
+                    let way = usize::from(!a);
+                    close(&mut e, entry[1 - way]);
+                    // The far end's waiter outranks every follower: drain.
+                    let (follow_end, far_end) = if way == 1 { (0, 1) } else { (1, 0) };
+                    if let Some(w) = waiting[far_end] {
+                        if waiting[follow_end].is_none_or(|f| better(w, f)) {
+                            close(&mut e, entry[way]);
+                        }
+                    }
+                }
+            }
+        }
+        e
+    }
+}
+
+/// Higher priority first, then the lower rank.
+fn better(a: (f64, u32), b: (f64, u32)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && a.1 < b.1)
+}
+
+/// Hops from `a` to `b` through no cell in `avoid`.
+fn bfs_avoiding(g: &Graph, a: Cell, b: Cell, avoid: &[bool]) -> u32 {
+    let mut d = vec![FAR; g.len()];
+    d[a as usize] = 0;
+    let mut q = VecDeque::from([a]);
+    while let Some(c) = q.pop_front() {
+        if c == b {
+            return d[c as usize];
+        }
+        for &x in g.neighbors(c) {
+            if d[x as usize] == FAR && !avoid[x as usize] {
+                d[x as usize] = d[c as usize] + 1;
+                q.push_back(x);
+            }
+        }
+    }
+    FAR
+}

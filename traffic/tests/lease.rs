@@ -1,0 +1,191 @@
+//! Direction leases: robots never meet head-on in a one-lane corridor,
+//! robots going one way follow each other in, a robot waiting at the far
+//! end gets its turn, and a bay holds one robot at a time.
+
+use flotilla_traffic::{Cell, Graph, Robot, Traffic};
+
+/// Two 4 m × 4 m halls joined by a corridor one cell wide and 6 m long
+/// (y ∈ [1, 2]).
+fn halls() -> Graph {
+    Graph::build([0.0, 0.0], [14.0, 4.0], 1.0, |p| {
+        p[0] < 4.0 || p[0] > 10.0 || (1.0..2.0).contains(&p[1])
+    })
+}
+
+fn in_corridor(p: [f32; 2]) -> bool {
+    (4.0..10.0).contains(&p[0])
+}
+
+fn robot(rank: u32, pos: [f32; 2], goal: [f32; 2]) -> Robot {
+    Robot {
+        rank,
+        pos,
+        goal: Some(goal),
+        priority: 1.0e4,
+        movable: true,
+    }
+}
+
+/// Steps `robots` to their advice until all arrive (at most `steps`),
+/// calling `each` after every step; returns the steps taken.
+fn run(
+    t: &mut Traffic,
+    robots: &mut [Robot],
+    steps: usize,
+    mut each: impl FnMut(&[Robot], &[flotilla_traffic::Advice]),
+) -> Option<usize> {
+    for s in 0..steps {
+        let advice: Vec<_> = t
+            .step(robots, &[])
+            .into_iter()
+            .map(|a| a.expect("on the graph"))
+            .collect();
+        let mut all = true;
+        for (r, a) in robots.iter_mut().zip(&advice) {
+            r.pos = a.to;
+            if a.arrived && a.next == a.at {
+                r.priority = 0.0;
+            } else {
+                all = false;
+                r.priority += 1.0;
+            }
+        }
+        each(robots, &advice);
+        if all {
+            return Some(s + 1);
+        }
+    }
+    None
+}
+
+#[test]
+fn the_corridor_is_found_with_its_mouths() {
+    let g = halls();
+    let t = Traffic::new(g.clone());
+    let segs = t.segments().list();
+    assert_eq!(segs.len(), 1, "{segs:?}");
+    let s = &segs[0];
+    assert_eq!(s.cells.len(), 6);
+    assert!(!s.is_bay());
+    let mouths: Vec<[f32; 2]> = s.mouths.iter().map(|m| g.center(m.unwrap())).collect();
+    assert!(mouths.contains(&[3.5, 1.5]) && mouths.contains(&[10.5, 1.5]), "{mouths:?}");
+    // An open floor and a one-cell notch have none; a bulge robots can
+    // go round is no corridor.
+    let open = Graph::build([0.0, 0.0], [6.0, 5.0], 1.0, |_| true);
+    assert!(Traffic::new(open).segments().list().is_empty());
+    let bulge = Graph::build([0.0, 0.0], [6.0, 3.0], 1.0, |p| {
+        !((1.0..5.0).contains(&p[0]) && (1.0..2.0).contains(&p[1]))
+    });
+    assert!(
+        Traffic::new(bulge).segments().list().is_empty(),
+        "a ring two cells round is a corridor"
+    );
+}
+
+#[test]
+fn robots_never_meet_head_on_in_a_corridor() {
+    let mut t = Traffic::new(halls());
+    let mut robots = vec![
+        robot(0, [1.5, 1.5], [12.5, 1.5]),
+        robot(1, [12.5, 1.5], [1.5, 1.5]),
+    ];
+    let mut leased_out = false;
+    let steps = run(&mut t, &mut robots, 200, |rs, advice| {
+        leased_out |= advice.iter().any(|a| a.leased_out);
+        assert!(
+            !(in_corridor(rs[0].pos) && in_corridor(rs[1].pos)),
+            "both in the corridor: {rs:?}"
+        );
+    });
+    assert!(steps.is_some(), "not both arrived: {robots:?}");
+    assert!(leased_out, "nobody waited for a lease: the test shows nothing");
+}
+
+#[test]
+fn robots_going_one_way_follow_each_other_in() {
+    let mut t = Traffic::new(halls());
+    let mut robots = vec![
+        robot(0, [3.5, 1.5], [12.5, 1.5]),
+        robot(1, [2.5, 1.5], [12.5, 2.5]),
+        robot(2, [1.5, 1.5], [11.5, 1.5]),
+    ];
+    let mut most_inside = 0;
+    let steps = run(&mut t, &mut robots, 200, |rs, _| {
+        most_inside = most_inside.max(rs.iter().filter(|r| in_corridor(r.pos)).count());
+    });
+    assert!(steps.is_some(), "not all arrived: {robots:?}");
+    assert!(
+        most_inside >= 3,
+        "at most {most_inside} in the corridor at once: no convoy"
+    );
+}
+
+#[test]
+fn a_robot_at_the_far_end_gets_its_turn_against_a_stream() {
+    // A stream of robots going east, one robot waiting to go west with a
+    // higher priority (it has waited longer).
+    let mut t = Traffic::new(halls());
+    let mut robots: Vec<Robot> = (0..6)
+        .map(|k| {
+            let (x, y) = (0.5 + (k % 3) as f32, 0.5 + (k / 3) as f32 * 2.0);
+            robot(k, [x, y], [10.5 + (k % 3) as f32, 0.5 + (k / 3) as f32 * 3.0])
+        })
+        .collect();
+    let mut west = robot(6, [10.5, 1.5], [0.5, 3.5]);
+    west.priority = 2.0e4;
+    robots.push(west);
+    let mut west_arrived_at = None;
+    let mut step = 0;
+    let steps = run(&mut t, &mut robots, 400, |rs, _| {
+        step += 1;
+        if west_arrived_at.is_none() && rs[6].pos == [0.5, 3.5] {
+            west_arrived_at = Some(step);
+        }
+        let east = rs[..6].iter().any(|r| in_corridor(r.pos));
+        assert!(!(east && in_corridor(rs[6].pos)), "met head-on: {rs:?}");
+    });
+    assert!(steps.is_some(), "not all arrived: {robots:?}");
+    let last = steps.unwrap_or(0);
+    assert!(
+        west_arrived_at.is_some_and(|s| s < last),
+        "the west-bound robot was last ({west_arrived_at:?} of {last}): it waited for the whole stream"
+    );
+}
+
+#[test]
+fn a_bay_holds_one_robot_at_a_time() {
+    // A hall with a bay 1 cell wide and 4 deep off its east side.
+    let g = Graph::build([0.0, 0.0], [8.0, 4.0], 1.0, |p| {
+        p[0] < 4.0 || (1.0..2.0).contains(&p[1])
+    });
+    let mut t = Traffic::new(g.clone());
+    let segs = t.segments().list().to_vec();
+    assert_eq!(segs.len(), 1);
+    assert!(segs[0].is_bay());
+    let bay: Vec<Cell> = segs[0].cells.clone();
+    let mut robots = vec![
+        robot(0, [1.5, 1.5], [7.5, 1.5]),
+        robot(1, [1.5, 2.5], [6.5, 1.5]),
+    ];
+    // Robot 0 goes to the back of the bay; robot 1 wants in too: it waits
+    // at the mouth until robot 0 is in and (once it heads out) gone.
+    let mut together = 0;
+    for _ in 0..40 {
+        let advice = t.step(&robots, &[]);
+        for (r, a) in robots.iter_mut().zip(&advice) {
+            let a = a.expect("on the graph");
+            r.pos = a.to;
+            r.priority = if a.arrived { 0.0 } else { r.priority + 1.0 };
+        }
+        let inside = robots
+            .iter()
+            .filter(|r| g.cell_at(r.pos).is_some_and(|c| bay.contains(&c)))
+            .filter(|r| r.priority > 0.0)
+            .count();
+        if inside > 1 {
+            together += 1;
+        }
+    }
+    assert_eq!(together, 0, "two robots on their way in the bay at once");
+    assert_eq!(robots[0].pos, [7.5, 1.5], "robot 0 never got to the back");
+}
