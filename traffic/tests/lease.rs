@@ -122,33 +122,48 @@ fn robots_going_one_way_follow_each_other_in() {
 
 #[test]
 fn a_robot_at_the_far_end_gets_its_turn_against_a_stream() {
-    // A stream of robots going east, one robot waiting to go west with a
-    // higher priority (it has waited longer).
+    // A stream of robots going east, two in the corridor already, one
+    // robot waiting to go west with a higher priority (it has waited
+    // longer).
     let mut t = Traffic::new(halls());
-    let mut robots: Vec<Robot> = (0..6)
-        .map(|k| {
-            let (x, y) = (0.5 + (k % 3) as f32, 0.5 + (k / 3) as f32 * 2.0);
-            robot(k, [x, y], [10.5 + (k % 3) as f32, 0.5 + (k / 3) as f32 * 3.0])
+    let starts = [
+        [5.5, 1.5],
+        [4.5, 1.5],
+        [3.5, 1.5],
+        [2.5, 1.5],
+        [2.5, 0.5],
+        [2.5, 2.5],
+    ];
+    let mut robots: Vec<Robot> = starts
+        .iter()
+        .enumerate()
+        .map(|(k, &p)| {
+            let k = k as u32;
+            robot(k, p, [13.5 - (k % 3) as f32, 0.5 + (k / 3) as f32 * 3.0])
         })
         .collect();
-    let mut west = robot(6, [10.5, 1.5], [0.5, 3.5]);
+    let mut west = robot(6, [11.5, 3.5], [0.5, 3.5]);
     west.priority = 2.0e4;
     robots.push(west);
-    let mut west_arrived_at = None;
+    // Steps at which each robot first entered the corridor.
+    let mut entered: Vec<Option<usize>> = vec![None; robots.len()];
     let mut step = 0;
     let steps = run(&mut t, &mut robots, 400, |rs, _| {
         step += 1;
-        if west_arrived_at.is_none() && rs[6].pos == [0.5, 3.5] {
-            west_arrived_at = Some(step);
+        for (k, r) in rs.iter().enumerate() {
+            if entered[k].is_none() && in_corridor(r.pos) {
+                entered[k] = Some(step);
+            }
         }
         let east = rs[..6].iter().any(|r| in_corridor(r.pos));
         assert!(!(east && in_corridor(rs[6].pos)), "met head-on: {rs:?}");
     });
     assert!(steps.is_some(), "not all arrived: {robots:?}");
-    let last = steps.unwrap_or(0);
+    let west = entered[6].expect("the west-bound robot went through");
+    let after: Vec<usize> = (0..6).filter(|k| entered[*k].is_some_and(|s| s > west)).collect();
     assert!(
-        west_arrived_at.is_some_and(|s| s < last),
-        "the west-bound robot was last ({west_arrived_at:?} of {last}): it waited for the whole stream"
+        !after.is_empty(),
+        "the west-bound robot went in after the whole stream ({entered:?}): it waited for every follower"
     );
 }
 
