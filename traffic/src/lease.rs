@@ -52,6 +52,9 @@ pub struct Segment {
     /// The cells outside its first and its last end (`None`: that end
     /// leads nowhere).
     pub mouths: [Option<Cell>; 2],
+    /// The cells next to each mouth (outside the segment): where robots
+    /// wait to come in.
+    pub beside: [Vec<Cell>; 2],
 }
 
 impl Segment {
@@ -79,6 +82,10 @@ pub struct Entries {
     closed: Vec<u32>,
     /// Per cell: its segment.
     of: Vec<u32>,
+    /// Per mover: inside a segment on its way (it goes before anyone
+    /// outside: the segment drains instead of being plugged at its mouth
+    /// by a robot waiting to come in).
+    pub draining: Vec<bool>,
 }
 
 impl Entries {
@@ -87,6 +94,7 @@ impl Entries {
         Entries {
             closed: vec![NO_SEGMENT; cells],
             of: vec![NO_SEGMENT; cells],
+            draining: Vec::new(),
         }
     }
 
@@ -167,7 +175,12 @@ impl Segments {
             if cells.len() != comp.len() {
                 continue;
             }
-            let mouth = |c: Cell| g.neighbors(c).iter().copied().find(|x| !narrow[*x as usize]);
+            let mouth = |c: Cell| {
+                g.neighbors(c)
+                    .iter()
+                    .copied()
+                    .find(|x| !narrow[*x as usize])
+            };
             let last = cells[cells.len() - 1];
             let mouths = [mouth(cells[0]), mouth(last)];
             match mouths {
@@ -191,7 +204,21 @@ impl Segments {
                 out.of[c as usize] = id;
                 out.place[c as usize] = k as u32;
             }
-            out.list.push(Segment { cells, mouths });
+            let beside = mouths.map(|m| {
+                m.map(|m| {
+                    g.neighbors(m)
+                        .iter()
+                        .copied()
+                        .filter(|x| !cells.contains(x))
+                        .collect()
+                })
+                .unwrap_or_default()
+            });
+            out.list.push(Segment {
+                cells,
+                mouths,
+                beside,
+            });
         }
         out
     }
@@ -203,7 +230,10 @@ impl Segments {
 
     /// The segment `c` lies in.
     pub fn segment_of(&self, c: Cell) -> Option<u32> {
-        self.of.get(c as usize).copied().filter(|s| *s != NO_SEGMENT)
+        self.of
+            .get(c as usize)
+            .copied()
+            .filter(|s| *s != NO_SEGMENT)
     }
 
     /// This step's closed entries for `movers` (`dist[k]`: mover `k`'s
@@ -218,6 +248,7 @@ impl Segments {
         let mut e = Entries {
             closed: vec![NO_SEGMENT; self.of.len()],
             of: self.of.clone(),
+            draining: vec![false; movers.len()],
         };
         if self.list.is_empty() {
             return e;
@@ -244,12 +275,18 @@ impl Segments {
             let first = seg.cells[0];
             let last = seg.cells[seg.cells.len() - 1];
             let close = |e: &mut Entries, c: Cell| e.closed[c as usize] = s32;
-            // Robots waiting at a mouth to come in: (priority, rank) by end.
+            for &(k, _) in &inside[s] {
+                let m = &movers[k];
+                e.draining[k] |= m.movable && m.at != m.goal;
+            }
+            // Robots waiting at or beside a mouth to come in: the best
+            // (priority, rank) by end.
             let mut waiting: [Option<(f64, u32)>; 2] = [None, None];
             for (end, (mouth, cell)) in seg.mouths.iter().zip([first, last]).enumerate() {
                 let Some(mouth) = *mouth else { continue };
                 for (k, m) in movers.iter().enumerate() {
-                    if m.at == mouth && m.movable && d(k, cell) < d(k, mouth) {
+                    let near = m.at == mouth || seg.beside[end].contains(&m.at);
+                    if near && m.movable && d(k, cell) < d(k, m.at) {
                         let w = (m.priority, m.rank);
                         if waiting[end].is_none_or(|b| better(w, b)) {
                             waiting[end] = Some(w);
@@ -300,7 +337,9 @@ impl Segments {
                 [false, false] => {
                     // Free: leased to the best robot waiting to come in.
                     match waiting {
-                        [Some(a), Some(b)] => close(&mut e, if better(a, b) { last } else { first }),
+                        [Some(a), Some(b)] => {
+                            close(&mut e, if better(a, b) { last } else { first })
+                        }
                         [Some(_), None] => close(&mut e, last),
                         [None, Some(_)] => close(&mut e, first),
                         [None, None] => {}

@@ -39,6 +39,8 @@ pub const SEARCH_BUDGET: usize = 1_500;
 pub const SEARCHES_PER_STEP: usize = 1;
 /// How far ahead a person's path is reserved (s), and at which instants.
 pub const PERSON_HORIZON_S: [f32; 4] = [0.0, 0.5, 1.0, 1.5];
+/// Added to the priority of a robot inside a one-lane segment on its way.
+pub const DRAIN_BOOST: f64 = 1.0e9;
 /// Robots closer than this to a person or to a robot that cannot be
 /// pushed (m) route round their cells.
 pub const NEAR_PERSON_M: f32 = 4.0;
@@ -220,6 +222,13 @@ impl Traffic {
             .collect();
         // Direction leases of one-lane corridors and bays.
         let entries = self.segments.entries(&movers, &base, &held);
+        // Robots inside a segment on their way go first: they drain it
+        // rather than wait for a robot standing at its mouth.
+        for (m, d) in movers.iter_mut().zip(&entries.draining) {
+            if *d {
+                m.priority += DRAIN_BOOST;
+            }
+        }
         let leased_out: Vec<bool> = movers
             .iter()
             .zip(&base)

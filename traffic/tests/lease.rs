@@ -68,7 +68,10 @@ fn the_corridor_is_found_with_its_mouths() {
     assert_eq!(s.cells.len(), 6);
     assert!(!s.is_bay());
     let mouths: Vec<[f32; 2]> = s.mouths.iter().map(|m| g.center(m.unwrap())).collect();
-    assert!(mouths.contains(&[3.5, 1.5]) && mouths.contains(&[10.5, 1.5]), "{mouths:?}");
+    assert!(
+        mouths.contains(&[3.5, 1.5]) && mouths.contains(&[10.5, 1.5]),
+        "{mouths:?}"
+    );
     // An open floor and a one-cell notch have none; a bulge robots can
     // go round is no corridor.
     let open = Graph::build([0.0, 0.0], [6.0, 5.0], 1.0, |_| true);
@@ -98,7 +101,10 @@ fn robots_never_meet_head_on_in_a_corridor() {
         );
     });
     assert!(steps.is_some(), "not both arrived: {robots:?}");
-    assert!(leased_out, "nobody waited for a lease: the test shows nothing");
+    assert!(
+        leased_out,
+        "nobody waited for a lease: the test shows nothing"
+    );
 }
 
 #[test]
@@ -160,7 +166,9 @@ fn a_robot_at_the_far_end_gets_its_turn_against_a_stream() {
     });
     assert!(steps.is_some(), "not all arrived: {robots:?}");
     let west = entered[6].expect("the west-bound robot went through");
-    let after: Vec<usize> = (0..6).filter(|k| entered[*k].is_some_and(|s| s > west)).collect();
+    let after: Vec<usize> = (0..6)
+        .filter(|k| entered[*k].is_some_and(|s| s > west))
+        .collect();
     assert!(
         !after.is_empty(),
         "the west-bound robot went in after the whole stream ({entered:?}): it waited for every follower"
