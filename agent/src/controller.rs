@@ -238,6 +238,11 @@ impl Navigator {
                     if d < self.best - 0.05 {
                         self.best = d;
                         self.kept_since = now;
+                    } else if a.advice.leased_out {
+                        // Waiting its turn at a one-lane aisle's mouth:
+                        // the robots in it are on their way out; driving
+                        // alone would meet them head-on in it.
+                        self.kept_since = now;
                     } else if now - self.kept_since > TRAFFIC_PATIENCE_S
                         && !person_within(input, PERSON_KEEPS_WAITING_M)
                     {
@@ -841,20 +846,23 @@ pub fn my_state<'a>(world: &'a WorldState, id: &RobotId) -> Option<&'a RobotStat
 mod tests {
     use super::*;
 
-    /// Two objects side by side (placed at the same location): the
-    /// approach point for one is where it, not its neighbour, is the
-    /// nearest, even when that is the far side.
     /// Kept waiting by the traffic step past its patience, a navigator
     /// drives alone for a while (a dead robot on a doorway's one cell) —
     /// but not with a person within [`PERSON_KEEPS_WAITING_M`]: their
     /// reserved cells are what holds it, and driving alone took robots into
-    /// the path of a person pacing a crossing.
+    /// the path of a person pacing a crossing; nor while it waits its turn
+    /// at the mouth of a one-lane aisle leased the other way.
     #[test]
     fn a_navigator_kept_waiting_beside_a_person_does_not_drive_alone() {
         let sc = crate::gate::testkit::tiny();
         let (here, goal) = ([6.0, 1.5], [9.0, 1.5]);
         let id = flotilla_protocol::ids::RobotId::new("worker-1").unwrap();
-        for (humans, drives_alone) in [(vec![], true), (vec![[7.5, 2.2]], false)] {
+        let cases = [
+            (vec![], false, true),
+            (vec![[7.5, 2.2]], false, false),
+            (vec![], true, false),
+        ];
+        for (humans, leased_out, drives_alone) in cases {
             let mut w = crate::gate::testkit::world(&sc, here, &humans);
             let mut nav = Navigator::new(goal);
             let mut moved_at = None;
@@ -868,6 +876,7 @@ mod tests {
                     to: here,
                     arrived: false,
                     searched: false,
+                    leased_out,
                 };
                 let input = ControlInput {
                     world: &w,
@@ -887,11 +896,17 @@ mod tests {
                 let at = moved_at.expect("it drives alone after its patience");
                 assert!(at > TRAFFIC_PATIENCE_S, "it drove at {at} s");
             } else {
-                assert_eq!(moved_at, None, "it drove off beside the person");
+                assert_eq!(
+                    moved_at, None,
+                    "it drove off (person {humans:?}, leased out {leased_out})"
+                );
             }
         }
     }
 
+    /// Two objects side by side (placed at the same location): the
+    /// approach point for one is where it, not its neighbour, is the
+    /// nearest, even when that is the far side.
     #[test]
     fn an_approach_point_makes_the_target_the_nearest_object() {
         let sc = crate::gate::testkit::tiny();

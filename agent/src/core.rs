@@ -543,10 +543,14 @@ impl Core {
         if held {
             return Some(None);
         }
-        Some(
-            self.traffic
-                .advise(now, &self.view, &self.me.id, Some(intent)),
-        )
+        let table = &self.table;
+        Some(self.traffic.advise_fenced(
+            now,
+            &self.view,
+            &self.me.id,
+            Some(intent),
+            |task, ballot, peer| table.superseded(task, ballot, peer),
+        ))
     }
 
     /// The state this agent publishes at `now`.

@@ -130,6 +130,13 @@ impl Table {
         }
     }
 
+    /// True when `task` is committed to an agent other than `holder` under
+    /// a ballot newer than `ballot` (the fencing check of a peer's claim).
+    pub fn superseded(&self, task: &TaskId, ballot: &Ballot, holder: &RobotId) -> bool {
+        self.assignment(task)
+            .is_some_and(|(agent, b)| agent != holder && b > ballot)
+    }
+
     /// Applies a commit: each assignment takes effect only if its ballot is
     /// higher than the one the task is held under; done tasks never move.
     pub fn apply_commit(&mut self, c: &Commit) -> CommitEffect {

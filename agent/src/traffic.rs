@@ -11,8 +11,8 @@ use crate::clock::Time;
 use crate::controller::Heading;
 use crate::planner::Grid;
 use crate::view::WorldView;
-use flotilla_protocol::alloc::{AgentState, TrafficIntent};
-use flotilla_protocol::ids::RobotId;
+use flotilla_protocol::alloc::{AgentState, Ballot, TrafficIntent};
+use flotilla_protocol::ids::{RobotId, TaskId};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldState;
 use flotilla_traffic::{Advice, Graph, Person, Robot, Traffic};
@@ -55,13 +55,23 @@ pub struct MyAdvice {
     pub advice: Advice,
 }
 
+/// What a peer last said of its robot's traffic.
+#[derive(Debug, Clone)]
+struct Peer {
+    intent: TrafficIntent,
+    heard: Time,
+    /// The task it says it executes and the ballot it holds it under:
+    /// the fencing token of its intent.
+    claim: Option<(TaskId, Ballot)>,
+}
+
 /// The agent's traffic state.
 #[derive(Debug, Default)]
 pub struct FleetTraffic {
     planner: Option<Traffic>,
     /// Closed doors the graph was built with.
     doors: Vec<String>,
-    peers: HashMap<RobotId, (TrafficIntent, Time)>,
+    peers: HashMap<RobotId, Peer>,
     last_step: Option<i64>,
     mine: Option<MyAdvice>,
 }
@@ -72,17 +82,36 @@ impl FleetTraffic {
         FleetTraffic::default()
     }
 
-    /// A peer's state arrived: keep its intent.
+    /// A peer's state arrived: keep its intent, fenced by the task and
+    /// ballot it says it executes.
     pub fn on_peer_state(&mut self, s: &AgentState, now: Time) {
-        self.on_peer_intent(&s.id, s.traffic, now);
+        let claim = s.current_task.zip(s.ballot.clone());
+        self.hear(&s.id, s.traffic, claim, now);
     }
 
     /// A peer's traffic intent heard at `now` (`None`: it publishes none,
     /// its robot is an obstacle).
     pub fn on_peer_intent(&mut self, id: &RobotId, intent: Option<TrafficIntent>, now: Time) {
+        self.hear(id, intent, None, now);
+    }
+
+    fn hear(
+        &mut self,
+        id: &RobotId,
+        intent: Option<TrafficIntent>,
+        claim: Option<(TaskId, Ballot)>,
+        now: Time,
+    ) {
         match intent {
-            Some(t) => {
-                self.peers.insert(id.clone(), (t, now));
+            Some(intent) => {
+                self.peers.insert(
+                    id.clone(),
+                    Peer {
+                        intent,
+                        heard: now,
+                        claim,
+                    },
+                );
             }
             None => {
                 self.peers.remove(id);
@@ -202,6 +231,23 @@ impl FleetTraffic {
         me: &RobotId,
         mine: Option<TrafficIntent>,
     ) -> Option<MyAdvice> {
+        self.advise_fenced(now, view, me, mine, |_, _, _| false)
+    }
+
+    /// [`FleetTraffic::advise`], with the peers' intents fenced:
+    /// `superseded(task, ballot, peer)` is true when this agent's table
+    /// has `task` committed to another agent under a newer ballot than the
+    /// one `peer` says it holds it under. Such a peer (paused, cut off,
+    /// driving on a task it lost) gets no say: its robot is an obstacle
+    /// nobody pushes and that holds no lease, like a dead one.
+    pub fn advise_fenced(
+        &mut self,
+        now: Time,
+        view: &WorldView,
+        me: &RobotId,
+        mine: Option<TrafficIntent>,
+        superseded: impl Fn(&TaskId, &Ballot, &RobotId) -> bool,
+    ) -> Option<MyAdvice> {
         let mine = mine?;
         let (world, scenario) = (view.world()?, view.scenario()?);
         let step = (world.sim_time / STEP_S).floor() as i64;
@@ -224,8 +270,13 @@ impl FleetTraffic {
             } else {
                 self.peers
                     .get(&r.id)
-                    .filter(|(_, at)| now.since(*at) <= INTENT_FRESH)
-                    .map(|(t, _)| *t)
+                    .filter(|p| now.since(p.heard) <= INTENT_FRESH)
+                    .filter(|p| {
+                        !p.claim
+                            .as_ref()
+                            .is_some_and(|(t, b)| superseded(t, b, &r.id))
+                    })
+                    .map(|p| p.intent)
             };
             let pos = [r.pose.x, r.pose.y];
             let robot = match intent {
@@ -284,7 +335,66 @@ impl FleetTraffic {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use flotilla_protocol::geometry::Pose2;
     use flotilla_traffic::FAR;
+    use std::sync::Arc;
+
+    /// A peer whose claim is fenced (its task moved on to another agent
+    /// under a newer ballot) has no say in the step: its robot is an
+    /// obstacle nobody pushes, so a robot behind it goes round instead of
+    /// pushing it on.
+    #[test]
+    fn a_peer_on_a_task_it_lost_is_an_obstacle_nobody_pushes() {
+        let sc = crate::gate::testkit::tiny();
+        let (here, there, goal) = ([6.1, 1.75], [7.0, 1.75], [9.7, 1.75]);
+        let mut w = crate::gate::testkit::world(&sc, here, &[]);
+        for r in w.robots.iter_mut() {
+            if r.id.as_str() == "worker-2" {
+                r.pose = Pose2::new(there[0], there[1], 0.0);
+            }
+        }
+        let now = Time::from_millis(1000);
+        let mut view = WorldView::new();
+        view.set_scenario(sc.clone());
+        view.set_world(Arc::new(w), now);
+        let me = RobotId::new("worker-1").unwrap();
+        let peer = RobotId::new("worker-2").unwrap();
+        let claim = (
+            TaskId::from_bits(7),
+            Ballot {
+                round: 1,
+                proposer: RobotId::new("leader-1").unwrap(),
+            },
+        );
+        let mut next = Vec::new();
+        for fenced in [false, true] {
+            let mut ft = FleetTraffic::new();
+            let parked = TrafficIntent {
+                goal: there,
+                since: 0.0,
+                parking: false,
+                pinned: false,
+            };
+            ft.hear(&peer, Some(parked), Some(claim.clone()), now);
+            let mine = TrafficIntent {
+                goal,
+                since: 0.0,
+                parking: false,
+                pinned: false,
+            };
+            let a = ft
+                .advise_fenced(now, &view, &me, Some(mine), |t, b, p| {
+                    fenced && *t == claim.0 && *b == claim.1 && *p == peer
+                })
+                .expect("advice")
+                .advice;
+            next.push(a);
+        }
+        // Not fenced: it pushes the parked peer on and waits for the cell.
+        assert_eq!(next[0].next, next[0].at, "{:?}", next[0]);
+        // Fenced: the peer cannot be pushed; it goes round.
+        assert_ne!(next[1].next, next[1].at, "{:?}", next[1]);
+    }
 
     /// The warehouse's parking cells (the home poses' cells) are distinct,
     /// on the graph, on no location's cell, and leave every location
