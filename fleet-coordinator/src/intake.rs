@@ -4,18 +4,19 @@
 //! cancels, and the [`Effect`]s the Zenoh adapter must carry out (store,
 //! announce, cancel, publish) in that order.
 
+use crate::reach::{Reachability, Unreachable};
 use flotilla_mission::constitution::{self, Assessment, Context, Verdict};
 use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
 use flotilla_mission::parser::{parse, ParseError};
 use flotilla_mission::vocab::Vocabulary;
-use flotilla_protocol::alloc::{AgentState, Commit, TaskDone, TaskSpec, TaskTable};
+use flotilla_protocol::alloc::{Action, AgentState, Commit, TaskDone, TaskSpec, TaskTable};
 use flotilla_protocol::ids::{MissionId, TaskId};
 use flotilla_protocol::mission::{
     CandidateView, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
     MissionSummary, MissionVerdict, MissionView, TaskProgress, MAX_MISSION_TASKS,
 };
 use flotilla_protocol::scenario::Scenario;
-use flotilla_protocol::world::ObjectInfo;
+use flotilla_protocol::world::{DoorState, ObjectInfo};
 use flotilla_protocol::PROTOCOL_VERSION;
 use std::collections::{BTreeMap, HashMap};
 
@@ -39,8 +40,11 @@ pub type IdSource = Box<dyn FnMut() -> u128 + Send>;
 pub struct Gateway {
     /// None: the OS's random source (`new_random`).
     ids: Option<IdSource>,
+    /// The scenario with its objects where they are now and its doors as
+    /// they are now (`update_objects`, `update_doors`).
     scenario: Scenario,
     vocab: Vocabulary,
+    reach: Reachability,
     missions: BTreeMap<MissionId, MissionRecord>,
     by_task: HashMap<TaskId, MissionId>,
     by_request: HashMap<String, MissionId>,
@@ -87,6 +91,72 @@ pub fn verdict_error(a: &Assessment) -> MissionError {
     )
 }
 
+/// A place no robot can get to, as the reply users get: the place, the
+/// closed door(s) in the way, and the mission with the door opened first.
+pub fn unreachable_error(u: &Unreachable, text: &str) -> MissionError {
+    let rest = first_lower(text.trim().trim_end_matches(['.', '!']));
+    let place = &u.place;
+    match u.doors.as_slice() {
+        [] => MissionError::new(
+            "unreachable",
+            format!(
+                "no robot can get to {place} from where the fleet is: walls or obstacles are in the way"
+            ),
+            "choose a place the robots can drive to",
+        ),
+        [door] => MissionError::new(
+            "unreachable",
+            format!("{place} lies behind {door}, which is closed"),
+            format!("open it first: \"Open {door} and {rest}\""),
+        ),
+        doors if u.all_needed => {
+            let opens: Vec<String> = doors.iter().map(|d| format!("open {d}")).collect();
+            let opens = join_and(&opens);
+            MissionError::new(
+                "unreachable",
+                format!(
+                    "{place} lies behind {}, which are closed",
+                    join_and(doors)
+                ),
+                format!("open them first: \"{} and {rest}\"", first_upper(&opens)),
+            )
+        }
+        doors => MissionError::new(
+            "unreachable",
+            format!(
+                "{place} lies behind closed doors: opening {} would do",
+                doors.join(" or ")
+            ),
+            format!("open one first: \"Open {} and {rest}\"", doors[0]),
+        ),
+    }
+}
+
+/// `s` with its first letter lower case ("Pick up …" → "pick up …").
+fn first_lower(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_lowercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+/// `s` with its first letter upper case.
+fn first_upper(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+/// "a", "a and b", "a, b and c".
+fn join_and(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
 /// A parse error as the reply users get.
 pub fn error_reply(e: &ParseError) -> MissionError {
     let mut m = MissionError::new(e.kind(), e.to_string(), e.hint());
@@ -110,10 +180,12 @@ impl Gateway {
     /// A gateway over `scenario` with the stored `records`.
     pub fn new(scenario: Scenario, records: Vec<MissionRecord>) -> Gateway {
         let vocab = Vocabulary::from_scenario(&scenario);
+        let reach = Reachability::new(&scenario);
         let mut g = Gateway {
             ids: None,
             scenario,
             vocab,
+            reach,
             missions: BTreeMap::new(),
             by_task: HashMap::new(),
             by_request: HashMap::new(),
@@ -167,6 +239,30 @@ impl Gateway {
         }
     }
 
+    /// Doors open and close: refresh which are open (from `world/objects`),
+    /// so that a place behind a door opened since counts as reachable.
+    pub fn update_doors(&mut self, doors: &[DoorState]) {
+        let mut changed = false;
+        for d in doors {
+            changed |= self.set_door(d.id.as_str(), d.open);
+        }
+        if changed {
+            // The vocabulary describes doors as open or closed.
+            self.vocab = Vocabulary::from_scenario(&self.scenario);
+        }
+    }
+
+    /// Door `id` is `open` (or closed) now: true when that is news.
+    fn set_door(&mut self, id: &str, open: bool) -> bool {
+        match self.scenario.doors.iter_mut().find(|s| s.id.as_str() == id) {
+            Some(s) if s.open != open => {
+                s.open = open;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// A mission request: the stored mission for a known `request_id`,
     /// else a new one (parsed, stored, announced), or the error reply.
     pub fn submit(
@@ -217,6 +313,12 @@ impl Gateway {
                 "split it into several missions",
             )));
         }
+        // Every place the plan goes to must be within reach with the doors
+        // as they are (or as the plan itself leaves them), else the fleet
+        // would only fail it later, half done.
+        self.reach
+            .check(&self.scenario, &plan.steps)
+            .map_err(|u| Box::new(unreachable_error(&u, &req.text)))?;
         let id = self.next_mission_id();
         let tasks = match self.ids.as_mut() {
             Some(f) => plan.to_tasks_with(id, req.priority.boost(), &mut || TaskId::from_bits(f())),
@@ -368,9 +470,38 @@ impl Gateway {
         out
     }
 
-    /// A completion from the fleet.
+    /// A completion from the fleet. A door a mission opened or closed is
+    /// taken as open or closed from now on (before the next look at the
+    /// world confirms it), so a mission sent right after can go through it.
     pub fn on_done(&mut self, d: &TaskDone, now_ms: u64) -> Vec<Effect> {
+        if d.success {
+            self.door_done(d.task);
+        }
         self.route([d.task], now_ms, |r| r.on_done(d, now_ms))
+    }
+
+    /// The door task `task` of a mission worked on, if it is one.
+    fn door_done(&mut self, task: TaskId) {
+        let Some(spec) = self
+            .by_task
+            .get(&task)
+            .and_then(|m| self.missions.get(m))
+            .and_then(|r| r.view.tasks.iter().find(|t| t.spec.id == task))
+            .map(|t| &t.spec)
+        else {
+            return;
+        };
+        let open = match spec.action {
+            Action::Open => true,
+            Action::Close => false,
+            _ => return,
+        };
+        let Some(door) = spec.target.clone() else {
+            return;
+        };
+        if self.set_door(&door, open) {
+            self.vocab = Vocabulary::from_scenario(&self.scenario);
+        }
     }
 
     /// An agent's task table (catch-up after a restart, and a periodic
@@ -481,6 +612,22 @@ mod tests {
         ))
         .unwrap();
         Scenario::from_json(&text).unwrap()
+    }
+
+    fn warehouse() -> Scenario {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-world/scenarios/warehouse.json"
+        ))
+        .unwrap();
+        Scenario::from_json(&text).unwrap()
+    }
+
+    fn door(id: &str, open: bool) -> DoorState {
+        DoorState {
+            id: flotilla_protocol::ids::DoorId::new(id).unwrap(),
+            open,
+        }
     }
 
     fn req(text: &str, id: Option<&str>) -> MissionRequest {
@@ -606,5 +753,87 @@ mod tests {
             g.cancel(MissionId::new_random(), 5).unwrap_err().error,
             "unknown_mission"
         );
+    }
+
+    #[test]
+    fn a_place_behind_a_closed_door_is_refused_naming_the_door() {
+        let mut g = Gateway::new(warehouse(), Vec::new());
+        let text = "Pick up the red cup and place it outside";
+        let e = g.submit(&req(text, None), 1).unwrap_err();
+        assert_eq!(e.error, "unreachable", "{}", e.message);
+        assert_eq!(e.message, "outside lies behind door-exit, which is closed");
+        assert_eq!(
+            e.hint,
+            "open it first: \"Open door-exit and pick up the red cup and place it outside\""
+        );
+        assert!(g.list().missions.is_empty(), "nothing refused is stored");
+        // The mission the hint suggests goes through.
+        let fixed = e.hint.split('"').nth(1).unwrap();
+        let (v, _) = g.submit(&req(fixed, None), 2).unwrap();
+        let actions: Vec<Action> = v.tasks.iter().map(|t| t.spec.action).collect();
+        assert_eq!(
+            actions,
+            [
+                Action::Open,
+                Action::LookFor,
+                Action::PickUp,
+                Action::Navigate,
+                Action::Place
+            ]
+        );
+    }
+
+    #[test]
+    fn a_mission_that_opens_the_door_first_is_accepted() {
+        let mut g = Gateway::new(warehouse(), Vec::new());
+        let (v, _) = g
+            .submit(&req("open door-exit and go outside", None), 1)
+            .unwrap();
+        assert_eq!(v.tasks.len(), 2);
+        // Places inside are not the closed door's business.
+        g.submit(
+            &req("Pick up the red cup and place it on the table", None),
+            2,
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn the_doors_as_the_world_reports_them_decide() {
+        let mut g = Gateway::new(warehouse(), Vec::new());
+        assert_eq!(
+            g.submit(&req("go outside", None), 1).unwrap_err().error,
+            "unreachable"
+        );
+        g.update_doors(&[door("door-exit", true), door("door-kitchen", true)]);
+        g.submit(&req("go outside", None), 2).unwrap();
+        g.update_doors(&[door("door-exit", false)]);
+        let e = g.submit(&req("go outside", None), 3).unwrap_err();
+        assert!(e.message.contains("door-exit"), "{}", e.message);
+    }
+
+    #[test]
+    fn a_door_a_mission_opened_lets_the_next_one_through() {
+        let mut g = Gateway::new(warehouse(), Vec::new());
+        let (v, _) = g.submit(&req("open door-exit", None), 1).unwrap();
+        let w = RobotId::new("worker-1".to_string()).unwrap();
+        let done = |task, success| TaskDone {
+            v: PROTOCOL_VERSION,
+            task,
+            agent: w.clone(),
+            ballot: Ballot {
+                round: 1,
+                proposer: RobotId::new("leader-1".to_string()).unwrap(),
+            },
+            success,
+            detail: String::new(),
+            handed_back: false,
+        };
+        // A failed attempt opens nothing.
+        g.on_done(&done(v.tasks[0].spec.id, false), 2);
+        assert!(g.submit(&req("go outside", None), 3).is_err());
+        let (v, _) = g.submit(&req("open door-exit", None), 4).unwrap();
+        g.on_done(&done(v.tasks[0].spec.id, true), 5);
+        g.submit(&req("go outside", None), 6).unwrap();
     }
 }

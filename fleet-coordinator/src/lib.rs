@@ -5,9 +5,12 @@
 //! list and cancel queries while publishing progress events.
 //!
 //! - [`intake`]: the gateway's logic, no I/O.
+//! - [`reach`]: whether the fleet can get to a mission's places at all
+//!   with the doors as they are (a refusal naming the closed door if not).
 //! - [`store`]: the redb mission store.
 //! - [`node`]: the Zenoh adapter.
 
 pub mod intake;
 pub mod node;
+pub mod reach;
 pub mod store;

@@ -1,6 +1,7 @@
 //! The gateway's Zenoh adapter: the `mission` and `missions/**`
 //! queryables, the fleet's commits and completions, a periodic catch-up
-//! (task tables, re-announce, object positions), and carrying out the
+//! (task tables and re-announce while a mission is unfinished; object
+//! positions and door states always), and carrying out the
 //! [`Effect`]s of [`Gateway`] — store first, then the wire.
 
 use crate::intake::{Effect, Gateway};
@@ -366,16 +367,22 @@ pub async fn run(
                         let e = gateway.on_table(&t, now);
                         io.apply(&gateway, e).await;
                     }
-                    Event::Objects(o) => gateway.update_objects(&o.objects),
+                    Event::Objects(o) => {
+                        gateway.update_objects(&o.objects);
+                        gateway.update_doors(&o.doors);
+                    }
                 }
             }
             _ = catch_up.tick() => {
-                if !gateway.active() {
-                    continue;
-                }
-                let pending = gateway.unallocated();
-                if !pending.is_empty() {
-                    io.apply(&gateway, vec![Effect::Announce(pending)]).await;
+                // Objects and doors even while idle: the next mission is
+                // checked against the doors as they are now (one opened by
+                // the last mission lets the next one through).
+                let active = gateway.active();
+                if active {
+                    let pending = gateway.unallocated();
+                    if !pending.is_empty() {
+                        io.apply(&gateway, vec![Effect::Announce(pending)]).await;
+                    }
                 }
                 let (session, tables, objects, tx) = (
                     session.clone(),
@@ -388,6 +395,9 @@ pub async fn run(
                         if let Ok(o) = decode::<ObjectsReply>(&bytes) {
                             let _ = tx.send(Event::Objects(o)).await;
                         }
+                    }
+                    if !active {
+                        return;
                     }
                     for bytes in query_all(&session, &tables, Duration::from_millis(1000)).await {
                         match decode::<TaskTable>(&bytes) {

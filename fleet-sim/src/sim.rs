@@ -708,11 +708,16 @@ impl FleetSim {
                 }
             }
             Ev::GatewayTick => {
+                // Objects and doors even while idle, as the gateway node
+                // does: the next mission is checked against the doors as
+                // they are.
+                if !self.net.is_cut(Endpoint::Ops, Endpoint::World, None) {
+                    let objects = self.world.objects();
+                    self.gateway.update_objects(&objects);
+                    let doors = self.world.doors();
+                    self.gateway.update_doors(&doors);
+                }
                 if self.gateway.active() {
-                    if !self.net.is_cut(Endpoint::Ops, Endpoint::World, None) {
-                        let objects = self.world.objects();
-                        self.gateway.update_objects(&objects);
-                    }
                     let pending = self.gateway.unallocated();
                     if !pending.is_empty() {
                         self.effects(vec![Effect::Announce(pending)]);

@@ -3,7 +3,8 @@
 //! location i (mod the number of locations), so every object and every
 //! destination is tried once. Judged from the world (the checkers verify
 //! each grasp and release); a mission the fleet cannot do must be refused
-//! up front or fail saying why — never stall.
+//! up front (too heavy; a place behind a closed door) or fail saying why —
+//! never stall.
 
 mod common;
 
@@ -65,7 +66,9 @@ fn every_object_is_picked_and_placed_or_refused_with_the_reason() {
                 );
             }
             None => assert!(
-                r.refused.first().is_some_and(|(_, why)| why.contains("kg")),
+                r.refused
+                    .first()
+                    .is_some_and(|(_, why)| why.contains("kg") || why.contains("door")),
                 "{text}: {outcome}"
             ),
         }

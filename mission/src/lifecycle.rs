@@ -57,16 +57,33 @@ impl Change {
 
 /// Where a task happens, if the scenario says.
 pub fn task_site(spec: &TaskSpec, scenario: &Scenario) -> Option<[f64; 2]> {
+    site_of(
+        spec.action,
+        spec.target.as_deref(),
+        spec.destination.as_deref(),
+        scenario,
+    )
+}
+
+/// Where an `action` on `target` (to `destination`) happens, if the
+/// scenario says: the location (navigate, inspect, place), the dock
+/// (charge, return), the object (look for, pick up) or the door (open,
+/// close). The same mapping as the agents' own.
+pub fn site_of(
+    action: Action,
+    target: Option<&str>,
+    destination: Option<&str>,
+    scenario: &Scenario,
+) -> Option<[f64; 2]> {
     let loc = |name: &str| {
         scenario
             .location(name)
             .map(|l| [f64::from(l.pose[0]), f64::from(l.pose[1])])
     };
-    let target = spec.target.as_deref();
-    match spec.action {
+    match action {
         Action::Navigate | Action::Inspect => loc(target?),
         Action::Charge | Action::Return => loc(scenario.battery.dock.as_str()),
-        Action::Place => loc(spec.destination.as_deref().or(target)?),
+        Action::Place => loc(destination.or(target)?),
         Action::LookFor | Action::PickUp => scenario
             .objects
             .iter()

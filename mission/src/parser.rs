@@ -1216,7 +1216,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Where a carried object goes: (to|onto|into|on|in|at|…) PLACE, or
-    /// "there"/"home" alone.
+    /// "there"/"home"/"outside" alone.
     fn destination(&mut self) -> Result<Option<usize>, ParseError> {
         let save = self.pos;
         self.eat("back");
@@ -1237,6 +1237,13 @@ impl<'a> Parser<'a> {
             self.eat_any(DESTINATION_PREPOSITIONS)
         };
         if prep.is_none() && !matches!(self.peek(), Some("there" | "home" | "base")) {
+            // "place it outside": a place that needs no preposition, when
+            // the scenario has one by that name.
+            if matches!(self.peek(), Some("outside" | "outdoors")) {
+                if let Some([l]) = self.location()?.as_deref() {
+                    return Ok(Some(*l));
+                }
+            }
             self.pos = save;
             return Ok(None);
         }

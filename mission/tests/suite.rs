@@ -165,6 +165,8 @@ fn cases() -> Vec<(Sc, &'static str, Expect)> {
         (Tiny, "deliver the box to the table", plan(carry("box-1", "table", 0, &[]))),
         (Tiny, "take the cup to the packing station", plan(carry("cup-1", "packing-station", 0, &[]))),
         (Tiny, "drop off the book at the yard", plan(carry("book-1", "outside", 0, &[]))),
+        (Tiny, "pick up the book and place it outside", plan(carry("book-1", "outside", 0, &[]))),
+        (Ware, "take the green book outdoors", plan(carry("book-1", "outside", 0, &[]))),
         (Tiny, "put the book away", plan(carry("book-1", "shelf-a", 0, &[]))),
         (Tiny, "close the door", plan(vec![(Close, "door-exit", "", O, &[], false)])),
         (Tiny, "shut door-exit", plan(vec![(Close, "door-exit", "", O, &[], false)])),

@@ -255,12 +255,15 @@ pub struct ObjectInfo {
     pub near: Option<LocationName>,
 }
 
-/// Reply of `world/objects`.
+/// Reply of `world/objects`: the objects, and the doors (whether a place
+/// behind one can be reached; absent from older worlds).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectsReply {
     pub v: u32,
     pub objects: Vec<ObjectInfo>,
+    #[serde(default)]
+    pub doors: Vec<DoorState>,
 }
 
 impl Message for ObjectsReply {
@@ -270,6 +273,7 @@ impl Message for ObjectsReply {
     fn validate(&self) -> Result<(), ProtocolError> {
         let c = Check::new(Self::KIND);
         check_count(&c, "objects", self.objects.len())?;
+        check_count(&c, "doors", self.doors.len())?;
         for (i, o) in self.objects.iter().enumerate() {
             c.range(&format!("objects[{i}].mass"), o.mass.into(), 0.0, 10_000.0)?;
             o.position

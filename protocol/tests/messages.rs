@@ -261,12 +261,23 @@ fn objects_reply() {
             held_by: None,
             near: Some(LocationName::new("kitchen").unwrap()),
         }],
+        doors: vec![DoorState {
+            id: DoorId::new("door-exit").unwrap(),
+            open: false,
+        }],
     };
+    // A world that does not list its doors yet still answers.
+    let mut old = serde_json::to_value(&msg).unwrap();
+    old.as_object_mut().unwrap().remove("doors");
+    let back: ObjectsReply = decode(&serde_json::to_vec(&old).unwrap()).unwrap();
+    assert!(back.doors.is_empty());
     check_family(
         msg,
         &[
             ("/objects/0/mass", json!(-1.0)),
             ("/objects/0/position/z", json!(1e5)),
+            ("/doors/0/id", json!("a door")),
+            ("/doors/0/open", json!("yes")),
         ],
     );
 }

@@ -401,6 +401,7 @@ async fn answer(keys: &FleetKeys, world: &World, kind: QueryKind, query: Query, 
             let msg = ObjectsReply {
                 v: PROTOCOL_VERSION,
                 objects: world.objects(),
+                doors: world.doors(),
             };
             reply(&query, &msg).await
         }

@@ -1052,16 +1052,20 @@ impl World {
                     }
                 })
                 .collect(),
-            doors: self
-                .doors
-                .iter()
-                .zip(&self.scenario.doors)
-                .map(|(d, s)| DoorState {
-                    id: s.id.clone(),
-                    open: d.open,
-                })
-                .collect(),
+            doors: self.doors(),
         }
+    }
+
+    /// Every door, open or closed.
+    pub fn doors(&self) -> Vec<DoorState> {
+        self.doors
+            .iter()
+            .zip(&self.scenario.doors)
+            .map(|(d, s)| DoorState {
+                id: s.id.clone(),
+                open: d.open,
+            })
+            .collect()
     }
 
     /// A simulated depth scan of robot `i` in its own frame.

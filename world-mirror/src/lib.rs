@@ -8,8 +8,16 @@
 //!   agent's mirror have exactly the same shapes.
 //! - [`mirror`]: an agent's local rapier copy of the world, updated from
 //!   the state stream, for the safety gate's look-ahead. No clock, no I/O.
+//! - [`grid`]: the occupancy grid of a scenario's free space and its A*
+//!   planner (the agents' paths and bids, the gateway's "can the fleet get
+//!   there at all"). No rapier: the only module without the `rapier`
+//!   feature.
 
+pub mod grid;
+#[cfg(feature = "rapier")]
 pub mod mirror;
+#[cfg(feature = "rapier")]
 pub mod shapes;
 
+#[cfg(feature = "rapier")]
 pub use mirror::{Hit, Mirror, Part, SweepSet};
