@@ -253,7 +253,7 @@ impl Core {
             // Committed to us but not picked up by the control loop yet:
             // bidding right after a commit must already say busy, or the
             // next round could give us a second task.
-            || self.table.entries().any(|e| {
+            || self.table.open_entries().any(|e| {
                 matches!(&e.state, TaskState::Assigned { agent, .. } if agent == &self.me.id)
             })
             || self.estop

@@ -131,7 +131,7 @@ impl Execution {
         if self.exec.is_some() || self.charger.is_some() {
             return;
         }
-        let mine = table.entries().find_map(|e| match &e.state {
+        let mine = table.open_entries().find_map(|e| match &e.state {
             TaskState::Assigned { agent, ballot } if agent == &self.me => {
                 Some((&e.spec, ballot.clone()))
             }

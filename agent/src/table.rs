@@ -13,7 +13,20 @@ pub struct Table {
     tasks: BTreeMap<TaskId, TaskEntry>,
     /// Order tasks were first seen, for stable iteration.
     order: Vec<TaskId>,
+    /// The same order, without the tasks that are finished (done, failed
+    /// or cancelled: those states never change again), so that the scans
+    /// made every tick (is anything mine? what is ready?) do not grow
+    /// with every task the fleet ever finished.
+    open: Vec<TaskId>,
     highest_round: u64,
+}
+
+/// Done, failed or cancelled: a state that never changes again.
+fn finished(s: &TaskState) -> bool {
+    matches!(
+        s,
+        TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. }
+    )
 }
 
 /// What applying a commit changed for one agent.
@@ -47,6 +60,7 @@ impl Table {
         for t in tasks {
             if !self.tasks.contains_key(&t.id) {
                 self.order.push(t.id);
+                self.open.push(t.id);
                 self.tasks.insert(
                     t.id,
                     TaskEntry {
@@ -71,6 +85,18 @@ impl Table {
         self.order.iter().filter_map(|id| self.tasks.get(id))
     }
 
+    /// The entries not finished, in announce order.
+    pub fn open_entries(&self) -> impl Iterator<Item = &TaskEntry> {
+        self.open.iter().filter_map(|id| self.tasks.get(id))
+    }
+
+    /// Drops finished tasks from the open list.
+    fn prune(&mut self) {
+        let tasks = &self.tasks;
+        self.open
+            .retain(|id| tasks.get(id).is_some_and(|e| !finished(&e.state)));
+    }
+
     fn deps_done(&self, spec: &TaskSpec) -> bool {
         spec.deps.iter().all(|d| {
             matches!(
@@ -84,7 +110,7 @@ impl Table {
     /// in `live`) with every dependency done. Sorted by id.
     pub fn ready(&self, live: &BTreeSet<RobotId>) -> Vec<TaskId> {
         let mut out: Vec<TaskId> = self
-            .entries()
+            .open_entries()
             .filter(|e| match &e.state {
                 TaskState::Pending | TaskState::Returned { .. } => true,
                 TaskState::Assigned { agent, .. } => !live.contains(agent),
@@ -202,6 +228,9 @@ impl Table {
                 }
             }
         }
+        if !out.is_empty() {
+            self.prune();
+        }
         out
     }
 
@@ -229,6 +258,9 @@ impl Table {
                         reason: d.detail.clone(),
                     }
                 };
+                if finished(&e.state) {
+                    self.prune();
+                }
                 true
             }
             _ => false,
@@ -244,6 +276,9 @@ impl Table {
             let id = pe.spec.id;
             if !self.tasks.contains_key(&id) {
                 self.order.push(id);
+                if !finished(&pe.state) {
+                    self.open.push(id);
+                }
                 let mut e = pe.clone();
                 e.promised = None;
                 self.tasks.insert(id, e);
@@ -277,6 +312,7 @@ impl Table {
                 e.state = pe.state.clone();
             }
         }
+        self.prune();
     }
 
     /// Every entry, for the table query.
@@ -354,6 +390,38 @@ mod tests {
         };
         assert!(t.apply_done(&done));
         assert_eq!(t.ready(&live), vec![b.id]);
+    }
+
+    /// Finished tasks leave the open list (the per-tick scans) but stay
+    /// in the table (its query, its merge).
+    #[test]
+    fn finished_tasks_leave_the_open_list_and_stay_in_the_table() {
+        let mut t = Table::new();
+        let (a, b, c) = (task(vec![]), task(vec![]), task(vec![]));
+        t.announce(&[a.clone(), b.clone(), c.clone()]);
+        t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        t.apply_done(&TaskDone {
+            v: PROTOCOL_VERSION,
+            task: a.id,
+            agent: rid("w1"),
+            ballot: ballot(1, "l"),
+            success: true,
+            detail: String::new(),
+            handed_back: false,
+        });
+        t.cancel(&[b.id], "mission cancelled");
+        let open: Vec<TaskId> = t.open_entries().map(|e| e.spec.id).collect();
+        assert_eq!(open, vec![c.id]);
+        assert_eq!(t.entries().count(), 3);
+        assert_eq!(t.ready(&BTreeSet::new()), vec![c.id]);
+        // A peer's finished task merged in is not open either.
+        let d = task(vec![]);
+        let mut peer = Table::new();
+        peer.announce(std::slice::from_ref(&d));
+        peer.cancel(&[d.id], "gone");
+        t.merge(&peer.snapshot(), 0);
+        assert_eq!(t.open_entries().count(), 1);
+        assert_eq!(t.entries().count(), 4);
     }
 
     #[test]
