@@ -58,7 +58,15 @@ pub struct Allocation {
     /// The static grid inflated by this robot's radius, keyed by the set
     /// of closed doors it was built with.
     grid: Option<(Vec<String>, Grid)>,
+    /// Path lengths of the last bids: task → (from, site, length), reused
+    /// while the robot stands within [`PATH_REUSE_M`] of `from` and the
+    /// site stays (an idle robot re-bids whenever the ready set changes;
+    /// planning every ready task afresh each time dominated large fleets).
+    paths: BTreeMap<TaskId, ([f32; 2], [f32; 2], f64)>,
 }
+
+/// A bid's path length is planned again once the robot moved this far (m).
+pub const PATH_REUSE_M: f32 = 0.5;
 
 impl Default for Allocation {
     fn default() -> Self {
@@ -76,6 +84,7 @@ impl Allocation {
             returned: BTreeMap::new(),
             last_bid: None,
             grid: None,
+            paths: BTreeMap::new(),
         }
     }
 
@@ -338,6 +347,7 @@ impl Allocation {
             let refs: Vec<&str> = closed.iter().map(|s| s.as_str()).collect();
             let g = Grid::new(scenario, radius, &refs);
             self.grid = Some((closed, g));
+            self.paths.clear();
         }
         self.grid.as_ref().map(|(_, g)| g)
     }
@@ -358,9 +368,13 @@ impl Allocation {
         };
         let from = [me.pose.x, me.pose.y];
         let (radius, reach) = cx.view.radius_reach(&cx.me.id);
-        let Some(grid) = self.grid(cx) else {
+        if self.grid(cx).is_none() {
+            return out;
+        }
+        let Some((_, grid)) = self.grid.as_ref() else {
             return out;
         };
+        let near = |a: [f32; 2], b: [f32; 2], m: f32| (a[0] - b[0]).hypot(a[1] - b[1]) < m;
         for t in tasks {
             let Some(spec) = table.get(t).map(|e| &e.spec) else {
                 continue;
@@ -370,9 +384,22 @@ impl Allocation {
             else {
                 continue;
             };
-            if let Some(path) = grid.plan(from, site) {
-                out.insert(spec.id, (f64::from(path.length), site));
+            match self.paths.get(&spec.id) {
+                Some((f, s, len)) if near(*f, from, PATH_REUSE_M) && near(*s, site, 0.01) => {
+                    out.insert(spec.id, (*len, site));
+                }
+                _ => {
+                    if let Some(path) = grid.plan(from, site) {
+                        let len = f64::from(path.length);
+                        self.paths.insert(spec.id, (from, site, len));
+                        out.insert(spec.id, (len, site));
+                    }
+                }
             }
+        }
+        // Forget tasks no longer asked about (bounded by the ready set).
+        if self.paths.len() > 4 * tasks.len().max(16) {
+            self.paths.retain(|t, _| tasks.contains(t));
         }
         out
     }

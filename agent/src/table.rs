@@ -5,6 +5,7 @@
 
 use flotilla_protocol::alloc::{Ballot, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
 use flotilla_protocol::ids::{RobotId, TaskId};
+use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The task table.
@@ -19,6 +20,10 @@ pub struct Table {
     /// with every task the fleet ever finished.
     open: Vec<TaskId>,
     highest_round: u64,
+    /// Bumped by every change that can change [`Table::ready`].
+    version: u64,
+    /// The last [`Table::ready`] answer: (version, live set, ready).
+    ready_memo: RefCell<Option<(u64, BTreeSet<RobotId>, Vec<TaskId>)>>,
 }
 
 /// Done, failed or cancelled: a state that never changes again.
@@ -56,6 +61,7 @@ impl Table {
 
     /// Adds tasks not yet known (announces are idempotent).
     pub fn announce(&mut self, tasks: &[TaskSpec]) -> usize {
+        self.version += 1;
         let mut added = 0;
         for t in tasks {
             if !self.tasks.contains_key(&t.id) {
@@ -109,6 +115,19 @@ impl Table {
     /// Tasks that need an allocation now: pending (or held by an agent not
     /// in `live`) with every dependency done. Sorted by id.
     pub fn ready(&self, live: &BTreeSet<RobotId>) -> Vec<TaskId> {
+        // Asked on every message that may move a round: answered from the
+        // memo while neither the table nor the live set changed.
+        if let Some((v, l, r)) = self.ready_memo.borrow().as_ref() {
+            if *v == self.version && l == live {
+                return r.clone();
+            }
+        }
+        let out = self.compute_ready(live);
+        *self.ready_memo.borrow_mut() = Some((self.version, live.clone(), out.clone()));
+        out
+    }
+
+    fn compute_ready(&self, live: &BTreeSet<RobotId>) -> Vec<TaskId> {
         let mut out: Vec<TaskId> = self
             .open_entries()
             .filter(|e| match &e.state {
@@ -166,6 +185,7 @@ impl Table {
     /// Applies a commit: each assignment takes effect only if its ballot is
     /// higher than the one the task is held under; done tasks never move.
     pub fn apply_commit(&mut self, c: &Commit) -> CommitEffect {
+        self.version += 1;
         self.saw_round(c.ballot.round);
         let mut eff = CommitEffect::default();
         for a in &c.assignments {
@@ -211,6 +231,7 @@ impl Table {
     /// Cancels the tasks among `ids` that are not finished. Returns those
     /// it cancelled.
     pub fn cancel(&mut self, ids: &[TaskId], reason: &str) -> Vec<TaskId> {
+        self.version += 1;
         let mut out = Vec::new();
         for id in ids {
             if let Some(e) = self.tasks.get_mut(id) {
@@ -237,6 +258,7 @@ impl Table {
     /// Applies a completion report if it comes from the task's current
     /// executor under its current ballot. Returns true when it applied.
     pub fn apply_done(&mut self, d: &TaskDone) -> bool {
+        self.version += 1;
         let Some(e) = self.tasks.get_mut(&d.task) else {
             return false;
         };
@@ -271,6 +293,7 @@ impl Table {
     /// and each known task takes whichever state is further along
     /// (terminal beats assigned, a higher ballot beats a lower one).
     pub fn merge(&mut self, peer: &[TaskEntry], peer_round: u64) {
+        self.version += 1;
         self.saw_round(peer_round);
         for pe in peer {
             let id = pe.spec.id;
@@ -399,7 +422,16 @@ mod tests {
         let mut t = Table::new();
         let (a, b, c) = (task(vec![]), task(vec![]), task(vec![]));
         t.announce(&[a.clone(), b.clone(), c.clone()]);
+        let live = BTreeSet::from([rid("w1")]);
+        assert_eq!(t.ready(&live).len(), 3);
         t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        // The memo of ready() follows every change, and the live set.
+        assert_eq!(t.ready(&live).len(), 2);
+        assert_eq!(
+            t.ready(&BTreeSet::new()).len(),
+            3,
+            "w1 gone: its task is ready"
+        );
         t.apply_done(&TaskDone {
             v: PROTOCOL_VERSION,
             task: a.id,
