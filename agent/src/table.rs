@@ -23,8 +23,11 @@ pub struct Table {
     /// Bumped by every change that can change [`Table::ready`].
     version: u64,
     /// The last [`Table::ready`] answer: (version, live set, ready).
-    ready_memo: RefCell<Option<(u64, BTreeSet<RobotId>, Vec<TaskId>)>>,
+    ready_memo: RefCell<Option<ReadyMemo>>,
 }
+
+/// A [`Table::ready`] answer: the table version and live set it was for.
+type ReadyMemo = (u64, BTreeSet<RobotId>, Vec<TaskId>);
 
 /// Done, failed or cancelled: a state that never changes again.
 fn finished(s: &TaskState) -> bool {
