@@ -68,8 +68,9 @@ impl Segment {
 #[derive(Debug, Clone, Default)]
 pub struct Segments {
     list: Vec<Segment>,
-    /// Per cell: its segment, or [`NO_SEGMENT`].
-    of: Vec<u32>,
+    /// Per cell: its segment, or [`NO_SEGMENT`] (shared with each step's
+    /// [`Entries`]).
+    of: Arc<Vec<u32>>,
     /// Per cell: its place in its segment's `cells`.
     place: Vec<u32>,
 }
@@ -81,7 +82,7 @@ pub struct Entries {
     /// that segment may not enter it, else [`NO_SEGMENT`].
     closed: Vec<u32>,
     /// Per cell: its segment.
-    of: Vec<u32>,
+    of: Arc<Vec<u32>>,
     /// Per mover: inside a segment on its way (it goes before anyone
     /// outside: the segment drains instead of being plugged at its mouth
     /// by a robot waiting to come in).
@@ -93,7 +94,7 @@ impl Entries {
     pub fn open(cells: usize) -> Entries {
         Entries {
             closed: vec![NO_SEGMENT; cells],
-            of: vec![NO_SEGMENT; cells],
+            of: Arc::new(vec![NO_SEGMENT; cells]),
             draining: Vec::new(),
         }
     }
@@ -129,9 +130,10 @@ impl Segments {
                 .collect()
         };
         let mut seen = vec![false; n];
+        let mut of = vec![NO_SEGMENT; n];
         let mut out = Segments {
             list: Vec::new(),
-            of: vec![NO_SEGMENT; n],
+            of: Arc::new(Vec::new()),
             place: vec![0; n],
         };
         for start in 0..n as Cell {
@@ -201,7 +203,7 @@ impl Segments {
             }
             let id = out.list.len() as u32;
             for (k, &c) in cells.iter().enumerate() {
-                out.of[c as usize] = id;
+                of[c as usize] = id;
                 out.place[c as usize] = k as u32;
             }
             let beside = mouths.map(|m| {
@@ -220,6 +222,7 @@ impl Segments {
                 beside,
             });
         }
+        out.of = Arc::new(of);
         out
     }
 
@@ -245,14 +248,19 @@ impl Segments {
         dist: &[Arc<Vec<u32>>],
         held: &[(Cell, usize)],
     ) -> Entries {
+        if self.list.is_empty() {
+            // Nothing to lease: no entry is closed.
+            return Entries {
+                closed: Vec::new(),
+                of: self.of.clone(),
+                draining: vec![false; movers.len()],
+            };
+        }
         let mut e = Entries {
             closed: vec![NO_SEGMENT; self.of.len()],
             of: self.of.clone(),
             draining: vec![false; movers.len()],
         };
-        if self.list.is_empty() {
-            return e;
-        }
         // Who is in which segment, at which place.
         let mut inside: Vec<Vec<(usize, u32)>> = vec![Vec::new(); self.list.len()];
         let mut put = |c: Cell, k: usize| {
