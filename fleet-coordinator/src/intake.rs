@@ -316,9 +316,19 @@ impl Gateway {
         // Every place the plan goes to must be within reach with the doors
         // as they are (or as the plan itself leaves them), else the fleet
         // would only fail it later, half done.
-        self.reach
-            .check(&self.scenario, &plan.steps)
-            .map_err(|u| Box::new(unreachable_error(&u, &req.text)))?;
+        if let Err(u) = self.reach.check(&self.scenario, &plan.steps) {
+            let step = plan.steps.get(u.step);
+            let site = step.and_then(|s| {
+                flotilla_mission::lifecycle::site_of(
+                    s.action,
+                    s.target.as_deref(),
+                    s.destination.as_deref(),
+                    &self.scenario,
+                )
+            });
+            tracing::info!(text = %req.text, place = %u.place, ?site, doors = ?u.doors, "mission refused: out of reach");
+            return Err(Box::new(unreachable_error(&u, &req.text)));
+        }
         let id = self.next_mission_id();
         let tasks = match self.ids.as_mut() {
             Some(f) => plan.to_tasks_with(id, req.priority.boost(), &mut || TaskId::from_bits(f())),

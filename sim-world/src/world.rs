@@ -140,6 +140,9 @@ struct Object {
     collider: ColliderHandle,
     half_z: f32,
     held_by: Option<usize>,
+    /// Where it last lay (or was carried) inside the world, above the
+    /// floor: where it is put back if the physics loses it.
+    rest: [f32; 2],
 }
 
 struct Door {
@@ -168,7 +171,12 @@ pub struct World {
     commands_applied: u64,
     commands_rejected: u64,
     command_timeouts: u64,
+    objects_recovered: u64,
 }
+
+/// An object whose centre is this far below the floor's top (m) fell
+/// through it.
+pub const LOST_BELOW_FLOOR_M: f32 = -0.02;
 
 use crate::shapes::{upright, yaw_rot};
 
@@ -193,7 +201,10 @@ impl World {
         let mut entities = HashMap::new();
         let mut static_names = Vec::new();
 
-        // Floor: a thin slab whose top is z = 0, over the bounds plus a margin.
+        // Floor: a slab whose top is z = 0, over the bounds plus a margin,
+        // 1 m thick: an object pressed into a thin slab (between a robot's
+        // body and the floor) past its middle was pushed out through its
+        // bottom and fell for ever.
         let b = &scenario.bounds;
         let (cx, cy) = ((b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0);
         let (hx, hy) = (
@@ -201,7 +212,7 @@ impl World {
             (b.max[1] - b.min[1]) / 2.0 + 1.0,
         );
         let floor = pw.insert_collider(
-            ColliderBuilder::cuboid(hx, hy, 0.05).translation(Vector::new(cx, cy, -0.05)),
+            ColliderBuilder::cuboid(hx, hy, 0.5).translation(Vector::new(cx, cy, -0.5)),
             None,
         );
         entities.insert(floor, Ent::Floor);
@@ -321,6 +332,7 @@ impl World {
                 collider: c,
                 half_z: half[2],
                 held_by: None,
+                rest: [o.position[0], o.position[1]],
             });
         }
 
@@ -346,6 +358,7 @@ impl World {
             commands_applied: 0,
             commands_rejected: 0,
             command_timeouts: 0,
+            objects_recovered: 0,
         }
     }
 
@@ -820,6 +833,7 @@ impl World {
             );
             self.rebuild_physics();
         }
+        self.recover_lost_objects();
         self.step += 1;
 
         // Contacts: people walking into robots, robots overlapping anything.
@@ -953,6 +967,57 @@ impl World {
     /// Rebuilds rapier's world from the scenario and puts every body back
     /// where it was. Bodies are inserted in the same order as at start, so
     /// every handle stays valid.
+    /// An object the physics lost — below the floor (squeezed through it
+    /// between a robot's body and the floor: the soak saw a cup put down
+    /// beside a robot sink and then fall for ever, dragged off by the
+    /// robot) or out of the world's bounds — is put back where it last
+    /// lay, at rest on the surface there. Nothing is lost.
+    fn recover_lost_objects(&mut self) {
+        let b = &self.scenario.bounds;
+        let (min, max) = (b.min, b.max);
+        for o in 0..self.objects.len() {
+            let body = self.objects[o].body;
+            let p = self.pw.bodies[body].translation();
+            let inside = p.x.is_finite()
+                && p.y.is_finite()
+                && p.z.is_finite()
+                && p.x > min[0] - 0.5
+                && p.x < max[0] + 0.5
+                && p.y > min[1] - 0.5
+                && p.y < max[1] + 0.5;
+            let lost = !inside || p.z < LOST_BELOW_FLOOR_M;
+            if !lost {
+                self.objects[o].rest = [p.x, p.y];
+                continue;
+            }
+            if self.objects[o].held_by.is_some() {
+                continue;
+            }
+            let [x, y] = self.objects[o].rest;
+            let z = self.surface_height(x, y) + self.objects[o].half_z + 0.001;
+            tracing::warn!(
+                step = self.step,
+                object = %self.scenario.objects[o].id,
+                at = ?[p.x, p.y, p.z],
+                back_to = ?[x, y, z],
+                "an object fell through the floor or out of the world: put back where it lay"
+            );
+            let rb = &mut self.pw.bodies[body];
+            rb.set_position(
+                Pose::from_parts(Vector::new(x, y, z), Rotation::IDENTITY),
+                true,
+            );
+            rb.set_linvel(Vector::ZERO, true);
+            rb.set_angvel(Vector::ZERO, true);
+            self.objects_recovered += 1;
+        }
+    }
+
+    /// Objects put back after the physics lost them, since the start.
+    pub fn objects_recovered(&self) -> u64 {
+        self.objects_recovered
+    }
+
     pub fn rebuild_physics(&mut self) {
         let objects: Vec<(Pose, Vector, Vector)> = self
             .objects
@@ -1193,5 +1258,47 @@ impl World {
     /// Id of object index `o` (for tests and tools).
     pub fn object_id(&self, o: usize) -> Option<&ObjectId> {
         self.scenario.objects.get(o).map(|s| &s.id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Scenario {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/tiny.json"))
+                .expect("the tiny scenario is shipped");
+        Scenario::from_json(&text).expect("it parses")
+    }
+
+    /// An object the physics lost (below the floor, or out of the world)
+    /// is put back where it last lay, on the floor, at rest.
+    #[test]
+    fn an_object_lost_through_the_floor_is_put_back_where_it_lay() {
+        let mut w = World::new(tiny());
+        for _ in 0..20 {
+            w.step();
+        }
+        let body = w.objects[0].body;
+        let before = w.pw.bodies[body].translation();
+        let half_z = w.objects[0].half_z;
+        for lost in [
+            Vector::new(before.x + 0.4, before.y, -0.6),
+            Vector::new(before.x, before.y + 80.0, 0.3),
+        ] {
+            let rb = &mut w.pw.bodies[body];
+            rb.set_translation(lost, true);
+            rb.set_linvel(Vector::new(0.0, 0.9, -3.0), true);
+            w.step();
+            let p = w.pw.bodies[body].translation();
+            assert!(
+                (p.x - before.x).abs() < 0.05 && (p.y - before.y).abs() < 0.05,
+                "not put back: {p:?}, it lay at {before:?}"
+            );
+            assert!(p.z > 0.0 && p.z < half_z + 0.05, "not on the floor: {p:?}");
+            assert!(w.pw.bodies[body].linvel().length() < 0.5);
+        }
+        assert_eq!(w.objects_recovered(), 2);
     }
 }
