@@ -396,6 +396,36 @@ mod tests {
         assert_ne!(next[1].next, next[1].at, "{:?}", next[1]);
     }
 
+    /// The warehouse's one-lane segments: the kitchen's doorway (one cell
+    /// through its south wall, the only way in) and nothing else (its
+    /// aisles are three cells wide).
+    #[test]
+    fn the_warehouse_kitchen_doorway_is_its_one_lane_segment() {
+        let sc = sim_world::scenario_file::load(
+            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
+        )
+        .expect("the shipped warehouse loads");
+        let radius = sc.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
+        let closed: Vec<&str> = sc
+            .doors
+            .iter()
+            .filter(|d| !d.open)
+            .map(|d| d.id.as_str())
+            .collect();
+        let grid = Grid::new(&sc, radius, &closed);
+        let g = Graph::build(sc.bounds.min, sc.bounds.max, CELL_M, |p| grid.is_free(p));
+        let t = Traffic::new(g.clone());
+        let segs = t.segments().list();
+        assert_eq!(segs.len(), 1, "{segs:?}");
+        assert_eq!(segs[0].cells.len(), 1);
+        assert!(!segs[0].is_bay());
+        let c = g.center(segs[0].cells[0]);
+        assert!(
+            (c[0] - 26.0).abs() < 0.9 && (c[1] - 14.0).abs() < 0.9,
+            "the segment is at {c:?}, not door-kitchen (26, 14)"
+        );
+    }
+
     /// The warehouse's parking cells (the home poses' cells) are distinct,
     /// on the graph, on no location's cell, and leave every location
     /// reachable from every other when all eight robots are parked.

@@ -121,12 +121,25 @@ struct Human {
     vel: [f32; 2],
     /// How long this person has been waiting for a robot (s).
     waiting: f32,
+    /// Closest it has been to its current waypoint (m), and for how long
+    /// it has got no closer while yielding (s).
+    best: f32,
+    held_up: f32,
 }
+
+/// An attentive person who has yielded this long (s) without getting any
+/// closer to their waypoint (hemmed in by robots that wait for them, or
+/// stepping aside one way and back as robots on both sides take turns
+/// being the nearest) gives that waypoint up and heads for the next, as
+/// people do where their way is taken.
+pub const PERSON_GIVES_UP_S: f32 = 8.0;
 
 impl Human {
     /// On to the next waypoint of the loop; at the last one of a walk
     /// that does not repeat, it ends there.
     fn next_waypoint(&mut self) {
+        self.best = f32::INFINITY;
+        self.held_up = 0.0;
         if !self.repeat && self.target + 1 == self.waypoints.len() {
             self.ended = true;
         } else {
@@ -302,6 +315,8 @@ impl World {
                 radius: h.radius,
                 waypoints: h.waypoints.clone(),
                 waiting: 0.0,
+                best: f32::INFINITY,
+                held_up: 0.0,
                 target: 1,
                 repeat: h.repeat,
                 ended: false,
@@ -675,6 +690,20 @@ impl World {
                     blocks.then_some((ahead, cross, rx, ry, rr))
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
+            // Held up (yielding, no closer to the waypoint) for too long:
+            // on to the next waypoint.
+            if dist < h.best - 0.05 {
+                h.best = dist;
+                h.held_up = 0.0;
+            } else if h.attentive && (in_path.is_some() || h.waiting > 0.0) {
+                h.held_up += dt;
+                if h.held_up > PERSON_GIVES_UP_S {
+                    h.next_waypoint();
+                    h.waiting = 0.0;
+                    h.vel = [0.0, 0.0];
+                    continue;
+                }
+            }
             if let (true, true, Some((_, cross, rx, ry, rr))) = (h.attentive, dist > 0.0, in_path) {
                 // A robot standing at the end of this leg: the person turns
                 // to the next waypoint there, as people do where their way
@@ -1270,6 +1299,40 @@ mod tests {
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/tiny.json"))
                 .expect("the tiny scenario is shipped");
         Scenario::from_json(&text).expect("it parses")
+    }
+
+    /// An attentive person whose way is walled off by robots (a row of
+    /// them across the path, nobody moving: they wait for the person, the
+    /// person for them) gives that waypoint up after
+    /// [`PERSON_GIVES_UP_S`] and heads for the next.
+    #[test]
+    fn an_attentive_person_hemmed_in_by_robots_turns_to_the_next_waypoint() {
+        let mut w = World::new(tiny());
+        let h = &w.humans[0];
+        assert!(h.attentive && h.waypoints.len() >= 2);
+        let (p, target) = ([h.pose.x, h.pose.y], h.target);
+        let tgt = h.waypoints[target];
+        let d = (tgt[0] - p[0]).hypot(tgt[1] - p[1]);
+        assert!(d > 2.0, "the person starts next to their waypoint");
+        let (ux, uy) = ((tgt[0] - p[0]) / d, (tgt[1] - p[1]) / d);
+        // Every robot in a row across the path 0.9 m ahead.
+        let n = w.robots.len() as f32;
+        for (k, r) in w.robots.iter_mut().enumerate() {
+            let across = (k as f32 - (n - 1.0) / 2.0) * 0.7;
+            let (x, y) = (p[0] + ux * 0.9 - uy * across, p[1] + uy * 0.9 + ux * across);
+            r.pose = Pose2::new(x, y, 0.0);
+        }
+        let steps = ((PERSON_GIVES_UP_S + 4.0) / w.dt) as usize;
+        let mut turned = false;
+        for _ in 0..steps {
+            w.step();
+            turned |= w.humans[0].target != target;
+        }
+        assert!(
+            turned,
+            "still waiting for the robots after {} s",
+            PERSON_GIVES_UP_S + 4.0
+        );
     }
 
     /// An object the physics lost (below the floor, or out of the world)

@@ -78,11 +78,9 @@ pub struct Segments {
 /// Which entries are closed this step.
 #[derive(Debug, Clone, Default)]
 pub struct Entries {
-    /// Per cell: the segment whose end cell this is when robots outside
-    /// that segment may not enter it, else [`NO_SEGMENT`].
-    closed: Vec<u32>,
-    /// Per cell: its segment.
-    of: Arc<Vec<u32>>,
+    /// `(mouth, end)`: robots on the mouth may not drive onto the end
+    /// cell (the segment is leased the other way, or to another robot).
+    closed: Vec<(Cell, Cell)>,
     /// Per mover: inside a segment on its way (it goes before anyone
     /// outside: the segment drains instead of being plugged at its mouth
     /// by a robot waiting to come in).
@@ -90,28 +88,19 @@ pub struct Entries {
 }
 
 impl Entries {
-    /// No entry closed (a graph of `cells` cells).
-    pub fn open(cells: usize) -> Entries {
-        Entries {
-            closed: vec![NO_SEGMENT; cells],
-            of: Arc::new(vec![NO_SEGMENT; cells]),
-            draining: Vec::new(),
-        }
+    /// No entry closed.
+    pub fn open() -> Entries {
+        Entries::default()
     }
 
     /// Whether a robot on `from` may drive to `to`.
     pub fn may_enter(&self, from: Cell, to: Cell) -> bool {
-        match self.closed.get(to as usize) {
-            Some(&s) if s != NO_SEGMENT => self.of.get(from as usize) == Some(&s),
-            _ => true,
-        }
+        !self.closed.contains(&(from, to))
     }
 
-    /// The end cells closed to robots outside their segment.
-    pub fn closed_cells(&self) -> Vec<Cell> {
-        (0..self.closed.len() as Cell)
-            .filter(|c| self.closed[*c as usize] != NO_SEGMENT)
-            .collect()
+    /// The closed entries, `(mouth, end)`.
+    pub fn closed(&self) -> &[(Cell, Cell)] {
+        &self.closed
     }
 }
 
@@ -153,7 +142,17 @@ impl Segments {
                 }
                 i += 1;
             }
-            if comp.len() < 2 {
+            // One cell between two opposite neighbours (a doorway through
+            // a wall) is a segment too; another lone cell (a corner) is not.
+            let doorway = comp.len() == 1 && {
+                let nb = g.neighbors(start);
+                nb.len() == 2 && {
+                    let (a, b, c) = (g.center(nb[0]), g.center(nb[1]), g.center(start));
+                    ((a[0] - c[0]) + (b[0] - c[0])).abs() < 1e-3
+                        && ((a[1] - c[1]) + (b[1] - c[1])).abs() < 1e-3
+                }
+            };
+            if comp.len() < 2 && !doorway {
                 continue;
             }
             // Walk it from an end (a ring has none: no segment).
@@ -184,7 +183,12 @@ impl Segments {
                     .find(|x| !narrow[*x as usize])
             };
             let last = cells[cells.len() - 1];
-            let mouths = [mouth(cells[0]), mouth(last)];
+            let mouths = if doorway {
+                let nb = g.neighbors(start);
+                [Some(nb[0]), Some(nb[1])]
+            } else {
+                [mouth(cells[0]), mouth(last)]
+            };
             match mouths {
                 [None, None] => continue,
                 [Some(a), Some(b)] => {
@@ -248,19 +252,14 @@ impl Segments {
         dist: &[Arc<Vec<u32>>],
         held: &[(Cell, usize)],
     ) -> Entries {
-        if self.list.is_empty() {
-            // Nothing to lease: no entry is closed.
-            return Entries {
-                closed: Vec::new(),
-                of: self.of.clone(),
-                draining: vec![false; movers.len()],
-            };
-        }
         let mut e = Entries {
-            closed: vec![NO_SEGMENT; self.of.len()],
-            of: self.of.clone(),
+            closed: Vec::new(),
             draining: vec![false; movers.len()],
         };
+        if self.list.is_empty() {
+            // Nothing to lease: no entry is closed.
+            return e;
+        }
         // Who is in which segment, at which place.
         let mut inside: Vec<Vec<(usize, u32)>> = vec![Vec::new(); self.list.len()];
         let mut put = |c: Cell, k: usize| {
@@ -282,7 +281,15 @@ impl Segments {
             let s32 = s as u32;
             let first = seg.cells[0];
             let last = seg.cells[seg.cells.len() - 1];
-            let close = |e: &mut Entries, c: Cell| e.closed[c as usize] = s32;
+            // Closes the end `i` (0 first, 1 last) to robots on its mouth.
+            let ends = [first, last];
+            let close = |e: &mut Entries, i: usize| {
+                if let Some(m) = seg.mouths[i] {
+                    if !e.closed.contains(&(m, ends[i])) {
+                        e.closed.push((m, ends[i]));
+                    }
+                }
+            };
             for &(k, _) in &inside[s] {
                 let m = &movers[k];
                 e.draining[k] |= m.movable && m.at != m.goal;
@@ -307,8 +314,8 @@ impl Segments {
                     .iter()
                     .any(|&(k, _)| !movers[k].movable || movers[k].at != movers[k].goal);
                 if holder {
-                    close(&mut e, first);
-                    close(&mut e, last);
+                    close(&mut e, 0);
+                    close(&mut e, 1);
                 }
                 continue;
             }
@@ -326,7 +333,9 @@ impl Segments {
                         (gp != at).then_some(usize::from(gp > at))
                     }
                     _ => {
-                        let (a, b) = (d(k, first), d(k, last));
+                        // Out by the mouth nearer its goal.
+                        let at_mouth = |i: usize| seg.mouths[i].map_or(FAR, |c| d(k, c));
+                        let (a, b) = (at_mouth(0), at_mouth(1));
                         (a != b).then_some(usize::from(b < a))
                     }
                 };
@@ -335,21 +344,19 @@ impl Segments {
                     None => ways = [true, true],
                 }
             }
-            // Way 1 (towards the last end) enters at the first end.
-            let entry = [last, first];
+            // Way 1 (towards the last end) enters at the first end (0).
+            let entry = [1, 0];
             match ways {
                 [true, true] => {
-                    close(&mut e, first);
-                    close(&mut e, last);
+                    close(&mut e, 0);
+                    close(&mut e, 1);
                 }
                 [false, false] => {
                     // Free: leased to the best robot waiting to come in.
                     match waiting {
-                        [Some(a), Some(b)] => {
-                            close(&mut e, if better(a, b) { last } else { first })
-                        }
-                        [Some(_), None] => close(&mut e, last),
-                        [None, Some(_)] => close(&mut e, first),
+                        [Some(a), Some(b)] => close(&mut e, if better(a, b) { 1 } else { 0 }),
+                        [Some(_), None] => close(&mut e, 1),
+                        [None, Some(_)] => close(&mut e, 0),
                         [None, None] => {}
                     }
                 }
