@@ -7,10 +7,11 @@
 //! kinematic bodies walking their waypoint loops; an attentive one (the
 //! default) stops while a robot is in their path ahead ([`YIELD_AHEAD_M`]),
 //! steps aside after a while, and turns to their next waypoint when a
-//! robot stands at the end of the leg; an inattentive one walks on
-//! regardless. Objects
-//! are dynamic bodies; a held object follows its gripper as a kinematic
-//! sensor and becomes dynamic again when placed.
+//! robot stands at the end of the leg or when robots have held them up
+//! for [`PERSON_GIVES_UP_S`]; an inattentive one walks on regardless.
+//! Objects are dynamic bodies; a held object follows its gripper as a
+//! kinematic sensor and becomes dynamic again when placed; one the physics
+//! loses (through the floor, out of the world) is put back where it lay.
 //!
 //! The model is pure: no clock, no I/O. The same scenario and the same
 //! command sequence give bit-identical [`WorldState`]s.
