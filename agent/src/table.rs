@@ -378,6 +378,19 @@ mod tests {
         }
     }
 
+    /// A successful completion of `task` by `agent` under `b`.
+    fn done_ok(task: TaskId, agent: &str, b: Ballot) -> TaskDone {
+        TaskDone {
+            v: PROTOCOL_VERSION,
+            task,
+            agent: rid(agent),
+            ballot: b,
+            success: true,
+            detail: String::new(),
+            handed_back: false,
+        }
+    }
+
     fn commit(b: Ballot, t: TaskId, agent: &str) -> Commit {
         Commit {
             v: PROTOCOL_VERSION,
@@ -405,15 +418,7 @@ mod tests {
         assert_eq!(t.ready(&live), vec![a.id]);
         t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
         assert!(t.ready(&live).is_empty());
-        let done = TaskDone {
-            v: PROTOCOL_VERSION,
-            task: a.id,
-            agent: rid("w1"),
-            ballot: ballot(1, "l"),
-            success: true,
-            detail: String::new(),
-            handed_back: false,
-        };
+        let done = done_ok(a.id, "w1", ballot(1, "l"));
         assert!(t.apply_done(&done));
         assert_eq!(t.ready(&live), vec![b.id]);
     }
@@ -435,15 +440,7 @@ mod tests {
             3,
             "w1 gone: its task is ready"
         );
-        t.apply_done(&TaskDone {
-            v: PROTOCOL_VERSION,
-            task: a.id,
-            agent: rid("w1"),
-            ballot: ballot(1, "l"),
-            success: true,
-            detail: String::new(),
-            handed_back: false,
-        });
+        t.apply_done(&done_ok(a.id, "w1", ballot(1, "l")));
         t.cancel(&[b.id], "mission cancelled");
         let open: Vec<TaskId> = t.open_entries().map(|e| e.spec.id).collect();
         assert_eq!(open, vec![c.id]);

@@ -396,11 +396,8 @@ mod tests {
         assert_ne!(next[1].next, next[1].at, "{:?}", next[1]);
     }
 
-    /// The warehouse's one-lane segments: the kitchen's doorway (one cell
-    /// through its south wall, the only way in) and nothing else (its
-    /// aisles are three cells wide).
-    #[test]
-    fn the_warehouse_kitchen_doorway_is_its_one_lane_segment() {
+    /// The shipped warehouse and the graph every agent builds of it.
+    fn warehouse_graph() -> (Scenario, Graph) {
         let sc = sim_world::scenario_file::load(
             &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
         )
@@ -414,6 +411,15 @@ mod tests {
             .collect();
         let grid = Grid::new(&sc, radius, &closed);
         let g = Graph::build(sc.bounds.min, sc.bounds.max, CELL_M, |p| grid.is_free(p));
+        (sc, g)
+    }
+
+    /// The warehouse's one-lane segments: the kitchen's doorway (one cell
+    /// through its south wall, the only way in) and nothing else (its
+    /// aisles are three cells wide).
+    #[test]
+    fn the_warehouse_kitchen_doorway_is_its_one_lane_segment() {
+        let (sc, g) = warehouse_graph();
         let t = Traffic::new(g.clone());
         let segs = t.segments().list();
         assert_eq!(segs.len(), 1, "{segs:?}");
@@ -431,19 +437,7 @@ mod tests {
     /// reachable from every other when all eight robots are parked.
     #[test]
     fn warehouse_parking_blocks_no_path() {
-        let sc = sim_world::scenario_file::load(
-            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
-        )
-        .expect("the shipped warehouse loads");
-        let radius = sc.robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
-        let closed: Vec<&str> = sc
-            .doors
-            .iter()
-            .filter(|d| !d.open)
-            .map(|d| d.id.as_str())
-            .collect();
-        let grid = Grid::new(&sc, radius, &closed);
-        let g = Graph::build(sc.bounds.min, sc.bounds.max, CELL_M, |p| grid.is_free(p));
+        let (sc, g) = warehouse_graph();
         let parks: Vec<_> = sc
             .robots
             .iter()
