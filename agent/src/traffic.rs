@@ -419,7 +419,7 @@ mod tests {
     /// aisles are three cells wide).
     #[test]
     fn the_warehouse_kitchen_doorway_is_its_one_lane_segment() {
-        let (sc, g) = warehouse_graph();
+        let (_, g) = warehouse_graph();
         let t = Traffic::new(g.clone());
         let segs = t.segments().list();
         assert_eq!(segs.len(), 1, "{segs:?}");
