@@ -53,6 +53,11 @@ struct Step<'a> {
     /// Segment ends closed by a direction lease.
     entries: Option<&'a Entries>,
     next: Vec<u32>,
+    /// Movers whose [`Step::pibt`] call is on the stack: not to be pushed
+    /// again (without following, a robot pushes before it reserves a cell,
+    /// and four robots on a 2 × 2 block each wanting the next cell round
+    /// pushed each other for ever: a stack overflow at 64 robots).
+    busy: Vec<bool>,
     /// Classic PIBT: a robot may follow into a cell its occupant leaves in
     /// the same step. Off: it pushes the occupant on and waits a step
     /// (bodies that move at their own pace never meet in a cell).
@@ -127,6 +132,7 @@ pub fn step_with(
         held_by: vec![NONE; n],
         entries,
         next: vec![NONE; movers.len()],
+        busy: vec![false; movers.len()],
         follow,
     };
     for &(c, i) in held {
@@ -205,6 +211,13 @@ impl Step<'_> {
     /// Finds a next cell for `i`, pushed by `parent` (whose cell it may not
     /// take: no swaps). False when `i` has to stay.
     fn pibt(&mut self, i: usize, parent: Option<usize>) -> bool {
+        self.busy[i] = true;
+        let moved = self.pibt_inner(i, parent);
+        self.busy[i] = false;
+        moved
+    }
+
+    fn pibt_inner(&mut self, i: usize, parent: Option<usize>) -> bool {
         let at = self.movers[i].at;
         for v in self.candidates(i, parent.is_some()) {
             if (v as usize) >= self.reserved.len() || self.reserved[v as usize] != NONE {
@@ -239,6 +252,7 @@ impl Step<'_> {
             if occupied && !self.follow {
                 // Push the occupant on and wait here for the cell.
                 let moving = match self.next[o as usize] {
+                    NONE if self.busy[o as usize] => false,
                     NONE => self.pibt(o as usize, Some(i)),
                     n => n != v,
                 };
@@ -252,7 +266,10 @@ impl Step<'_> {
                 continue;
             }
             self.take(i, v);
-            if occupied && self.next[o as usize] == NONE && !self.pibt(o as usize, Some(i)) {
+            if occupied
+                && self.next[o as usize] == NONE
+                && (self.busy[o as usize] || !self.pibt(o as usize, Some(i)))
+            {
                 continue;
             }
             return true;
@@ -307,6 +324,39 @@ mod tests {
         // The higher priority goes on, the other is pushed back.
         assert_eq!(next[0], b.at);
         assert_eq!(next[1], cell(&g, 3.5, 0.5));
+    }
+
+    /// Four robots on a full 2 × 2 block, each wanting the next cell
+    /// round: without following nobody can move, and the step says so
+    /// (it used to push round the ring for ever and overflow the stack).
+    #[test]
+    fn a_ring_of_robots_each_pushing_the_next_waits_instead_of_recursing_for_ever() {
+        let g = open(2.0, 2.0);
+        let ring = [
+            cell(&g, 0.5, 0.5),
+            cell(&g, 1.5, 0.5),
+            cell(&g, 1.5, 1.5),
+            cell(&g, 0.5, 1.5),
+        ];
+        let movers: Vec<Mover> = (0..4)
+            .map(|k| m(k as u32, ring[k], ring[(k + 1) % 4], 10.0 - k as f64))
+            .collect();
+        let mut cache = Distances::new();
+        let dist: Vec<Arc<Vec<u32>>> = movers.iter().map(|m| cache.to(&g, m.goal)).collect();
+        let next = step_with(
+            &g,
+            &dist,
+            &movers,
+            Rules {
+                follow: false,
+                ..Rules::default()
+            },
+        );
+        assert_eq!(next, ring.to_vec(), "someone moved into a cell being left");
+        // Textbook PIBT (following) turns the ring.
+        let turned = step(&g, &mut cache, &movers, &[]);
+        let want: Vec<Cell> = (0..4).map(|k| ring[(k + 1) % 4]).collect();
+        assert_eq!(turned, want);
     }
 
     #[test]
