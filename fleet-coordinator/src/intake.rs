@@ -616,21 +616,11 @@ mod tests {
     use flotilla_protocol::mission::{MissionEventKind, MissionPriority};
 
     fn tiny() -> Scenario {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../sim-world/scenarios/tiny.json"
-        ))
-        .unwrap();
-        Scenario::from_json(&text).unwrap()
+        crate::testkit::shipped("tiny")
     }
 
     fn warehouse() -> Scenario {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../sim-world/scenarios/warehouse.json"
-        ))
-        .unwrap();
-        Scenario::from_json(&text).unwrap()
+        crate::testkit::shipped("warehouse")
     }
 
     fn door(id: &str, open: bool) -> DoorState {

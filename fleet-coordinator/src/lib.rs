@@ -14,3 +14,19 @@ pub mod intake;
 pub mod node;
 pub mod reach;
 pub mod store;
+
+/// Test helpers shared by the modules' tests.
+#[cfg(test)]
+pub(crate) mod testkit {
+    use flotilla_protocol::scenario::Scenario;
+
+    /// A shipped scenario of sim-world by name (`tiny`, `warehouse`).
+    pub fn shipped(name: &str) -> Scenario {
+        let path = format!(
+            "{}/../sim-world/scenarios/{name}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let text = std::fs::read_to_string(path).expect("the shipped scenario is there");
+        Scenario::from_json(&text).expect("the shipped scenario parses")
+    }
+}

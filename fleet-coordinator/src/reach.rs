@@ -205,12 +205,7 @@ mod tests {
     use flotilla_mission::vocab::Vocabulary;
 
     fn warehouse() -> Scenario {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../sim-world/scenarios/warehouse.json"
-        ))
-        .unwrap();
-        Scenario::from_json(&text).unwrap()
+        crate::testkit::shipped("warehouse")
     }
 
     fn check(s: &Scenario, text: &str) -> Result<(), Unreachable> {
