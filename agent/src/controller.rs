@@ -105,6 +105,11 @@ pub trait Controller: Send {
     fn heading(&self) -> Option<Heading> {
         None
     }
+    /// True while it waits for the world to change (an object another
+    /// robot carries): meanwhile the robot may stand aside.
+    fn waiting(&self) -> bool {
+        false
+    }
 }
 
 /// Whether a person's surface is within `gap` of this robot's.
@@ -595,6 +600,10 @@ impl Controller for Scripted {
         self.name
     }
 
+    fn waiting(&self) -> bool {
+        self.held_since.is_some()
+    }
+
     fn heading(&self) -> Option<Heading> {
         if self.phase == 0 {
             self.nav.as_ref().map(|n| Heading::To(n.goal()))
@@ -630,6 +639,19 @@ impl Controller for Scripted {
             self.held_since = None;
         }
         if self.phase == 0 {
+            // A door already as wanted: nothing to drive to.
+            if matches!(self.spec.action, Action::Open | Action::Close) {
+                let want_open = self.spec.action == Action::Open;
+                let id = self.object_id();
+                if let Some(d) = input.world.doors.iter().find(|d| d.id.as_str() == id) {
+                    if d.open == want_open {
+                        return ControlOutput::Done(format!(
+                            "door {id} already {}",
+                            if want_open { "open" } else { "closed" }
+                        ));
+                    }
+                }
+            }
             if self.spec.action == Action::Place
                 && input.me.held.as_ref().map(|h| h.as_str()) != Some(self.object_id())
                 && !self.object_id().is_empty()

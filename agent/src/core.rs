@@ -613,6 +613,11 @@ impl Core {
         Some(AgentBlocked { task, why, unblock })
     }
 
+    /// A text map of this agent's last traffic step (debugging jams).
+    pub fn traffic_map(&self) -> Option<String> {
+        self.traffic.render()
+    }
+
     /// The last gate decisions that changed a command, oldest first.
     pub fn audit_log(&self) -> AuditLog {
         self.guard.audit_log()

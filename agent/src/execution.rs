@@ -55,6 +55,10 @@ pub struct Execution {
     /// navigator taking it there.
     park_at: Option<[f32; 2]>,
     parker: Option<Navigator>,
+    /// To the parking spot while the task in hand waits for the world
+    /// (an object another robot carries): out of the way, not pinned on
+    /// the spot where the wait began (a doorway, another task's approach).
+    aside: Option<Navigator>,
     /// World time the robot became idle.
     idle_since: Option<f64>,
     tasks_done: u64,
@@ -81,6 +85,7 @@ impl Execution {
             top_up: None,
             park_at: None,
             parker: None,
+            aside: None,
             idle_since: None,
             tasks_done: 0,
         }
@@ -97,6 +102,9 @@ impl Execution {
     /// Where the robot is being taken, and whether that is to park.
     pub fn heading(&self) -> Option<(Heading, bool)> {
         if let Some(ex) = &self.exec {
+            if let Some(a) = self.aside.as_ref().filter(|_| ex.controller.waiting()) {
+                return Some((Heading::To(a.goal()), true));
+            }
             return ex.controller.heading().map(|h| (h, false));
         }
         if let Some(c) = self.charger.as_ref().or(self.top_up.as_ref()) {
@@ -139,6 +147,7 @@ impl Execution {
         });
         if let Some((spec, ballot)) = mine {
             tracing::info!(agent = %self.me, task = %spec.id, action = ?spec.action, ballot = %ballot, "executing");
+            self.aside = None;
             self.exec = Some(Exec {
                 task: spec.id,
                 action: spec.action,
@@ -225,16 +234,32 @@ impl Execution {
             self.idle_since = None;
             let action = ex.action;
             let (success, detail) = match ex.controller.tick(&input) {
+                ControlOutput::Drive { .. }
+                    if ex.controller.waiting() && self.park_at.is_some() =>
+                {
+                    // Waiting: stand aside at the parking spot meanwhile.
+                    let home = self.park_at.unwrap_or([me.pose.x, me.pose.y]);
+                    let nav = self.aside.get_or_insert_with(|| Navigator::new(home));
+                    return match nav.step(&input) {
+                        Ok(Some(twist)) => Drive::Move {
+                            twist,
+                            gripper: None,
+                            door: None,
+                        },
+                        Ok(None) | Err(_) => Drive::Stop,
+                    };
+                }
                 ControlOutput::Drive {
                     twist,
                     gripper,
                     door,
                 } => {
+                    self.aside = None;
                     return Drive::Move {
                         twist,
                         gripper,
                         door,
-                    }
+                    };
                 }
                 ControlOutput::Done(d) => (true, d),
                 // The world's record decides: a pick-up that gave up with

@@ -74,6 +74,8 @@ pub struct FleetTraffic {
     peers: HashMap<RobotId, Peer>,
     last_step: Option<i64>,
     mine: Option<MyAdvice>,
+    /// The robots of the last step, as it saw them (for [`Self::render`]).
+    last_robots: Vec<Robot>,
 }
 
 impl FleetTraffic {
@@ -215,6 +217,13 @@ impl FleetTraffic {
         })
     }
 
+    /// A text map of the last step: the graph and every robot on it as
+    /// this agent saw them ([`Traffic::render`]); `None` before a step.
+    pub fn render(&self) -> Option<String> {
+        let p = self.planner.as_ref()?;
+        (!self.last_robots.is_empty()).then(|| p.render(&self.last_robots))
+    }
+
     /// Steps computed so far.
     pub fn steps(&self) -> u64 {
         self.planner.as_ref().map_or(0, |p| p.steps())
@@ -319,6 +328,7 @@ impl FleetTraffic {
             })
             .collect();
         let advice = planner.step(&robots, &people);
+        self.last_robots = robots;
         self.mine = my_index
             .and_then(|i| advice.get(i).copied().flatten())
             .map(|advice| MyAdvice {

@@ -109,6 +109,11 @@ struct Cli {
     /// idle robots do not park (the layer before docs/traffic.md).
     #[arg(long)]
     no_traffic: bool,
+    /// With --soak-minutes: print the first agent's traffic map (its last
+    /// step: the cell graph, every robot and its goal) at these simulated
+    /// seconds, on stderr (comma-separated; for debugging jams).
+    #[arg(long, value_name = "SECONDS", value_delimiter = ',')]
+    map_at: Vec<f64>,
     /// With --soak-minutes: run the same stream again with --no-traffic
     /// and print its figures beside (suffix `_no_traffic`).
     #[arg(long)]
@@ -196,7 +201,26 @@ fn one_run(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<(Repor
         let end = minutes * 60.0;
         let mut t = 1.0;
         let mut last_progress = 0.0;
-        while t < end {
+        let mut maps: Vec<f64> = cli.map_at.clone();
+        maps.sort_by(f64::total_cmp);
+        maps.reverse();
+        let first = ids.first().cloned();
+        while t < end || maps.last().is_some_and(|m| *m <= t) {
+            while maps.last().is_some_and(|m| *m <= t) {
+                maps.pop();
+                let map = first
+                    .as_ref()
+                    .and_then(|id| sim.core(id))
+                    .and_then(|c| c.traffic_map());
+                eprintln!(
+                    "[fleet-sim] traffic map at {t:.1} s ({} missions open):\n{}",
+                    sim.open_missions(),
+                    map.unwrap_or_else(|| "(no traffic step yet)".into())
+                );
+            }
+            if t >= end {
+                break;
+            }
             while sim.open_missions() < cli.concurrent.max(1) {
                 let before = sim.missions_sent() + sim.report_refused();
                 let text = fleet_sim::soak::random_mission(&scenario, &mut rng);

@@ -92,6 +92,11 @@ impl Graph {
         self.size
     }
 
+    /// Lattice width and height (cells); cell `y * width + x`.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.w, self.h)
+    }
+
     /// Number of cells (free or not).
     pub fn len(&self) -> usize {
         self.free.len()

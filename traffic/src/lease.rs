@@ -44,6 +44,27 @@ pub const NO_SEGMENT: u32 = u32::MAX;
 /// the way through is a bulge, not a corridor.
 pub const BYPASS_HOPS: u32 = 3;
 
+/// A room's capacity: one robot on its way or at work for this many of
+/// its cells (the rest is room to pass and to turn).
+pub const ROOM_CELLS_PER_ROBOT: usize = 3;
+/// A side of a corridor is a room when it holds at most this share of the
+/// graph's free cells (two halls of a size are not rooms of each other).
+pub const ROOM_SHARE: f64 = 1.0 / 3.0;
+
+/// The cells behind a corridor or doorway that is their only way in.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Room {
+    /// The segment that leads in.
+    pub door: u32,
+    /// Which of its ends (0 first, 1 last) opens into the room.
+    pub inner: usize,
+    /// The room's cells (the segment's not included).
+    pub cells: Vec<Cell>,
+    /// Robots on their way or at work it admits at once (the segment's
+    /// included).
+    pub capacity: usize,
+}
+
 /// A one-lane chain of cells.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Segment {
@@ -68,6 +89,9 @@ impl Segment {
 #[derive(Debug, Clone, Default)]
 pub struct Segments {
     list: Vec<Segment>,
+    rooms: Vec<Room>,
+    /// Per cell: its room, or [`NO_SEGMENT`].
+    room_of: Vec<u32>,
     /// Per cell: its segment, or [`NO_SEGMENT`] (shared with each step's
     /// [`Entries`]).
     of: Arc<Vec<u32>>,
@@ -122,6 +146,8 @@ impl Segments {
         let mut of = vec![NO_SEGMENT; n];
         let mut out = Segments {
             list: Vec::new(),
+            rooms: Vec::new(),
+            room_of: vec![NO_SEGMENT; n],
             of: Arc::new(Vec::new()),
             place: vec![0; n],
         };
@@ -227,7 +253,52 @@ impl Segments {
             });
         }
         out.of = Arc::new(of);
+        out.find_rooms(g);
         out
+    }
+
+    /// The rooms behind corridors that are their only way in.
+    fn find_rooms(&mut self, g: &Graph) {
+        let n = g.len();
+        let free = g.free_cells().max(1);
+        for (s, seg) in self.list.iter().enumerate() {
+            let [Some(a), Some(b)] = seg.mouths else {
+                continue;
+            };
+            let mut avoid = vec![false; n];
+            for &c in &seg.cells {
+                avoid[c as usize] = true;
+            }
+            // Both sides, each reached from its mouth without the segment.
+            let sides = [a, b].map(|m| reach_avoiding(g, m, &avoid));
+            if sides[0].contains(&b) {
+                continue; // there is a way round: no room
+            }
+            let inner = usize::from(sides[1].len() < sides[0].len());
+            let cells = sides[inner].clone();
+            if cells.len() as f64 > free as f64 * ROOM_SHARE
+                || cells
+                    .iter()
+                    .any(|c| self.room_of[*c as usize] != NO_SEGMENT)
+            {
+                continue;
+            }
+            let id = self.rooms.len() as u32;
+            for &c in &cells {
+                self.room_of[c as usize] = id;
+            }
+            self.rooms.push(Room {
+                door: s as u32,
+                inner,
+                capacity: (cells.len() / ROOM_CELLS_PER_ROBOT).max(1),
+                cells,
+            });
+        }
+    }
+
+    /// The rooms (behind a corridor or doorway that is their only way in).
+    pub fn rooms(&self) -> &[Room] {
+        &self.rooms
     }
 
     /// Every segment.
@@ -277,6 +348,28 @@ impl Segments {
             put(c, k);
         }
         let d = |k: usize, c: Cell| dist[k].get(c as usize).copied().unwrap_or(FAR);
+        // Rooms at capacity: their door's outer end is closed, and nobody
+        // waits there for a lease.
+        let mut full = vec![None; self.list.len()];
+        for (r, room) in self.rooms.iter().enumerate() {
+            let busy = |m: &Mover| !m.movable || m.at != m.goal;
+            let within = |c: Cell| {
+                self.room_of.get(c as usize) == Some(&(r as u32))
+                    || self.segment_of(c) == Some(room.door)
+            };
+            let mut counted = vec![false; movers.len()];
+            for (k, m) in movers.iter().enumerate() {
+                counted[k] = busy(m) && within(m.at);
+            }
+            for &(c, k) in held {
+                if busy(&movers[k]) && within(c) {
+                    counted[k] = true;
+                }
+            }
+            if counted.iter().filter(|c| **c).count() >= room.capacity {
+                full[room.door as usize] = Some(1 - room.inner);
+            }
+        }
         for (s, seg) in self.list.iter().enumerate() {
             let s32 = s as u32;
             let first = seg.cells[0];
@@ -297,8 +390,14 @@ impl Segments {
             // Robots waiting at or beside a mouth to come in: the best
             // (priority, rank) by end.
             let mut waiting: [Option<(f64, u32)>; 2] = [None, None];
+            if let Some(outer) = full[s] {
+                close(&mut e, outer);
+            }
             for (end, (mouth, cell)) in seg.mouths.iter().zip([first, last]).enumerate() {
                 let Some(mouth) = *mouth else { continue };
+                if full[s] == Some(end) {
+                    continue;
+                }
                 for (k, m) in movers.iter().enumerate() {
                     let near = m.at == mouth || seg.beside[end].contains(&m.at);
                     if near && m.movable && d(k, cell) < d(k, m.at) {
@@ -382,6 +481,24 @@ impl Segments {
 /// Higher priority first, then the lower rank.
 fn better(a: (f64, u32), b: (f64, u32)) -> bool {
     a.0 > b.0 || (a.0 == b.0 && a.1 < b.1)
+}
+
+/// The cells reached from `a` through no cell in `avoid`.
+fn reach_avoiding(g: &Graph, a: Cell, avoid: &[bool]) -> Vec<Cell> {
+    let mut seen = vec![false; g.len()];
+    seen[a as usize] = true;
+    let mut out = vec![a];
+    let mut i = 0;
+    while i < out.len() {
+        for &x in g.neighbors(out[i]) {
+            if !seen[x as usize] && !avoid[x as usize] {
+                seen[x as usize] = true;
+                out.push(x);
+            }
+        }
+        i += 1;
+    }
+    out
 }
 
 /// Hops from `a` to `b` through no cell in `avoid`.

@@ -373,6 +373,80 @@ impl Traffic {
         out
     }
 
+    /// A text map of the graph with `robots` on it, north up: `#` no
+    /// floor, `.` a free cell, `=` a one-lane segment's cell, `+` a
+    /// robot's goal, and each robot by its rank (`0`–`9`, `a`–`z`, `A`–`Z`,
+    /// then `@`); then a legend line (cell, goal cell, priority; `!` for a
+    /// robot that may not be pushed). For debugging jams
+    /// (`fleet-sim --map-at`).
+    pub fn render(&self, robots: &[Robot]) -> String {
+        let g = &self.graph;
+        let (w, h) = g.dims();
+        let mut grid: Vec<Vec<char>> = (0..h)
+            .map(|y| {
+                (0..w)
+                    .map(|x| {
+                        let c = (y * w + x) as Cell;
+                        if !g.is_free(c) {
+                            '#'
+                        } else if self.segments.segment_of(c).is_some() {
+                            '='
+                        } else {
+                            '.'
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let glyph = |rank: u32| {
+            const G: &[u8] = b"0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ";
+            G.get(rank as usize).map_or('@', |b| *b as char)
+        };
+        let mut put = |c: Cell, ch: char| {
+            let (x, y) = (c as usize % w, c as usize / w);
+            if let Some(v) = grid.get_mut(y).and_then(|r| r.get_mut(x)) {
+                *v = ch;
+            }
+        };
+        for r in robots {
+            if let Some(c) = r.goal.and_then(|p| g.cell_at(p)) {
+                put(c, '+');
+            }
+        }
+        let mut legend = Vec::new();
+        for r in robots {
+            if let Some(c) = g.cell_at(r.pos) {
+                put(c, glyph(r.rank));
+            }
+            let goal = r.goal.and_then(|p| g.cell_at(p));
+            let at = g.cell_at(r.pos);
+            // Off the lattice (its own cell is not free): where it is.
+            let off = if std::env::var_os("FLOTILLA_MAP_POS").is_some()
+                || (at.is_some() && g.raw_cell(r.pos) != at)
+            {
+                format!("({:.2},{:.2})", r.pos[0], r.pos[1])
+            } else {
+                String::new()
+            };
+            legend.push(format!(
+                "{}{}@{}{off}->{} p{:.0}",
+                if r.movable { "" } else { "!" },
+                glyph(r.rank),
+                at.map_or("-".into(), |c| c.to_string()),
+                goal.map_or("-".into(), |c| c.to_string()),
+                r.priority
+            ));
+        }
+        let mut out: String = grid
+            .iter()
+            .rev()
+            .map(|row| row.iter().collect::<String>() + "\n")
+            .collect();
+        out.push_str(&legend.join("  "));
+        out.push('\n');
+        out
+    }
+
     /// Whether every cell that would take `m` closer to its goal (`d`) is
     /// an entry closed to it (and there is one).
     fn leased_out(&self, m: &Mover, d: &[u32], entries: &Entries) -> bool {
