@@ -424,6 +424,105 @@ mod tests {
         v
     }
 
+    /// A pick-up whose object another robot carries stands aside at its
+    /// parking spot while it waits — movable, so the traffic step can
+    /// move it on — instead of staying pinned where the wait began (the
+    /// 64-robot soak: such robots held the kitchen doorway for minutes);
+    /// it keeps its task, and goes for the object once it is put down.
+    #[test]
+    fn a_pick_up_waiting_for_a_carried_object_stands_aside_at_its_parking_spot() {
+        use flotilla_protocol::alloc::{Assignment, Capability, Commit, TaskSpec};
+        use flotilla_protocol::geometry::{Point3, Quat};
+        use flotilla_protocol::world::ObjectState;
+        let sc = tiny();
+        let me = RobotId::new("worker-1").unwrap();
+        let park = [2.25, 6.75];
+        let spec = TaskSpec {
+            id: TaskId::new_random(),
+            mission: None,
+            action: Action::PickUp,
+            target: Some("cup-1".into()),
+            destination: None,
+            capability: Capability::ObjectManipulation,
+            priority: 5,
+            deps: vec![],
+            same_robot_as_dep: false,
+        };
+        let mut table = Table::new();
+        table.announce(std::slice::from_ref(&spec));
+        table.apply_commit(&Commit {
+            v: PROTOCOL_VERSION,
+            ballot: Ballot {
+                round: 1,
+                proposer: RobotId::new("leader-1").unwrap(),
+            },
+            tasks: vec![],
+            assignments: vec![Assignment {
+                task: spec.id,
+                agent: me.clone(),
+                cost: 1.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        });
+        let view = |carried: bool, t: f64| {
+            let mut w = world(&sc, [4.0, 2.0], &[]);
+            w.sim_time = t;
+            w.objects.push(ObjectState {
+                id: flotilla_protocol::ids::ObjectId::new("cup-1").unwrap(),
+                position: Point3 {
+                    x: 4.7,
+                    y: 3.0,
+                    z: 0.8,
+                },
+                rotation: Quat {
+                    w: 1.0,
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+                linvel: Point3 {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+                angvel: Point3 {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+                held_by: carried.then(|| RobotId::new("worker-2").unwrap()),
+            });
+            let mut v = WorldView::new();
+            v.set_scenario(sc.clone());
+            v.set_world(Arc::new(w), Time::from_millis((t * 1000.0) as u64));
+            v
+        };
+        let mut ex = Execution::new(me);
+        ex.set_parking(Some(park));
+        ex.pick_up(&table);
+        let mut t = 1.0;
+        for _ in 0..5 {
+            let _ = ex.drive(&view(true, t), 0.2, None);
+            t += 0.1;
+        }
+        assert!(ex.busy(), "keeps its task while it waits");
+        assert_eq!(
+            ex.heading(),
+            Some((Heading::To(park), true)),
+            "waits at its parking spot, movable"
+        );
+        // Put down: it goes for the object again.
+        let _ = ex.drive(&view(false, t), 0.2, None);
+        assert!(
+            matches!(ex.heading(), Some((Heading::To(g), false)) if g != park),
+            "{:?}",
+            ex.heading()
+        );
+    }
+
     /// Where an idle robot is heading after `secs` of idling.
     fn heading_after(battery: f32, other_on_dock: bool, secs: f64) -> Option<Heading> {
         let mut ex = Execution::new(RobotId::new("worker-1").unwrap());

@@ -109,6 +109,10 @@ pub struct Entries {
     /// outside: the segment drains instead of being plugged at its mouth
     /// by a robot waiting to come in).
     pub draining: Vec<bool>,
+    /// `(mouth, end)`: the outer entries of rooms' doors. Nobody is pushed
+    /// in there (it would only have to come out again past the robots
+    /// waiting to go in); a robot enters only on its own way in.
+    no_push: Vec<(Cell, Cell)>,
 }
 
 impl Entries {
@@ -120,6 +124,12 @@ impl Entries {
     /// Whether a robot on `from` may drive to `to`.
     pub fn may_enter(&self, from: Cell, to: Cell) -> bool {
         !self.closed.contains(&(from, to))
+    }
+
+    /// Whether a robot pushed from `from` to `to` would be pushed into a
+    /// room's door.
+    pub fn no_push(&self, from: Cell, to: Cell) -> bool {
+        self.no_push.contains(&(from, to))
     }
 
     /// The closed entries, `(mouth, end)`.
@@ -326,7 +336,20 @@ impl Segments {
         let mut e = Entries {
             closed: Vec::new(),
             draining: vec![false; movers.len()],
+            no_push: Vec::new(),
         };
+        for room in &self.rooms {
+            let seg = &self.list[room.door as usize];
+            let outer = 1 - room.inner;
+            let end = if outer == 0 {
+                seg.cells[0]
+            } else {
+                seg.cells[seg.cells.len() - 1]
+            };
+            if let Some(m) = seg.mouths[outer] {
+                e.no_push.push((m, end));
+            }
+        }
         if self.list.is_empty() {
             // Nothing to lease: no entry is closed.
             return e;

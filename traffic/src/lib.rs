@@ -642,16 +642,16 @@ impl Traffic {
             if parent.len() > SEARCH_BUDGET {
                 return None;
             }
-            for (o, &c) in options.iter_mut().zip(&cur) {
+            for (r, (o, &c)) in options.iter_mut().zip(&cur).enumerate() {
                 o.clear();
                 o.push(c);
-                o.extend(
-                    self.graph
-                        .neighbors(c)
-                        .iter()
-                        .copied()
-                        .filter(|x| !blocked[*x as usize] && entries.may_enter(c, *x)),
-                );
+                // The robots moved out of its way are not moved into a
+                // room's door (the stalled robot itself may go in).
+                o.extend(self.graph.neighbors(c).iter().copied().filter(|x| {
+                    !blocked[*x as usize]
+                        && entries.may_enter(c, *x)
+                        && (r == 0 || !entries.no_push(c, *x))
+                }));
             }
             let mut pick = vec![0usize; n];
             'joint: loop {

@@ -234,6 +234,13 @@ impl Step<'_> {
             if self.entries.is_some_and(|e| !e.may_enter(at, v)) {
                 continue;
             }
+            // Pushed into a room's door, not on its own way in: no.
+            if parent.is_some()
+                && self.d(i, v) >= self.d(i, at)
+                && self.entries.is_some_and(|e| e.no_push(at, v))
+            {
+                continue;
+            }
             let h = self.held_by[v as usize];
             if h != NONE && h as usize != i && v != at {
                 continue;

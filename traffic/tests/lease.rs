@@ -212,3 +212,94 @@ fn a_bay_holds_one_robot_at_a_time() {
     assert_eq!(together, 0, "two robots on their way in the bay at once");
     assert_eq!(robots[0].pos, [7.5, 1.5], "robot 0 never got to the back");
 }
+
+/// A 10 × 4 m hall (y < 4) and, behind a wall with a one-cell doorway at
+/// x ∈ [4, 5], a 6 × 3 m room (x ∈ [2, 8], y ∈ [5, 8]): 18 cells, room
+/// for 6 robots at once.
+fn hall_and_room() -> Graph {
+    Graph::build([0.0, 0.0], [10.0, 8.0], 1.0, |p| {
+        p[1] < 4.0
+            || ((4.0..5.0).contains(&p[0]) && p[1] < 5.0)
+            || ((2.0..8.0).contains(&p[0]) && p[1] >= 5.0)
+    })
+}
+
+/// Ten robots in the hall each go to a cell of the room, work there 20
+/// steps (not to be pushed) and come back out. The room admits robots on
+/// their way or at work only up to its capacity: the others wait in the
+/// hall (without the admission all ten are in at once and the last ones
+/// in block those that want out), and every robot gets in and out.
+#[test]
+fn a_room_behind_a_doorway_admits_robots_up_to_its_capacity() {
+    let g = hall_and_room();
+    let mut t = Traffic::new(g.clone());
+    let rooms = t.segments().rooms().to_vec();
+    assert_eq!(rooms.len(), 1, "{rooms:?}");
+    let room = &rooms[0];
+    assert_eq!(room.cells.len(), 18);
+    assert_eq!(room.capacity, 6);
+    let inside = |p: [f32; 2]| p[1] >= 4.0;
+    let room_goals: Vec<[f32; 2]> = (0..10)
+        .map(|k| [2.5 + (k % 6) as f32, 5.5 + (k / 6) as f32 * 2.0])
+        .collect();
+    let hall: Vec<[f32; 2]> = (0..10).map(|k| [0.5 + k as f32, 0.5]).collect();
+    let mut robots: Vec<Robot> = (0..10)
+        .map(|k| robot(k as u32, [0.5 + k as f32, 2.5], room_goals[k]))
+        .collect();
+    // Per robot: 0 on its way in, 1..=20 at work, 21 on its way out, 22 out.
+    let mut phase = [0u32; 10];
+    let mut most = 0;
+    for _ in 0..2000 {
+        let advice: Vec<_> = t
+            .step(&robots, &[])
+            .into_iter()
+            .map(|a| a.expect("on the graph"))
+            .collect();
+        for (k, (r, a)) in robots.iter_mut().zip(&advice).enumerate() {
+            r.pos = a.to;
+            let on_goal = r.goal.is_some_and(|gl| g.cell_at(gl) == Some(a.next));
+            match phase[k] {
+                0 if on_goal => {
+                    phase[k] = 1;
+                    r.movable = false;
+                }
+                1..=19 => phase[k] += 1,
+                20 => {
+                    phase[k] = 21;
+                    r.movable = true;
+                    r.goal = Some(hall[k]);
+                    r.priority = 1.0e4;
+                }
+                21 if on_goal => {
+                    phase[k] = 22;
+                    r.priority = 0.0;
+                }
+                _ => r.priority += 1.0,
+            }
+        }
+        let busy = robots
+            .iter()
+            .zip(&phase)
+            .filter(|(r, p)| inside(r.pos) && **p < 22 && (**p > 0 || !on_cell(&g, r)))
+            .count();
+        most = most.max(busy);
+        if phase.iter().all(|p| *p == 22) {
+            break;
+        }
+    }
+    assert!(
+        phase.iter().all(|p| *p == 22),
+        "not all in and out: {phase:?}\n{}",
+        t.render(&robots)
+    );
+    assert!(
+        most <= room.capacity,
+        "{most} robots on their way or at work in a room for {}",
+        room.capacity
+    );
+}
+
+/// Whether `r` stands on its goal's cell.
+fn on_cell(g: &Graph, r: &Robot) -> bool {
+    r.goal.and_then(|p| g.cell_at(p)) == g.cell_at(r.pos)
+}
