@@ -3,8 +3,8 @@
 //! promises never go down, a task is done only when its current executor
 //! says so under its current ballot.
 
-use flotilla_protocol::alloc::{Ballot, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
-use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::alloc::{Action, Ballot, Commit, TaskDone, TaskEntry, TaskSpec, TaskState};
+use flotilla_protocol::ids::{MissionId, RobotId, TaskId};
 use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -131,6 +131,10 @@ impl Table {
     }
 
     fn compute_ready(&self, live: &BTreeSet<RobotId>) -> Vec<TaskId> {
+        let held = self.objects_in_hand();
+        // Of the pick-ups of one object waiting, the first announced goes
+        // first; the others wait for it to be put down again.
+        let mut first: BTreeMap<&str, Option<MissionId>> = BTreeMap::new();
         let mut out: Vec<TaskId> = self
             .open_entries()
             .filter(|e| match &e.state {
@@ -139,9 +143,43 @@ impl Table {
                 _ => false,
             })
             .filter(|e| self.deps_done(&e.spec))
+            .filter(|e| {
+                let (Action::PickUp, Some(x)) = (e.spec.action, e.spec.target.as_deref()) else {
+                    return true;
+                };
+                if held.get(x).is_some_and(|m| *m != e.spec.mission) {
+                    return false;
+                }
+                *first.entry(x).or_insert(e.spec.mission) == e.spec.mission
+            })
             .map(|e| e.spec.id)
             .collect();
         out.sort();
+        out
+    }
+
+    /// The objects a mission has in hand, and that mission: its pick-up of
+    /// the object is committed, or done with its place still open. Another
+    /// mission's pick-up of such an object is not ready (two robots sent
+    /// for one cup: one waits for ever, or for the other to put it down).
+    fn objects_in_hand(&self) -> BTreeMap<&str, Option<MissionId>> {
+        let mut out = BTreeMap::new();
+        let mut picking: BTreeSet<(Option<MissionId>, &str)> = BTreeSet::new();
+        for e in self.open_entries() {
+            if let (Action::PickUp, Some(x)) = (e.spec.action, e.spec.target.as_deref()) {
+                picking.insert((e.spec.mission, x));
+                if matches!(e.state, TaskState::Assigned { .. }) {
+                    out.insert(x, e.spec.mission);
+                }
+            }
+        }
+        for e in self.open_entries() {
+            if let (Action::Place, Some(x)) = (e.spec.action, e.spec.target.as_deref()) {
+                if !picking.contains(&(e.spec.mission, x)) {
+                    out.entry(x).or_insert(e.spec.mission);
+                }
+            }
+        }
         out
     }
 
@@ -406,6 +444,51 @@ mod tests {
             live_weight: 9.5,
             fleet_weight: 9.5,
         }
+    }
+
+    /// Two missions for one cup: the second one's pick-up is not ready
+    /// while the first has the cup in hand (its pick-up committed, or done
+    /// with its place open), so no robot is sent for a cup another robot
+    /// carries; once the first put it down, the second goes.
+    #[test]
+    fn one_mission_at_a_time_has_an_object_in_hand() {
+        let spec = |mission: MissionId, action: Action, deps: Vec<TaskId>| TaskSpec {
+            mission: Some(mission),
+            action,
+            target: Some("cup-red".into()),
+            destination: (action == Action::Place).then(|| "table".into()),
+            ..task(deps)
+        };
+        let (ma, mb) = (MissionId::new_random(), MissionId::new_random());
+        let pick_a = spec(ma, Action::PickUp, vec![]);
+        let place_a = spec(ma, Action::Place, vec![pick_a.id]);
+        let pick_b = spec(mb, Action::PickUp, vec![]);
+        let place_b = spec(mb, Action::Place, vec![pick_b.id]);
+        let other = task(vec![]);
+        let mut t = Table::new();
+        t.announce(&[
+            pick_a.clone(),
+            place_a.clone(),
+            pick_b.clone(),
+            place_b.clone(),
+            other.clone(),
+        ]);
+        let live: BTreeSet<RobotId> = [rid("w1"), rid("w2")].into();
+        let sorted = |mut v: Vec<TaskId>| {
+            v.sort();
+            v
+        };
+        // Both pick-ups wait; the first announced goes first.
+        assert_eq!(t.ready(&live), sorted(vec![pick_a.id, other.id]));
+        t.apply_commit(&commit(ballot(1, "l"), pick_a.id, "w1"));
+        t.apply_commit(&commit(ballot(1, "l"), other.id, "w2"));
+        assert!(t.ready(&live).is_empty(), "the cup is being fetched");
+        t.apply_done(&done_ok(pick_a.id, "w1", ballot(1, "l")));
+        assert_eq!(t.ready(&live), vec![place_a.id], "in w1's hand");
+        t.apply_commit(&commit(ballot(2, "l"), place_a.id, "w1"));
+        assert!(t.ready(&live).is_empty());
+        t.apply_done(&done_ok(place_a.id, "w1", ballot(2, "l")));
+        assert_eq!(t.ready(&live), vec![pick_b.id], "put down: the next one");
     }
 
     #[test]

@@ -376,6 +376,9 @@ fn run(cli: &Cli) -> anyhow::Result<bool> {
                 .map(|f| format!(", finished {f:.1} s"))
                 .unwrap_or_default()
         );
+        for t in &m.open_tasks {
+            println!("    open: {t}");
+        }
     }
     for (text, why) in &report.refused {
         println!("  refused {text:?}: {why}");

@@ -261,6 +261,9 @@ pub struct MissionOutcome {
     pub tasks: usize,
     /// Tasks done (as the gateway saw them).
     pub tasks_done: usize,
+    /// Of a mission still open: each task not done (action, target,
+    /// progress, agent, commits, last word).
+    pub open_tasks: Vec<String>,
 }
 
 /// What a run did and what the checkers found.
@@ -1372,6 +1375,28 @@ impl FleetSim {
                     .iter()
                     .filter(|t| t.progress == flotilla_protocol::mission::TaskProgress::Done)
                     .count(),
+                open_tasks: if v.state.is_terminal() {
+                    Vec::new()
+                } else {
+                    v.tasks
+                        .iter()
+                        .filter(|t| t.progress != flotilla_protocol::mission::TaskProgress::Done)
+                        .map(|t| {
+                            format!(
+                                "{:?} {} {:?} by {} ({} commits{})",
+                                t.spec.action,
+                                t.spec.target.as_deref().unwrap_or("-"),
+                                t.progress,
+                                t.agent.as_ref().map_or("nobody", |a| a.as_str()),
+                                t.commits,
+                                t.detail
+                                    .as_deref()
+                                    .map(|d| format!("; {d}"))
+                                    .unwrap_or_default()
+                            )
+                        })
+                        .collect()
+                },
             });
         }
         let tables: Vec<TaskTable> = self
