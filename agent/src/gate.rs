@@ -65,6 +65,12 @@ pub const LOOKAHEAD_MARGIN_M: f32 = 0.03;
 /// The swept hull is this much wider than the robot (m), so a path along
 /// a wall or shelf that drifts into it is turned away before it grazes.
 pub const LOOKAHEAD_CLEARANCE_M: f32 = 0.01;
+/// A hull this close to a fixed part touches it: it translates only away.
+pub const TOUCH_GAP_M: f32 = 0.02;
+/// The step a touching hull's command is tried over (m) …
+const TOUCH_STEP_M: f32 = 0.05;
+/// … over which the gap must grow by this share of it (about 3°).
+const TOUCH_AWAY: f32 = 0.05;
 /// Deflections the look-ahead tries, in degrees, before slowing.
 pub const DEFLECTIONS_DEG: [f32; 8] = [20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0];
 
@@ -385,6 +391,34 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
                     ),
                 ));
                 out = m;
+            }
+        }
+    }
+    // 5b. Already touching a fixed part: the sweep, cast from behind the
+    // hull, does not see a face the hull slides along at no gap, and
+    // sliding rubs it (the 8-robot mission soak, seed 1: 31 N against
+    // rack-c at 0.8 m/s). Within TOUCH_GAP_M the robot translates only
+    // away from the part (turning on the spot stays free).
+    let v = world_vel(&out.twist, yaw);
+    let s = v[0].hypot(v[1]);
+    if s > 1e-4 {
+        if let Some((gap, part)) = input.mirror.fixed_gap(&input.me.id, me, TOUCH_GAP_M) {
+            let dir = [v[0] / s, v[1] / s];
+            let ahead = [me[0] + dir[0] * TOUCH_STEP_M, me[1] + dir[1] * TOUCH_STEP_M];
+            let after = input
+                .mirror
+                .fixed_gap(&input.me.id, ahead, TOUCH_GAP_M + TOUCH_STEP_M)
+                .map_or(f32::INFINITY, |g| g.0);
+            if gap < TOUCH_GAP_M && after < gap + TOUCH_AWAY * TOUCH_STEP_M {
+                out.twist = Twist2::new(0.0, 0.0, out.twist.wz);
+                why = Some((
+                    Rule::CollisionLookahead,
+                    format!(
+                        "touching {} ({:.3} m): only moving away from it",
+                        part.name(),
+                        gap
+                    ),
+                ));
             }
         }
     }
@@ -746,6 +780,36 @@ mod tests {
         let sc = tiny();
         let w = world(&sc, [4.0, 2.0], &[[10.0, 7.0]]);
         assert_eq!(decide(&w, &sc, &cmd(0.8), 20), Decision::Approve);
+    }
+
+    /// A robot already touching a shelf's face does not slide along it
+    /// (the sweep cast from behind the hull sees no hit there, and the
+    /// robot rubbed rack-c at 0.8 m/s in the 8-robot soak); it may move
+    /// away from it, and 5 cm off the face sliding is free again.
+    #[test]
+    fn a_robot_touching_a_shelf_moves_only_away_from_it() {
+        let sc = tiny();
+        let translation = |d: &Decision, c: &RobotCommand| {
+            let t = match d {
+                Decision::Modify { command, .. } => command.twist,
+                Decision::Refuse { .. } => Twist2::ZERO,
+                Decision::Approve => c.twist,
+            };
+            t.vx.hypot(t.vy)
+        };
+        let r = sc.robot(&RobotId::new("worker-1").unwrap()).unwrap().radius;
+        // Rack-a's south face is y = 3.6; the hull touches it.
+        let w = world(&sc, [4.0, 3.6 - r], &[]);
+        let slide = cmd(0.8);
+        let d = decide(&w, &sc, &slide, 20);
+        assert!(translation(&d, &slide) < 1e-4, "slides on: {d:?}");
+        let mut away = cmd(0.0);
+        away.twist = Twist2::new(0.4, -0.4, 0.0);
+        let d = decide(&w, &sc, &away, 20);
+        assert!(translation(&d, &away) > 0.1, "may not leave: {d:?}");
+        let w = world(&sc, [4.0, 3.6 - r - 0.05], &[]);
+        let d = decide(&w, &sc, &slide, 20);
+        assert!(translation(&d, &slide) > 0.1, "5 cm off: {d:?}");
     }
 
     #[test]

@@ -262,6 +262,24 @@ impl Mirror {
         }
     }
 
+    /// The surface gap (m) from robot `id`'s hull at `at` to the nearest
+    /// fixed part within `within` of it, and which part (measured level,
+    /// at the hull's mid-height).
+    pub fn fixed_gap(&self, id: &RobotId, at: [f32; 2], within: f32) -> Option<(f32, Part)> {
+        let (own, _, radius) = self.robots.get(id)?;
+        let q = self
+            .pw
+            .query_pipeline_with_filter(Self::filter(*own, FIXED));
+        let c = shapes::robot_hull_at(at[0], at[1]).translation;
+        let (h, proj) = q.project_point(c, radius + within.max(0.0), true)?;
+        let gap = if proj.is_inside {
+            0.0
+        } else {
+            ((proj.point.x - c.x).hypot(proj.point.y - c.y) - radius).max(0.0)
+        };
+        Some((gap, self.parts.get(&h).cloned().unwrap_or(Part::Bound)))
+    }
+
     /// Whether robot `id`'s hull at `at` overlaps a fixed part, and which.
     pub fn overlap_fixed(&self, id: &RobotId, at: [f32; 2]) -> Option<Part> {
         let (own, shape, _) = self.robots.get(id)?;
