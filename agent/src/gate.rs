@@ -67,10 +67,8 @@ pub const LOOKAHEAD_MARGIN_M: f32 = 0.03;
 pub const LOOKAHEAD_CLEARANCE_M: f32 = 0.01;
 /// A hull this close to a fixed part touches it: it translates only away.
 pub const TOUCH_GAP_M: f32 = 0.02;
-/// The step a touching hull's command is tried over (m) …
-const TOUCH_STEP_M: f32 = 0.05;
-/// … over which the gap must grow by this share of it (about 3°).
-const TOUCH_AWAY: f32 = 0.05;
+/// How fast a touching hull eases off the part (m/s).
+pub const TOUCH_AWAY_MPS: f32 = 0.1;
 /// Deflections the look-ahead tries, in degrees, before slowing.
 pub const DEFLECTIONS_DEG: [f32; 8] = [20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0];
 
@@ -397,26 +395,41 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     // 5b. Already touching a fixed part: the sweep, cast from behind the
     // hull, does not see a face the hull slides along at no gap, and
     // sliding rubs it (the 8-robot mission soak, seed 1: 31 N against
-    // rack-c at 0.8 m/s). Within TOUCH_GAP_M the robot translates only
-    // away from the part (turning on the spot stays free).
+    // rack-c at 0.8 m/s). Within TOUCH_GAP_M the part of the command
+    // toward the face is dropped and the robot eases off it at
+    // TOUCH_AWAY_MPS while it slides on (the whole no faster than asked);
+    // the eased command is swept again.
     let v = world_vel(&out.twist, yaw);
     let s = v[0].hypot(v[1]);
     if s > 1e-4 {
-        if let Some((gap, part)) = input.mirror.fixed_gap(&input.me.id, me, TOUCH_GAP_M) {
-            let dir = [v[0] / s, v[1] / s];
-            let ahead = [me[0] + dir[0] * TOUCH_STEP_M, me[1] + dir[1] * TOUCH_STEP_M];
-            let after = input
-                .mirror
-                .fixed_gap(&input.me.id, ahead, TOUCH_GAP_M + TOUCH_STEP_M)
-                .map_or(f32::INFINITY, |g| g.0);
-            if gap < TOUCH_GAP_M && after < gap + TOUCH_AWAY * TOUCH_STEP_M {
-                out.twist = Twist2::new(0.0, 0.0, out.twist.wz);
+        if let Some((gap, n, part)) = input.mirror.fixed_contact(&input.me.id, me, TOUCH_GAP_M) {
+            let vn = v[0] * n[0] + v[1] * n[1];
+            if gap < TOUCH_GAP_M && vn < TOUCH_AWAY_MPS && n != [0.0, 0.0] {
+                let away = TOUCH_AWAY_MPS.min(s);
+                let tang = [v[0] - n[0] * vn, v[1] - n[1] * vn];
+                let ts = tang[0].hypot(tang[1]);
+                let keep = (s * s - away * away).max(0.0).sqrt();
+                let k = if ts > 1e-6 { (keep / ts).min(1.0) } else { 0.0 };
+                let nv = [tang[0] * k + n[0] * away, tang[1] * k + n[1] * away];
+                let ns = nv[0].hypot(nv[1]);
+                let nd = [nv[0] / ns, nv[1] / ns];
+                let clear = sweep(nd, horizon(ns)).is_none();
+                out.twist = if clear {
+                    body_twist(nv, yaw, out.twist.wz)
+                } else {
+                    Twist2::new(0.0, 0.0, out.twist.wz)
+                };
                 why = Some((
                     Rule::CollisionLookahead,
                     format!(
-                        "touching {} ({:.3} m): only moving away from it",
+                        "touching {} ({:.3} m): {}",
                         part.name(),
-                        gap
+                        gap,
+                        if clear {
+                            "easing off it"
+                        } else {
+                            "no way off it clear: stopped"
+                        }
                     ),
                 ));
             }
@@ -782,10 +795,11 @@ mod tests {
         assert_eq!(decide(&w, &sc, &cmd(0.8), 20), Decision::Approve);
     }
 
-    /// A robot already touching a shelf's face does not slide along it
-    /// (the sweep cast from behind the hull sees no hit there, and the
-    /// robot rubbed rack-c at 0.8 m/s in the 8-robot soak); it may move
-    /// away from it, and 5 cm off the face sliding is free again.
+    /// A robot already touching a shelf's face does not rub along it (the
+    /// sweep cast from behind the hull sees no hit there, and the robot
+    /// rubbed rack-c at 0.8 m/s in the 8-robot soak): it eases off the
+    /// face as it slides on; moving away is left as asked, and 5 cm off
+    /// the face sliding is free again.
     #[test]
     fn a_robot_touching_a_shelf_moves_only_away_from_it() {
         let sc = tiny();
@@ -802,11 +816,18 @@ mod tests {
         let w = world(&sc, [4.0, 3.6 - r], &[]);
         let slide = cmd(0.8);
         let d = decide(&w, &sc, &slide, 20);
-        assert!(translation(&d, &slide) < 1e-4, "slides on: {d:?}");
+        let eased = match &d {
+            Decision::Modify { command, .. } => command.twist,
+            _ => slide.twist,
+        };
+        assert!(
+            eased.vy < -0.05 && eased.vx > 0.5 && translation(&d, &slide) <= 0.8 + 1e-4,
+            "rubs on: {d:?}"
+        );
         let mut away = cmd(0.0);
         away.twist = Twist2::new(0.4, -0.4, 0.0);
         let d = decide(&w, &sc, &away, 20);
-        assert!(translation(&d, &away) > 0.1, "may not leave: {d:?}");
+        assert!(translation(&d, &away) > 0.5, "may not leave: {d:?}");
         let w = world(&sc, [4.0, 3.6 - r - 0.05], &[]);
         let d = decide(&w, &sc, &slide, 20);
         assert!(translation(&d, &slide) > 0.1, "5 cm off: {d:?}");

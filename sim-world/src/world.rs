@@ -559,8 +559,21 @@ impl World {
                 let Some(o) = self.robots[i].held.take() else {
                     return;
                 };
-                let (x, y) = self.front_point(i, 0.15);
-                let surface = self.surface_height(x, y);
+                // Set down in front of the gripper, on the surface there;
+                // a surface higher than any gripper reaches (a rack's top)
+                // is not one it could be over: the object comes down
+                // nearer, in front of the obstacle's face.
+                let (x, y, surface) = [0.15, 0.1, 0.05, 0.0, -0.05, -0.1]
+                    .into_iter()
+                    .map(|extra| {
+                        let (x, y) = self.front_point(i, extra);
+                        (x, y, self.surface_height(x, y))
+                    })
+                    .find(|(_, _, h)| *h <= MAX_GRASP_HEIGHT)
+                    .unwrap_or_else(|| {
+                        let (x, y) = self.front_point(i, 0.15);
+                        (x, y, self.surface_height(x, y))
+                    });
                 let ob = &mut self.objects[o];
                 ob.held_by = None;
                 let (body, collider, half_z) = (ob.body, ob.collider, ob.half_z);

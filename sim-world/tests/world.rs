@@ -584,3 +584,47 @@ fn rebuilding_the_physics_keeps_the_state() {
         "{cup:?}"
     );
 }
+
+/// A robot that opens its gripper facing a rack taller than any gripper
+/// reaches (rack-a, 2 m) does not put the object on the rack's top, out
+/// of every robot's reach for good (the mission soak, seed 5: a cup
+/// "placed at shelf-c" failed every later pick-up): the object comes down
+/// in front of the rack's face, where it can be picked up again.
+#[test]
+fn an_object_released_against_a_tall_rack_stays_within_reach() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    d.drive_to(&mut w, "worker-2", 4.7, 2.35);
+    d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
+    steps(&mut w, 5);
+    assert!(w.state().robot(&rid("worker-2")).unwrap().held.is_some());
+    // Face rack-a (south face y = 3.6) from just in front of it.
+    d.cmd(&mut w, "worker-2", Twist2::new(0.0, 0.0, 1.0));
+    steps(&mut w, 157);
+    d.cmd(&mut w, "worker-2", Twist2::ZERO);
+    d.drive_to(&mut w, "worker-2", 4.0, 3.27);
+    d.action(&mut w, "worker-2", Some(GripperCommand::Open), None);
+    steps(&mut w, 200);
+    let st = w.state();
+    let cup = st
+        .objects
+        .iter()
+        .find(|o| o.id.as_str() == "cup-1")
+        .unwrap();
+    let r = st.robot(&rid("worker-2")).unwrap();
+    assert!(
+        cup.held_by.is_none() && cup.position.z < flotilla_protocol::reach::MAX_GRASP_HEIGHT,
+        "out of reach: {cup:?}"
+    );
+    let spec = tiny().robot(&rid("worker-2")).unwrap().clone();
+    assert!(
+        flotilla_protocol::reach::can_grasp(
+            [r.pose.x, r.pose.y],
+            spec.radius,
+            spec.reach,
+            [cup.position.x, cup.position.y, cup.position.z]
+        ),
+        "{cup:?} from {:?}",
+        r.pose
+    );
+}

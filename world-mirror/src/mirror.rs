@@ -266,18 +266,35 @@ impl Mirror {
     /// fixed part within `within` of it, and which part (measured level,
     /// at the hull's mid-height).
     pub fn fixed_gap(&self, id: &RobotId, at: [f32; 2], within: f32) -> Option<(f32, Part)> {
+        self.fixed_contact(id, at, within).map(|(g, _, p)| (g, p))
+    }
+
+    /// [`Self::fixed_gap`] with the level unit normal from the part to the
+    /// hull's centre (zero when the centre is inside the part).
+    pub fn fixed_contact(
+        &self,
+        id: &RobotId,
+        at: [f32; 2],
+        within: f32,
+    ) -> Option<(f32, [f32; 2], Part)> {
         let (own, _, radius) = self.robots.get(id)?;
         let q = self
             .pw
             .query_pipeline_with_filter(Self::filter(*own, FIXED));
         let c = shapes::robot_hull_at(at[0], at[1]).translation;
         let (h, proj) = q.project_point(c, radius + within.max(0.0), true)?;
-        let gap = if proj.is_inside {
-            0.0
+        let (dx, dy) = (c.x - proj.point.x, c.y - proj.point.y);
+        let d = dx.hypot(dy);
+        let (gap, normal) = if proj.is_inside || d < 1e-6 {
+            (0.0, [0.0, 0.0])
         } else {
-            ((proj.point.x - c.x).hypot(proj.point.y - c.y) - radius).max(0.0)
+            ((d - radius).max(0.0), [dx / d, dy / d])
         };
-        Some((gap, self.parts.get(&h).cloned().unwrap_or(Part::Bound)))
+        Some((
+            gap,
+            normal,
+            self.parts.get(&h).cloned().unwrap_or(Part::Bound),
+        ))
     }
 
     /// Whether robot `id`'s hull at `at` overlaps a fixed part, and which.
