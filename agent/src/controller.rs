@@ -765,8 +765,9 @@ impl Scripted {
         let d = (o.x - p.x).hypot(o.y - p.y);
         self.closest = self.closest.min(d);
         let range = grasp_range(input.radius, input.reach);
-        // In range, and the one the gripper would take (it takes the
-        // nearest graspable object: the world's rule).
+        // In range, and the one the gripper would take (the graspable
+        // object nearest the gripper, in front of the robot: the world's
+        // rule); else it creeps at the target, turning to face it.
         let graspable = |oid: &flotilla_protocol::ids::ObjectId| {
             input
                 .scenario
@@ -782,6 +783,7 @@ impl Scripted {
             .map(|x| (x.id.as_str(), [x.position.x, x.position.y, x.position.z]));
         let in_range = grasp_choice(
             [p.x, p.y],
+            p.yaw,
             input.radius,
             input.reach - GRASP_MARGIN,
             candidates,

@@ -20,20 +20,33 @@ pub fn can_grasp(robot: [f32; 2], radius: f32, reach: f32, object: [f32; 3]) -> 
         && (object[0] - robot[0]).hypot(object[1] - robot[1]) <= grasp_range(radius, reach)
 }
 
+/// Where the gripper works for a robot at `robot` facing `yaw`: half its
+/// reach beyond its front.
+pub fn gripper_point(robot: [f32; 2], yaw: f32, radius: f32, reach: f32) -> [f32; 2] {
+    let d = radius + reach / 2.0;
+    [robot[0] + d * yaw.cos(), robot[1] + d * yaw.sin()]
+}
+
 /// What a closing gripper takes: of the `candidates` (a key, the
-/// object's centre; only objects that may be grasped and are not held),
-/// the nearest one [`can_grasp`] allows. The world grasps by this rule and
-/// a controller must make its target the one it picks before closing.
+/// object's centre; only objects that may be grasped and are not held)
+/// that [`can_grasp`] allows, the one nearest the [`gripper_point`] — what
+/// lies in front of the gripper, not an object beside or behind the robot
+/// that happens to be nearer its centre (a cup on a table's edge could
+/// not be taken while another object lay on the floor in front of the
+/// table). The world grasps by this rule and a controller must make its
+/// target the one it picks before closing.
 pub fn grasp_choice<K>(
     robot: [f32; 2],
+    yaw: f32,
     radius: f32,
     reach: f32,
     candidates: impl IntoIterator<Item = (K, [f32; 3])>,
 ) -> Option<K> {
+    let g = gripper_point(robot, yaw, radius, reach);
     candidates
         .into_iter()
         .filter(|(_, p)| can_grasp(robot, radius, reach, *p))
-        .map(|(k, p)| ((p[0] - robot[0]).hypot(p[1] - robot[1]), k))
+        .map(|(k, p)| ((p[0] - g[0]).hypot(p[1] - g[1]), k))
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, k)| k)
 }
@@ -42,15 +55,20 @@ pub fn grasp_choice<K>(
 mod tests {
     use super::*;
 
+    /// The gripper takes the object in range nearest the point in front
+    /// of the robot: facing +x the one ahead, though the one beside is
+    /// nearer the robot's centre; facing +y, the one beside.
     #[test]
-    fn the_gripper_takes_the_nearest_object_in_range() {
+    fn the_gripper_takes_the_object_in_range_in_front_of_it() {
         let objs = [
-            ("far", [0.7, 0.0, 0.5]),
-            ("near", [0.0, 0.5, 0.5]),
+            ("ahead", [0.7, 0.0, 0.5]),
+            ("beside", [0.0, 0.5, 0.5]),
             ("out", [2.0, 0.0, 0.5]),
         ];
-        assert_eq!(grasp_choice([0.0, 0.0], 0.3, 0.5, objs), Some("near"));
-        assert_eq!(grasp_choice([5.0, 5.0], 0.3, 0.5, objs), None);
+        assert_eq!(grasp_choice([0.0, 0.0], 0.0, 0.3, 0.5, objs), Some("ahead"));
+        let north = std::f32::consts::FRAC_PI_2;
+        assert_eq!(grasp_choice([0.0, 0.0], north, 0.3, 0.5, objs), Some("beside"));
+        assert_eq!(grasp_choice([5.0, 5.0], 0.0, 0.3, 0.5, objs), None);
     }
 
     #[test]

@@ -505,7 +505,13 @@ impl World {
                 let p = self.object_xy(o);
                 (o, [p.x, p.y, p.z])
             });
-        flotilla_protocol::reach::grasp_choice([r.pose.x, r.pose.y], r.radius, r.reach, candidates)
+        flotilla_protocol::reach::grasp_choice(
+            [r.pose.x, r.pose.y],
+            r.pose.yaw,
+            r.radius,
+            r.reach,
+            candidates,
+        )
     }
 
     fn reachable_door(&self, i: usize) -> Option<usize> {

@@ -286,7 +286,13 @@ impl Segments {
             }
             let inner = usize::from(sides[1].len() < sides[0].len());
             let cells = sides[inner].clone();
-            if cells.len() as f64 > free as f64 * ROOM_SHARE
+            // A room is floor (some cell with three neighbours or more),
+            // not more one-lane chains (the adversarial suite's aisles),
+            // with room for at least two robots, on the small side.
+            let open_floor = cells.iter().any(|c| g.neighbors(*c).len() >= 3);
+            if !open_floor
+                || cells.len() < 2 * ROOM_CELLS_PER_ROBOT
+                || cells.len() as f64 > free as f64 * ROOM_SHARE
                 || cells
                     .iter()
                     .any(|c| self.room_of[*c as usize] != NO_SEGMENT)
