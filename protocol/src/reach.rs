@@ -67,7 +67,10 @@ mod tests {
         ];
         assert_eq!(grasp_choice([0.0, 0.0], 0.0, 0.3, 0.5, objs), Some("ahead"));
         let north = std::f32::consts::FRAC_PI_2;
-        assert_eq!(grasp_choice([0.0, 0.0], north, 0.3, 0.5, objs), Some("beside"));
+        assert_eq!(
+            grasp_choice([0.0, 0.0], north, 0.3, 0.5, objs),
+            Some("beside")
+        );
         assert_eq!(grasp_choice([5.0, 5.0], 0.0, 0.3, 0.5, objs), None);
     }
 
