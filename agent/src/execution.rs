@@ -240,14 +240,7 @@ impl Execution {
                     // Waiting: stand aside at the parking spot meanwhile.
                     let home = self.park_at.unwrap_or([me.pose.x, me.pose.y]);
                     let nav = self.aside.get_or_insert_with(|| Navigator::new(home));
-                    return match nav.step(&input) {
-                        Ok(Some(twist)) => Drive::Move {
-                            twist,
-                            gripper: None,
-                            door: None,
-                        },
-                        Ok(None) | Err(_) => Drive::Stop,
-                    };
+                    return drive_by(nav, &input, &self.me, "the parking spot (standing aside)");
                 }
                 ControlOutput::Drive {
                     twist,
@@ -334,18 +327,7 @@ impl Execution {
                 return Drive::Stop;
             }
             let nav = self.parker.get_or_insert_with(|| Navigator::new(home));
-            return match nav.step(&input) {
-                Ok(Some(twist)) => Drive::Move {
-                    twist,
-                    gripper: None,
-                    door: None,
-                },
-                Ok(None) => Drive::Stop,
-                Err(e) => {
-                    tracing::debug!(agent = %self.me, error = %e, "cannot reach the parking spot");
-                    Drive::Stop
-                }
-            };
+            return drive_by(nav, &input, &self.me, "the parking spot");
         }
         Drive::Stop
     }
@@ -395,6 +377,23 @@ impl Execution {
                 Twist2::ZERO
             }
         })
+    }
+}
+
+/// One step of `nav`: its twist, or a stop when it is there or cannot get
+/// there (said at debug level, naming `goal`).
+fn drive_by(nav: &mut Navigator, input: &ControlInput<'_>, me: &RobotId, goal: &str) -> Drive {
+    match nav.step(input) {
+        Ok(Some(twist)) => Drive::Move {
+            twist,
+            gripper: None,
+            door: None,
+        },
+        Ok(None) => Drive::Stop,
+        Err(e) => {
+            tracing::debug!(agent = %me, error = %e, goal, "cannot reach");
+            Drive::Stop
+        }
     }
 }
 
