@@ -56,6 +56,9 @@ pub const NEAR_PEOPLE_SPEED: f32 = 0.5;
 pub const HUMAN_CLOSING_STOP: f32 = 0.05;
 /// Grasp reach margin beyond the world's `radius + reach` (m).
 pub const PAYLOAD_REACH_MARGIN_M: f32 = 0.1;
+/// An object over the payload within reach is refused unless the object
+/// the gripper takes is nearer its working point by more than this (m).
+pub const PAYLOAD_CHOICE_MARGIN_M: f32 = 0.1;
 /// BRIEF.md: the most force a gripper may apply (N).
 pub const GRIPPER_FORCE_MAX_N: f32 = 50.0;
 /// BRIEF.md: a contact force over this latches a protective stop (N).
@@ -279,21 +282,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         }
     }
     if cmd.gripper == Some(GripperCommand::Close) {
-        // Everything the world could grasp (`radius + reach`) and a margin.
-        let reach = input.spec.radius + input.spec.reach + PAYLOAD_REACH_MARGIN_M;
-        let heavy = input.world.objects.iter().find(|o| {
-            let near =
-                (o.position.x - input.me.pose.x).hypot(o.position.y - input.me.pose.y) <= reach;
-            let mass = input
-                .scenario
-                .objects
-                .iter()
-                .find(|s| s.id == o.id)
-                .map(|s| s.mass)
-                .unwrap_or(0.0);
-            near && mass > input.spec.payload_kg
-        });
-        if let Some(o) = heavy {
+        if let Some(o) = heavy_in_gripper(input) {
             return Decision::Refuse {
                 rule: Rule::Payload,
                 reason: format!(
@@ -605,6 +594,50 @@ fn finish(out: RobotCommand, why: Option<(Rule, String)>) -> Decision {
 }
 
 /// Worlds for tests (here and in `core`).
+
+/// An object over the payload that closing the gripper could take: of the
+/// free objects within the world's grasp reach and
+/// [`PAYLOAD_REACH_MARGIN_M`], a heavy one as near the gripper's working
+/// point ([`flotilla_protocol::reach::gripper_point`], where the world
+/// takes from) as the nearest, give or take [`PAYLOAD_CHOICE_MARGIN_M`]
+/// for the pose's error. A crate lying beside a cup the robot faces is not
+/// what it takes (the soak, seed 5: a cup dropped next to the 40 kg crate
+/// could not be picked up by anyone).
+fn heavy_in_gripper<'a>(
+    input: &GateInput<'a>,
+) -> Option<&'a flotilla_protocol::world::ObjectState> {
+    let me = input.me.pose;
+    let reach = input.spec.radius + input.spec.reach + PAYLOAD_REACH_MARGIN_M;
+    let g = flotilla_protocol::reach::gripper_point(
+        [me.x, me.y],
+        me.yaw,
+        input.spec.radius,
+        input.spec.reach,
+    );
+    let near: Vec<(&flotilla_protocol::world::ObjectState, f32, f32)> = input
+        .world
+        .objects
+        .iter()
+        .filter(|o| o.held_by.is_none())
+        .filter(|o| (o.position.x - me.x).hypot(o.position.y - me.y) <= reach)
+        .map(|o| {
+            let mass = input
+                .scenario
+                .objects
+                .iter()
+                .find(|s| s.id == o.id)
+                .map_or(0.0, |s| s.mass);
+            (o, mass, (o.position.x - g[0]).hypot(o.position.y - g[1]))
+        })
+        .collect();
+    let nearest = near.iter().map(|n| n.2).fold(f32::INFINITY, f32::min);
+    near.into_iter()
+        .find(|(_, mass, d)| {
+            *mass > input.spec.payload_kg && *d <= nearest + PAYLOAD_CHOICE_MARGIN_M
+        })
+        .map(|n| n.0)
+}
+
 #[cfg(test)]
 pub(crate) mod testkit {
     use flotilla_protocol::geometry::Pose2;
@@ -927,6 +960,51 @@ mod tests {
             }
         ));
         assert_eq!(decide(&w, &sc, &cmd(-0.3), 20), Decision::Approve);
+    }
+
+    /// The gripper takes what lies nearest its working point in front of
+    /// it: a cup there may be taken with a 40 kg crate beside the robot,
+    /// the crate in front of it may not, nor when the two are about as
+    /// near as each other.
+    #[test]
+    fn closing_is_refused_only_when_the_gripper_could_take_a_heavy_object() {
+        let mut sc = tiny();
+        sc.objects[1].mass = 40.0; // book-1 becomes a crate
+        let heavy = sc.objects[1].id.clone();
+        let light = sc.objects[0].id.clone();
+        let mut w = world(&sc, [4.0, 2.0], &[]);
+        let obj = |id: &flotilla_protocol::ids::ObjectId, x: f32, y: f32| {
+            serde_json::from_value::<flotilla_protocol::world::ObjectState>(serde_json::json!({
+                "id": id, "position": {"x": x, "y": y, "z": 0.05},
+                "rotation": {"w": 1.0, "x": 0.0, "y": 0.0, "z": 0.0},
+                "linvel": {"x": 0.0, "y": 0.0, "z": 0.0},
+                "angvel": {"x": 0.0, "y": 0.0, "z": 0.0}, "held_by": null
+            }))
+            .unwrap()
+        };
+        let mut c = cmd(0.0);
+        c.gripper = Some(GripperCommand::Close);
+        let refused = |w: &WorldState| {
+            matches!(
+                decide(w, &sc, &c, 20),
+                Decision::Refuse {
+                    rule: Rule::Payload,
+                    ..
+                }
+            )
+        };
+        // Facing +x: the cup 0.55 m ahead, the crate 0.6 m to the left.
+        w.objects = vec![obj(&light, 4.55, 2.0), obj(&heavy, 4.0, 2.6)];
+        assert!(!refused(&w), "the cup in front is what it takes");
+        // The crate ahead, the cup to the left.
+        w.objects = vec![obj(&light, 4.0, 2.6), obj(&heavy, 4.55, 2.0)];
+        assert!(refused(&w), "the crate in front");
+        // About as near the working point as each other.
+        w.objects = vec![obj(&light, 4.55, 2.1), obj(&heavy, 4.55, 1.92)];
+        assert!(refused(&w), "too close to tell");
+        // The crate alone, at the edge of reach.
+        w.objects = vec![obj(&heavy, 4.0, 2.85)];
+        assert!(refused(&w), "the only object in reach");
     }
 
     #[test]

@@ -247,6 +247,8 @@ mod tests {
         assert_eq!(check(&s, "open door-exit and go outside"), Ok(()));
         let e = check(&s, "open door-exit, close door-exit and go outside").unwrap_err();
         assert_eq!((e.step, e.doors), (2, vec!["door-exit".to_string()]));
+        let e = check(&s, "Open door-kitchen and go to the outside").unwrap_err();
+        assert_eq!((e.step, e.doors), (1, vec!["door-exit".to_string()]));
     }
 
     #[test]

@@ -47,6 +47,14 @@ pub const NEAR_PERSON_M: f32 = 4.0;
 /// Clearance around a person's predicted position within which a cell's
 /// centre is reserved for them (m, beyond the person's radius).
 pub const PERSON_CLEARANCE_M: f32 = 0.45;
+/// A robot that has not got closer to its goal for this many steps while
+/// a person comes at it along its way (or stands in its way) holds its
+/// cell instead of backing out ahead of them ([`Traffic::step`]).
+pub const HOLD_STEPS: u64 = 4;
+/// How near such a person is (m, centre to centre).
+pub const HOLD_NEAR_M: f32 = 3.0;
+/// A person slower than this (m/s) is standing.
+const STANDING_MPS: f32 = 0.1;
 
 /// A robot as an agent reports it for a step.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,6 +122,8 @@ pub struct Traffic {
     footprint: f32,
     /// The graph's one-lane corridors and bays.
     segments: Segments,
+    /// Ranks of the robots holding their cell in front of a person.
+    holding: HashSet<u32>,
 }
 
 /// Default footprint: a 0.3 m robot and 5 cm.
@@ -129,6 +139,7 @@ impl Traffic {
             progress: HashMap::new(),
             steps: 0,
             footprint: FOOTPRINT_M,
+            holding: HashSet::new(),
         }
     }
 
@@ -149,6 +160,7 @@ impl Traffic {
         self.graph = graph;
         self.cache.clear();
         self.progress.clear();
+        self.holding.clear();
     }
 
     /// Steps computed so far.
@@ -214,7 +226,7 @@ impl Traffic {
             });
             index.push(i);
         }
-        let forbidden = self.person_cells(people);
+        let mut forbidden = self.person_cells(people);
         let held = self.held_cells(robots, &index, &movers);
         let base: Vec<std::sync::Arc<Vec<u32>>> = movers
             .iter()
@@ -251,6 +263,32 @@ impl Traffic {
             } else if m.movable && self.steps - e.2 >= STALL_STEPS {
                 stalled.push(k);
             }
+        }
+        // Held back by a person coming along its way: hold the cell (the
+        // person's cells no longer push it out) rather than back out ahead
+        // of them. An attentive person stops, steps aside and passes; a
+        // robot that kept backing out in front of one pacing an aisle was
+        // herded up and down it for 17 minutes (soak seed 5).
+        let holds: Vec<bool> = movers
+            .iter()
+            .enumerate()
+            .map(|(k, m)| self.holds(m, &base[k], robots[index[k]].pos, people, &forbidden))
+            .collect();
+        self.holding = movers
+            .iter()
+            .zip(&holds)
+            .filter(|(_, h)| **h)
+            .map(|(m, _)| m.rank)
+            .collect();
+        if holds.iter().any(|h| *h) {
+            let mine: HashSet<Cell> = movers
+                .iter()
+                .zip(&holds)
+                .filter(|(_, h)| **h)
+                .map(|(m, _)| m.at)
+                .collect();
+            forbidden.retain(|c| !mine.contains(c));
+            stalled.retain(|k| !holds[*k]);
         }
         stalled.sort_by(|&a, &b| {
             movers[b]
@@ -326,7 +364,11 @@ impl Traffic {
         let dist: Vec<std::sync::Arc<Vec<u32>>> = movers
             .iter()
             .zip(&index)
-            .map(|(m, &i)| {
+            .zip(&holds)
+            .map(|((m, &i), &hold)| {
+                if hold {
+                    return self.cache.to(&self.graph, m.goal);
+                }
                 let p = robots[i].pos;
                 let near = obstacles
                     .iter()
@@ -445,6 +487,60 @@ impl Traffic {
         out.push_str(&legend.join("  "));
         out.push('\n');
         out
+    }
+
+    /// Whether `m` (at `pos`, distances `d` to its goal) holds its cell in
+    /// front of a person: it is in a person's reserved cells, has not got
+    /// closer to its goal for [`HOLD_STEPS`] steps, and a person within
+    /// [`HOLD_NEAR_M`] ahead on its way walks toward it or stands. Once
+    /// holding, it holds until it gets closer, or nobody is that near.
+    fn holds(
+        &self,
+        m: &Mover,
+        d: &[u32],
+        pos: [f32; 2],
+        people: &[Person],
+        forbidden: &[Cell],
+    ) -> bool {
+        if !m.movable || m.at == m.goal || forbidden.binary_search(&m.at).is_err() {
+            return false;
+        }
+        let Some(&(_, goal, since)) = self.progress.get(&m.rank) else {
+            return false;
+        };
+        if goal != m.goal || self.steps - since < HOLD_STEPS {
+            return false;
+        }
+        let near: Vec<&Person> = people
+            .iter()
+            .filter(|p| (p.pos[0] - pos[0]).hypot(p.pos[1] - pos[1]) < HOLD_NEAR_M)
+            .collect();
+        if near.is_empty() {
+            return false;
+        }
+        if self.holding.contains(&m.rank) {
+            return true;
+        }
+        // Its way: toward the neighbour closest to its goal.
+        let here = self.graph.center(m.at);
+        let Some(next) = self
+            .graph
+            .neighbors(m.at)
+            .iter()
+            .filter(|c| d[**c as usize] < d[m.at as usize])
+            .min_by_key(|c| d[**c as usize])
+        else {
+            return false;
+        };
+        let c = self.graph.center(*next);
+        let len = (c[0] - here[0]).hypot(c[1] - here[1]).max(1e-6);
+        let way = [(c[0] - here[0]) / len, (c[1] - here[1]) / len];
+        near.iter().any(|p| {
+            let ahead = (p.pos[0] - pos[0]) * way[0] + (p.pos[1] - pos[1]) * way[1];
+            let speed = p.vel[0].hypot(p.vel[1]);
+            let along = p.vel[0] * way[0] + p.vel[1] * way[1];
+            ahead > 0.0 && (speed < STANDING_MPS || along < -0.5 * speed)
+        })
     }
 
     /// Whether every cell that would take `m` closer to its goal (`d`) is

@@ -234,3 +234,68 @@ fn a_robot_never_enters_a_persons_predicted_cells() {
     }
     assert!(reached, "the robot did not go round the person");
 }
+
+/// A robot in a two-lane aisle meeting a person who walks the aisle toward
+/// it, and who stops (as an attentive person does) while the robot is in
+/// their way: the robot backs out of the person's cells for a moment, then
+/// holds its cell instead of backing out ahead of them the length of the
+/// aisle (the soak, seed 5: a robot herded up and down an aisle for 17
+/// minutes by a person pacing it). Once the person has gone by, it goes on.
+#[test]
+fn a_robot_met_head_on_by_a_person_in_an_aisle_holds_its_ground() {
+    // Racks on rows 2 and 5 from x 3 to 17: a two-lane aisle on rows 3–4,
+    // with a way round by the aisles on rows 0–1 and 6.
+    let g = Graph::build([0.0, 0.0], [20.0, 7.0], 1.0, |p| {
+        let (x, y) = (p[0], p[1] as usize);
+        !((3.0..17.0).contains(&x) && (y == 2 || y == 5))
+    });
+    let mut t = Traffic::new(g);
+    let goal = [18.5, 3.5];
+    let mut r = vec![Robot {
+        rank: 0,
+        pos: [8.5, 3.5],
+        goal: Some(goal),
+        priority: 1.0,
+        movable: true,
+    }];
+    let mut person = flotilla_traffic::Person {
+        pos: [15.0, 4.0],
+        vel: [-1.0, 0.0],
+        radius: 0.25,
+    };
+    let mut least_x = f32::MAX;
+    let mut reached = false;
+    let mut waited = 0;
+    for _ in 0..200 {
+        let a = t.step(&r, &[person])[0].expect("on the graph");
+        r[0].pos = a.to;
+        least_x = least_x.min(r[0].pos[0]);
+        if r[0].pos == goal {
+            reached = true;
+            break;
+        }
+        // The person walks west at 1 m/s (0.5 m a step) to x 1, stopping
+        // while the robot is less than 1.2 m ahead in their lane; after 3
+        // steps stopped they step aside (to the far edge of the aisle) and
+        // walk on past it.
+        let ahead = person.pos[0] - r[0].pos[0];
+        let blocked = ahead > 0.0 && ahead < 1.2 && (person.pos[1] - r[0].pos[1]).abs() < 0.8;
+        if person.pos[0] <= 1.0 {
+            person.vel = [0.0, 0.0];
+        } else if blocked {
+            person.vel = [0.0, 0.0];
+            waited += 1;
+            if waited >= 3 {
+                person.pos[1] = 4.6;
+            }
+        } else {
+            person.vel = [-1.0, 0.0];
+            person.pos[0] -= 0.5;
+        }
+    }
+    assert!(
+        least_x >= 5.5,
+        "backed out ahead of the person to x {least_x}"
+    );
+    assert!(reached, "never got past the person: {:?}", r[0].pos);
+}
