@@ -183,7 +183,10 @@ pub struct Core {
 impl Core {
     /// A new agent `me` of `fleet`; `epoch` identifies this incarnation and
     /// `seq_base` starts its command sequence (use wall-clock micros, so a
-    /// restarted agent's commands are newer than its predecessor's).
+    /// restarted agent's commands are newer than its predecessor's) and
+    /// floors its proposer's rounds the same way: a restarted agent that
+    /// has not heard its peers' tables yet never proposes a ballot of its
+    /// previous run (docs/consensus.md, "Ballots across restarts").
     pub fn new(
         me: AgentConfig,
         fleet: FleetConfig,
@@ -201,7 +204,11 @@ impl Core {
             view: WorldView::new(),
             members,
             alloc: Allocation::new(),
-            table: Table::new(),
+            table: {
+                let mut t = Table::new();
+                t.saw_round(seq_base);
+                t
+            },
             estop: false,
             state_seq: 0,
             status: AgentStatus::NoQuorum,
@@ -794,13 +801,11 @@ mod tests {
         );
     }
 
-    /// A proposer whose ballot lost to one it never saw (the leader's
-    /// proposal reached the voters, not it, and the leader died before
-    /// committing) learns the promised ballot from the rejections and
-    /// proposes above it, instead of retrying the same round forever.
-    #[test]
-    fn a_rejection_naming_a_higher_promise_lifts_the_next_round() {
-        use flotilla_protocol::alloc::{Ballot, TaskSpec};
+    /// leader-1 started with `seq_base`, all peers alive, one navigate
+    /// task announced, ticked until it proposes: the core, its first
+    /// proposal and the time then.
+    fn leader_proposing(seq_base: u64) -> (Core, Proposal, Time) {
+        use flotilla_protocol::alloc::TaskSpec;
         use flotilla_protocol::ids::TaskId;
         let fleet = FleetConfig::load(None).unwrap();
         let me = fleet
@@ -808,7 +813,7 @@ mod tests {
             .cloned()
             .unwrap();
         let sc = tiny();
-        let mut core = Core::new(me, fleet.clone(), Params::default(), 1, 1);
+        let mut core = Core::new(me, fleet.clone(), Params::default(), 1, seq_base);
         let mut now = Time::from_millis(1_000);
         core.handle(now, Inbound::Scenario(Box::new(sc.clone())));
         core.handle(now, Inbound::World(Arc::new(world(&sc, [4.0, 2.0], &[]))));
@@ -830,9 +835,49 @@ mod tests {
             now,
             Inbound::Tasks(TaskAnnounce {
                 v: PROTOCOL_VERSION,
-                tasks: vec![t.clone()],
+                tasks: vec![t],
             }),
         );
+        for _ in 0..20 {
+            now = now + Duration::from_millis(50);
+            core.tick(now);
+            let p = core.take_outbox().into_iter().find_map(|o| match o {
+                Outbound::Proposal(p) => Some(p),
+                _ => None,
+            });
+            if let Some(p) = p {
+                return (core, p, now);
+            }
+        }
+        panic!("the leader proposes once the bid wait is over");
+    }
+
+    /// Issue 11, sequence 3: leader-1 killed and restarted before its
+    /// peers answer its table query knows no round; its first ballot must
+    /// still be above every ballot of its previous run (voters accept an
+    /// equal ballot, replicas treat its commit as old). The agent starts
+    /// its rounds from its start time in micros, as its command sequence.
+    #[test]
+    fn a_restarted_proposer_never_reuses_a_ballot() {
+        let (_, before, _) = leader_proposing(1_000_000);
+        let (_, after, _) = leader_proposing(6_000_000);
+        assert!(
+            after.ballot > before.ballot,
+            "the restarted leader proposed {} after {}",
+            after.ballot,
+            before.ballot
+        );
+    }
+
+    /// A proposer whose ballot lost to one it never saw (the leader's
+    /// proposal reached the voters, not it, and the leader died before
+    /// committing) learns the promised ballot from the rejections and
+    /// proposes above it, instead of retrying the same round forever.
+    #[test]
+    fn a_rejection_naming_a_higher_promise_lifts_the_next_round() {
+        use flotilla_protocol::alloc::Ballot;
+        let fleet = FleetConfig::load(None).unwrap();
+        let (mut core, first, mut now) = leader_proposing(1);
         let proposals = |core: &mut Core| -> Vec<Proposal> {
             core.take_outbox()
                 .into_iter()
@@ -842,16 +887,6 @@ mod tests {
                 })
                 .collect()
         };
-        let mut first = None;
-        for _ in 0..20 {
-            now = now + Duration::from_millis(50);
-            core.tick(now);
-            if let Some(p) = proposals(&mut core).pop() {
-                first = Some(p);
-                break;
-            }
-        }
-        let first = first.expect("the leader proposes once the bid wait is over");
         let promised = Ballot {
             round: first.ballot.round + 4,
             proposer: RobotId::new("coordinator-1".to_string()).unwrap(),

@@ -593,8 +593,6 @@ fn finish(out: RobotCommand, why: Option<(Rule, String)>) -> Decision {
     }
 }
 
-/// Worlds for tests (here and in `core`).
-
 /// An object over the payload that closing the gripper could take: of the
 /// free objects within the world's grasp reach and
 /// [`PAYLOAD_REACH_MARGIN_M`], a heavy one as near the gripper's working
@@ -638,6 +636,7 @@ fn heavy_in_gripper<'a>(
         .map(|n| n.0)
 }
 
+/// Worlds for tests (here and in `core`).
 #[cfg(test)]
 pub(crate) mod testkit {
     use flotilla_protocol::geometry::Pose2;

@@ -39,5 +39,6 @@ pub mod membership;
 pub mod node;
 pub mod planner;
 pub mod table;
+pub mod timing;
 pub mod traffic;
 pub mod view;

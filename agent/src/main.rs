@@ -76,6 +76,16 @@ fn main() -> ExitCode {
     if cli.common.lease_ms.is_none() {
         cli.common.lease_ms = Some(AGENT_LEASE_MS);
     }
+    let timing = flotilla_agent::timing::Timing {
+        lease: cli.common.lease(),
+        sight: Params::default().sight_window,
+        state_hz: cli.state_hz,
+        control_hz: cli.control_hz,
+    };
+    if let Err(e) = flotilla_agent::timing::check(&timing) {
+        eprintln!("agent: {e}");
+        return ExitCode::from(2);
+    }
     match run(cli, fleet, cfg) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

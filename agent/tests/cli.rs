@@ -55,3 +55,23 @@ fn a_missing_fleet_file_is_reported() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("/nonexistent/fleet.json"), "{err}");
 }
+
+/// The timing flags are checked against each other (docs/consensus.md,
+/// "Timing assumptions"): a lease a cut-off agent could not stop within,
+/// or states too rare for the sight window, are refused naming the bound.
+#[test]
+fn a_timing_that_breaks_the_safety_argument_is_refused() {
+    for (flag, value, says) in [
+        ("--lease-ms", "100", "use more than 560 ms"),
+        ("--state-hz", "1", "use at least 7.5 Hz"),
+        ("--control-hz", "0", "is not a rate"),
+    ] {
+        let out = agent()
+            .args(["--id", "worker-1", "--role", "worker", flag, value])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{flag} {value}: {err}");
+    }
+}

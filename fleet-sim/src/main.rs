@@ -163,6 +163,12 @@ fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConf
         duplicate: cli.duplicate,
     };
     cfg.lease = Duration::from_millis(cli.lease_ms.max(1));
+    flotilla_agent::timing::check(&flotilla_agent::timing::Timing {
+        lease: cfg.lease,
+        sight: cfg.params.sight_window,
+        state_hz: cfg.state_hz,
+        control_hz: cfg.control_hz,
+    })?;
     cfg.params.traffic = !cli.no_traffic;
     cfg.trace = cli.trace;
     for w in &cli.watch {
