@@ -210,10 +210,7 @@ pub fn validate(v: &Voter<'_>, table: &Table, p: &Proposal) -> Vote {
             continue;
         };
         match &e.state {
-            TaskState::Done { .. }
-            | TaskState::Failed { .. }
-            | TaskState::Unassignable { .. }
-            | TaskState::Cancelled { .. } => {
+            TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => {
                 rejected.push(a.task);
                 reasons.push(format!("task {} is already finished", a.task));
                 continue;

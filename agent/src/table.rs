@@ -138,7 +138,9 @@ impl Table {
         let mut out: Vec<TaskId> = self
             .open_entries()
             .filter(|e| match &e.state {
-                TaskState::Pending | TaskState::Returned { .. } => true,
+                TaskState::Pending
+                | TaskState::Returned { .. }
+                | TaskState::Unassignable { .. } => true,
                 TaskState::Assigned { agent, .. } => !live.contains(agent),
                 _ => false,
             })
@@ -239,10 +241,12 @@ impl Table {
                 TaskState::Assigned { ballot, .. } | TaskState::Returned { ballot, .. } => {
                     ballot < &c.ballot
                 }
-                TaskState::Unassignable { .. }
-                | TaskState::Done { .. }
-                | TaskState::Failed { .. }
-                | TaskState::Cancelled { .. } => false,
+                TaskState::Unassignable { ballot, .. } => {
+                    ballot.as_ref().is_none_or(|b| b < &c.ballot)
+                }
+                TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => {
+                    false
+                }
             };
             if newer {
                 e.state = TaskState::Assigned {
@@ -259,9 +263,18 @@ impl Table {
         }
         for u in &c.unassignable {
             if let Some(e) = self.tasks.get_mut(&u.task) {
-                if matches!(e.state, TaskState::Pending | TaskState::Returned { .. }) {
+                let newer = match &e.state {
+                    TaskState::Pending => true,
+                    TaskState::Returned { ballot, .. } => ballot < &c.ballot,
+                    TaskState::Unassignable { ballot, .. } => {
+                        ballot.as_ref().is_none_or(|b| b < &c.ballot)
+                    }
+                    _ => false,
+                };
+                if newer {
                     e.state = TaskState::Unassignable {
                         reason: u.reason.clone(),
+                        ballot: Some(c.ballot.clone()),
                     };
                 }
             }
@@ -370,6 +383,24 @@ impl Table {
                 (TaskState::Assigned { ballot: a, .. }, TaskState::Returned { ballot: b, .. }) => {
                     b >= a
                 }
+                // Unassignable under the ballot of the commit that found
+                // nobody: ordered by ballot against the other open states.
+                (
+                    TaskState::Assigned { ballot: a, .. } | TaskState::Returned { ballot: a, .. },
+                    TaskState::Unassignable { ballot: b, .. },
+                ) => b.as_ref().is_some_and(|b| b > a),
+                (
+                    TaskState::Unassignable { ballot: a, .. },
+                    TaskState::Assigned { ballot: b, .. } | TaskState::Returned { ballot: b, .. },
+                ) => a.as_ref().is_none_or(|a| b > a),
+                (
+                    TaskState::Unassignable { ballot: a, .. },
+                    TaskState::Unassignable { ballot: b, .. },
+                ) => match (a, b) {
+                    (Some(a), Some(b)) => b > a,
+                    (None, Some(_)) => true,
+                    _ => false,
+                },
                 (mine, theirs) => rank(theirs) > rank(mine),
             };
             if take {
@@ -444,6 +475,71 @@ mod tests {
             live_weight: 9.5,
             fleet_weight: 9.5,
         }
+    }
+
+    /// Issue 11, sequence 4: a task the fleet found nobody for stays
+    /// ready, so that it is proposed again when members or doors change;
+    /// a commit under a newer ballot assigns it, and merges order the
+    /// verdict by its ballot: a replica still showing an older assignment
+    /// does not bring it back, nor does the verdict undo a newer one.
+    #[test]
+    fn an_unassignable_task_is_ready_again_and_ordered_by_ballot() {
+        use flotilla_protocol::alloc::Unassignable;
+        let mut t = Table::new();
+        let a = task(vec![]);
+        t.announce(std::slice::from_ref(&a));
+        let live = BTreeSet::from([rid("w1")]);
+        t.apply_commit(&commit(ballot(5, "l"), a.id, "w1"));
+        let stale = t.snapshot();
+        let nobody = Commit {
+            assignments: vec![],
+            unassignable: vec![Unassignable {
+                task: a.id,
+                reason: "no live agent has mobility".into(),
+            }],
+            ..commit(ballot(6, "l"), a.id, "w1")
+        };
+        // w1 gives it back (latched); the next round finds nobody else.
+        assert!(t.apply_done(&TaskDone {
+            v: PROTOCOL_VERSION,
+            task: a.id,
+            agent: rid("w1"),
+            ballot: ballot(5, "l"),
+            success: false,
+            detail: "cannot act: protective stop latched".into(),
+            handed_back: true,
+        }));
+        t.apply_commit(&nobody);
+        assert!(matches!(
+            t.get(&a.id).unwrap().state,
+            TaskState::Unassignable { .. }
+        ));
+        assert_eq!(t.ready(&live), vec![a.id], "ready again");
+        t.merge(&stale, 5);
+        assert!(
+            matches!(t.get(&a.id).unwrap().state, TaskState::Unassignable { .. }),
+            "an older assignment came back in a merge"
+        );
+        let verdict = t.snapshot();
+        // w2 joins: a newer ballot assigns it.
+        t.apply_commit(&commit(ballot(7, "l"), a.id, "w2"));
+        assert!(matches!(
+            &t.get(&a.id).unwrap().state,
+            TaskState::Assigned { agent, .. } if agent == &rid("w2")
+        ));
+        t.merge(&verdict, 6);
+        assert!(
+            matches!(t.get(&a.id).unwrap().state, TaskState::Assigned { .. }),
+            "the older verdict undid the newer assignment"
+        );
+        // A replica that missed the verdict learns it from a merge.
+        let mut other = Table::new();
+        other.announce(std::slice::from_ref(&a));
+        other.merge(&verdict, 6);
+        assert!(matches!(
+            other.get(&a.id).unwrap().state,
+            TaskState::Unassignable { .. }
+        ));
     }
 
     /// Two missions for one cup: the second one's pick-up is not ready

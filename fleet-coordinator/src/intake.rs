@@ -457,6 +457,33 @@ impl Gateway {
     /// act is blocked (naming the robot and what unblocks it); when the
     /// block lifts, the mission goes on.
     pub fn on_agent_state(&mut self, st: &AgentState, now_ms: u64) -> Vec<Effect> {
+        let mut out = self.tick(now_ms);
+        out.extend(self.agent_state(st, now_ms));
+        out
+    }
+
+    /// Time passing (each agent state, 10 Hz an agent): a mission whose
+    /// task has been unassignable for
+    /// [`flotilla_mission::lifecycle::UNASSIGNABLE_GRACE_MS`] fails.
+    pub fn tick(&mut self, now_ms: u64) -> Vec<Effect> {
+        let waiting: Vec<MissionId> = self
+            .missions
+            .iter()
+            .filter(|(_, r)| !r.unassignable_since.is_empty())
+            .map(|(id, _)| *id)
+            .collect();
+        let mut out = Vec::new();
+        for id in waiting {
+            let changes = match self.missions.get_mut(&id) {
+                Some(r) => r.tick(now_ms),
+                None => continue,
+            };
+            out.extend(self.finish(id, changes, now_ms));
+        }
+        out
+    }
+
+    fn agent_state(&mut self, st: &AgentState, now_ms: u64) -> Vec<Effect> {
         if let Some(b) = &st.blocked {
             return self.route([b.task], now_ms, |r| r.on_blocked(&st.id, Some(b), now_ms));
         }

@@ -23,6 +23,10 @@ pub const PATH_FACTOR: f64 = 1.3;
 /// A task given back undone this many times fails its mission, with
 /// what was tried.
 pub const MAX_ATTEMPTS: usize = 3;
+/// How long a task may stay unassignable (nobody live can do it or reach
+/// it: a door closed for a moment, the only capable agent restarting)
+/// before its mission fails (ms). The fleet re-proposes it meanwhile.
+pub const UNASSIGNABLE_GRACE_MS: u64 = 60_000;
 
 /// A mission as stored: the view users see plus the event counter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,6 +35,10 @@ pub struct MissionRecord {
     pub view: MissionView,
     /// Events published so far (the next one is `seq + 1`).
     pub seq: u64,
+    /// Tasks the fleet found nobody for, and since when (ms): the mission
+    /// fails only if one stays so for [`UNASSIGNABLE_GRACE_MS`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unassignable_since: Vec<(TaskId, u64)>,
 }
 
 /// One thing that happened to a mission.
@@ -178,7 +186,11 @@ impl MissionRecord {
             blocked: None,
         };
         (
-            MissionRecord { view, seq: 0 },
+            MissionRecord {
+                view,
+                seq: 0,
+                unassignable_since: Vec::new(),
+            },
             Change::mission(
                 MissionEventKind::Accepted,
                 format!("mission accepted: {n} tasks"),
@@ -252,6 +264,7 @@ impl MissionRecord {
         }
         let mut out = Vec::new();
         for (task, agent, how) in assigned {
+            self.unassignable_since.retain(|(x, _)| x != task);
             if let Some(t) = self.task_mut(*task) {
                 if matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned)
                     && t.agent.as_ref() != Some(agent)
@@ -273,10 +286,12 @@ impl MissionRecord {
                 }
             }
         }
-        let mut failure = None;
         for (task, reason) in unassignable {
+            let known = self.unassignable_since.iter().any(|(t, _)| t == task);
+            let mut waits = false;
             if let Some(t) = self.task_mut(*task) {
-                if t.progress == TaskProgress::Pending {
+                if t.progress == TaskProgress::Pending && !known {
+                    waits = true;
                     t.detail = Some(reason.clone());
                     let what = describe(&t.spec);
                     out.push(Change {
@@ -284,15 +299,18 @@ impl MissionRecord {
                         task: Some(*task),
                         action: Some(t.spec.action),
                         agent: None,
-                        message: format!("{what}: {reason}"),
+                        message: format!(
+                            "{what}: {reason} (waiting up to {} s for the fleet or the doors to change)",
+                            UNASSIGNABLE_GRACE_MS / 1000
+                        ),
                     });
-                    failure.get_or_insert_with(|| format!("{what}: {reason}"));
                 }
             }
+            if waits {
+                self.unassignable_since.push((*task, now_ms));
+            }
         }
-        if let Some(reason) = failure {
-            out.extend(self.fail(reason, now_ms));
-        } else if !out.is_empty() {
+        if !out.is_empty() {
             self.view.updated_ms = now_ms;
             out.extend(self.settle(now_ms));
         }
@@ -407,7 +425,7 @@ impl MissionRecord {
                 &[],
                 now_ms,
             ),
-            TaskState::Unassignable { reason } => {
+            TaskState::Unassignable { reason, .. } => {
                 self.apply(&[], &[(e.spec.id, reason.clone())], now_ms)
             }
             TaskState::Done { agent } | TaskState::Failed { agent, .. } => {
@@ -452,6 +470,45 @@ impl MissionRecord {
         }
         let out = self.set_state(MissionState::Cancelled, Some(reason.to_string()), now_ms);
         (out, open)
+    }
+
+    /// Time passing at `now_ms`: a task unassignable for
+    /// [`UNASSIGNABLE_GRACE_MS`] and still waiting fails the mission, with
+    /// the reason the fleet gave.
+    pub fn tick(&mut self, now_ms: u64) -> Vec<Change> {
+        if self.unassignable_since.is_empty() {
+            return Vec::new();
+        }
+        if self.view.state.is_terminal() {
+            self.unassignable_since.clear();
+            return Vec::new();
+        }
+        let tasks = &self.view.tasks;
+        self.unassignable_since.retain(|(id, _)| {
+            tasks
+                .iter()
+                .any(|t| t.spec.id == *id && t.progress == TaskProgress::Pending)
+        });
+        let expired = self
+            .unassignable_since
+            .iter()
+            .find(|(_, since)| now_ms.saturating_sub(*since) >= UNASSIGNABLE_GRACE_MS)
+            .and_then(|(id, _)| self.view.tasks.iter().find(|t| t.spec.id == *id))
+            .map(|t| {
+                format!(
+                    "{}: {} (for {} s)",
+                    describe(&t.spec),
+                    t.detail.as_deref().unwrap_or("nobody can do it"),
+                    UNASSIGNABLE_GRACE_MS / 1000
+                )
+            });
+        match expired {
+            Some(reason) => {
+                self.unassignable_since.clear();
+                self.fail(reason, now_ms)
+            }
+            None => Vec::new(),
+        }
     }
 
     fn fail(&mut self, reason: String, now_ms: u64) -> Vec<Change> {
@@ -752,20 +809,45 @@ mod tests {
 
     #[test]
     fn unassignable_and_failed_tasks_fail_the_mission_with_the_reason() {
+        // Issue 11, sequence 4: nobody for a task is not final at once (a
+        // door closed for a moment, the only capable agent restarting):
+        // the mission waits, saying why, and fails only if it lasts.
         let (mut r, a, b) = record();
+        r.announced(1);
+        let ch = r.on_commit(
+            &commit(&[], &[(a, "no live agent has precision_manipulation")]),
+            2,
+        );
+        assert_eq!(ch[0].kind, MissionEventKind::TaskUnassignable);
+        assert!(ch[0].message.contains("waiting up to 60 s"), "{ch:?}");
+        assert!(!r.view.state.is_terminal(), "failed at once");
+        // The same verdict again (a table catch-up) says nothing new.
+        let again = r.on_commit(
+            &commit(&[], &[(a, "no live agent has precision_manipulation")]),
+            3,
+        );
+        assert!(again.is_empty(), "{again:?}");
+        assert!(r.tick(2 + UNASSIGNABLE_GRACE_MS - 1).is_empty());
+        r.tick(2 + UNASSIGNABLE_GRACE_MS);
+        assert_eq!(r.view.state, MissionState::Failed);
+        let why = r.view.reason.as_deref().unwrap();
+        assert!(
+            why.contains("no live agent has precision_manipulation") && why.contains("for 60 s"),
+            "{why}"
+        );
+        assert_eq!(r.view.task(b).unwrap().progress, TaskProgress::Cancelled);
+
+        // The capable agent is back within the grace: it goes on.
+        let (mut r, a, _) = record();
         r.announced(1);
         r.on_commit(
             &commit(&[], &[(a, "no live agent has precision_manipulation")]),
             2,
         );
-        assert_eq!(r.view.state, MissionState::Failed);
-        assert!(r
-            .view
-            .reason
-            .as_deref()
-            .unwrap()
-            .contains("no live agent has precision_manipulation"));
-        assert_eq!(r.view.task(b).unwrap().progress, TaskProgress::Cancelled);
+        r.on_commit(&commit(&[(a, "specialist-1")], &[]), 10_000);
+        assert_eq!(r.view.task(a).unwrap().progress, TaskProgress::Assigned);
+        assert!(r.tick(2 + 2 * UNASSIGNABLE_GRACE_MS).is_empty());
+        assert!(!r.view.state.is_terminal());
 
         let (mut r, a, _) = record();
         r.announced(1);

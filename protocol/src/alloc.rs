@@ -370,9 +370,13 @@ impl Message for TaskDone {
 pub enum TaskState {
     /// Waiting for dependencies or an allocation.
     Pending,
-    /// Nobody live can do it.
+    /// Nobody live can do it now (`reason`), as decided by the commit
+    /// under `ballot`. Ready again: re-proposed when members or the world
+    /// change, and a commit under a newer ballot takes it.
     Unassignable {
         reason: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        ballot: Option<Ballot>,
     },
     /// Committed to `agent` under `ballot`.
     Assigned {
