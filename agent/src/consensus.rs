@@ -78,7 +78,16 @@ pub fn build_proposal(
                 bids.iter()
                     .any(|b| &b.agent == *id && !b.busy && !b.costs.contains_key(t))
             });
-        if nobody_can && matches!(e.state, TaskState::Pending | TaskState::Returned { .. }) {
+        // A verdict for a task not yet judged: pending, given back, or
+        // held by an agent no longer live (nobody could take it over).
+        // (Not a task bound to its dependency's robot: that robot may come
+        // back, still holding the object.)
+        let judge = match &e.state {
+            TaskState::Pending | TaskState::Returned { .. } => true,
+            TaskState::Assigned { agent, .. } => !live.contains(agent) && !e.spec.same_robot_as_dep,
+            _ => false,
+        };
+        if nobody_can && judge {
             unassignable.push(Unassignable {
                 task: *t,
                 reason: format!(
@@ -88,7 +97,7 @@ pub fn build_proposal(
             });
         } else if capable {
             tasks.push(e);
-        } else if matches!(e.state, TaskState::Pending | TaskState::Returned { .. }) {
+        } else if judge {
             unassignable.push(Unassignable {
                 task: *t,
                 reason: format!("no live agent has {cap}"),
@@ -197,6 +206,14 @@ pub fn validate(v: &Voter<'_>, table: &Table, p: &Proposal) -> Vote {
                 rejected_tasks: vec![],
                 promised: Some(promised),
             };
+        }
+    }
+    for u in &p.unassignable {
+        if let Some(TaskState::Assigned { agent, .. }) = table.get(&u.task).map(|e| &e.state) {
+            if v.live.contains(agent) {
+                rejected.push(u.task);
+                reasons.push(format!("task {} is held by live agent {agent}", u.task));
+            }
         }
     }
     let mine = p.assignments.iter().filter(|a| a.agent == v.me.id).count();
@@ -408,6 +425,89 @@ mod proposal_tests {
         assert_eq!(p.assignments.len(), 1);
         assert_eq!(p.assignments[0].agent.as_str(), "worker-1");
         assert_eq!(p.assignments[0].cost, 4.0);
+    }
+
+    /// A task held by an agent that died, which no live agent can do,
+    /// is judged unassignable (its mission says why and waits) instead of
+    /// staying assigned to the dead agent in silence; a voter that still
+    /// sees the holder live rejects the verdict.
+    #[test]
+    fn a_task_held_by_a_dead_agent_nobody_else_can_do_is_judged() {
+        use flotilla_protocol::alloc::{Assignment, Commit};
+        let fleet = FleetConfig::load(None).unwrap();
+        let precise = spec(Capability::PrecisionManipulation);
+        let mut table = Table::new();
+        table.announce(std::slice::from_ref(&precise));
+        let b1 = Ballot {
+            round: 1,
+            proposer: RobotId::new("leader-1").unwrap(),
+        };
+        table.apply_commit(&Commit {
+            v: PROTOCOL_VERSION,
+            ballot: b1.clone(),
+            tasks: vec![],
+            assignments: vec![Assignment {
+                task: precise.id,
+                agent: RobotId::new("specialist-1").unwrap(),
+                cost: 1.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        });
+        let live: BTreeSet<RobotId> = ["leader-1", "worker-1"]
+            .iter()
+            .map(|s| RobotId::new(*s).unwrap())
+            .collect();
+        assert_eq!(table.ready(&live), vec![precise.id], "its holder is gone");
+        let b2 = Ballot { round: 2, ..b1 };
+        let p = build_proposal(
+            b2.clone(),
+            &table,
+            &fleet,
+            &live,
+            &[bid("leader-1", &[]), bid("worker-1", &[])],
+            &[precise.id],
+            &BTreeSet::new(),
+        )
+        .expect("a verdict");
+        assert_eq!(p.unassignable.len(), 1, "{p:?}");
+        assert!(p.unassignable[0].reason.contains("precision_manipulation"));
+        // A voter that still sees the specialist live rejects the verdict.
+        let w1 = fleet.agent(&RobotId::new("worker-1").unwrap()).unwrap();
+        let mut seen = live.clone();
+        seen.insert(RobotId::new("specialist-1").unwrap());
+        let needs = BTreeMap::new();
+        let vote = validate(
+            &Voter {
+                me: w1,
+                busy: false,
+                battery: 1.0,
+                battery_need: &needs,
+                reserve: 0.2,
+                live: &seen,
+            },
+            &table,
+            &p,
+        );
+        assert_eq!(vote.rejected_tasks, vec![precise.id], "{vote:?}");
+        // Committed, the verdict replaces the dead agent's assignment.
+        let c = Commit {
+            v: PROTOCOL_VERSION,
+            ballot: b2,
+            tasks: vec![],
+            assignments: vec![],
+            unassignable: p.unassignable.clone(),
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        };
+        table.apply_commit(&c);
+        assert!(matches!(
+            table.get(&precise.id).unwrap().state,
+            TaskState::Unassignable { .. }
+        ));
     }
 
     #[test]

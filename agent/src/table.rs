@@ -265,7 +265,11 @@ impl Table {
             if let Some(e) = self.tasks.get_mut(&u.task) {
                 let newer = match &e.state {
                     TaskState::Pending => true,
-                    TaskState::Returned { ballot, .. } => ballot < &c.ballot,
+                    // Held by an agent the committing majority no longer
+                    // saw live (the voters check it).
+                    TaskState::Assigned { ballot, .. } | TaskState::Returned { ballot, .. } => {
+                        ballot < &c.ballot
+                    }
                     TaskState::Unassignable { ballot, .. } => {
                         ballot.as_ref().is_none_or(|b| b < &c.ballot)
                     }
