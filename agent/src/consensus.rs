@@ -118,10 +118,15 @@ pub fn build_proposal(
                     if excluded.contains(&(id, b.agent.clone())) {
                         return None;
                     }
+                    // Only the robot that did the dependency carries the
+                    // object on — live or not: a robot frozen past the
+                    // lease still has it in its gripper, and another robot
+                    // sent on would arrive empty-handed (fleet-sim seed 2,
+                    // random faults: a place stranded for good).
                     if e.spec.same_robot_as_dep {
                         if let Some(dep) = e.spec.deps.first() {
                             if let Some(who) = table.done_by(dep) {
-                                if live.contains(who) && who != &b.agent {
+                                if who != &b.agent {
                                     return None;
                                 }
                             }
@@ -425,6 +430,88 @@ mod proposal_tests {
         assert_eq!(p.assignments.len(), 1);
         assert_eq!(p.assignments[0].agent.as_str(), "worker-1");
         assert_eq!(p.assignments[0].cost, 4.0);
+    }
+
+    /// A carry step (same robot as its dependency) goes only to the robot
+    /// that did the dependency, even while that robot is not live: frozen
+    /// past the lease, it still holds the object (fleet-sim seed 2 with
+    /// random faults: the navigate after a pick-up went to scout-1 while
+    /// worker-4, frozen 1.2 s, held box-3, and the place was stranded).
+    #[test]
+    fn a_carry_step_waits_for_the_robot_that_holds_the_object() {
+        use flotilla_protocol::alloc::{Assignment, Commit, TaskDone};
+        let fleet = FleetConfig::load(None).unwrap();
+        let pick = spec(Capability::ObjectManipulation);
+        let mut carry = spec(Capability::Mobility);
+        carry.deps = vec![pick.id];
+        carry.same_robot_as_dep = true;
+        let mut table = Table::new();
+        table.announce(&[pick.clone(), carry.clone()]);
+        let b1 = Ballot {
+            round: 1,
+            proposer: RobotId::new("leader-1").unwrap(),
+        };
+        let w4 = RobotId::new("worker-4").unwrap();
+        table.apply_commit(&Commit {
+            v: PROTOCOL_VERSION,
+            ballot: b1.clone(),
+            tasks: vec![],
+            assignments: vec![Assignment {
+                task: pick.id,
+                agent: w4.clone(),
+                cost: 1.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        });
+        assert!(table.apply_done(&TaskDone {
+            v: PROTOCOL_VERSION,
+            task: pick.id,
+            agent: w4.clone(),
+            ballot: b1.clone(),
+            success: true,
+            detail: "holding".into(),
+            handed_back: false,
+        }));
+        // worker-4 is frozen: not live. scout-1 could drive there.
+        let live: BTreeSet<RobotId> = ["leader-1", "scout-1"]
+            .iter()
+            .map(|s| RobotId::new(*s).unwrap())
+            .collect();
+        let propose = |live: &BTreeSet<RobotId>, bids: &[BidView]| {
+            build_proposal(
+                Ballot {
+                    round: 2,
+                    ..b1.clone()
+                },
+                &table,
+                &fleet,
+                live,
+                bids,
+                &[carry.id],
+                &BTreeSet::new(),
+            )
+        };
+        let p = propose(&live, &[bid("scout-1", &[(carry.id, 3.0)])]);
+        assert!(
+            p.as_ref().is_none_or(|p| p.assignments.is_empty()),
+            "given to another robot: {p:?}"
+        );
+        // worker-4 is back: it carries on.
+        let mut back = live.clone();
+        back.insert(w4.clone());
+        let p = propose(
+            &back,
+            &[
+                bid("scout-1", &[(carry.id, 3.0)]),
+                bid("worker-4", &[(carry.id, 9.0)]),
+            ],
+        )
+        .expect("a proposal");
+        assert_eq!(p.assignments.len(), 1);
+        assert_eq!(p.assignments[0].agent, w4);
     }
 
     /// A task held by an agent that died, which no live agent can do,
