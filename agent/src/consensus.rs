@@ -369,7 +369,7 @@ mod tests {
 #[cfg(test)]
 mod proposal_tests {
     use super::*;
-    use flotilla_protocol::alloc::{Action, Capability, TaskSpec};
+    use flotilla_protocol::alloc::{Action, Assignment, Capability, TaskSpec};
 
     fn spec(cap: Capability) -> TaskSpec {
         TaskSpec {
@@ -432,6 +432,32 @@ mod proposal_tests {
         assert_eq!(p.assignments[0].cost, 4.0);
     }
 
+    /// A full-fleet commit under `ballot`: `task` to `agent`, or (no
+    /// agent) the `unassignable` verdicts.
+    fn committed(
+        ballot: &Ballot,
+        assign: Option<(TaskId, &RobotId)>,
+        unassignable: Vec<flotilla_protocol::alloc::Unassignable>,
+    ) -> flotilla_protocol::alloc::Commit {
+        flotilla_protocol::alloc::Commit {
+            v: PROTOCOL_VERSION,
+            ballot: ballot.clone(),
+            tasks: vec![],
+            assignments: assign
+                .map(|(task, agent)| Assignment {
+                    task,
+                    agent: agent.clone(),
+                    cost: 1.0,
+                })
+                .into_iter()
+                .collect(),
+            unassignable,
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        }
+    }
+
     /// A carry step (same robot as its dependency) goes only to the robot
     /// that did the dependency, even while that robot is not live: frozen
     /// past the lease, it still holds the object (fleet-sim seed 2 with
@@ -439,7 +465,7 @@ mod proposal_tests {
     /// worker-4, frozen 1.2 s, held box-3, and the place was stranded).
     #[test]
     fn a_carry_step_waits_for_the_robot_that_holds_the_object() {
-        use flotilla_protocol::alloc::{Assignment, Commit, TaskDone};
+        use flotilla_protocol::alloc::TaskDone;
         let fleet = FleetConfig::load(None).unwrap();
         let pick = spec(Capability::ObjectManipulation);
         let mut carry = spec(Capability::Mobility);
@@ -452,20 +478,7 @@ mod proposal_tests {
             proposer: RobotId::new("leader-1").unwrap(),
         };
         let w4 = RobotId::new("worker-4").unwrap();
-        table.apply_commit(&Commit {
-            v: PROTOCOL_VERSION,
-            ballot: b1.clone(),
-            tasks: vec![],
-            assignments: vec![Assignment {
-                task: pick.id,
-                agent: w4.clone(),
-                cost: 1.0,
-            }],
-            unassignable: vec![],
-            accepted_weight: 9.5,
-            live_weight: 9.5,
-            fleet_weight: 9.5,
-        });
+        table.apply_commit(&committed(&b1, Some((pick.id, &w4)), vec![]));
         assert!(table.apply_done(&TaskDone {
             v: PROTOCOL_VERSION,
             task: pick.id,
@@ -520,7 +533,6 @@ mod proposal_tests {
     /// sees the holder live rejects the verdict.
     #[test]
     fn a_task_held_by_a_dead_agent_nobody_else_can_do_is_judged() {
-        use flotilla_protocol::alloc::{Assignment, Commit};
         let fleet = FleetConfig::load(None).unwrap();
         let precise = spec(Capability::PrecisionManipulation);
         let mut table = Table::new();
@@ -529,20 +541,8 @@ mod proposal_tests {
             round: 1,
             proposer: RobotId::new("leader-1").unwrap(),
         };
-        table.apply_commit(&Commit {
-            v: PROTOCOL_VERSION,
-            ballot: b1.clone(),
-            tasks: vec![],
-            assignments: vec![Assignment {
-                task: precise.id,
-                agent: RobotId::new("specialist-1").unwrap(),
-                cost: 1.0,
-            }],
-            unassignable: vec![],
-            accepted_weight: 9.5,
-            live_weight: 9.5,
-            fleet_weight: 9.5,
-        });
+        let specialist = RobotId::new("specialist-1").unwrap();
+        table.apply_commit(&committed(&b1, Some((precise.id, &specialist)), vec![]));
         let live: BTreeSet<RobotId> = ["leader-1", "worker-1"]
             .iter()
             .map(|s| RobotId::new(*s).unwrap())
@@ -580,17 +580,7 @@ mod proposal_tests {
         );
         assert_eq!(vote.rejected_tasks, vec![precise.id], "{vote:?}");
         // Committed, the verdict replaces the dead agent's assignment.
-        let c = Commit {
-            v: PROTOCOL_VERSION,
-            ballot: b2,
-            tasks: vec![],
-            assignments: vec![],
-            unassignable: p.unassignable.clone(),
-            accepted_weight: 9.5,
-            live_weight: 9.5,
-            fleet_weight: 9.5,
-        };
-        table.apply_commit(&c);
+        table.apply_commit(&committed(&b2, None, p.unassignable.clone()));
         assert!(matches!(
             table.get(&precise.id).unwrap().state,
             TaskState::Unassignable { .. }

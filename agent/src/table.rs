@@ -37,6 +37,18 @@ fn finished(s: &TaskState) -> bool {
     )
 }
 
+/// Whether a commit under `ballot` may decide a task in `state`: it is
+/// open (pending, assigned, given back, unassignable) under an older
+/// ballot, or under none.
+fn open_below(state: &TaskState, ballot: &Ballot) -> bool {
+    match state {
+        TaskState::Pending => true,
+        TaskState::Assigned { ballot: b, .. } | TaskState::Returned { ballot: b, .. } => b < ballot,
+        TaskState::Unassignable { ballot: b, .. } => b.as_ref().is_none_or(|b| b < ballot),
+        TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => false,
+    }
+}
+
 /// What applying a commit changed for one agent.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CommitEffect {
@@ -236,19 +248,7 @@ impl Table {
                 eff.stale.push(a.task);
                 continue;
             };
-            let newer = match &e.state {
-                TaskState::Pending => true,
-                TaskState::Assigned { ballot, .. } | TaskState::Returned { ballot, .. } => {
-                    ballot < &c.ballot
-                }
-                TaskState::Unassignable { ballot, .. } => {
-                    ballot.as_ref().is_none_or(|b| b < &c.ballot)
-                }
-                TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => {
-                    false
-                }
-            };
-            if newer {
+            if open_below(&e.state, &c.ballot) {
                 e.state = TaskState::Assigned {
                     agent: a.agent.clone(),
                     ballot: c.ballot.clone(),
@@ -263,19 +263,9 @@ impl Table {
         }
         for u in &c.unassignable {
             if let Some(e) = self.tasks.get_mut(&u.task) {
-                let newer = match &e.state {
-                    TaskState::Pending => true,
-                    // Held by an agent the committing majority no longer
-                    // saw live (the voters check it).
-                    TaskState::Assigned { ballot, .. } | TaskState::Returned { ballot, .. } => {
-                        ballot < &c.ballot
-                    }
-                    TaskState::Unassignable { ballot, .. } => {
-                        ballot.as_ref().is_none_or(|b| b < &c.ballot)
-                    }
-                    _ => false,
-                };
-                if newer {
+                // Also a task held by an agent the committing majority
+                // no longer saw live (the voters check it).
+                if open_below(&e.state, &c.ballot) {
                     e.state = TaskState::Unassignable {
                         reason: u.reason.clone(),
                         ballot: Some(c.ballot.clone()),
