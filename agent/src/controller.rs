@@ -48,6 +48,12 @@ pub const MAX_APPROACHES: u32 = 3;
 pub const HELD_WAIT_S: f64 = 180.0;
 /// Margin kept inside the world's grasp range (m).
 pub const GRASP_MARGIN: f32 = 0.05;
+/// World seconds a pick-up waits before it believes a grasp it did not
+/// make: the snapshot its first tick saw may predate the previous task's
+/// last gripper command (a place's open), so "already holding it" is
+/// believed only on a snapshot this much later. Covers the gate's 200 ms
+/// `max_world_age` plus the command's way to the world.
+pub const HOLD_CONFIRM_S: f64 = 0.5;
 
 /// What a controller sees each tick.
 pub struct ControlInput<'a> {
@@ -565,6 +571,8 @@ struct Scripted {
     closest: f32,
     /// Since when the object has been seen in another robot's gripper.
     held_since: Option<f64>,
+    /// World time of the first snapshot this task saw.
+    started: Option<f64>,
 }
 
 impl Scripted {
@@ -614,6 +622,7 @@ impl Controller for Scripted {
 
     fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput {
         let now = input.world.sim_time;
+        self.started.get_or_insert(now);
         if self.spec.action == Action::PickUp {
             let id = self.object_id().to_string();
             let holder = input
@@ -747,7 +756,14 @@ impl Scripted {
         use flotilla_protocol::reach::{grasp_choice, grasp_range, MAX_GRASP_HEIGHT};
         let id = self.object_id().to_string();
         if input.me.held.as_ref().map(|h| h.as_str()) == Some(id.as_str()) {
-            return ControlOutput::Done(format!("holding {id}"));
+            // Believed once the world has run HOLD_CONFIRM_S since this
+            // task began: an older snapshot may still show the object a
+            // place just let go of.
+            let started = self.started.unwrap_or(input.world.sim_time);
+            if input.world.sim_time - started >= HOLD_CONFIRM_S {
+                return ControlOutput::Done(format!("holding {id}"));
+            }
+            return ControlOutput::drive(Twist2::ZERO);
         }
         let Some(obj) = input.world.objects.iter().find(|o| o.id.as_str() == id) else {
             return ControlOutput::Failed(format!("unknown object {id}"));
@@ -858,6 +874,7 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         closing_since: None,
         closest: f32::INFINITY,
         held_since: None,
+        started: None,
     })
 }
 
@@ -949,5 +966,117 @@ mod tests {
             d(p, target),
             d(p, other)
         );
+    }
+
+    /// A pick-up that starts on a snapshot still showing the object in the
+    /// gripper (a place let go of it an instant before) does not report
+    /// "holding" at once: over real Zenoh that finished a pick-up of an
+    /// object lying on the floor. Only a hold seen [`HOLD_CONFIRM_S`] of
+    /// world time later counts; when the next snapshot shows the object
+    /// let go, the pick-up goes on to grasp it.
+    #[test]
+    fn a_pick_up_does_not_believe_a_hold_on_a_snapshot_older_than_the_task() {
+        use flotilla_protocol::ids::ObjectId;
+        use flotilla_protocol::world::{GripperState, ObjectState};
+        let sc = crate::gate::testkit::tiny();
+        let id = RobotId::new("worker-1").unwrap();
+        let cup = ObjectId::new("cup-1").unwrap();
+        // The cup on the floor; the robot where its approach ends, facing
+        // the cup (found below from the controller's own goal).
+        let cup_at = [4.55_f32, 3.5_f32];
+        let world = |held: bool, t: f64, me: Pose2| {
+            let mut w = crate::gate::testkit::world(&sc, [me.x, me.y], &[]);
+            w.sim_time = t;
+            let mut o: ObjectState = serde_json::from_value(serde_json::json!({
+                "id": "cup-1", "position": {"x": cup_at[0], "y": cup_at[1], "z": 0.04},
+                "rotation": {"w": 1.0, "x": 0.0, "y": 0.0, "z": 0.0},
+                "linvel": {"x": 0.0, "y": 0.0, "z": 0.0},
+                "angvel": {"x": 0.0, "y": 0.0, "z": 0.0}, "held_by": null
+            }))
+            .unwrap();
+            if held {
+                o.held_by = Some(id.clone());
+            }
+            w.objects = vec![o];
+            for r in w.robots.iter_mut().filter(|r| r.id == id) {
+                r.pose = me;
+                r.held = held.then(|| cup.clone());
+                r.gripper = if held {
+                    GripperState::Closed
+                } else {
+                    GripperState::Open
+                };
+            }
+            w
+        };
+        let spec = TaskSpec {
+            id: flotilla_protocol::ids::TaskId::new_random(),
+            mission: None,
+            action: Action::PickUp,
+            target: Some("cup-1".into()),
+            destination: None,
+            capability: flotilla_protocol::alloc::Capability::ObjectManipulation,
+            priority: 5,
+            deps: vec![],
+            same_robot_as_dep: false,
+        };
+        let tick = |c: &mut Box<dyn Controller>, w: &WorldState| {
+            let me = w.robot(&id).unwrap().clone();
+            c.tick(&ControlInput {
+                world: w,
+                me: &me,
+                scenario: &sc,
+                radius: 0.3,
+                reach: 0.5,
+                traffic_on: false,
+                traffic: None,
+            })
+        };
+        // Where the approach ends: the goal a controller picks, facing the
+        // cup (asked of a controller of its own: the one tested starts
+        // there, its first snapshot the stale one).
+        let at_goal = || {
+            let mut c = scripted(&spec);
+            tick(&mut c, &world(false, 9.0, Pose2::new(2.0, 3.5, 0.0)));
+            let Some(Heading::To(g)) = c.heading() else {
+                panic!("the pick-up heads for its approach point first");
+            };
+            Pose2::new(g[0], g[1], (cup_at[1] - g[1]).atan2(cup_at[0] - g[0]))
+        };
+        // Arrived on a snapshot still showing the cup in the gripper for
+        // 0.4 s, then the world shows it let go.
+        let me = at_goal();
+        let mut c = scripted(&spec);
+        let mut closed = false;
+        for k in 0..150 {
+            let t = 10.0 + k as f64 * 0.02;
+            let out = tick(&mut c, &world(t < 10.4, t, me));
+            assert!(
+                !matches!(out, ControlOutput::Done(_)),
+                "done at {t:.2} s on a stale hold: {out:?}"
+            );
+            if let ControlOutput::Drive {
+                gripper: Some(GripperCommand::Close),
+                ..
+            } = out
+            {
+                closed = true;
+                break;
+            }
+        }
+        assert!(closed, "it never closed the gripper on the cup");
+        // A hold that lasts is believed, HOLD_CONFIRM_S after the start.
+        let me = at_goal();
+        let mut c = scripted(&spec);
+        let mut done_at = None;
+        for k in 0..100 {
+            let t = 10.0 + k as f64 * 0.02;
+            if let ControlOutput::Done(_) = tick(&mut c, &world(true, t, me)) {
+                done_at = Some(t);
+                break;
+            }
+        }
+        let t = done_at.expect("a lasting hold is believed");
+        assert!(t - 10.0 >= HOLD_CONFIRM_S - 1e-9, "believed at {t}");
     }
 }

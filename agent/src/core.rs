@@ -15,6 +15,7 @@
 use crate::allocation::{Allocation, Ctx};
 use crate::clock::Time;
 use crate::config::{AgentConfig, FleetConfig};
+use crate::entropy::AntiEntropy;
 use crate::execution::{Drive, Execution};
 use crate::gate::GateConfig;
 use crate::guard::Guard;
@@ -141,6 +142,8 @@ pub enum Outbound {
     Command(RobotCommand),
     /// Ask the peers for their task tables (answered as `Inbound::Table`).
     SyncTable,
+    /// Ask one peer for its task table (anti-entropy: its digest differs).
+    PullTable(RobotId),
     /// A gate decision that changed a command (`safety/audit/<id>`).
     Audit(SafetyAudit),
 }
@@ -178,6 +181,8 @@ pub struct Core {
     traffic: FleetTraffic,
     /// The traffic intent published in this agent's state.
     intent: Option<TrafficIntent>,
+    /// The peers' table digests, and when to pull their tables.
+    entropy: AntiEntropy,
 }
 
 impl Core {
@@ -215,6 +220,7 @@ impl Core {
             out: Vec::new(),
             traffic: FleetTraffic::new(),
             intent: None,
+            entropy: AntiEntropy::new(),
         }
     }
 
@@ -309,11 +315,21 @@ impl Core {
                 }
                 if !up {
                     self.traffic.forget(&id);
+                    self.entropy.forget(&id);
                 }
             }
             Inbound::PeerState(s) => {
                 self.members.on_peer_state(&s.id, now);
                 self.traffic.on_peer_state(&s, now);
+                if let Some(theirs) = s.table_digest.filter(|_| s.id != self.me.id) {
+                    if self
+                        .entropy
+                        .on_digest(&s.id, theirs, self.table.digest(), now)
+                    {
+                        tracing::info!(agent = %self.me.id, peer = %s.id, "task tables differ: pulling the peer's table");
+                        self.out.push(Outbound::PullTable(s.id.clone()));
+                    }
+                }
             }
             Inbound::Tasks(t) => {
                 let n = self.table.announce(&t.tasks);
@@ -592,6 +608,7 @@ impl Core {
             tasks_done: self.exec.tasks_done(),
             traffic: self.intent,
             blocked: self.blocked(),
+            table_digest: Some(self.table.digest()),
         }
     }
 
@@ -628,6 +645,11 @@ impl Core {
     /// The last gate decisions that changed a command, oldest first.
     pub fn audit_log(&self) -> AuditLog {
         self.guard.audit_log()
+    }
+
+    /// Table pulls anti-entropy asked for so far.
+    pub fn entropy_pulls(&self) -> u64 {
+        self.entropy.pulls()
     }
 
     /// This agent's copy of the task table.

@@ -7,6 +7,7 @@
 //! - [`consensus`]: quorum rules, proposer choice, proposal building,
 //!   validation and vote counting — pure functions.
 //! - [`table`]: one agent's copy of the task table and its merge rules.
+//! - [`entropy`]: anti-entropy, a pull when a peer's table digest differs.
 //! - [`planner`]: occupancy grid and A* over the scenario's free space.
 //! - [`controller`]: the [`controller::Controller`] trait and the scripted
 //!   expert controllers.
@@ -31,6 +32,7 @@ pub mod config;
 pub mod consensus;
 pub mod controller;
 pub mod core;
+pub mod entropy;
 pub mod execution;
 pub mod gate;
 pub mod guard;

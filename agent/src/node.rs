@@ -278,26 +278,14 @@ pub async fn run(
                 Outbound::Bid(b) => put_key(&session, &bid_key, &b).await,
                 Outbound::Vote(v) => put_key(&session, &vote_key, &v).await,
                 Outbound::Proposal(p) => put_key(&session, &proposal_key, &p).await,
-                Outbound::Commit(c) => put_key(&session, &commit_key, &c).await,
-                Outbound::Done(d) => put_key(&session, &done_key, &d).await,
-                Outbound::SyncTable => {
-                    let (session, key, tx, me) = (
-                        session.clone(),
-                        keys.all_tables(),
-                        sync_tx.clone(),
-                        me.clone(),
-                    );
-                    tokio::spawn(async move {
-                        for bytes in query_once(&session, &key).await {
-                            match decode::<TaskTable>(&bytes) {
-                                Ok(t) if t.agent != me => {
-                                    let _ = tx.try_send(Event::Msg(Inbound::Table(Box::new(t))));
-                                }
-                                Ok(_) => {}
-                                Err(e) => tracing::warn!(error = %e, "bad task table reply"),
-                            }
-                        }
-                    });
+                // One-shot messages that matter wait for room in a full
+                // send buffer rather than being dropped (anti-entropy
+                // repairs what is lost all the same).
+                Outbound::Commit(c) => put_block(&session, &commit_key, &c).await,
+                Outbound::Done(d) => put_block(&session, &done_key, &d).await,
+                Outbound::SyncTable => pull_tables(&session, keys.all_tables(), &sync_tx, &me),
+                Outbound::PullTable(peer) => {
+                    pull_tables(&session, keys.key(&Key::AllocTable(peer)), &sync_tx, &me)
                 }
             }
         }
@@ -315,6 +303,45 @@ async fn put<T: Message>(publisher: &zenoh::pubsub::Publisher<'_>, msg: &T) {
     match encode(msg) {
         Ok(bytes) => {
             if let Err(e) = publisher.put(bytes).await {
+                tracing::warn!(error = %e, kind = T::KIND, "publish failed");
+            }
+        }
+        Err(e) => {
+            tracing::error!(error = %e, kind = T::KIND, "refusing to send an invalid message")
+        }
+    }
+}
+
+/// Asks `key` (every agent's table, or one peer's) in the background; the
+/// answers come back as [`Inbound::Table`].
+fn pull_tables(
+    session: &zenoh::Session,
+    key: String,
+    tx: &mpsc::Sender<Event>,
+    me: &flotilla_protocol::ids::RobotId,
+) {
+    let (session, tx, me) = (session.clone(), tx.clone(), me.clone());
+    tokio::spawn(async move {
+        for bytes in query_once(&session, &key).await {
+            match decode::<TaskTable>(&bytes) {
+                Ok(t) if t.agent != me => {
+                    let _ = tx.try_send(Event::Msg(Inbound::Table(Box::new(t))));
+                }
+                Ok(_) => {}
+                Err(e) => tracing::warn!(error = %e, "bad task table reply"),
+            }
+        }
+    });
+}
+
+/// A put with blocking congestion control (commits and completions).
+async fn put_block<T: Message>(session: &zenoh::Session, key: &str, msg: &T) {
+    match encode(msg) {
+        Ok(bytes) => {
+            let put = session
+                .put(key, bytes)
+                .congestion_control(zenoh::qos::CongestionControl::Block);
+            if let Err(e) = put.await {
                 tracing::warn!(error = %e, kind = T::KIND, "publish failed");
             }
         }

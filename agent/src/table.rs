@@ -24,6 +24,44 @@ pub struct Table {
     version: u64,
     /// The last [`Table::ready`] answer: (version, live set, ready).
     ready_memo: RefCell<Option<ReadyMemo>>,
+    /// XOR of [`entry_digest`] over every entry: kept up to date by every
+    /// change, so that comparing tables (anti-entropy) costs nothing.
+    digest: u64,
+}
+
+/// The digest of one task's state (its id and state; not its spec, which
+/// never changes, nor the promise, which is this voter's own).
+fn entry_digest(id: &TaskId, state: &TaskState) -> u64 {
+    use flotilla_protocol::digest::Fnv;
+    let mut h = Fnv::default();
+    h.eat(id.to_string().as_bytes());
+    match serde_json::to_vec(state) {
+        Ok(j) => h.eat(&j),
+        Err(_) => h.u64(u64::MAX),
+    }
+    h.0
+}
+
+/// Where a state stands in the order the merge follows: pending, then the
+/// open states by ballot (at one ballot: assigned, given back,
+/// unassignable), then the finished ones (cancelled, failed, done: a
+/// completion is a fact about the world, whatever ballot it came under),
+/// ties broken by the names and reasons. A total order, so that any two
+/// tables merged both ways end equal (the digests then agree).
+fn merge_key(s: &TaskState) -> (u8, Option<&Ballot>, u8, String) {
+    match s {
+        TaskState::Pending => (0, None, 0, String::new()),
+        TaskState::Assigned { agent, ballot } => (1, Some(ballot), 0, agent.to_string()),
+        TaskState::Returned {
+            agent,
+            ballot,
+            reason,
+        } => (1, Some(ballot), 1, format!("{agent} {reason}")),
+        TaskState::Unassignable { reason, ballot } => (1, ballot.as_ref(), 2, reason.clone()),
+        TaskState::Cancelled { reason } => (2, None, 0, reason.clone()),
+        TaskState::Failed { agent, reason } => (2, None, 1, format!("{agent} {reason}")),
+        TaskState::Done { agent } => (2, None, 2, agent.to_string()),
+    }
 }
 
 /// A [`Table::ready`] answer: the table version and live set it was for.
@@ -82,6 +120,7 @@ impl Table {
             if !self.tasks.contains_key(&t.id) {
                 self.order.push(t.id);
                 self.open.push(t.id);
+                self.digest ^= entry_digest(&t.id, &TaskState::Pending);
                 self.tasks.insert(
                     t.id,
                     TaskEntry {
@@ -249,10 +288,12 @@ impl Table {
                 continue;
             };
             if open_below(&e.state, &c.ballot) {
+                self.digest ^= entry_digest(&a.task, &e.state);
                 e.state = TaskState::Assigned {
                     agent: a.agent.clone(),
                     ballot: c.ballot.clone(),
                 };
+                self.digest ^= entry_digest(&a.task, &e.state);
                 if e.promised.as_ref().is_none_or(|p| p < &c.ballot) {
                     e.promised = Some(c.ballot.clone());
                 }
@@ -266,10 +307,12 @@ impl Table {
                 // Also a task held by an agent the committing majority
                 // no longer saw live (the voters check it).
                 if open_below(&e.state, &c.ballot) {
+                    self.digest ^= entry_digest(&u.task, &e.state);
                     e.state = TaskState::Unassignable {
                         reason: u.reason.clone(),
                         ballot: Some(c.ballot.clone()),
                     };
+                    self.digest ^= entry_digest(&u.task, &e.state);
                 }
             }
         }
@@ -290,9 +333,11 @@ impl Table {
                         | TaskState::Returned { .. }
                         | TaskState::Unassignable { .. }
                 ) {
+                    self.digest ^= entry_digest(id, &e.state);
                     e.state = TaskState::Cancelled {
                         reason: reason.to_string(),
                     };
+                    self.digest ^= entry_digest(id, &e.state);
                     out.push(*id);
                 }
             }
@@ -304,42 +349,50 @@ impl Table {
     }
 
     /// Applies a completion report if it comes from the task's current
-    /// executor under its current ballot. Returns true when it applied.
+    /// executor under its current ballot; a success also from an older
+    /// ballot while the task is open (a Done lost in a cut and learnt
+    /// later: the task was done in the world, whoever holds it now is
+    /// fenced off). Returns true when it applied.
     pub fn apply_done(&mut self, d: &TaskDone) -> bool {
         self.version += 1;
         let Some(e) = self.tasks.get_mut(&d.task) else {
             return false;
         };
-        match &e.state {
-            TaskState::Assigned { agent, ballot } if agent == &d.agent && ballot == &d.ballot => {
-                e.state = if d.handed_back {
-                    TaskState::Returned {
-                        agent: d.agent.clone(),
-                        ballot: d.ballot.clone(),
-                        reason: d.detail.clone(),
-                    }
-                } else if d.success {
-                    TaskState::Done {
-                        agent: d.agent.clone(),
-                    }
-                } else {
-                    TaskState::Failed {
-                        agent: d.agent.clone(),
-                        reason: d.detail.clone(),
-                    }
-                };
-                if finished(&e.state) {
-                    self.prune();
-                }
-                true
-            }
-            _ => false,
+        let current = matches!(&e.state,
+            TaskState::Assigned { agent, ballot } if agent == &d.agent && ballot == &d.ballot);
+        let late_success = d.success && !d.handed_back && !finished(&e.state);
+        if !current && !late_success {
+            return false;
         }
+        self.digest ^= entry_digest(&d.task, &e.state);
+        e.state = if d.handed_back {
+            TaskState::Returned {
+                agent: d.agent.clone(),
+                ballot: d.ballot.clone(),
+                reason: d.detail.clone(),
+            }
+        } else if d.success {
+            TaskState::Done {
+                agent: d.agent.clone(),
+            }
+        } else {
+            TaskState::Failed {
+                agent: d.agent.clone(),
+                reason: d.detail.clone(),
+            }
+        };
+        self.digest ^= entry_digest(&d.task, &e.state);
+        if finished(&e.state) {
+            self.prune();
+        }
+        true
     }
 
-    /// Merges a peer's table (used when joining): unknown tasks are added,
-    /// and each known task takes whichever state is further along
-    /// (terminal beats assigned, a higher ballot beats a lower one).
+    /// Merges a peer's table (on joining, after a cut, and whenever the
+    /// digests differ): unknown tasks are added, and each known task takes
+    /// whichever state is further along in [`merge_key`]'s order (terminal
+    /// beats open, a higher ballot beats a lower one). A join: merging
+    /// both ways leaves two tables equal.
     pub fn merge(&mut self, peer: &[TaskEntry], peer_round: u64) {
         self.version += 1;
         self.saw_round(peer_round);
@@ -352,56 +405,26 @@ impl Table {
                 }
                 let mut e = pe.clone();
                 e.promised = None;
+                self.digest ^= entry_digest(&id, &e.state);
                 self.tasks.insert(id, e);
                 continue;
             }
             let Some(e) = self.tasks.get_mut(&id) else {
                 continue;
             };
-            let rank = |s: &TaskState| match s {
-                TaskState::Pending => 0,
-                TaskState::Assigned { .. } | TaskState::Returned { .. } => 1,
-                TaskState::Unassignable { .. } => 2,
-                TaskState::Done { .. } | TaskState::Failed { .. } | TaskState::Cancelled { .. } => {
-                    3
-                }
-            };
-            let take = match (&e.state, &pe.state) {
-                (TaskState::Assigned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. })
-                | (TaskState::Returned { ballot: a, .. }, TaskState::Assigned { ballot: b, .. })
-                | (TaskState::Returned { ballot: a, .. }, TaskState::Returned { ballot: b, .. }) => {
-                    b > a
-                }
-                // Given back under the ballot it was held by: the
-                // assignment is over.
-                (TaskState::Assigned { ballot: a, .. }, TaskState::Returned { ballot: b, .. }) => {
-                    b >= a
-                }
-                // Unassignable under the ballot of the commit that found
-                // nobody: ordered by ballot against the other open states.
-                (
-                    TaskState::Assigned { ballot: a, .. } | TaskState::Returned { ballot: a, .. },
-                    TaskState::Unassignable { ballot: b, .. },
-                ) => b.as_ref().is_some_and(|b| b > a),
-                (
-                    TaskState::Unassignable { ballot: a, .. },
-                    TaskState::Assigned { ballot: b, .. } | TaskState::Returned { ballot: b, .. },
-                ) => a.as_ref().is_none_or(|a| b > a),
-                (
-                    TaskState::Unassignable { ballot: a, .. },
-                    TaskState::Unassignable { ballot: b, .. },
-                ) => match (a, b) {
-                    (Some(a), Some(b)) => b > a,
-                    (None, Some(_)) => true,
-                    _ => false,
-                },
-                (mine, theirs) => rank(theirs) > rank(mine),
-            };
-            if take {
+            if merge_key(&pe.state) > merge_key(&e.state) {
+                self.digest ^= entry_digest(&id, &e.state);
                 e.state = pe.state.clone();
+                self.digest ^= entry_digest(&id, &e.state);
             }
         }
         self.prune();
+    }
+
+    /// The digest of the whole table (every task's state): equal tables
+    /// have equal digests. Advertised in the agent's state.
+    pub fn digest(&self) -> u64 {
+        self.digest
     }
 
     /// Every entry, for the table query.
@@ -654,23 +677,144 @@ mod tests {
         assert_eq!(t.ready(&live), vec![a.id]);
     }
 
+    /// Issue 11, sequence 2: a completion under an older ballot (its Done
+    /// was lost in a cut while the others moved the task on) still
+    /// finishes the task: the world has it done, and the newer holder is
+    /// fenced off. A late failure or hand-back does not move it.
     #[test]
-    fn stale_done_reports_are_ignored() {
+    fn a_late_success_finishes_the_task_and_a_late_failure_does_not() {
         let mut t = Table::new();
         let a = task(vec![]);
         t.announce(std::slice::from_ref(&a));
         t.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
         t.apply_commit(&commit(ballot(2, "l"), a.id, "w2"));
-        let old = TaskDone {
-            v: PROTOCOL_VERSION,
-            task: a.id,
-            agent: rid("w1"),
-            ballot: ballot(1, "l"),
-            success: true,
-            detail: String::new(),
-            handed_back: false,
-        };
-        assert!(!t.apply_done(&old));
+        let mut failed = done_ok(a.id, "w1", ballot(1, "l"));
+        failed.success = false;
+        assert!(!t.apply_done(&failed));
+        let mut back = done_ok(a.id, "w1", ballot(1, "l"));
+        back.handed_back = true;
+        assert!(!t.apply_done(&back));
+        assert_eq!(t.assignment(&a.id).unwrap().0, &rid("w2"));
+        assert!(t.apply_done(&done_ok(a.id, "w1", ballot(1, "l"))));
+        assert_eq!(t.done_by(&a.id), Some(&rid("w1")));
+        // Once finished, nothing late moves it again.
+        assert!(!t.apply_done(&done_ok(a.id, "w2", ballot(2, "l"))));
+        assert_eq!(t.done_by(&a.id), Some(&rid("w1")));
+    }
+
+    /// Every state a task can be in, for the merge's laws.
+    fn every_state() -> Vec<TaskState> {
+        let b = |r| Some(ballot(r, "l"));
+        vec![
+            TaskState::Pending,
+            TaskState::Assigned {
+                agent: rid("w1"),
+                ballot: ballot(1, "l"),
+            },
+            TaskState::Assigned {
+                agent: rid("w2"),
+                ballot: ballot(2, "l"),
+            },
+            TaskState::Returned {
+                agent: rid("w1"),
+                ballot: ballot(1, "l"),
+                reason: "latched".into(),
+            },
+            TaskState::Returned {
+                agent: rid("w2"),
+                ballot: ballot(2, "l"),
+                reason: "battery".into(),
+            },
+            TaskState::Unassignable {
+                reason: "door".into(),
+                ballot: None,
+            },
+            TaskState::Unassignable {
+                reason: "nobody".into(),
+                ballot: b(2),
+            },
+            TaskState::Unassignable {
+                reason: "nobody".into(),
+                ballot: b(3),
+            },
+            TaskState::Done { agent: rid("w1") },
+            TaskState::Done { agent: rid("w2") },
+            TaskState::Failed {
+                agent: rid("w1"),
+                reason: "x".into(),
+            },
+            TaskState::Cancelled {
+                reason: "operator".into(),
+            },
+            TaskState::Cancelled {
+                reason: "mission failed".into(),
+            },
+        ]
+    }
+
+    /// A table holding task `spec` in `state`.
+    fn holding(spec: &TaskSpec, state: &TaskState) -> Table {
+        let mut t = Table::new();
+        t.merge(
+            &[TaskEntry {
+                spec: spec.clone(),
+                state: state.clone(),
+                promised: None,
+            }],
+            0,
+        );
+        t
+    }
+
+    /// Issue 11, sequence 1: the merge is a join. For every pair of
+    /// states, merging either way ends in the same state, merging again
+    /// changes nothing, and equal tables have equal digests — so replicas
+    /// that exchange their tables whenever their digests differ converge
+    /// and stop exchanging.
+    #[test]
+    fn the_merge_is_a_join_and_equal_tables_have_equal_digests() {
+        let a = task(vec![]);
+        for x in every_state() {
+            for y in every_state() {
+                let (mut tx, mut ty) = (holding(&a, &x), holding(&a, &y));
+                assert_eq!(tx.digest() == ty.digest(), x == y, "{x:?} / {y:?}");
+                let (sx, sy) = (tx.snapshot(), ty.snapshot());
+                tx.merge(&sy, 0);
+                ty.merge(&sx, 0);
+                assert_eq!(
+                    tx.get(&a.id).unwrap().state,
+                    ty.get(&a.id).unwrap().state,
+                    "{x:?} / {y:?}"
+                );
+                assert_eq!(tx.digest(), ty.digest());
+                let before = tx.digest();
+                tx.merge(&ty.snapshot(), 0);
+                assert_eq!(tx.digest(), before);
+            }
+        }
+    }
+
+    /// The digest follows every change, whatever order the same changes
+    /// arrive in: a replica that applied the commit and one that merged
+    /// it from a peer agree; one that missed it does not.
+    #[test]
+    fn the_digest_tells_a_replica_that_missed_a_commit() {
+        let (a, b) = (task(vec![]), task(vec![]));
+        let mut x = Table::new();
+        x.announce(&[a.clone(), b.clone()]);
+        x.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        x.apply_done(&done_ok(a.id, "w1", ballot(1, "l")));
+        x.apply_commit(&commit(ballot(2, "l"), b.id, "w2"));
+        let mut y = Table::new();
+        y.announce(&[b.clone(), a.clone()]);
+        y.apply_commit(&commit(ballot(1, "l"), a.id, "w1"));
+        y.apply_done(&done_ok(a.id, "w1", ballot(1, "l")));
+        assert_ne!(x.digest(), y.digest(), "y missed the second commit");
+        y.merge(&x.snapshot(), x.highest_round());
+        assert_eq!(x.digest(), y.digest());
+        assert_eq!(y.assignment(&b.id).unwrap().0, &rid("w2"));
+        y.cancel(&[b.id], "operator");
+        assert_ne!(x.digest(), y.digest());
     }
 
     #[test]

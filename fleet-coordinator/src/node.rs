@@ -175,10 +175,17 @@ impl Io<'_> {
         true
     }
 
+    /// Announces, cancels and mission events are one-shot: sent with
+    /// blocking congestion control, so a full send buffer delays them
+    /// instead of dropping them.
     async fn put<T: Message>(&self, key: &str, msg: &T) {
         match encode(msg) {
             Ok(bytes) => {
-                if let Err(e) = self.session.put(key, bytes).await {
+                let put = self
+                    .session
+                    .put(key, bytes)
+                    .congestion_control(zenoh::qos::CongestionControl::Block);
+                if let Err(e) = put.await {
                     tracing::warn!(error = %e, kind = T::KIND, "publish failed");
                 }
             }

@@ -7,13 +7,17 @@
 //! 5s freeze leader-1 1.2s   3s cut worker-1 worker-2   6s heal worker-1 worker-2
 //! 3s isolate worker-3       7s rejoin worker-3         7s heal-all
 //! 4s loss worker-2 0.05     2s mission Pick up the cup and place it on the table
-//! 6s bump worker-3          9s release worker-3
+//! 6s bump worker-3          9s release worker-3        2s drop commit all 1
 //! ```
 //!
 //! `cut`/`heal` take two endpoints (an agent id, `world` or `ops`);
 //! `isolate` cuts an agent from every other agent and the gateway (it still
 //! hears the world, as in the partition test); `loss` sets the loss rate of
-//! all of an agent's links. Times are `12s`, `1500ms` or `1.5s`.
+//! all of an agent's links; `drop KIND TO N` loses the next N messages of
+//! one kind (`commit`, `done`, `cancel`, `tasks`, `bid`, `proposal`,
+//! `vote`, `state`, `table_reply`) sent to `TO` (an endpoint, or `all`:
+//! every receiver but the sender itself) — the one-shot losses of issue
+//! 11, sequence 1. Times are `12s`, `1500ms` or `1.5s`.
 
 use crate::rng::SplitMix64;
 use flotilla_protocol::ids::RobotId;
@@ -62,6 +66,13 @@ pub enum Fault {
     HealAll,
     /// All of an agent's links lose this share of messages.
     Loss { agent: RobotId, rate: f64 },
+    /// The next `count` messages of `kind` sent to `to` (None: to anyone
+    /// but the sender) are lost.
+    Drop {
+        kind: String,
+        to: Option<Peer>,
+        count: u32,
+    },
     /// The gateway receives a mission.
     Mission(String),
     /// A person bumps into the robot: the world reports a contact over the
@@ -112,6 +123,10 @@ impl fmt::Display for FaultEvent {
             Fault::Rejoin(a) => write!(f, "rejoin {a}"),
             Fault::HealAll => f.write_str("heal-all"),
             Fault::Loss { agent, rate } => write!(f, "loss {agent} {rate}"),
+            Fault::Drop { kind, to, count } => match to {
+                Some(p) => write!(f, "drop {kind} {p} {count}"),
+                None => write!(f, "drop {kind} all {count}"),
+            },
             Fault::Mission(t) => write!(f, "mission {t}"),
             Fault::Bump(a) => write!(f, "bump {a}"),
             Fault::Release(a) => write!(f, "release {a}"),
@@ -135,6 +150,19 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
     }
     Ok(Duration::from_secs_f64(v * scale))
 }
+
+/// The message kinds a `drop` fault may name.
+pub const DROP_KINDS: [&str; 9] = [
+    "commit",
+    "done",
+    "cancel",
+    "tasks",
+    "bid",
+    "proposal",
+    "vote",
+    "state",
+    "table_reply",
+];
 
 fn robot(s: &str) -> Result<RobotId, String> {
     RobotId::new(s.to_string()).map_err(|e| format!("{s:?}: {e}"))
@@ -220,6 +248,26 @@ fn parse_one(text: &str) -> Result<FaultEvent, String> {
                 rate,
             }
         }
+        "drop" => {
+            need(3)?;
+            if !DROP_KINDS.contains(&args[0]) {
+                return Err(format!(
+                    "drop: unknown message kind {:?} (one of {})",
+                    args[0],
+                    DROP_KINDS.join(", ")
+                ));
+            }
+            let count: u32 = args[2]
+                .parse()
+                .ok()
+                .filter(|n| *n > 0)
+                .ok_or_else(|| format!("drop: {:?} is not a count of messages", args[2]))?;
+            Fault::Drop {
+                kind: args[0].to_string(),
+                to: if args[1] == "all" { None } else { Some(peer(args[1])?) },
+                count,
+            }
+        }
         "bump" => {
             need(1)?;
             Fault::Bump(robot(args[0])?)
@@ -236,7 +284,7 @@ fn parse_one(text: &str) -> Result<FaultEvent, String> {
         }
         other => {
             return Err(format!(
-                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, bump, release, mission"
+                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, drop, bump, release, mission"
             ))
         }
     };
@@ -358,9 +406,9 @@ mod tests {
 
     #[test]
     fn a_schedule_round_trips_through_its_text() {
-        let text = "5s kill worker-1; 8s restart worker-1; 9s restart worker-2 memory; 1500ms freeze leader-1 1200ms; 3s cut worker-1 world; 6s heal worker-1 world; 3s isolate worker-3; 7s rejoin worker-3; 7s heal-all; 4s loss worker-2 0.05; 2s mission Go to the kitchen; 6s bump worker-3; 9s release worker-3";
+        let text = "5s kill worker-1; 8s restart worker-1; 9s restart worker-2 memory; 1500ms freeze leader-1 1200ms; 3s cut worker-1 world; 6s heal worker-1 world; 3s isolate worker-3; 7s rejoin worker-3; 7s heal-all; 4s loss worker-2 0.05; 2s mission Go to the kitchen; 6s bump worker-3; 9s release worker-3; 2s drop commit all 1; 3s drop done worker-2 2";
         let s = parse_schedule(text).unwrap();
-        assert_eq!(s.len(), 13);
+        assert_eq!(s.len(), 15);
         assert_eq!(s[0].at, Duration::from_millis(1500), "sorted by time");
         let again = parse_schedule(&format_schedule(&s)).unwrap();
         assert_eq!(s, again);
@@ -377,6 +425,8 @@ mod tests {
         assert!(e.why.contains("0..=1"), "{e}");
         let e = parse_schedule("1s freeze worker-1").unwrap_err();
         assert!(e.why.contains("2 argument"), "{e}");
+        let e = parse_schedule("1s drop telegram all 1").unwrap_err();
+        assert!(e.why.contains("unknown message kind"), "{e}");
     }
 
     #[test]

@@ -233,20 +233,7 @@ struct Slot {
 }
 
 /// FNV-1a digest of everything a run did.
-#[derive(Debug, Clone, Copy)]
-struct Digest(u64);
-
-impl Digest {
-    fn eat(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= u64::from(*b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn u64(&mut self, x: u64) {
-        self.eat(&x.to_le_bytes());
-    }
-}
+type Digest = flotilla_protocol::digest::Fnv;
 
 /// One mission's outcome.
 #[derive(Debug, Clone, Serialize)]
@@ -290,6 +277,9 @@ pub struct Report {
     pub net: NetStats,
     /// Gate decisions that changed a command, over all agents.
     pub gate_decisions: u64,
+    /// Table pulls anti-entropy asked for (a peer's digest stayed
+    /// different), over the agents running at the end.
+    pub table_pulls: u64,
     /// FNV-1a of every delivery, world event, fault and the final state:
     /// equal digests mean equal runs.
     pub digest: String,
@@ -346,7 +336,7 @@ impl Report {
              missions: {} sent, {} completed, {} failed, {} refused, {} stranded\n\
              contacts: {} robot–human, {} robot–robot, {} robot–static ({} with a robot moving)\n\
              world record: {} grasps ({} refused), {} releases, {} visits; claims verified {}, unverified {}, unjudged {}\n\
-             double executions {}, repeated completions {}, tables {} of {} agree\n\
+             double executions {}, repeated completions {}, tables {} of {} agree, {} table pulls\n\
              network: {} sent, {} delivered, {} lost, {} duplicated, {} cut · gate decisions {}\n\
              digest {}",
             self.seed,
@@ -376,6 +366,7 @@ impl Report {
             self.repeated_completions.len(),
             self.tables_compared - self.tables_diverging.len(),
             self.tables_compared,
+            self.table_pulls,
             self.net.sent,
             self.net.delivered,
             self.net.lost,
@@ -410,6 +401,8 @@ pub struct FleetSim {
     refused: Vec<(String, String)>,
     specs: BTreeMap<flotilla_protocol::ids::TaskId, TaskSpec>,
     digest: Digest,
+    /// `drop` faults in force: (message kind, receiver or anyone, left).
+    drops: Vec<(&'static str, Option<Endpoint>, u32)>,
     freezes: u64,
     control: Duration,
     state_period: Duration,
@@ -467,7 +460,8 @@ impl FleetSim {
             finished: BTreeMap::new(),
             refused: Vec::new(),
             specs: BTreeMap::new(),
-            digest: Digest(0xcbf2_9ce4_8422_2325),
+            digest: Digest::default(),
+            drops: Vec::new(),
             freezes: 0,
             control: period(cfg.control_hz),
             state_period: period(cfg.state_hz),
@@ -509,6 +503,11 @@ impl FleetSim {
                 | Fault::Bump(a)
                 | Fault::Release(a)
                 | Fault::Loss { agent: a, .. } => vec![a.clone()],
+                Fault::Drop {
+                    to: Some(Peer::Agent(a)),
+                    ..
+                } => vec![a.clone()],
+                Fault::Drop { .. } => Vec::new(),
                 Fault::Cut(x, y) | Fault::Heal(x, y) => [x, y]
                     .into_iter()
                     .filter_map(|p| match p {
@@ -816,6 +815,19 @@ impl FleetSim {
 
     /// Sends one message over the network (the agenda gets its copies).
     fn send(&mut self, from: Endpoint, to: Endpoint, msg: Msg) {
+        if from != to {
+            let kind = msg.kind();
+            if let Some(d) = self
+                .drops
+                .iter_mut()
+                .find(|d| d.0 == kind && d.1.is_none_or(|t| t == to) && d.2 > 0)
+            {
+                d.2 -= 1;
+                self.net.stats.sent += 1;
+                self.net.stats.lost += 1;
+                return;
+            }
+        }
         let times = self.net.send(self.now, from, to);
         if let Some((last, rest)) = times.split_last() {
             for t in rest {
@@ -1007,6 +1019,11 @@ impl FleetSim {
                         }
                     }
                 }
+                Outbound::PullTable(peer) => {
+                    if let Some(&j) = self.index.get(&peer) {
+                        self.send(me, Endpoint::Agent(j), Msg::TableQuery(self.now));
+                    }
+                }
                 Outbound::Audit(_) => {}
             }
         }
@@ -1183,6 +1200,15 @@ impl FleetSim {
             Fault::HealAll => {
                 for (x, y) in self.net.cuts() {
                     self.heal(x, y);
+                }
+            }
+            Fault::Drop { kind, to, count } => {
+                let to = to.as_ref().map(|p| self.endpoint(p));
+                if let Some(k) = crate::fault::DROP_KINDS
+                    .iter()
+                    .find(|k| **k == kind.as_str())
+                {
+                    self.drops.push((k, to, *count));
                 }
             }
             Fault::Loss { agent, rate } => {
@@ -1442,6 +1468,12 @@ impl FleetSim {
                 .iter()
                 .filter_map(|s| s.core.as_ref())
                 .map(|c| c.guard().decisions())
+                .sum(),
+            table_pulls: self
+                .slots
+                .iter()
+                .filter_map(|s| s.core.as_ref())
+                .map(|c| c.entropy_pulls())
                 .sum(),
             digest: format!("{:016x}", digest.0),
         }

@@ -481,6 +481,10 @@ pub struct AgentState {
     /// gateway shows the mission as blocked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocked: Option<AgentBlocked>,
+    /// The digest of this agent's task table (anti-entropy: a peer whose
+    /// digest stays different pulls this agent's table, docs/consensus.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_digest: Option<u64>,
 }
 
 /// An agent that cannot act while it holds its task's object.

@@ -28,6 +28,7 @@
 pub mod alloc;
 pub mod codec;
 pub mod command;
+pub mod digest;
 pub mod error;
 pub mod event;
 pub mod geometry;

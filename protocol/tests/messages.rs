@@ -511,6 +511,7 @@ mod alloc_families {
                     why: "is holding cup-1 under a latched protective stop".into(),
                     unblock: "flotilla release worker-1 --by NAME --reason TEXT".into(),
                 }),
+                table_digest: Some(0xdead_beef_0123_4567),
             },
             &[
                 ("/battery", json!(2.0)),
