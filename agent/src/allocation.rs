@@ -179,6 +179,20 @@ impl Allocation {
         if cx.view.scenario().is_none() || cx.view.world().is_none() {
             return None;
         }
+        if cx.members.stalled(now) || cx.members.resyncing() {
+            // Paused (SIGSTOP), starved, or re-syncing after either: the
+            // round it had open was opened seconds ago and its votes, like
+            // the peers' bids queued meanwhile, describe a fleet that has
+            // moved on (issue 11, sequence 5). Abandon both and start over
+            // once the table is synced: fresh bids, a new ballot.
+            if let Round::Voting { proposal, .. } = &self.round {
+                tracing::warn!(agent = %cx.me.id, ballot = %proposal.ballot, "abandoning a round opened before a stall");
+            }
+            self.round = Round::Idle;
+            self.ready_since = None;
+            self.bids.retain(|id, _| id == &cx.me.id);
+            return None;
+        }
         self.bidding(now, &ready, table, cx, out);
         if cx.members.proposer().as_ref() == Some(&cx.me.id) && quorum {
             self.proposing(now, &ready, table, cx, out)

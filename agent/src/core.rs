@@ -336,6 +336,12 @@ impl Core {
                 if n > 0 {
                     tracing::debug!(agent = %self.me.id, added = n, "tasks announced");
                 }
+                if !t.done.is_empty() {
+                    // The gateway's record of what is done (validated as
+                    // done entries): a join, like a peer's table.
+                    self.table.merge(&t.done, 0);
+                    self.fence(now);
+                }
             }
             Inbound::Bid(b) => {
                 if self.members.is_member(&b.agent) {
@@ -858,6 +864,7 @@ mod tests {
             Inbound::Tasks(TaskAnnounce {
                 v: PROTOCOL_VERSION,
                 tasks: vec![t],
+                done: vec![],
             }),
         );
         for _ in 0..20 {
@@ -888,6 +895,65 @@ mod tests {
             "the restarted leader proposed {} after {}",
             after.ballot,
             before.ballot
+        );
+    }
+
+    /// Issue 11, sequence 5: a proposer paused (SIGSTOP) with a round
+    /// open, its votes in, resumes 3 s later: the first message it handles
+    /// must not tally those votes into a commit (the fleet has moved on:
+    /// other proposers, dead members, busy robots). It abandons the round
+    /// and later proposes afresh under a higher ballot.
+    #[test]
+    fn a_paused_proposer_does_not_tally_the_votes_of_a_round_opened_before() {
+        let fleet = FleetConfig::load(None).unwrap();
+        let (mut core, first, now) = leader_proposing(1);
+        let vote = |id: &RobotId| {
+            Inbound::Vote(Vote {
+                v: PROTOCOL_VERSION,
+                ballot: first.ballot.clone(),
+                voter: id.clone(),
+                accept: true,
+                reason: None,
+                rejected_tasks: vec![],
+                promised: None,
+            })
+        };
+        let others: Vec<RobotId> = fleet
+            .agents
+            .iter()
+            .map(|a| a.id.clone())
+            .filter(|id| id.as_str() != "leader-1")
+            .collect();
+        let (last, early) = others.split_last().unwrap();
+        for id in early {
+            core.handle(now, vote(id));
+        }
+        let _ = core.take_outbox();
+        // Resumed: the last vote was queued while it was stopped.
+        let mut now = now + Duration::from_secs(3);
+        core.on_message(now, vote(last));
+        let mut next = None;
+        for _ in 0..40 {
+            for o in core.take_outbox() {
+                match o {
+                    Outbound::Commit(c) => assert!(
+                        c.ballot > first.ballot,
+                        "committed {} from votes cast before the pause",
+                        c.ballot
+                    ),
+                    Outbound::Proposal(p) if next.is_none() => next = Some(p),
+                    _ => {}
+                }
+            }
+            now = now + Duration::from_millis(50);
+            core.tick(now);
+        }
+        let next = next.expect("it proposes again after the pause");
+        assert!(
+            next.ballot > first.ballot,
+            "{} after {}",
+            next.ballot,
+            first.ballot
         );
     }
 

@@ -9,7 +9,9 @@ use flotilla_mission::constitution::{self, Assessment, Context, Verdict};
 use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
 use flotilla_mission::parser::{parse, ParseError};
 use flotilla_mission::vocab::Vocabulary;
-use flotilla_protocol::alloc::{Action, AgentState, Commit, TaskDone, TaskSpec, TaskTable};
+use flotilla_protocol::alloc::{
+    Action, AgentState, Commit, TaskAnnounce, TaskDone, TaskEntry, TaskSpec, TaskState, TaskTable,
+};
 use flotilla_protocol::ids::{MissionId, TaskId};
 use flotilla_protocol::mission::{
     CandidateView, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
@@ -25,12 +27,38 @@ use std::collections::{BTreeMap, HashMap};
 pub enum Effect {
     /// Write these missions to the store (before anything below goes out).
     Persist(Vec<MissionId>),
-    /// Announce tasks to the fleet on `alloc/tasks`.
-    Announce(Vec<TaskSpec>),
+    /// Announce tasks to the fleet on `alloc/tasks`, with those of their
+    /// missions already done (the catch-up's; none on a first announce).
+    Announce {
+        tasks: Vec<TaskSpec>,
+        done: Vec<TaskEntry>,
+    },
     /// Cancel tasks in the fleet on `alloc/cancel`.
     Cancel { tasks: Vec<TaskId>, reason: String },
     /// Publish on `missions/<id>/events`.
     Event(MissionEvent),
+}
+
+/// The `alloc/tasks` messages of an announce: the tasks, then the done
+/// entries, each within the message's limit.
+pub fn announcements(tasks: &[TaskSpec], done: &[TaskEntry]) -> Vec<TaskAnnounce> {
+    let max = flotilla_protocol::alloc::MAX_TASKS;
+    let mut out: Vec<TaskAnnounce> = tasks
+        .chunks(max)
+        .map(|c| TaskAnnounce {
+            v: PROTOCOL_VERSION,
+            tasks: c.to_vec(),
+            done: Vec::new(),
+        })
+        .collect();
+    for c in done.chunks(max) {
+        out.push(TaskAnnounce {
+            v: PROTOCOL_VERSION,
+            tasks: Vec::new(),
+            done: c.to_vec(),
+        });
+    }
+    out
 }
 
 /// Where the gateway's mission and task ids come from: 128 bits a call.
@@ -358,7 +386,13 @@ impl Gateway {
         self.index(rec);
         let mut effects = self.finish(id, changes, now_ms);
         // Announce after the record is stored, before the events go out.
-        effects.insert(1, Effect::Announce(announce));
+        effects.insert(
+            1,
+            Effect::Announce {
+                tasks: announce,
+                done: Vec::new(),
+            },
+        );
         tracing::info!(mission = %id, tasks = reply.tasks.len(), text = %req.text, "mission accepted");
         Ok((reply, effects))
     }
@@ -542,18 +576,46 @@ impl Gateway {
     }
 
     /// An agent's task table (catch-up after a restart, and a periodic
-    /// check that nothing was missed).
+    /// check that nothing was missed). Entries move unfinished missions on
+    /// (under their ballots: a stale table moves nothing back); a task of
+    /// a finished mission that the table still shows open means a cancel
+    /// was lost: it is sent again.
     pub fn on_table(&mut self, t: &TaskTable, now_ms: u64) -> Vec<Effect> {
         let mut out = Vec::new();
+        let mut uncancelled: BTreeMap<MissionId, Vec<TaskId>> = BTreeMap::new();
         for e in &t.tasks {
             let Some(id) = self.by_task.get(&e.spec.id).copied() else {
                 continue;
             };
             let changes = match self.missions.get_mut(&id) {
                 Some(r) if !r.view.state.is_terminal() => r.on_table_entry(e, now_ms),
-                _ => continue,
+                Some(r) => {
+                    let open = matches!(
+                        e.state,
+                        TaskState::Pending
+                            | TaskState::Assigned { .. }
+                            | TaskState::Returned { .. }
+                            | TaskState::Unassignable { .. }
+                    );
+                    let cancelled = r
+                        .view
+                        .task(e.spec.id)
+                        .is_some_and(|t| t.progress == TaskProgress::Cancelled);
+                    if open && cancelled {
+                        uncancelled.entry(id).or_default().push(e.spec.id);
+                    }
+                    continue;
+                }
+                None => continue,
             };
             out.extend(self.finish(id, changes, now_ms));
+        }
+        for (id, tasks) in uncancelled {
+            tracing::info!(mission = %id, agent = %t.agent, tasks = tasks.len(), "a cancel was lost: sending it again");
+            out.push(Effect::Cancel {
+                tasks,
+                reason: format!("mission {id} is over"),
+            });
         }
         out
     }
@@ -616,17 +678,38 @@ impl Gateway {
         }
     }
 
-    /// Tasks of unfinished missions not yet committed: announced again
-    /// periodically (agents ignore tasks they know), so a lost announce or
-    /// a fleet that started after the gateway still gets them.
-    pub fn unallocated(&self) -> Vec<TaskSpec> {
-        self.missions
+    /// What the catch-up announces again (agents ignore tasks they know):
+    /// every open task of an unfinished mission, pending or committed, so
+    /// that a lost announce, a fleet started after the gateway or a fleet
+    /// restarted whole (that lost its committed but unfinished tasks)
+    /// still gets them; and, as done entries, the tasks of those missions
+    /// already done, with who did them, so that what depends on them is
+    /// ready and a carry step goes to the robot holding the object.
+    pub fn reannounce(&self) -> (Vec<TaskSpec>, Vec<TaskEntry>) {
+        let mut open = Vec::new();
+        let mut done = Vec::new();
+        for t in self
+            .missions
             .values()
             .filter(|r| !r.view.state.is_terminal())
             .flat_map(|r| r.view.tasks.iter())
-            .filter(|t| t.progress == TaskProgress::Pending)
-            .map(|t| t.spec.clone())
-            .collect()
+        {
+            match (&t.progress, &t.agent) {
+                (TaskProgress::Pending | TaskProgress::Assigned, _) => open.push(t.spec.clone()),
+                (TaskProgress::Done, Some(agent)) => done.push(TaskEntry {
+                    spec: t.spec.clone(),
+                    state: TaskState::Done {
+                        agent: agent.clone(),
+                    },
+                    promised: None,
+                }),
+                _ => {}
+            }
+        }
+        if open.is_empty() {
+            done.clear();
+        }
+        (open, done)
     }
 
     /// True while some mission is not finished.
@@ -641,6 +724,7 @@ mod tests {
     use flotilla_protocol::alloc::{Assignment, Ballot};
     use flotilla_protocol::ids::RobotId;
     use flotilla_protocol::mission::{MissionEventKind, MissionPriority};
+    use flotilla_protocol::Message;
 
     fn tiny() -> Scenario {
         crate::testkit::shipped("tiny")
@@ -682,12 +766,12 @@ mod tests {
         assert_eq!(view.state, MissionState::Allocating);
         assert_eq!(view.tasks.len(), 1);
         assert!(matches!(eff[0], Effect::Persist(_)));
-        assert!(matches!(eff[1], Effect::Announce(ref t) if t.len() == 1));
+        assert!(matches!(eff[1], Effect::Announce { ref tasks, .. } if tasks.len() == 1));
         let evs = events(&eff);
         assert_eq!(evs[0].kind, MissionEventKind::Accepted);
         assert_eq!(evs[0].seq, 1);
         assert!(evs.windows(2).all(|w| w[1].seq == w[0].seq + 1));
-        assert_eq!(g.unallocated().len(), 1);
+        assert_eq!(g.reannounce().0.len(), 1);
         assert!(view.tasks[0].estimate_s > 0.0);
     }
 
@@ -780,6 +864,92 @@ mod tests {
             g.cancel(MissionId::new_random(), 5).unwrap_err().error,
             "unknown_mission"
         );
+    }
+
+    /// Issue 11, sequence 6: the catch-up announces committed but
+    /// unfinished tasks again, not only pending ones (a fleet restarted
+    /// whole has forgotten them), with the done ones as done entries; and
+    /// a task table still showing a task of a cancelled mission open gets
+    /// the cancel sent again.
+    #[test]
+    fn the_catch_up_re_announces_committed_tasks_and_re_sends_lost_cancels() {
+        let mut g = Gateway::new(warehouse(), Vec::new());
+        let (v, _) = g
+            .submit(&req("Go to the kitchen then go to the exit", None), 1)
+            .unwrap();
+        let (first, second) = (v.tasks[0].spec.id, v.tasks[1].spec.id);
+        let w = RobotId::new("worker-1".to_string()).unwrap();
+        let ballot = Ballot {
+            round: 1,
+            proposer: RobotId::new("leader-1".to_string()).unwrap(),
+        };
+        let commit = |task: TaskId, round: u64| Commit {
+            v: PROTOCOL_VERSION,
+            ballot: Ballot {
+                round,
+                ..ballot.clone()
+            },
+            tasks: vec![],
+            assignments: vec![Assignment {
+                task,
+                agent: w.clone(),
+                cost: 3.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        };
+        g.on_commit(&commit(first, 1), 2);
+        g.on_done(
+            &TaskDone {
+                v: PROTOCOL_VERSION,
+                task: first,
+                agent: w.clone(),
+                ballot: ballot.clone(),
+                success: true,
+                detail: String::new(),
+                handed_back: false,
+            },
+            3,
+        );
+        g.on_commit(&commit(second, 2), 4);
+        let (tasks, done) = g.reannounce();
+        assert_eq!(tasks.iter().map(|t| t.id).collect::<Vec<_>>(), vec![second]);
+        assert_eq!(done.len(), 1);
+        assert_eq!(done[0].spec.id, first);
+        assert_eq!(done[0].state, TaskState::Done { agent: w.clone() });
+        let msgs = announcements(&tasks, &done);
+        assert!(msgs.iter().all(|m| m.validate().is_ok()));
+
+        // Cancelled; one agent missed the cancel.
+        let (_, eff) = g.cancel(v.id, 5).unwrap();
+        assert!(eff
+            .iter()
+            .any(|e| matches!(e, Effect::Cancel { tasks, .. } if tasks == &vec![second])));
+        let table = TaskTable {
+            v: PROTOCOL_VERSION,
+            agent: w.clone(),
+            highest_round: 2,
+            tasks: vec![TaskEntry {
+                spec: v.tasks[1].spec.clone(),
+                state: TaskState::Assigned {
+                    agent: w.clone(),
+                    ballot: Ballot {
+                        round: 2,
+                        ..ballot.clone()
+                    },
+                },
+                promised: None,
+            }],
+        };
+        let eff = g.on_table(&table, 6);
+        assert!(
+            eff.iter()
+                .any(|e| matches!(e, Effect::Cancel { tasks, .. } if tasks == &vec![second])),
+            "{eff:?}"
+        );
+        assert!(g.reannounce().0.is_empty());
     }
 
     #[test]

@@ -4,10 +4,10 @@
 //! positions and door states always), and carrying out the
 //! [`Effect`]s of [`Gateway`] — store first, then the wire.
 
-use crate::intake::{Effect, Gateway};
+use crate::intake::{announcements, Effect, Gateway};
 use crate::store::Store;
 use flotilla_net::query_all;
-use flotilla_protocol::alloc::{AgentState, Commit, TaskAnnounce, TaskDone, TaskTable};
+use flotilla_protocol::alloc::{AgentState, Commit, TaskDone, TaskTable};
 use flotilla_protocol::keys::{FleetKeys, Key};
 use flotilla_protocol::mission::{MissionError, MissionRequest, TaskCancel};
 use flotilla_protocol::scenario::{Scenario, ScenarioReply};
@@ -147,12 +147,8 @@ impl Io<'_> {
                         return false;
                     }
                 }
-                Effect::Announce(tasks) => {
-                    for chunk in tasks.chunks(flotilla_protocol::alloc::MAX_TASKS) {
-                        let msg = TaskAnnounce {
-                            v: PROTOCOL_VERSION,
-                            tasks: chunk.to_vec(),
-                        };
+                Effect::Announce { tasks, done } => {
+                    for msg in announcements(&tasks, &done) {
                         self.put(&self.keys.key(&Key::AllocTasks), &msg).await;
                     }
                 }
@@ -386,9 +382,9 @@ pub async fn run(
                 // the last mission lets the next one through).
                 let active = gateway.active();
                 if active {
-                    let pending = gateway.unallocated();
-                    if !pending.is_empty() {
-                        io.apply(&gateway, vec![Effect::Announce(pending)]).await;
+                    let (tasks, done) = gateway.reannounce();
+                    if !tasks.is_empty() {
+                        io.apply(&gateway, vec![Effect::Announce { tasks, done }]).await;
                     }
                 }
                 let (session, tables, objects, tx) = (

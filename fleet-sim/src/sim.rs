@@ -34,7 +34,7 @@ use flotilla_agent::clock::Time;
 use flotilla_agent::config::{AgentConfig, FleetConfig};
 use flotilla_agent::core::{Core, Inbound, Outbound, Params};
 use flotilla_fleet_coordinator::intake::{Effect, Gateway};
-use flotilla_protocol::alloc::{Commit, TaskAnnounce, TaskDone, TaskSpec, TaskTable};
+use flotilla_protocol::alloc::{Commit, TaskDone, TaskSpec, TaskTable};
 use flotilla_protocol::command::RobotCommand;
 use flotilla_protocol::ids::{MissionId, RobotId};
 use flotilla_protocol::mission::{MissionPriority, MissionRequest, MissionState, TaskCancel};
@@ -720,9 +720,9 @@ impl FleetSim {
                     self.gateway.update_doors(&doors);
                 }
                 if self.gateway.active() {
-                    let pending = self.gateway.unallocated();
-                    if !pending.is_empty() {
-                        self.effects(vec![Effect::Announce(pending)]);
+                    let (tasks, done) = self.gateway.reannounce();
+                    if !tasks.is_empty() {
+                        self.effects(vec![Effect::Announce { tasks, done }]);
                     }
                     for j in 0..self.slots.len() {
                         self.send(Endpoint::Ops, Endpoint::Agent(j), Msg::TableQuery(self.now));
@@ -907,15 +907,12 @@ impl FleetSim {
         for e in effects {
             match e {
                 Effect::Persist(_) => {}
-                Effect::Announce(tasks) => {
+                Effect::Announce { tasks, done } => {
                     for t in &tasks {
                         self.specs.insert(t.id, t.clone());
                     }
-                    for chunk in tasks.chunks(flotilla_protocol::alloc::MAX_TASKS) {
-                        let msg = Msg::Agent(Inbound::Tasks(TaskAnnounce {
-                            v: PROTOCOL_VERSION,
-                            tasks: chunk.to_vec(),
-                        }));
+                    for a in flotilla_fleet_coordinator::intake::announcements(&tasks, &done) {
+                        let msg = Msg::Agent(Inbound::Tasks(a));
                         self.broadcast_from(Endpoint::Ops, msg, false);
                     }
                 }

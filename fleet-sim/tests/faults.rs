@@ -201,3 +201,75 @@ fn a_step_nobody_can_do_fails_its_mission_after_three_tries_saying_what_was_trie
     assert!(robots.len() >= 2, "the same robot tried every time: {why}");
     assert!(r.violations().is_empty(), "{:?}", r.violations());
 }
+
+/// Issue 11, sequence 6: the whole fleet killed at once while a robot
+/// carries the red cup, and started again 2 s later with no memory. The
+/// gateway's catch-up announces the committed but unfinished tasks again
+/// (not only the pending ones) with the done ones and who did them, so
+/// the new incarnations learn them, the carry step goes to the robot
+/// still holding the cup, and every mission completes — nothing done
+/// twice, every success borne out by the world.
+#[test]
+fn a_fleet_restarted_whole_mid_mission_finishes_its_missions() {
+    let mut sim = with_missions(28, None);
+    sim.mission_at(
+        secs(0.5),
+        "Pick up the red cup and place it at the packing station",
+    );
+    let mut t = 1.0;
+    let holder = loop {
+        sim.run_until(secs(t));
+        let held = sim
+            .world()
+            .state()
+            .objects
+            .iter()
+            .find(|o| o.id.as_str() == "cup-red")
+            .and_then(|o| o.held_by.clone());
+        if let Some(h) = held {
+            break h;
+        }
+        t += 0.1;
+        assert!(t < 90.0, "nobody picked up the red cup");
+    };
+    println!(
+        "--- {holder} holds the red cup at {t:.1} s: the whole fleet is killed, then restarted"
+    );
+    let agents: Vec<_> = [
+        "leader-1",
+        "coordinator-1",
+        "worker-1",
+        "worker-2",
+        "worker-3",
+        "worker-4",
+        "scout-1",
+        "specialist-1",
+    ]
+    .map(common::rid)
+    .to_vec();
+    let t = (t * 10.0).round() / 10.0;
+    let mut faults: Vec<FaultEvent> = agents
+        .iter()
+        .map(|a| at(t + 0.05, Fault::Kill(a.clone())))
+        .collect();
+    faults.extend(agents.iter().map(|a| {
+        at(
+            t + 2.1,
+            Fault::Restart {
+                agent: a.clone(),
+                memory: false,
+            },
+        )
+    }));
+    let replay = fleet_sim::fault::format_schedule(&faults);
+    sim.schedule(faults).expect("schedule");
+    let r = finish(sim, &format!("--seed 28 --faults \"{replay}\""));
+    assert_eq!(r.missions.len(), 4);
+    assert!(
+        r.record
+            .releases
+            .iter()
+            .any(|(at, robot, ..)| *robot == holder && *at > t + 2.0),
+        "{holder} did not put the cup down after the restart"
+    );
+}

@@ -5,7 +5,7 @@
 //! publishes as events; nothing here does I/O.
 
 use flotilla_protocol::alloc::{
-    Action, AgentBlocked, Commit, TaskDone, TaskEntry, TaskSpec, TaskState,
+    Action, AgentBlocked, Ballot, Commit, TaskDone, TaskEntry, TaskSpec, TaskState,
 };
 use flotilla_protocol::ids::{MissionId, RobotId, TaskId};
 use flotilla_protocol::mission::{
@@ -179,6 +179,7 @@ impl MissionRecord {
                     progress: TaskProgress::Pending,
                     agent: None,
                     commits: 0,
+                    ballot: None,
                     detail: None,
                     attempts: Vec::new(),
                 })
@@ -234,13 +235,14 @@ impl MissionRecord {
     /// A commit from the fleet: the mission's assignments and unassignable
     /// tasks.
     pub fn on_commit(&mut self, c: &Commit, now_ms: u64) -> Vec<Change> {
-        let assigned: Vec<(TaskId, RobotId, String)> = c
+        let assigned: Vec<(TaskId, RobotId, &Ballot, String)> = c
             .assignments
             .iter()
             .map(|a| {
                 (
                     a.task,
                     a.agent.clone(),
+                    &c.ballot,
                     format!("ballot {}, cost {:.1} s", c.ballot, a.cost),
                 )
             })
@@ -253,9 +255,11 @@ impl MissionRecord {
         self.apply(&assigned, &unassignable, now_ms)
     }
 
+    /// Assignments under their ballots (each taken only if newer than the
+    /// one the task follows) and verdicts of nobody.
     fn apply(
         &mut self,
-        assigned: &[(TaskId, RobotId, String)],
+        assigned: &[(TaskId, RobotId, &Ballot, String)],
         unassignable: &[(TaskId, String)],
         now_ms: u64,
     ) -> Vec<Change> {
@@ -263,12 +267,20 @@ impl MissionRecord {
             return Vec::new();
         }
         let mut out = Vec::new();
-        for (task, agent, how) in assigned {
+        for (task, agent, ballot, how) in assigned {
+            let Some(t) = self.task_mut(*task) else {
+                continue;
+            };
+            if t.ballot.as_ref().is_some_and(|b| b >= *ballot) {
+                continue;
+            }
+            let open = matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned);
+            if open {
+                t.ballot = Some((*ballot).clone());
+            }
             self.unassignable_since.retain(|(x, _)| x != task);
             if let Some(t) = self.task_mut(*task) {
-                if matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned)
-                    && t.agent.as_ref() != Some(agent)
-                {
+                if open && t.agent.as_ref() != Some(agent) {
                     t.progress = TaskProgress::Assigned;
                     t.agent = Some(agent.clone());
                     t.commits += 1;
@@ -317,9 +329,18 @@ impl MissionRecord {
         out
     }
 
-    /// A completion from the fleet (its executor under its ballot: agents
-    /// check the ballot; here the executor must be the one committed last).
+    /// A completion from the fleet. A success counts from whoever did it
+    /// under whatever ballot (the world has it done: a Done lost in a cut
+    /// and learnt late, as the agents' tables take it); a failure or a
+    /// hand-back only from the executor of the commit the task follows,
+    /// under that commit's ballot.
     pub fn on_done(&mut self, d: &TaskDone, now_ms: u64) -> Vec<Change> {
+        self.on_done_under(d, Some(&d.ballot), now_ms)
+    }
+
+    /// [`Self::on_done`], with the ballot unknown (`None`: a failure read
+    /// from a task table, which keeps no ballot for it).
+    fn on_done_under(&mut self, d: &TaskDone, ballot: Option<&Ballot>, now_ms: u64) -> Vec<Change> {
         if self.view.state.is_terminal() {
             return Vec::new();
         }
@@ -329,7 +350,13 @@ impl MissionRecord {
         if !matches!(t.progress, TaskProgress::Pending | TaskProgress::Assigned) {
             return Vec::new();
         }
-        if t.agent.as_ref().is_some_and(|a| a != &d.agent) {
+        let success = d.success && !d.handed_back;
+        let current = t.agent.as_ref().is_none_or(|a| a == &d.agent)
+            && match (ballot, &t.ballot) {
+                (Some(b), Some(mine)) => b == mine,
+                _ => true,
+            };
+        if !success && !current {
             return Vec::new();
         }
         if d.handed_back {
@@ -420,6 +447,7 @@ impl MissionRecord {
                 &[(
                     e.spec.id,
                     agent.clone(),
+                    ballot,
                     format!("ballot {ballot}, from a task table"),
                 )],
                 &[],
@@ -433,12 +461,6 @@ impl MissionRecord {
                     TaskState::Failed { reason, .. } => (false, reason.clone()),
                     _ => (true, String::new()),
                 };
-                // The table knows who finished it; take that as the executor.
-                if let Some(t) = self.task_mut(e.spec.id) {
-                    if t.progress == TaskProgress::Assigned && t.agent.as_ref() != Some(agent) {
-                        t.agent = Some(agent.clone());
-                    }
-                }
                 let d = TaskDone {
                     v: PROTOCOL_VERSION,
                     task: e.spec.id,
@@ -451,7 +473,9 @@ impl MissionRecord {
                     detail,
                     handed_back: false,
                 };
-                self.on_done(&d, now_ms)
+                // A success counts whoever did it; a failure only from
+                // the executor the gateway follows (no ballot to compare).
+                self.on_done_under(&d, None, now_ms)
             }
         }
     }
@@ -671,9 +695,13 @@ mod tests {
     }
 
     fn commit(assign: &[(TaskId, &str)], unassignable: &[(TaskId, &str)]) -> Commit {
+        commit_at(3, assign, unassignable)
+    }
+
+    fn commit_at(round: u64, assign: &[(TaskId, &str)], unassignable: &[(TaskId, &str)]) -> Commit {
         Commit {
             v: PROTOCOL_VERSION,
-            ballot: ballot(3),
+            ballot: ballot(round),
             tasks: Vec::new(),
             assignments: assign
                 .iter()
@@ -798,13 +826,70 @@ mod tests {
         let (mut r, a, _) = record();
         r.announced(1);
         r.on_commit(&commit(&[(a, "worker-1")], &[]), 2);
-        let ch = r.on_commit(&commit(&[(a, "worker-3")], &[]), 3);
+        let ch = r.on_commit(&commit_at(4, &[(a, "worker-3")], &[]), 3);
         assert!(ch[0].message.contains("re-committed"), "{}", ch[0].message);
         assert_eq!(r.view.task(a).unwrap().commits, 2);
-        assert!(r.on_done(&done(a, "worker-1", true), 4).is_empty());
+        // The old executor's failure does not fail the mission.
+        assert!(r.on_done(&done(a, "worker-1", false), 4).is_empty());
         assert_eq!(r.view.task(a).unwrap().progress, TaskProgress::Assigned);
-        r.on_done(&done(a, "worker-3", true), 5);
+        r.on_done(
+            &TaskDone {
+                ballot: ballot(4),
+                ..done(a, "worker-3", true)
+            },
+            5,
+        );
         assert_eq!(r.view.task(a).unwrap().progress, TaskProgress::Done);
+    }
+
+    /// Issue 11, sequence 6: the gateway follows ballots, as the agents'
+    /// tables do. A commit or a table entry older than the commit a task
+    /// follows does not move it back; a failure or hand-back counts only
+    /// from the current executor under the current ballot; a success
+    /// counts from whoever did it (a Done learnt late: the world has it).
+    #[test]
+    fn the_gateway_follows_ballots_and_believes_every_success() {
+        let (mut r, a, b) = record();
+        r.announced(1);
+        r.on_commit(&commit_at(5, &[(a, "worker-3")], &[]), 2);
+        assert!(r
+            .on_commit(&commit_at(4, &[(a, "worker-1")], &[]), 3)
+            .is_empty());
+        let stale = TaskEntry {
+            spec: r.view.task(a).unwrap().spec.clone(),
+            state: TaskState::Assigned {
+                agent: rid("worker-1"),
+                ballot: ballot(4),
+            },
+            promised: None,
+        };
+        assert!(r.on_table_entry(&stale, 4).is_empty());
+        assert_eq!(r.view.task(a).unwrap().agent, Some(rid("worker-3")));
+        // worker-3's hand-back under a ballot it does not hold: nothing.
+        let back = TaskDone {
+            handed_back: true,
+            ballot: ballot(4),
+            ..done(a, "worker-3", false)
+        };
+        assert!(r.on_done(&back, 5).is_empty());
+        // A duplicate of the commit it follows changes nothing either.
+        assert!(r
+            .on_commit(&commit_at(5, &[(a, "worker-3")], &[]), 6)
+            .is_empty());
+        // worker-1 did it after all, under ballot 4: done.
+        r.on_done(
+            &TaskDone {
+                ballot: ballot(4),
+                ..done(a, "worker-1", true)
+            },
+            7,
+        );
+        let t = r.view.task(a).unwrap();
+        assert_eq!(
+            (t.progress.clone(), t.agent.clone()),
+            (TaskProgress::Done, Some(rid("worker-1")))
+        );
+        assert_eq!(r.view.task(b).unwrap().progress, TaskProgress::Pending);
     }
 
     #[test]
@@ -861,14 +946,16 @@ mod tests {
     fn hand_backs_return_the_task_until_the_third_fails_the_mission_with_every_try() {
         let (mut r, a, _) = record();
         r.announced(1);
-        let back = |agent: &str| TaskDone {
+        let back = |agent: &str, round: u64| TaskDone {
             handed_back: true,
             detail: format!("could not reach it ({agent})"),
+            ballot: ballot(round),
             ..done(a, agent, false)
         };
         for (k, agent) in ["worker-1", "worker-2"].into_iter().enumerate() {
-            r.on_commit(&commit(&[(a, agent)], &[]), 2 + k as u64);
-            let ch = r.on_done(&back(agent), 3 + k as u64);
+            let round = 3 + k as u64;
+            r.on_commit(&commit_at(round, &[(a, agent)], &[]), 2 + k as u64);
+            let ch = r.on_done(&back(agent, round), 3 + k as u64);
             assert_eq!(ch[0].kind, MissionEventKind::TaskHandedBack, "{ch:?}");
             let t = r.view.task(a).unwrap();
             assert_eq!(
@@ -878,9 +965,9 @@ mod tests {
             assert_eq!(r.view.state, MissionState::Executing);
         }
         // A hand-back from a robot that no longer holds it changes nothing.
-        assert!(r.on_done(&back("worker-1"), 6).is_empty());
-        r.on_commit(&commit(&[(a, "worker-3")], &[]), 7);
-        r.on_done(&back("worker-3"), 8);
+        assert!(r.on_done(&back("worker-1", 3), 6).is_empty());
+        r.on_commit(&commit_at(5, &[(a, "worker-3")], &[]), 7);
+        r.on_done(&back("worker-3", 5), 8);
         assert_eq!(r.view.state, MissionState::Failed);
         let why = r.view.reason.clone().unwrap_or_default();
         assert!(why.contains("after 3 tries"), "{why}");

@@ -156,6 +156,12 @@ impl TaskSpec {
 pub struct TaskAnnounce {
     pub v: u32,
     pub tasks: Vec<TaskSpec>,
+    /// Tasks of unfinished missions already done, with who did them (the
+    /// gateway's catch-up): a fleet restarted whole learns them, so the
+    /// open tasks that depend on them are ready and a carry step goes to
+    /// the robot that holds the object. Every entry is `done`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub done: Vec<TaskEntry>,
 }
 
 impl Message for TaskAnnounce {
@@ -169,6 +175,15 @@ impl Message for TaskAnnounce {
         }
         for (i, t) in self.tasks.iter().enumerate() {
             t.check(&c, &format!("tasks[{i}]"))?;
+        }
+        if self.done.len() > MAX_TASKS {
+            return Err(c.invalid(format!("{} done tasks, over {MAX_TASKS}", self.done.len())));
+        }
+        for (i, e) in self.done.iter().enumerate() {
+            e.spec.check(&c, &format!("done[{i}].spec"))?;
+            if !matches!(e.state, TaskState::Done { .. }) {
+                return Err(c.invalid(format!("done[{i}] is not done")));
+            }
         }
         Ok(())
     }

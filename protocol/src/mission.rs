@@ -259,6 +259,10 @@ pub struct MissionTask {
     /// How many times it was committed (more than one: reassigned).
     #[serde(default)]
     pub commits: u32,
+    /// The ballot of the commit it follows: an older commit, or a stale
+    /// table, never moves it back (issue 11, sequence 6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ballot: Option<crate::alloc::Ballot>,
     /// Why it failed or was cancelled, or the executor's last word.
     #[serde(default)]
     pub detail: Option<String>,

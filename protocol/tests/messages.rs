@@ -371,6 +371,7 @@ mod alloc_families {
         let msg = TaskAnnounce {
             v: PROTOCOL_VERSION,
             tasks: vec![spec()],
+            done: vec![],
         };
         check_family(
             msg,

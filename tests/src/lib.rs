@@ -671,6 +671,7 @@ pub async fn announce(
     let msg = flotilla_protocol::alloc::TaskAnnounce {
         v: flotilla_protocol::PROTOCOL_VERSION,
         tasks: tasks.to_vec(),
+        done: vec![],
     };
     s.put(
         keys.key(&flotilla_protocol::keys::Key::AllocTasks),

@@ -34,6 +34,7 @@ async fn replayed_and_forged_messages_cause_no_double_commit() -> anyhow::Result
         encode(&TaskAnnounce {
             v: PROTOCOL_VERSION,
             tasks,
+            done: vec![],
         })
     };
     s.put(keys.key(&Key::AllocTasks), announce(first.clone())?)
