@@ -861,6 +861,10 @@ pub struct Mesh {
     /// The test's session: connected to sim-world and to every agent.
     pub session: zenoh::Session,
     relays: Vec<((String, String), relay::Relay)>,
+    /// The Zenoh configuration every member uses (no multicast, no gossip).
+    pub config: PathBuf,
+    /// Each agent's Zenoh flags, to restart it wired the same way.
+    pub args: std::collections::BTreeMap<String, Vec<String>>,
 }
 
 impl Mesh {
@@ -899,6 +903,7 @@ impl Mesh {
             }
         }
         drop(held);
+        let mut agent_args = std::collections::BTreeMap::new();
         for (id, _) in FLEET {
             let mut args = vec![
                 "--zenoh-config".to_string(),
@@ -914,13 +919,14 @@ impl Mesh {
                     args.push(r.endpoint.clone());
                 }
             }
+            agent_args.insert(id.to_string(), args.clone());
             f.start_agent_with(id, args)?;
         }
         let mut connect = vec![f.sim.endpoint.clone()];
         connect.extend(f.listen.values().cloned());
         let args = CommonArgs {
             fleet: fleet.to_string(),
-            zenoh_config: Some(config),
+            zenoh_config: Some(config.clone()),
             connect,
             ..CommonArgs::default()
         };
@@ -929,7 +935,63 @@ impl Mesh {
             fleet: f,
             session,
             relays,
+            config,
+            args: agent_args,
         })
+    }
+
+    /// The Zenoh flags of a process that must reach every agent directly
+    /// (the gateway): sim-world and every agent's listener.
+    pub fn direct_args(&self) -> Vec<String> {
+        let mut out = vec![
+            "--zenoh-config".to_string(),
+            self.config.display().to_string(),
+            "--connect".into(),
+            self.fleet.sim.endpoint.clone(),
+        ];
+        for l in self.fleet.listen.values() {
+            out.push("--connect".into());
+            out.push(l.clone());
+        }
+        out
+    }
+
+    /// A new session like the test's, also connected to `extra` endpoints
+    /// (e.g. the gateway's listener: with gossip off nobody else relays).
+    pub async fn session_with(&self, extra: &[String]) -> Result<zenoh::Session> {
+        let mut connect = vec![self.fleet.sim.endpoint.clone()];
+        connect.extend(self.fleet.listen.values().cloned());
+        connect.extend(extra.iter().cloned());
+        let args = CommonArgs {
+            fleet: self.fleet.sim.fleet.clone(),
+            zenoh_config: Some(self.config.clone()),
+            connect,
+            ..CommonArgs::default()
+        };
+        Ok(flotilla_net::open(&args).await?)
+    }
+
+    /// Cuts the link between agents `a` and `b`; false if there is none.
+    pub fn cut_pair(&self, a: &str, b: &str) -> bool {
+        self.pair(a, b).map(|r| r.cut()).is_some()
+    }
+
+    /// Heals the link between agents `a` and `b`.
+    pub fn heal_pair(&self, a: &str, b: &str) -> bool {
+        self.pair(a, b).map(|r| r.heal()).is_some()
+    }
+
+    fn pair(&self, a: &str, b: &str) -> Option<&relay::Relay> {
+        self.relays
+            .iter()
+            .find(|((x, y), _)| (x == a && y == b) || (x == b && y == a))
+            .map(|(_, r)| r)
+    }
+
+    /// Starts agent `id` again (after a kill), wired as before.
+    pub fn restart(&mut self, id: &str) -> Result<()> {
+        let args = self.args.get(id).context("unknown agent")?.clone();
+        self.fleet.start_agent_with(id, args)
     }
 
     /// Cuts every link between `side` and the other agents.
@@ -955,26 +1017,38 @@ impl Mesh {
 pub struct Gateway {
     pub proc: Proc,
     pub data_dir: PathBuf,
+    /// Where it listens (`tcp/127.0.0.1:port`).
+    pub endpoint: String,
 }
 
 /// Starts the gateway against sim-world at `endpoint`, storing missions in
 /// `data_dir`; returns once it has printed its ready line.
 pub fn start_gateway(endpoint: &str, fleet: &str, data_dir: &std::path::Path) -> Result<Gateway> {
+    start_gateway_with(vec!["--connect".into(), endpoint.into()], fleet, data_dir)
+}
+
+/// [`start_gateway`] with its Zenoh flags given (e.g. [`Mesh::direct_args`]).
+pub fn start_gateway_with(
+    net_args: Vec<String>,
+    fleet: &str,
+    data_dir: &std::path::Path,
+) -> Result<Gateway> {
     let bin = bin("fleet-coordinator")?;
-    let args: Vec<String> = vec![
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let mut args: Vec<String> = vec![
         "--fleet".into(),
         fleet.into(),
-        "--connect".into(),
-        endpoint.into(),
         "--listen".into(),
-        format!("tcp/127.0.0.1:{}", free_port()?),
+        endpoint.clone(),
         "--data-dir".into(),
         data_dir.display().to_string(),
     ];
+    args.extend(net_args);
     let mut proc = Proc::spawn("fleet-coordinator", &bin, &args)?;
     proc.wait_line("\"ready\"", Duration::from_secs(60))?;
     Ok(Gateway {
         proc,
+        endpoint,
         data_dir: data_dir.to_path_buf(),
     })
 }

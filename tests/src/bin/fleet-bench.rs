@@ -5,7 +5,11 @@
 //!    executor is killed with SIGKILL while driving, and the time to the
 //!    task's re-commit to another agent is measured; the killed agent is
 //!    restarted and the task completed before the next kill (a task that
-//!    finishes before its executor could be killed is tried again);
+//!    finishes before its executor could be killed is tried again); then
+//!    `--stops` failovers the same way for a crash *without* socket close:
+//!    the executor is frozen with SIGSTOP (its TCP connections stay open,
+//!    so only the Zenoh lease can tell it is gone), resumed with SIGCONT
+//!    once its task is re-committed — it must not go on with it;
 //! 2. runs `--rounds` allocation rounds: each announces a batch of 1..=3
 //!    navigation tasks to distinct places once enough agents are idle, and
 //!    measures announce → commit latency (at this observer), the committed
@@ -40,6 +44,9 @@ struct Cli {
     /// kill -9 → re-commit measurements.
     #[arg(long, default_value_t = 20)]
     kills: usize,
+    /// SIGSTOP → re-commit measurements (a crash without socket close).
+    #[arg(long, default_value_t = 20)]
+    stops: usize,
     /// Largest batch per round (batches cycle 1, 2, …, this).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=6))]
     max_batch: u8,
@@ -160,118 +167,140 @@ async fn main() -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     wait_all_quorum(&obs).await?;
 
-    // 1. kill -9 → re-commit.
-    eprintln!("{} kill -9 failovers", cli.kills);
-    let mut recommit_ms = Vec::new();
-    let mut skipped = 0usize;
+    // 1. kill -9 → re-commit, then SIGSTOP → re-commit.
     let scenario = Scenario::from_json(&std::fs::read_to_string(flotilla_tests::scenario(
         "tiny.json",
     ))?)?;
-    let mut i = 0;
-    while recommit_ms.len() < cli.kills && skipped < cli.kills {
-        i += 1;
-        wait_for("two idle agents", Duration::from_secs(120), || {
-            obs.with(|seen| (idle(seen, &fleet) >= 2).then_some(()))
-        })
-        .await?;
-        // The far place farthest from every robot, so the executor is
-        // still driving when it is killed.
-        let place = obs.with(|seen| {
-            let robots: Vec<[f32; 2]> = seen
-                .world
-                .as_ref()
-                .map(|w| w.robots.iter().map(|r| [r.pose.x, r.pose.y]).collect())
-                .unwrap_or_default();
-            FAR.iter()
-                .filter_map(|name| scenario.location(name).map(|l| (*name, l.pose)))
-                .map(|(name, p)| {
-                    let near = robots
-                        .iter()
-                        .map(|r| (r[0] - p[0]).hypot(r[1] - p[1]))
-                        .fold(f32::INFINITY, f32::min);
-                    (name, near)
-                })
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(name, _)| name)
-                .unwrap_or(FAR[i % FAR.len()])
-        });
-        let t = task(
-            Action::Navigate,
-            place,
-            Capability::ObjectManipulation,
-            vec![],
-        );
-        let n0 = obs.with(|seen| seen.commits.len());
-        announce(&s, &keys, std::slice::from_ref(&t)).await?;
-        let (_, victim) = wait_for("the task committed", Duration::from_secs(10), || {
-            obs.with(|seen| commits_of(seen, t.id, n0))
-        })
-        .await?;
-        let driving = wait_for("its executor driving", Duration::from_secs(10), || {
-            obs.with(|seen| {
-                if seen.dones.iter().any(|(_, d)| d.task == t.id) {
-                    return Some(false);
-                }
-                seen.states
-                    .values()
-                    .any(|st| st.id.as_str() == victim && st.current_task == Some(t.id))
-                    .then_some(true)
+    let mut failovers: Vec<(&str, Vec<f64>)> = Vec::new();
+    for (crash, wanted) in [("kill -9", cli.kills), ("SIGSTOP", cli.stops)] {
+        eprintln!("{wanted} {crash} failovers");
+        let mut recommit_ms = Vec::new();
+        let mut skipped = 0usize;
+        let mut i = 0;
+        while recommit_ms.len() < wanted && skipped < wanted {
+            i += 1;
+            wait_for("two idle agents", Duration::from_secs(120), || {
+                obs.with(|seen| (idle(seen, &fleet) >= 2).then_some(()))
             })
-        })
-        .await;
-        match driving {
-            Ok(true) => {}
-            Ok(false) => {
-                eprintln!(
-                    "  kill {:>2}: {victim} finished before it could be killed; again",
-                    i + 1
-                );
-                skipped += 1;
-                continue;
-            }
-            Err(e) => {
-                let st = obs.with(|seen| {
+            .await?;
+            // The far place farthest from every robot, so the executor is
+            // still driving when it is killed.
+            let place = obs.with(|seen| {
+                let robots: Vec<[f32; 2]> = seen
+                    .world
+                    .as_ref()
+                    .map(|w| w.robots.iter().map(|r| [r.pose.x, r.pose.y]).collect())
+                    .unwrap_or_default();
+                FAR.iter()
+                    .filter_map(|name| scenario.location(name).map(|l| (*name, l.pose)))
+                    .map(|(name, p)| {
+                        let near = robots
+                            .iter()
+                            .map(|r| (r[0] - p[0]).hypot(r[1] - p[1]))
+                            .fold(f32::INFINITY, f32::min);
+                        (name, near)
+                    })
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(name, _)| name)
+                    .unwrap_or(FAR[i % FAR.len()])
+            });
+            let t = task(
+                Action::Navigate,
+                place,
+                Capability::ObjectManipulation,
+                vec![],
+            );
+            let n0 = obs.with(|seen| seen.commits.len());
+            announce(&s, &keys, std::slice::from_ref(&t)).await?;
+            let (_, victim) = wait_for("the task committed", Duration::from_secs(10), || {
+                obs.with(|seen| commits_of(seen, t.id, n0))
+            })
+            .await?;
+            let driving = wait_for("its executor driving", Duration::from_secs(10), || {
+                obs.with(|seen| {
+                    if seen.dones.iter().any(|(_, d)| d.task == t.id) {
+                        return Some(false);
+                    }
                     seen.states
                         .values()
-                        .find(|st| st.id.as_str() == victim)
-                        .map(|st| {
-                            format!(
-                                "{:?} task {:?} battery {:.2}",
-                                st.status, st.current_task, st.battery
-                            )
-                        })
-                });
-                bail!("{e}: {victim} is {st:?}");
+                        .any(|st| st.id.as_str() == victim && st.current_task == Some(t.id))
+                        .then_some(true)
+                })
+            })
+            .await;
+            match driving {
+                Ok(true) => {}
+                Ok(false) => {
+                    eprintln!(
+                        "  {crash} {:>2}: {victim} finished before it could be stopped; again",
+                        i + 1
+                    );
+                    skipped += 1;
+                    continue;
+                }
+                Err(e) => {
+                    let st = obs.with(|seen| {
+                        seen.states
+                            .values()
+                            .find(|st| st.id.as_str() == victim)
+                            .map(|st| {
+                                format!(
+                                    "{:?} task {:?} battery {:.2}",
+                                    st.status, st.current_task, st.battery
+                                )
+                            })
+                    });
+                    bail!("{e}: {victim} is {st:?}");
+                }
             }
+            let n1 = obs.with(|seen| seen.commits.len());
+            let t0 = Instant::now();
+            if crash == "kill -9" {
+                fleet.kill(&victim)?;
+            } else {
+                fleet
+                    .agents
+                    .get(&victim)
+                    .context("the victim is not running")?
+                    .signal("STOP")?;
+            }
+            let (at, heir) = wait_for("the re-commit", Duration::from_secs(10), || {
+                obs.with(|seen| commits_of(seen, t.id, n1))
+            })
+            .await?;
+            if heir == victim {
+                bail!("{victim} re-committed to itself while dead");
+            }
+            recommit_ms.push((at - t0).as_secs_f64() * 1e3);
+            eprintln!(
+                "  {crash} {:>2}/{wanted}: {victim} → {heir} in {:.0} ms",
+                recommit_ms.len(),
+                recommit_ms.last().copied().unwrap_or_default()
+            );
+            if crash == "kill -9" {
+                fleet.start_agent(&victim)?;
+            } else {
+                // Resumed: its task is another's now; it must drop it (the
+                // observer fails the bench if both claim it).
+                fleet
+                    .agents
+                    .get(&victim)
+                    .context("the victim is not running")?
+                    .signal("CONT")?;
+            }
+            wait_for("the task done", Duration::from_secs(90), || {
+                obs.with(|seen| seen.done_by(t.id, &heir).then_some(()))
+            })
+            .await
+            .context("the re-committed task did not complete")?;
+            wait_for("the restarted agent back", Duration::from_secs(30), || {
+                obs.with(|seen| seen.quorum(&victim).then_some(()))
+            })
+            .await?;
         }
-        let n1 = obs.with(|seen| seen.commits.len());
-        let t0 = Instant::now();
-        fleet.kill(&victim)?;
-        let (at, heir) = wait_for("the re-commit", Duration::from_secs(10), || {
-            obs.with(|seen| commits_of(seen, t.id, n1))
-        })
-        .await?;
-        if heir == victim {
-            bail!("{victim} re-committed to itself while dead");
-        }
-        recommit_ms.push((at - t0).as_secs_f64() * 1e3);
-        eprintln!(
-            "  kill {:>2}/{}: {victim} → {heir} in {:.0} ms",
-            recommit_ms.len(),
-            cli.kills,
-            recommit_ms.last().copied().unwrap_or_default()
-        );
-        fleet.start_agent(&victim)?;
-        wait_for("the task done", Duration::from_secs(90), || {
-            obs.with(|seen| seen.done_by(t.id, &heir).then_some(()))
-        })
-        .await
-        .context("the re-committed task did not complete")?;
-        wait_for("the restarted agent back", Duration::from_secs(30), || {
-            obs.with(|seen| seen.quorum(&victim).then_some(()))
-        })
-        .await?;
+        failovers.push((crash, recommit_ms));
     }
+
     // 2. Allocation rounds.
     eprintln!("{} allocation rounds", cli.rounds);
     let mut rng = Lcg(cli.seed);
@@ -387,12 +416,14 @@ async fn main() -> Result<()> {
         gaps.iter().sum::<f64>() / gaps.len().max(1) as f64,
         percentile(&gaps, 100.0)
     );
-    println!(
-        "| kill -9 → re-commit p50 / p99 (over {}) | {:.0} / {:.0} ms |",
-        recommit_ms.len(),
-        percentile(&recommit_ms, 50.0),
-        percentile(&recommit_ms, 99.0)
-    );
+    for (crash, ms) in &failovers {
+        println!(
+            "| {crash} → re-commit p50 / p99 (over {}) | {:.0} / {:.0} ms |",
+            ms.len(),
+            percentile(ms, 50.0),
+            percentile(ms, 99.0)
+        );
+    }
     println!("| double executors seen | {doubles} |");
     println!();
     println!("figure: commit_p50 {:.1} ms", percentile(&latency_ms, 50.0));
@@ -402,14 +433,11 @@ async fn main() -> Result<()> {
         total_msgs as f64 / committed.max(1) as f64
     );
     println!("figure: cost_gap_max {:.3} %", percentile(&gaps, 100.0));
-    println!(
-        "figure: recommit_p50 {:.0} ms",
-        percentile(&recommit_ms, 50.0)
-    );
-    println!(
-        "figure: recommit_p99 {:.0} ms",
-        percentile(&recommit_ms, 99.0)
-    );
+    for (crash, ms) in &failovers {
+        let tag = if *crash == "kill -9" { "" } else { "_stop" };
+        println!("figure: recommit{tag}_p50 {:.0} ms", percentile(ms, 50.0));
+        println!("figure: recommit{tag}_p99 {:.0} ms", percentile(ms, 99.0));
+    }
     println!("figure: double_executors {doubles} count");
     if doubles > 0 {
         bail!("{doubles} double claims seen");

@@ -15,6 +15,17 @@
 //! fleet simulation's `PLACE_M`) when the completion is seen; the world's
 //! collision counts are read at the end.
 //!
+//! With `--chaos` (issue 11's soak) the agents are wired through one relay
+//! per pair (`flotilla_tests::Mesh`) and, every `--fault-every-s` seconds
+//! (±50 %), one fault drawn from the seed is applied and undone: SIGSTOP
+//! of the executing leader (else the proposer, else an executing agent)
+//! for 0.8–1.6 s, straddling the 750 ms lease; a cut of one agent pair's
+//! link for 1.5 s; kill -9 of an agent, restarted 3 s later. Afterwards
+//! every agent's `alloc/table` reply must be identical, no task may be
+//! completed by two robots (their Done reports), and no object may be
+//! grasped by two robots while one mission moving it was open (the
+//! world's events). The seed is printed; `--seed` replays the draw.
+//!
 //! Prints a progress line per finished mission on stderr, then a table and
 //! `figure:` lines. Needs the release binaries (`cargo build --release
 //! --workspace`).
@@ -30,8 +41,8 @@ use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::{WorldMetrics, WorldState};
 use flotilla_tests::observer::Observer;
 use flotilla_tests::{
-    data_dir, missions, query, scenario, session, start_gateway, unique_fleet, wait_all_quorum,
-    Fleet,
+    data_dir, missions, query, scenario, session, start_gateway, start_gateway_with, unique_fleet,
+    wait_all_quorum, Fleet, Mesh, FLEET,
 };
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::{Arc, Mutex};
@@ -64,6 +75,150 @@ struct Cli {
     /// the random stream (`--minutes` is then ignored).
     #[arg(long)]
     matrix: bool,
+    /// Inject faults while the stream runs (see above).
+    #[arg(long)]
+    chaos: bool,
+    /// Mean seconds between two faults (`--chaos`).
+    #[arg(long, default_value_t = 10.0)]
+    fault_every_s: f64,
+}
+
+/// What undoes a fault, and when.
+enum Undo {
+    Cont(String),
+    Heal(String, String),
+    Restart(String),
+}
+
+/// The seeded fault injector of `--chaos`: one fault at a time.
+struct Chaos {
+    rng: SplitMix64,
+    every: f64,
+    next: Instant,
+    undo: Option<(Instant, Undo)>,
+    /// (seconds since the start, what) of every fault applied.
+    log: Vec<(f64, String)>,
+}
+
+impl Chaos {
+    fn new(seed: u64, every: f64) -> Chaos {
+        let mut rng = SplitMix64::new(seed ^ 0x00c4_a05c_4a05);
+        let first = every * (0.5 + rng.below(1000) as f64 / 1000.0);
+        Chaos {
+            rng,
+            every,
+            next: Instant::now() + Duration::from_secs_f64(first),
+            undo: None,
+            log: Vec::new(),
+        }
+    }
+
+    /// Undoes the fault in force when its time has come, or applies the
+    /// next one when its time has come.
+    fn step(&mut self, mesh: &mut Mesh, obs: &Observer, t0: Instant) -> Result<()> {
+        let now = Instant::now();
+        if let Some((at, _)) = &self.undo {
+            if now < *at {
+                return Ok(());
+            }
+            if let Some((_, u)) = self.undo.take() {
+                match u {
+                    Undo::Cont(id) => {
+                        if let Some(p) = mesh.fleet.agents.get(&id) {
+                            p.signal("CONT")?;
+                        }
+                    }
+                    Undo::Heal(a, b) => {
+                        mesh.heal_pair(&a, &b);
+                    }
+                    Undo::Restart(id) => mesh.restart(&id)?,
+                }
+            }
+            let gap = self.every * (0.5 + self.rng.below(1000) as f64 / 1000.0);
+            self.next = now + Duration::from_secs_f64(gap);
+            return Ok(());
+        }
+        if now < self.next {
+            return Ok(());
+        }
+        let ids: Vec<&str> = FLEET.iter().map(|(id, _)| *id).collect();
+        let pick = |rng: &mut SplitMix64| ids[rng.below(ids.len() as u64) as usize].to_string();
+        let t = t0.elapsed().as_secs_f64();
+        let (what, undo) = match self.rng.below(3) {
+            0 => {
+                let (executing, proposer) = obs
+                    .with(|seen| {
+                        let executing: Vec<String> = seen
+                            .states
+                            .values()
+                            .filter(|s| s.current_task.is_some())
+                            .map(|s| s.id.to_string())
+                            .collect();
+                        let proposer = seen
+                            .states
+                            .get(&flotilla_protocol::ids::RobotId::new("leader-1").ok()?)
+                            .and_then(|s| s.proposer.clone())
+                            .map(|p| p.to_string());
+                        Some((executing, proposer))
+                    })
+                    .unwrap_or_default();
+                let target = if executing.iter().any(|e| e == "leader-1") {
+                    "leader-1".to_string()
+                } else if let Some(p) = proposer {
+                    p
+                } else if !executing.is_empty() {
+                    executing[self.rng.below(executing.len() as u64) as usize].clone()
+                } else {
+                    pick(&mut self.rng)
+                };
+                let pause = 800 + self.rng.below(801);
+                mesh.fleet
+                    .agents
+                    .get(&target)
+                    .context("no such agent")?
+                    .signal("STOP")?;
+                (
+                    format!("SIGSTOP {target} for {pause} ms"),
+                    (Duration::from_millis(pause), Undo::Cont(target)),
+                )
+            }
+            1 => {
+                let a = pick(&mut self.rng);
+                let mut b = pick(&mut self.rng);
+                while b == a {
+                    b = pick(&mut self.rng);
+                }
+                mesh.cut_pair(&a, &b);
+                (
+                    format!("cut {a} | {b} for 1.5 s"),
+                    (Duration::from_millis(1500), Undo::Heal(a, b)),
+                )
+            }
+            _ => {
+                let id = pick(&mut self.rng);
+                mesh.fleet.kill(&id)?;
+                (
+                    format!("kill -9 {id}, restarted 3 s later"),
+                    (Duration::from_secs(3), Undo::Restart(id)),
+                )
+            }
+        };
+        eprintln!("  [{t:>6.0} s] fault: {what}");
+        self.log.push((t, what));
+        self.undo = Some((now + undo.0, undo.1));
+        Ok(())
+    }
+
+    /// Undoes what is still in force and applies nothing more (the end
+    /// of the run).
+    fn finish(&mut self, mesh: &mut Mesh, obs: &Observer, t0: Instant) -> Result<()> {
+        if let Some(at) = self.undo.as_ref().map(|(at, _)| *at) {
+            std::thread::sleep(at.saturating_duration_since(Instant::now()));
+            self.step(mesh, obs, t0)?;
+        }
+        self.next = Instant::now() + Duration::from_secs(365 * 24 * 3600);
+        Ok(())
+    }
 }
 
 /// How a mission ended.
@@ -123,6 +278,100 @@ fn matrix(sc: &Scenario) -> VecDeque<String> {
     out
 }
 
+/// Every agent's `alloc/table` reply, asked until all eight are identical
+/// (anti-entropy repairs within seconds) or 20 s pass: how many replied,
+/// or the first difference.
+async fn tables_agree(s: &zenoh::Session, keys: &FleetKeys) -> Result<usize, String> {
+    use flotilla_protocol::alloc::{TaskState, TaskTable};
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let replies = flotilla_net::query_all(s, &keys.all_tables(), Duration::from_secs(2)).await;
+        let tables: Vec<TaskTable> = replies
+            .iter()
+            .filter_map(|b| decode::<TaskTable>(b).ok())
+            .collect();
+        let states = |t: &TaskTable| -> BTreeMap<String, TaskState> {
+            t.tasks
+                .iter()
+                .map(|e| (e.spec.id.to_string(), e.state.clone()))
+                .collect()
+        };
+        let verdict = match tables.first() {
+            None => Err("no table replies".to_string()),
+            Some(first) => {
+                let base = states(first);
+                let odd = tables.iter().find(|t| states(t) != base);
+                match (odd, tables.len()) {
+                    (Some(t), _) => {
+                        let mine = states(t);
+                        let id = base
+                            .keys()
+                            .chain(mine.keys())
+                            .find(|k| base.get(*k) != mine.get(*k))
+                            .cloned()
+                            .unwrap_or_default();
+                        Err(format!(
+                            "task {id}: {} has {:?}, {} has {:?}",
+                            first.agent,
+                            base.get(&id),
+                            t.agent,
+                            mine.get(&id)
+                        ))
+                    }
+                    (None, n) if n < FLEET.len() => Err(format!("{n} of {} replied", FLEET.len())),
+                    (None, n) => Ok(n),
+                }
+            }
+        };
+        if verdict.is_ok() || Instant::now() >= deadline {
+            return verdict;
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+}
+
+/// Tasks two different robots reported done (successes).
+fn completed_twice(obs: &Observer) -> Vec<String> {
+    obs.with(|seen| {
+        let mut by: BTreeMap<String, std::collections::BTreeSet<String>> = BTreeMap::new();
+        for (_, d) in seen
+            .dones
+            .iter()
+            .filter(|(_, d)| d.success && !d.handed_back)
+        {
+            by.entry(d.task.to_string())
+                .or_default()
+                .insert(d.agent.to_string());
+        }
+        by.into_iter()
+            .filter(|(_, a)| a.len() > 1)
+            .map(|(t, a)| format!("task {t} completed by {a:?}"))
+            .collect()
+    })
+}
+
+/// Completed pick-up-and-place missions whose object the world saw
+/// grasped by two robots while the mission was open.
+fn grasped_twice(
+    windows: &[(String, Instant, Instant)],
+    grasps: &Mutex<Vec<(Instant, String, String)>>,
+) -> Vec<String> {
+    let g = grasps.lock().map(|g| g.clone()).unwrap_or_default();
+    windows
+        .iter()
+        .filter_map(|(text, from, to)| {
+            let rest = text.strip_prefix("Pick up ")?;
+            let (obj, _) = rest.split_once(" and place it at the ")?;
+            let robots: std::collections::BTreeSet<&str> = g
+                .iter()
+                .filter(|(t, _, o)| t >= from && t <= to && o == obj)
+                .map(|(_, r, _)| r.as_str())
+                .collect();
+            (robots.len() > 1).then(|| format!("{obj} grasped by {robots:?} in {text:?}"))
+        })
+        .collect()
+}
+
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> Result<()> {
     let cli = Cli::parse();
@@ -134,13 +383,47 @@ async fn main() -> Result<()> {
         "starting sim-world ({}), eight agents and the gateway (fleet {name})",
         sc.name
     );
-    let fleet = Fleet::start(&file.display().to_string(), &name)?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);
     let dir = data_dir("stream")?;
-    let _gw = start_gateway(&fleet.sim.endpoint, &name, &dir)?;
-    let s = session(&fleet.sim.endpoint, &name).await?;
+    // Plain: everyone connected to sim-world. Chaos: a relay per agent
+    // pair (so one link can be cut), the gateway wired to every agent.
+    let (mut mesh, _plain, _gw, s) = if cli.chaos {
+        let m = Mesh::start(&file.display().to_string(), &name).await?;
+        let gw = start_gateway_with(m.direct_args(), &name, &dir)?;
+        let s = m.session_with(std::slice::from_ref(&gw.endpoint)).await?;
+        (Some(m), None, gw, s)
+    } else {
+        let f = Fleet::start(&file.display().to_string(), &name)?;
+        let gw = start_gateway(&f.sim.endpoint, &name, &dir)?;
+        let s = session(&f.sim.endpoint, &name).await?;
+        (None, Some(f), gw, s)
+    };
     let obs = Observer::new(&s, &keys).await?;
     wait_all_quorum(&obs).await?;
+    if cli.chaos {
+        eprintln!(
+            "chaos seed {} (replay: mission-stream --chaos --seed {} --minutes {} --concurrent {})",
+            cli.seed, cli.seed, cli.minutes, cli.concurrent
+        );
+    }
+    let mut chaos = cli.chaos.then(|| Chaos::new(cli.seed, cli.fault_every_s));
+    // Every grasp the world reports: (when, robot, object).
+    let grasps: Arc<Mutex<Vec<(Instant, String, String)>>> = Arc::default();
+    let g = grasps.clone();
+    let _events = s
+        .declare_subscriber(keys.key(&Key::WorldEvents))
+        .callback(move |sample| {
+            if let (Ok(ev), Ok(mut g)) = (
+                decode::<flotilla_protocol::event::WorldEvent>(&sample.payload().to_bytes()),
+                g.lock(),
+            ) {
+                if let flotilla_protocol::event::EventKind::Grasped { robot, object } = ev.event {
+                    g.push((Instant::now(), robot.to_string(), object.to_string()));
+                }
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
     let l = latest.clone();
     let _states = s
@@ -166,6 +449,8 @@ async fn main() -> Result<()> {
     let send_until = t0 + Duration::from_secs_f64(cli.minutes * 60.0);
     let mut open: Vec<(MissionId, String, Instant, usize)> = Vec::new();
     let mut ends: Vec<(String, End, f64, usize)> = Vec::new();
+    // Completed missions: (text, sent, seen completed).
+    let mut windows: Vec<(String, Instant, Instant)> = Vec::new();
     let mut drain_until = None;
     loop {
         let now = Instant::now();
@@ -215,6 +500,7 @@ async fn main() -> Result<()> {
             let reason = view.reason.clone().unwrap_or_default();
             let end = match view.state {
                 MissionState::Completed => {
+                    windows.push((text.clone(), sent, Instant::now()));
                     let world = latest.lock().ok().and_then(|l| l.clone());
                     match world.map(|w| borne_out(&text, &w, &sc)) {
                         Some(Ok(())) => End::Completed,
@@ -233,7 +519,16 @@ async fn main() -> Result<()> {
             ends.push((text, end, took, tasks));
         }
         open = still;
-        tokio::time::sleep(Duration::from_millis(500)).await;
+        // A poll every 500 ms; the fault injector every 100 ms.
+        for _ in 0..5 {
+            if let (Some(m), Some(c)) = (mesh.as_mut(), chaos.as_mut()) {
+                c.step(m, &obs, t0)?;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+    if let (Some(m), Some(c)) = (mesh.as_mut(), chaos.as_mut()) {
+        c.finish(m, &obs, t0)?;
     }
     for (id, text, sent, tasks) in open {
         let state = match missions::status(&s, &keys, id).await {
@@ -246,6 +541,9 @@ async fn main() -> Result<()> {
     let wall_s = t0.elapsed().as_secs_f64();
     let m: WorldMetrics =
         decode(&query(&s, &keys.key(&Key::WorldMetrics), Duration::from_secs(5)).await?)?;
+    let tables = tables_agree(&s, &keys).await;
+    let twice = completed_twice(&obs);
+    let grasped_twice = grasped_twice(&windows, &grasps);
 
     let count = |f: &dyn Fn(&End) -> bool| ends.iter().filter(|(_, e, _, _)| f(e)).count();
     let completed = count(&|e| *e == End::Completed);
@@ -307,9 +605,36 @@ async fn main() -> Result<()> {
         m.min_human_robot_separation
             .map_or("-".into(), |d| format!("{d:.2} m"))
     );
+    println!(
+        "| task tables of the eight agents | {} |",
+        match &tables {
+            Ok(n) => format!("{n} replies, identical"),
+            Err(e) => format!("differ: {e}"),
+        }
+    );
+    println!(
+        "| tasks completed by two robots / objects grasped by two robots in one mission | {} / {} |",
+        twice.len(),
+        grasped_twice.len()
+    );
+    for w in twice.iter().chain(&grasped_twice) {
+        println!("|   {w} | |");
+    }
+    if let Some(c) = &chaos {
+        println!("| faults applied | {} |", c.log.len());
+    }
     println!("| wall time | {wall_s:.0} s |");
     println!();
     println!("figure: stream_missions_sent {} count", ends.len());
+    println!(
+        "figure: stream_tables_identical {} bool",
+        u8::from(tables.is_ok())
+    );
+    println!("figure: stream_completed_twice {} count", twice.len());
+    println!("figure: stream_grasped_twice {} count", grasped_twice.len());
+    if let Some(c) = &chaos {
+        println!("figure: stream_faults {} count", c.log.len());
+    }
     println!("figure: stream_refused {refused} count");
     println!("figure: stream_completed_pct {pct:.1} %");
     println!("figure: stream_failed {failed} count");
@@ -330,5 +655,33 @@ async fn main() -> Result<()> {
         m.collisions.robot_static
     );
     println!("figure: stream_wall_s {wall_s:.0} s");
+    if cli.chaos {
+        let mut bad = Vec::new();
+        if completed != accepted {
+            bad.push(format!(
+                "{} of {accepted} missions did not complete",
+                accepted - completed
+            ));
+        }
+        if let Err(e) = &tables {
+            bad.push(format!("task tables differ: {e}"));
+        }
+        if !twice.is_empty() || !grasped_twice.is_empty() {
+            bad.push("a task was done twice".into());
+        }
+        if m.collisions.robot_robot > 0 || m.collisions.robot_static > 0 {
+            bad.push("robots collided".into());
+        }
+        if !bad.is_empty() {
+            anyhow::bail!(
+                "chaos seed {}: {} (replay: mission-stream --chaos --seed {} --minutes {} --concurrent {})",
+                cli.seed,
+                bad.join("; "),
+                cli.seed,
+                cli.minutes,
+                cli.concurrent
+            );
+        }
+    }
     Ok(())
 }
