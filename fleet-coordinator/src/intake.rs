@@ -750,6 +750,27 @@ mod tests {
         }
     }
 
+    /// leader-1's commit of `task` to `agent` under round `round`.
+    fn commit_to(task: TaskId, agent: &RobotId, round: u64) -> Commit {
+        Commit {
+            v: PROTOCOL_VERSION,
+            ballot: Ballot {
+                round,
+                proposer: RobotId::new("leader-1".to_string()).unwrap(),
+            },
+            tasks: vec![],
+            assignments: vec![Assignment {
+                task,
+                agent: agent.clone(),
+                cost: 3.0,
+            }],
+            unassignable: vec![],
+            accepted_weight: 9.5,
+            live_weight: 9.5,
+            fleet_weight: 9.5,
+        }
+    }
+
     fn events(e: &[Effect]) -> Vec<&MissionEvent> {
         e.iter()
             .filter_map(|x| match x {
@@ -823,24 +844,8 @@ mod tests {
         let (v, _) = g.submit(&req("Go to the kitchen", None), 1).unwrap();
         let t = v.tasks[0].spec.id;
         let w = RobotId::new("worker-1".to_string()).unwrap();
-        let ballot = Ballot {
-            round: 1,
-            proposer: RobotId::new("leader-1".to_string()).unwrap(),
-        };
-        let c = Commit {
-            v: PROTOCOL_VERSION,
-            ballot: ballot.clone(),
-            tasks: vec![],
-            assignments: vec![Assignment {
-                task: t,
-                agent: w.clone(),
-                cost: 3.0,
-            }],
-            unassignable: vec![],
-            accepted_weight: 9.5,
-            live_weight: 9.5,
-            fleet_weight: 9.5,
-        };
+        let c = commit_to(t, &w, 1);
+        let ballot = c.ballot.clone();
         let eff = g.on_commit(&c, 2);
         assert_eq!(events(&eff)[0].kind, MissionEventKind::TaskAssigned);
         let d = TaskDone {
@@ -879,27 +884,8 @@ mod tests {
             .unwrap();
         let (first, second) = (v.tasks[0].spec.id, v.tasks[1].spec.id);
         let w = RobotId::new("worker-1".to_string()).unwrap();
-        let ballot = Ballot {
-            round: 1,
-            proposer: RobotId::new("leader-1".to_string()).unwrap(),
-        };
-        let commit = |task: TaskId, round: u64| Commit {
-            v: PROTOCOL_VERSION,
-            ballot: Ballot {
-                round,
-                ..ballot.clone()
-            },
-            tasks: vec![],
-            assignments: vec![Assignment {
-                task,
-                agent: w.clone(),
-                cost: 3.0,
-            }],
-            unassignable: vec![],
-            accepted_weight: 9.5,
-            live_weight: 9.5,
-            fleet_weight: 9.5,
-        };
+        let commit = |task: TaskId, round: u64| commit_to(task, &w, round);
+        let ballot = commit(first, 1).ballot;
         g.on_commit(&commit(first, 1), 2);
         g.on_done(
             &TaskDone {

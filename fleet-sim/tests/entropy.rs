@@ -66,19 +66,10 @@ fn a_done_only_its_executor_heard_is_learnt_and_the_mission_goes_on() {
 /// replicas agree at the end.
 #[test]
 fn five_percent_loss_on_every_link_loses_no_mission() {
-    let mut events = Vec::new();
-    for a in [
-        "leader-1",
-        "coordinator-1",
-        "worker-1",
-        "worker-2",
-        "worker-3",
-        "worker-4",
-        "scout-1",
-        "specialist-1",
-    ] {
-        events.push(format!("0s loss {a} 0.05"));
-    }
+    let events: Vec<String> = common::agents()
+        .iter()
+        .map(|a| format!("0s loss {a} 0.05"))
+        .collect();
     let r = run(33, &events.join("; "));
     assert!(r.net.lost > 0);
 }

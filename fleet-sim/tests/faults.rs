@@ -235,18 +235,7 @@ fn a_fleet_restarted_whole_mid_mission_finishes_its_missions() {
     println!(
         "--- {holder} holds the red cup at {t:.1} s: the whole fleet is killed, then restarted"
     );
-    let agents: Vec<_> = [
-        "leader-1",
-        "coordinator-1",
-        "worker-1",
-        "worker-2",
-        "worker-3",
-        "worker-4",
-        "scout-1",
-        "specialist-1",
-    ]
-    .map(common::rid)
-    .to_vec();
+    let agents = common::agents();
     let t = (t * 10.0).round() / 10.0;
     let mut faults: Vec<FaultEvent> = agents
         .iter()

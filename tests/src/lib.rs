@@ -398,6 +398,14 @@ impl Fleet {
         Ok(())
     }
 
+    /// Sends `signal` (`STOP`, `CONT`, …) to agent `id`.
+    pub fn signal(&self, id: &str, signal: &str) -> Result<()> {
+        self.agents
+            .get(id)
+            .with_context(|| format!("{id} is not running"))?
+            .signal(signal)
+    }
+
     /// kill -9 agent `id`.
     pub fn kill(&mut self, id: &str) -> Result<()> {
         println!("--- kill -9 {id}");

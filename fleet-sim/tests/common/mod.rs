@@ -41,6 +41,16 @@ pub fn executor_at(sim: &mut FleetSim, at: Duration) -> RobotId {
     ex[0].0.clone()
 }
 
+/// Every agent of the default fleet (BRIEF.md's eight).
+pub fn agents() -> Vec<RobotId> {
+    FleetConfig::load(None)
+        .expect("the default fleet loads")
+        .agents
+        .iter()
+        .map(|a| a.id.clone())
+        .collect()
+}
+
 pub fn rid(s: &str) -> RobotId {
     RobotId::new(s.to_string()).expect("valid id")
 }

@@ -258,11 +258,7 @@ async fn main() -> Result<()> {
             if crash == "kill -9" {
                 fleet.kill(&victim)?;
             } else {
-                fleet
-                    .agents
-                    .get(&victim)
-                    .context("the victim is not running")?
-                    .signal("STOP")?;
+                fleet.signal(&victim, "STOP")?;
             }
             let (at, heir) = wait_for("the re-commit", Duration::from_secs(10), || {
                 obs.with(|seen| commits_of(seen, t.id, n1))
@@ -282,11 +278,7 @@ async fn main() -> Result<()> {
             } else {
                 // Resumed: its task is another's now; it must drop it (the
                 // observer fails the bench if both claim it).
-                fleet
-                    .agents
-                    .get(&victim)
-                    .context("the victim is not running")?
-                    .signal("CONT")?;
+                fleet.signal(&victim, "CONT")?;
             }
             wait_for("the task done", Duration::from_secs(90), || {
                 obs.with(|seen| seen.done_by(t.id, &heir).then_some(()))

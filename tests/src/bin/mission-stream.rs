@@ -123,11 +123,7 @@ impl Chaos {
             }
             if let Some((_, u)) = self.undo.take() {
                 match u {
-                    Undo::Cont(id) => {
-                        if let Some(p) = mesh.fleet.agents.get(&id) {
-                            p.signal("CONT")?;
-                        }
-                    }
+                    Undo::Cont(id) => mesh.fleet.signal(&id, "CONT")?,
                     Undo::Heal(a, b) => {
                         mesh.heal_pair(&a, &b);
                     }
@@ -172,11 +168,7 @@ impl Chaos {
                     pick(&mut self.rng)
                 };
                 let pause = 800 + self.rng.below(801);
-                mesh.fleet
-                    .agents
-                    .get(&target)
-                    .context("no such agent")?
-                    .signal("STOP")?;
+                mesh.fleet.signal(&target, "STOP")?;
                 (
                     format!("SIGSTOP {target} for {pause} ms"),
                     (Duration::from_millis(pause), Undo::Cont(target)),
