@@ -56,3 +56,25 @@ fn bad_input_exits_2_and_says_why() {
         assert!(t.contains(why), "{args:?}: {t}");
     }
 }
+
+/// The soak with random faults, seed 16: a robot carrying book-1 to the
+/// outside met human-1 walking the aisle toward it and, holding only when
+/// the person's cells took its own cell, was herded back along the aisle
+/// and round again for minutes (stranded; the same seen twice over real
+/// Zenoh). Holding when they take its way on finishes every mission.
+#[test]
+fn a_robot_whose_way_a_person_takes_holds_and_the_soak_finishes() {
+    let o = fleet_sim(&[
+        "--seed",
+        "16",
+        "--soak-minutes",
+        "10",
+        "--concurrent",
+        "3",
+        "--random-faults",
+        "8",
+    ]);
+    let t = text(&o);
+    assert!(t.contains("figure: soak_stuck 0 count"), "{t}");
+    assert!(t.contains("figure: violations 0 count"), "{t}");
+}

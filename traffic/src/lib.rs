@@ -490,10 +490,16 @@ impl Traffic {
     }
 
     /// Whether `m` (at `pos`, distances `d` to its goal) holds its cell in
-    /// front of a person: it is in a person's reserved cells, has not got
-    /// closer to its goal for [`HOLD_STEPS`] steps, and a person within
-    /// [`HOLD_NEAR_M`] ahead on its way walks toward it or stands. Once
-    /// holding, it holds until it gets closer, or nobody is that near.
+    /// front of a person: it is in a person's reserved cells or its way on
+    /// (the neighbour closest to its goal) is, it has not got closer to its
+    /// goal for [`HOLD_STEPS`] steps, and a person within [`HOLD_NEAR_M`]
+    /// ahead on its way walks toward it or stands. Once holding, it holds
+    /// until it gets closer, or nobody is that near.
+    ///
+    /// "Or its way on is": without it a robot whose way a person coming
+    /// toward it had taken was herded back along the aisle the person
+    /// walked, to its end and back, for minutes (the soak with random
+    /// faults, seed 16, and the same twice over real Zenoh).
     fn holds(
         &self,
         m: &Mover,
@@ -502,7 +508,22 @@ impl Traffic {
         people: &[Person],
         forbidden: &[Cell],
     ) -> bool {
-        if !m.movable || m.at == m.goal || forbidden.binary_search(&m.at).is_err() {
+        if !m.movable || m.at == m.goal {
+            return false;
+        }
+        // Its way: toward the neighbour closest to its goal.
+        let Some(next) = self
+            .graph
+            .neighbors(m.at)
+            .iter()
+            .filter(|c| d[**c as usize] < d[m.at as usize])
+            .min_by_key(|c| d[**c as usize])
+            .copied()
+        else {
+            return false;
+        };
+        let taken = |c: Cell| forbidden.binary_search(&c).is_ok();
+        if !taken(m.at) && !taken(next) {
             return false;
         }
         let Some(&(_, goal, since)) = self.progress.get(&m.rank) else {
@@ -521,18 +542,8 @@ impl Traffic {
         if self.holding.contains(&m.rank) {
             return true;
         }
-        // Its way: toward the neighbour closest to its goal.
         let here = self.graph.center(m.at);
-        let Some(next) = self
-            .graph
-            .neighbors(m.at)
-            .iter()
-            .filter(|c| d[**c as usize] < d[m.at as usize])
-            .min_by_key(|c| d[**c as usize])
-        else {
-            return false;
-        };
-        let c = self.graph.center(*next);
+        let c = self.graph.center(next);
         let len = (c[0] - here[0]).hypot(c[1] - here[1]).max(1e-6);
         let way = [(c[0] - here[0]) / len, (c[1] - here[1]) / len];
         near.iter().any(|p| {
