@@ -371,6 +371,22 @@ mod proposal_tests {
     use super::*;
     use flotilla_protocol::alloc::{Action, Assignment, Capability, TaskSpec};
 
+    /// An idle voter with a full battery that sees `live`.
+    fn idle_voter<'a>(
+        me: &'a AgentConfig,
+        needs: &'a BTreeMap<TaskId, f64>,
+        live: &'a BTreeSet<RobotId>,
+    ) -> Voter<'a> {
+        Voter {
+            me,
+            busy: false,
+            battery: 1.0,
+            battery_need: needs,
+            reserve: 0.2,
+            live,
+        }
+    }
+
     fn spec(cap: Capability) -> TaskSpec {
         TaskSpec {
             id: TaskId::new_random(),
@@ -566,18 +582,7 @@ mod proposal_tests {
         let mut seen = live.clone();
         seen.insert(RobotId::new("specialist-1").unwrap());
         let needs = BTreeMap::new();
-        let vote = validate(
-            &Voter {
-                me: w1,
-                busy: false,
-                battery: 1.0,
-                battery_need: &needs,
-                reserve: 0.2,
-                live: &seen,
-            },
-            &table,
-            &p,
-        );
+        let vote = validate(&idle_voter(w1, &needs, &seen), &table, &p);
         assert_eq!(vote.rejected_tasks, vec![precise.id], "{vote:?}");
         // Committed, the verdict replaces the dead agent's assignment.
         table.apply_commit(&committed(&b2, None, p.unassignable.clone()));
@@ -612,18 +617,7 @@ mod proposal_tests {
         };
         let w1 = fleet.agent(&RobotId::new("worker-1").unwrap()).unwrap();
         let needs = BTreeMap::new();
-        let v = validate(
-            &Voter {
-                me: w1,
-                busy: false,
-                battery: 1.0,
-                battery_need: &needs,
-                reserve: 0.2,
-                live: &live,
-            },
-            &table,
-            &p,
-        );
+        let v = validate(&idle_voter(w1, &needs, &live), &table, &p);
         assert!(!v.accept);
         assert!(v
             .reason
@@ -652,18 +646,7 @@ mod proposal_tests {
                 proposer: ballot.proposer.clone(),
             },
         );
-        let v = validate(
-            &Voter {
-                me: w1,
-                busy: false,
-                battery: 1.0,
-                battery_need: &needs,
-                reserve: 0.2,
-                live: &live,
-            },
-            &table,
-            &p,
-        );
+        let v = validate(&idle_voter(w1, &needs, &live), &table, &p);
         assert!(!v.accept && v.reason.unwrap().contains("promised"));
     }
 }
