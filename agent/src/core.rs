@@ -16,7 +16,7 @@ use crate::allocation::{Allocation, Ctx};
 use crate::clock::Time;
 use crate::config::{AgentConfig, FleetConfig};
 use crate::entropy::AntiEntropy;
-use crate::execution::{Drive, Execution};
+use crate::execution::{Drive, Execution, PROGRESS_LEASE_S};
 use crate::gate::GateConfig;
 use crate::guard::Guard;
 use crate::membership::Membership;
@@ -485,10 +485,14 @@ impl Core {
         // A robot that cannot act gives its task back, unless it holds the
         // mission's object (nobody else could go on with it).
         let me_state = self.view.robot(&self.me.id);
+        let world_t = self.view.world().map(|w| w.sim_time);
+        let stalled = world_t.map_or(0.0, |t| self.exec.stalled_for(t));
         let cannot_act = if let Some(why) = self.guard.latched() {
             Some(format!("protective stop latched ({why})"))
         } else if me_state.is_some_and(|r| r.battery <= EMPTY_BATTERY) {
             Some("battery empty".to_string())
+        } else if stalled >= PROGRESS_LEASE_S {
+            Some(format!("no progress toward its goal for {stalled:.0} s"))
         } else {
             None
         };
@@ -509,7 +513,10 @@ impl Core {
             return;
         }
         if hold {
-            // Not to be pushed while held.
+            // Not to be pushed while held; held time is no lack of progress.
+            if let Some(t) = world_t {
+                self.exec.held(t);
+            }
             let _ = self.traffic_advice(now, true);
             self.command(now, Twist2::ZERO, None, None);
             return;
@@ -636,6 +643,22 @@ impl Core {
             (
                 format!("is holding {held} with an empty battery"),
                 format!("recharge {} where it stands (it cannot drive)", self.me.id),
+            )
+        } else if let Some(stalled) = self
+            .view
+            .world()
+            .map(|w| self.exec.stalled_for(w.sim_time))
+            .filter(|s| *s >= PROGRESS_LEASE_S)
+        {
+            (
+                format!(
+                    "is holding {held} and has made no progress toward its goal for {stalled:.0} s (at {:.1}, {:.1})",
+                    me.pose.x, me.pose.y
+                ),
+                format!(
+                    "clear the way round {} (it goes on by itself once it can move)",
+                    self.me.id
+                ),
             )
         } else {
             return None;

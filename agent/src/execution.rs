@@ -21,6 +21,76 @@ struct Exec {
     target: Option<String>,
     ballot: Ballot,
     controller: Box<dyn Controller>,
+    /// The assignment lease: renewed by progress.
+    progress: Progress,
+}
+
+/// An executing robot that has made no progress toward its goal for this
+/// long (world s, not counting time held by the guard or the membership)
+/// cannot act: it gives its task back, as a latched or flat one does
+/// (the assignment lease, renewed by progress). Longer than any wait the
+/// traffic step or a person makes a robot stand through (an aisle lease,
+/// a person stepping aside: seconds), shorter than the gateway's patience.
+pub const PROGRESS_LEASE_S: f64 = 60.0;
+/// Getting this much closer to the goal than ever before in the task (m)
+/// renews the lease; so does a new goal (the next phase of the task:
+/// approach, grasp, carry) or working on the spot.
+pub const PROGRESS_M: f32 = 0.5;
+
+/// When the task in hand last made progress, and how close it has come.
+#[derive(Debug, Clone, Copy)]
+struct Progress {
+    /// World time of the last progress (`None`: not yet ticked).
+    since: Option<f64>,
+    goal: Option<[f32; 2]>,
+    best: f32,
+}
+
+impl Progress {
+    const NEW: Progress = Progress {
+        since: None,
+        goal: None,
+        best: f32::INFINITY,
+    };
+
+    /// One tick: `heading` is where the controller takes the robot at `at`.
+    fn tick(&mut self, at: f64, here: [f32; 2], heading: Option<Heading>, waiting: bool) {
+        let renewed = match heading {
+            _ if waiting => true,
+            Some(Heading::Working) => true,
+            Some(Heading::To(g)) => {
+                let d = (g[0] - here[0]).hypot(g[1] - here[1]);
+                let moved_goal = self
+                    .goal
+                    .is_none_or(|o| (o[0] - g[0]).hypot(o[1] - g[1]) > PROGRESS_M);
+                if moved_goal {
+                    self.goal = Some(g);
+                    self.best = d;
+                    true
+                } else if d < self.best - PROGRESS_M {
+                    self.best = d;
+                    true
+                } else {
+                    false
+                }
+            }
+            None => false,
+        };
+        if renewed || self.since.is_none() {
+            self.since = Some(at);
+        }
+    }
+
+    /// Time held (the robot was not allowed to move) does not count.
+    fn held(&mut self, at: f64) {
+        if self.since.is_some() {
+            self.since = Some(at);
+        }
+    }
+
+    fn stalled_for(&self, at: f64) -> f64 {
+        self.since.map_or(0.0, |s| (at - s).max(0.0))
+    }
 }
 
 /// Whether a failed step of this kind is worth another robot's try.
@@ -154,6 +224,7 @@ impl Execution {
                 target: spec.target.clone(),
                 controller: controller::scripted(spec),
                 ballot,
+                progress: Progress::NEW,
             });
         }
     }
@@ -190,6 +261,22 @@ impl Execution {
             detail: format!("cannot act: {why}"),
             handed_back: true,
         })
+    }
+
+    /// World seconds the task in hand has made no progress toward its goal
+    /// (see [`PROGRESS_LEASE_S`]); 0 with no task.
+    pub fn stalled_for(&self, at: f64) -> f64 {
+        self.exec
+            .as_ref()
+            .map_or(0.0, |e| e.progress.stalled_for(at))
+    }
+
+    /// The robot is held still at world time `at` (guard, no quorum, a
+    /// re-sync): that time does not count against the progress lease.
+    pub fn held(&mut self, at: f64) {
+        if let Some(ex) = self.exec.as_mut() {
+            ex.progress.held(at);
+        }
     }
 
     /// Drops the task in hand if it is among `tasks` (returns whether).
@@ -229,6 +316,12 @@ impl Execution {
             traffic: traffic.flatten(),
         };
         if let Some(ex) = self.exec.as_mut() {
+            ex.progress.tick(
+                world.sim_time,
+                [me.pose.x, me.pose.y],
+                ex.controller.heading(),
+                ex.controller.waiting(),
+            );
             self.parker = None;
             self.top_up = None;
             self.idle_since = None;

@@ -79,6 +79,12 @@ pub enum Fault {
     /// force limit to the agents (not to the checkers: it is staged), so
     /// the robot's guard latches a protective stop.
     Bump(RobotId),
+    /// The robot's drive jams (a wheel caught, a cable wound round it):
+    /// the world ignores its velocity commands, it can still see, talk,
+    /// grip and open doors. Alive and able to think, unable to move.
+    Jam(RobotId),
+    /// The jam is cleared.
+    Unjam(RobotId),
     /// An operator releases the robot's latched stop (`flotilla release`).
     Release(RobotId),
 }
@@ -130,6 +136,8 @@ impl fmt::Display for FaultEvent {
             Fault::Mission(t) => write!(f, "mission {t}"),
             Fault::Bump(a) => write!(f, "bump {a}"),
             Fault::Release(a) => write!(f, "release {a}"),
+            Fault::Jam(a) => write!(f, "jam {a}"),
+            Fault::Unjam(a) => write!(f, "unjam {a}"),
         }
     }
 }
@@ -276,6 +284,14 @@ fn parse_one(text: &str) -> Result<FaultEvent, String> {
             need(1)?;
             Fault::Release(robot(args[0])?)
         }
+        "jam" => {
+            need(1)?;
+            Fault::Jam(robot(args[0])?)
+        }
+        "unjam" => {
+            need(1)?;
+            Fault::Unjam(robot(args[0])?)
+        }
         "mission" => {
             if args.is_empty() {
                 return Err("mission takes its text".into());
@@ -284,7 +300,7 @@ fn parse_one(text: &str) -> Result<FaultEvent, String> {
         }
         other => {
             return Err(format!(
-                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, drop, bump, release, mission"
+                "unknown fault {other:?}: kill, restart, freeze, cut, heal, isolate, rejoin, heal-all, loss, drop, bump, release, jam, unjam, mission"
             ))
         }
     };

@@ -403,6 +403,9 @@ pub struct FleetSim {
     digest: Digest,
     /// `drop` faults in force: (message kind, receiver or anyone, left).
     drops: Vec<(&'static str, Option<Endpoint>, u32)>,
+    /// Robots whose drive is jammed (`jam` faults): the world gets zero
+    /// velocity from them.
+    jammed: std::collections::BTreeSet<RobotId>,
     freezes: u64,
     control: Duration,
     state_period: Duration,
@@ -462,6 +465,7 @@ impl FleetSim {
             specs: BTreeMap::new(),
             digest: Digest::default(),
             drops: Vec::new(),
+            jammed: Default::default(),
             freezes: 0,
             control: period(cfg.control_hz),
             state_period: period(cfg.state_hz),
@@ -502,6 +506,8 @@ impl FleetSim {
                 | Fault::Rejoin(a)
                 | Fault::Bump(a)
                 | Fault::Release(a)
+                | Fault::Jam(a)
+                | Fault::Unjam(a)
                 | Fault::Loss { agent: a, .. } => vec![a.clone()],
                 Fault::Drop {
                     to: Some(Peer::Agent(a)),
@@ -872,7 +878,10 @@ impl FleetSim {
         }
         match to {
             Endpoint::World => {
-                if let Msg::Command(c) = msg {
+                if let Msg::Command(mut c) = msg {
+                    if self.jammed.contains(&c.robot) {
+                        c.twist = flotilla_protocol::geometry::Twist2::ZERO;
+                    }
                     if let Ok(sim_world::Applied::Yes) = self.world.apply_command(&c) {
                         self.watchdog.applied(&c.robot, self.now.as_duration());
                     }
@@ -1243,6 +1252,12 @@ impl FleetSim {
                     Msg::Agent(Inbound::WorldEvent(Box::new(ev))),
                     false,
                 );
+            }
+            Fault::Jam(a) => {
+                self.jammed.insert(a.clone());
+            }
+            Fault::Unjam(a) => {
+                self.jammed.remove(a);
             }
             Fault::Release(a) => {
                 let r = flotilla_protocol::safety::SafetyRelease {

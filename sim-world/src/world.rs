@@ -740,10 +740,29 @@ impl World {
                     h.vel = [0.0, 0.0];
                     continue;
                 }
-                // Step aside: across the path, away from the robot's side.
+                // Step aside: across the path, away from the robot's side,
+                // unless another robot stands that way (a person looks
+                // where they step): then the other way, else keep waiting.
                 let (ux, uy) = (dx / dist, dy / dist);
                 let away = if cross >= 0.0 { 1.0 } else { -1.0 };
-                let (sx, sy) = (-uy * away, ux * away);
+                let clear = |sx: f32, sy: f32| {
+                    !robots.iter().any(|&(rx, ry, rr)| {
+                        let (ox, oy) = (rx - h.pose.x, ry - h.pose.y);
+                        let ahead = ox * sx + oy * sy;
+                        let across = ox * sy - oy * sx;
+                        ahead > 0.0
+                            && ahead - rr - h.radius <= YIELD_AHEAD_M
+                            && across.abs() <= rr + h.radius + YIELD_SIDE_M
+                    })
+                };
+                let Some((sx, sy)) = [away, -away]
+                    .into_iter()
+                    .map(|a| (-uy * a, ux * a))
+                    .find(|&(sx, sy)| clear(sx, sy))
+                else {
+                    h.vel = [0.0, 0.0];
+                    continue;
+                };
                 let v = h.spec_speed * 0.5;
                 h.pose.x += sx * v * dt;
                 h.pose.y += sy * v * dt;

@@ -175,6 +175,33 @@ fn an_attentive_human_stops_for_a_parked_robot_then_steps_around_it() {
     );
 }
 
+/// A person waiting for a robot in their path steps aside, but not into
+/// a robot standing on that side: they look where they step (fleet-sim
+/// soak seed 11: a person stepped sideways into a robot standing with a
+/// box, 189 N, and its stop latched for good).
+#[test]
+fn an_attentive_human_does_not_step_aside_into_a_standing_robot() {
+    let mut sc = tiny();
+    let pose = |sc: &mut Scenario, id: &str, x: f32, y: f32| {
+        let r = sc
+            .robots
+            .iter_mut()
+            .find(|r| r.id.as_str() == id)
+            .expect("a tiny robot");
+        r.pose = [x, y, 0.0];
+    };
+    // human-1 walks east along y = 7.4. scout-1 stands in the way (a
+    // little north of the line, so the person would step south), and
+    // specialist-1 stands just south of where the person stops for it.
+    pose(&mut sc, "scout-1", 5.0, 7.5);
+    pose(&mut sc, "specialist-1", 3.8, 6.5);
+    let mut w = World::new(sc);
+    for _ in 0..3000 {
+        w.step();
+    }
+    assert_eq!(w.collisions().robot_human, 0, "{:?}", w.collisions());
+}
+
 /// A robot standing at the end of a person's leg: the person turns to the
 /// next waypoint there and walks on (waiting for a robot that may be
 /// waiting for them is a deadlock the mission soak found).
