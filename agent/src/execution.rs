@@ -516,6 +516,37 @@ mod tests {
         v
     }
 
+    /// The progress lease: renewed by getting 0.5 m closer than ever, by a
+    /// new goal, by working on the spot or waiting for the world; not by
+    /// moving about at the same distance; held time does not count.
+    #[test]
+    fn progress_renews_the_lease_and_pacing_about_does_not() {
+        let goal = Some(Heading::To([10.0, 0.0]));
+        let mut p = Progress::NEW;
+        p.tick(0.0, [0.0, 0.0], goal, false);
+        p.tick(5.0, [0.6, 0.0], goal, false);
+        assert_eq!(p.stalled_for(5.0), 0.0, "0.6 m closer renews");
+        // Back and forth, never closer than 9.4 m: no progress.
+        for k in 0..100 {
+            let x = if k % 2 == 0 { 0.0 } else { 0.5 };
+            p.tick(5.0 + f64::from(k), [x, 3.0], goal, false);
+        }
+        assert!((p.stalled_for(104.0) - 99.0).abs() < 1e-9);
+        // Held still for 30 s: that time does not count.
+        p.held(134.0);
+        assert_eq!(p.stalled_for(134.0), 0.0);
+        // A new goal (the next phase) renews, working on the spot renews,
+        // waiting for the world renews.
+        p.tick(200.0, [0.0, 0.0], Some(Heading::To([0.0, 10.0])), false);
+        assert_eq!(p.stalled_for(200.0), 0.0);
+        p.tick(300.0, [0.0, 0.0], Some(Heading::Working), false);
+        assert_eq!(p.stalled_for(300.0), 0.0);
+        p.tick(400.0, [0.0, 0.0], None, true);
+        assert_eq!(p.stalled_for(400.0), 0.0);
+        p.tick(500.0, [0.0, 0.0], None, false);
+        assert_eq!(p.stalled_for(500.0), 100.0, "no heading is no progress");
+    }
+
     /// A pick-up whose object another robot carries stands aside at its
     /// parking spot while it waits — movable, so the traffic step can
     /// move it on — instead of staying pinned where the wait began (the

@@ -89,6 +89,60 @@ pub enum Fault {
     Release(RobotId),
 }
 
+/// An agent named `busy` in a fault is chosen when the fault fires: the
+/// first running agent (fleet order) executing a task then. A later
+/// `unjam busy`, `rejoin busy` or `restart busy` names the agent the last
+/// `busy` fault chose. With nobody busy the fault does nothing. The
+/// report records the agent chosen.
+pub const BUSY: &str = "busy";
+
+impl Fault {
+    /// The agent this fault names, if it names exactly one.
+    pub fn agent(&self) -> Option<&RobotId> {
+        match self {
+            Fault::Kill(a)
+            | Fault::Restart { agent: a, .. }
+            | Fault::Freeze { agent: a, .. }
+            | Fault::Isolate(a)
+            | Fault::Rejoin(a)
+            | Fault::Bump(a)
+            | Fault::Release(a)
+            | Fault::Jam(a)
+            | Fault::Unjam(a)
+            | Fault::Loss { agent: a, .. } => Some(a),
+            _ => None,
+        }
+    }
+
+    /// The same fault naming `to` instead of its agent.
+    pub fn with_agent(&self, to: RobotId) -> Fault {
+        let mut f = self.clone();
+        match &mut f {
+            Fault::Kill(a)
+            | Fault::Restart { agent: a, .. }
+            | Fault::Freeze { agent: a, .. }
+            | Fault::Isolate(a)
+            | Fault::Rejoin(a)
+            | Fault::Bump(a)
+            | Fault::Release(a)
+            | Fault::Jam(a)
+            | Fault::Unjam(a)
+            | Fault::Loss { agent: a, .. } => *a = to,
+            _ => {}
+        }
+        f
+    }
+
+    /// Whether this fault undoes an earlier one (its `busy` is the agent
+    /// chosen before, not one chosen now).
+    pub fn undoes(&self) -> bool {
+        matches!(
+            self,
+            Fault::Unjam(_) | Fault::Rejoin(_) | Fault::Restart { .. } | Fault::Release(_)
+        )
+    }
+}
+
 /// A fault at a time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultEvent {

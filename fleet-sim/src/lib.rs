@@ -15,6 +15,8 @@
 //! - [`fleet`]: scenarios and fleets scaled to N agents.
 //! - [`sim`]: the simulation itself ([`sim::FleetSim`]) and its report.
 //! - [`soak`]: a seeded stream of random missions in a scenario's words.
+//! - [`sequences`]: issue 11's fault sequences as seeded schedules, to
+//!   run across many seeds.
 //!
 //! The harness is written up in `docs/simulation.md`.
 
@@ -23,6 +25,7 @@ pub mod fault;
 pub mod fleet;
 pub mod net;
 pub mod rng;
+pub mod sequences;
 pub mod sim;
 pub mod soak;
 

@@ -12,6 +12,7 @@ use clap::Parser;
 use fleet_sim::fault::{parse_schedule, random_schedule};
 use fleet_sim::net::LinkConfig;
 use fleet_sim::rng::SplitMix64;
+use fleet_sim::sequences::Sequence;
 use fleet_sim::{fleet, FleetSim, Report, SimConfig};
 use flotilla_agent::config::FleetConfig;
 use std::path::PathBuf;
@@ -118,6 +119,14 @@ struct Cli {
     /// and print its figures beside (suffix `_no_traffic`).
     #[arg(long)]
     baseline: bool,
+    /// Instead of one run: issue 11's fault sequences (docs/consensus.md,
+    /// "Sequences across seeds"), each over `--seeds` seeds from `--seed`;
+    /// `all` or a comma-separated list of names.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    sequences: Vec<String>,
+    /// With --sequences: how many consecutive seeds each sequence runs.
+    #[arg(long, default_value_t = 10)]
+    seeds: u64,
 }
 
 fn main() -> ExitCode {
@@ -320,7 +329,109 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(0.0)
 }
 
+/// `--sequences`: every named sequence over `--seeds` seeds, a table and
+/// figures; false when any run failed.
+fn sequences(cli: &Cli) -> anyhow::Result<bool> {
+    let chosen: Vec<Sequence> = if cli.sequences.iter().any(|n| n == "all") {
+        fleet_sim::sequences::all()
+    } else {
+        cli.sequences
+            .iter()
+            .map(|n| {
+                fleet_sim::sequences::named(n).with_context(|| {
+                    let names: Vec<&str> =
+                        fleet_sim::sequences::all().iter().map(|s| s.name).collect();
+                    format!("--sequences: unknown {n:?} (all, {})", names.join(", "))
+                })
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
+    if cli.seeds == 0 || cli.seeds > 100_000 {
+        anyhow::bail!("--seeds must be within 1..=100000");
+    }
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    let (mut runs, mut passed_all) = (0u64, 0u64);
+    for seq in &chosen {
+        let mut passed = 0u64;
+        let mut failed = Vec::new();
+        for seed in cli.seed..cli.seed + cli.seeds {
+            let cfg = config(cli, cli.agents, seed)?;
+            let (report, faults) = fleet_sim::sequences::run(cfg, seq)?;
+            runs += 1;
+            match fleet_sim::sequences::verdict(&report) {
+                None => passed += 1,
+                Some(why) => {
+                    eprintln!("[fleet-sim] {} seed {seed}: FAILED: {why}", seq.name);
+                    failed.push(seed);
+                    let missions: String = fleet_sim::sequences::MISSIONS
+                        .iter()
+                        .map(|m| format!(" --mission {m:?}"))
+                        .collect();
+                    failures.push(format!(
+                        "{} seed {seed}: {why}\n  replay: fleet-sim --seed {seed}{missions} --seconds {} --faults {faults:?} --trace",
+                        seq.name,
+                        fleet_sim::sequences::DEADLINE_S
+                    ));
+                }
+            }
+            if (seed - cli.seed + 1) % 10 == 0 {
+                eprintln!(
+                    "[fleet-sim] {}: {} of {} seeds, {passed} passed ({:.0} s wall)",
+                    seq.name,
+                    seed - cli.seed + 1,
+                    cli.seeds,
+                    started.elapsed().as_secs_f64()
+                );
+            }
+        }
+        passed_all += passed;
+        rows.push((seq.name, seq.what, passed, failed));
+    }
+    println!(
+        "| sequence | what | seeds {}–{} passed | failing seeds |",
+        cli.seed,
+        cli.seed + cli.seeds - 1
+    );
+    println!("|---|---|---|---|");
+    for (name, what, passed, failed) in &rows {
+        let f: Vec<String> = failed.iter().map(|s| s.to_string()).collect();
+        println!(
+            "| {name} | {what} | {passed} of {} | {} |",
+            cli.seeds,
+            if f.is_empty() {
+                "—".into()
+            } else {
+                f.join(", ")
+            }
+        );
+    }
+    for f in &failures {
+        println!("FAILED {f}");
+    }
+    for (name, _, passed, _) in &rows {
+        println!(
+            "figure: sequence_{}_passed {passed} count",
+            name.replace('-', "_")
+        );
+    }
+    println!("figure: sequence_runs {runs} count");
+    println!(
+        "figure: sequence_pass_rate {:.1} %",
+        100.0 * passed_all as f64 / runs.max(1) as f64
+    );
+    eprintln!(
+        "[fleet-sim] {runs} runs in {:.0} s wall",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(passed_all == runs)
+}
+
 fn run(cli: &Cli) -> anyhow::Result<bool> {
+    if !cli.sequences.is_empty() {
+        return sequences(cli);
+    }
     if !cli.speed.is_empty() {
         println!("| agents | sim s | wall s (median of 3) | sim s per wall s | digests equal |");
         println!("|---|---|---|---|---|");

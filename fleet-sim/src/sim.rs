@@ -406,6 +406,8 @@ pub struct FleetSim {
     /// Robots whose drive is jammed (`jam` faults): the world gets zero
     /// velocity from them.
     jammed: std::collections::BTreeSet<RobotId>,
+    /// The agent the last `busy` fault chose.
+    busy_choice: Option<RobotId>,
     freezes: u64,
     control: Duration,
     state_period: Duration,
@@ -466,6 +468,7 @@ impl FleetSim {
             digest: Digest::default(),
             drops: Vec::new(),
             jammed: Default::default(),
+            busy_choice: None,
             freezes: 0,
             control: period(cfg.control_hz),
             state_period: period(cfg.state_hz),
@@ -523,7 +526,10 @@ impl FleetSim {
                     .collect(),
                 Fault::HealAll | Fault::Mission(_) => Vec::new(),
             };
-            if let Some(w) = who.iter().find(|w| !self.index.contains_key(*w)) {
+            if let Some(w) = who
+                .iter()
+                .find(|w| !self.index.contains_key(*w) && w.as_str() != crate::fault::BUSY)
+            {
                 return Err(SimError::UnknownAgent {
                     at: e.at,
                     who: w.to_string(),
@@ -780,7 +786,23 @@ impl FleetSim {
                 self.at(self.now + self.cfg.sample_every, Ev::Sample);
             }
             Ev::Fault(k) => {
-                let f = self.faults[k].clone();
+                let mut f = self.faults[k].clone();
+                if f.fault
+                    .agent()
+                    .is_some_and(|a| a.as_str() == crate::fault::BUSY)
+                {
+                    let chosen = if f.fault.undoes() {
+                        self.busy_choice.clone()
+                    } else {
+                        self.executors().first().map(|(a, _)| a.clone())
+                    };
+                    let Some(a) = chosen else {
+                        self.trace(|| format!("--- {f}: nobody busy, nothing done"));
+                        return;
+                    };
+                    self.busy_choice = Some(a.clone());
+                    f.fault = f.fault.with_agent(a);
+                }
                 self.trace(|| format!("--- {f}"));
                 self.digest.eat(f.to_string().as_bytes());
                 self.apply_fault(&f.fault);
