@@ -376,7 +376,7 @@ fn sequences(cli: &Cli) -> anyhow::Result<bool> {
                     ));
                 }
             }
-            if (seed - cli.seed + 1) % 10 == 0 {
+            if (seed - cli.seed + 1).is_multiple_of(10) {
                 eprintln!(
                     "[fleet-sim] {}: {} of {} seeds, {passed} passed ({:.0} s wall)",
                     seq.name,
