@@ -183,6 +183,9 @@ pub struct Core {
     intent: Option<TrafficIntent>,
     /// The peers' table digests, and when to pull their tables.
     entropy: AntiEntropy,
+    /// When this incarnation starts voting on others' proposals (set by
+    /// its first merge of a peer's table; see [`Core::may_vote`]).
+    votes_from: Option<Time>,
 }
 
 impl Core {
@@ -221,7 +224,20 @@ impl Core {
             traffic: FleetTraffic::new(),
             intent: None,
             entropy: AntiEntropy::new(),
+            votes_from: None,
         }
+    }
+
+    /// Whether this incarnation votes on others' proposals at `now`: only
+    /// from [`Params::vote_wait`] after its first merge of a peer's table.
+    /// A previous incarnation's promises are not stored; any round it
+    /// promised in was opened before this one started and is tallied or
+    /// abandoned within `vote_wait` of opening, and the merged table
+    /// carries what those rounds committed. So what this one forgot can no
+    /// longer be counted, and a lower ballot for a committed task is
+    /// refused on the table's word.
+    pub fn may_vote(&self, now: Time) -> bool {
+        self.votes_from.is_some_and(|t| now >= t)
     }
 
     /// This agent's id.
@@ -349,6 +365,14 @@ impl Core {
                 }
             }
             Inbound::Proposal(p) => {
+                if p.ballot.proposer != self.me.id && !self.may_vote(now) {
+                    // A new incarnation forgot what it promised before
+                    // (promises are not stored): it stays silent until
+                    // every round opened before it started has closed and
+                    // it has merged a peer's table (issue 11, sequence 3).
+                    tracing::debug!(agent = %self.me.id, ballot = %p.ballot, "not voting yet: promises of a previous incarnation may be open");
+                    return;
+                }
                 let cx = ctx!(self);
                 let vote = self.alloc.on_proposal(p, &mut self.table, &cx);
                 self.out.push(Outbound::Vote(vote));
@@ -394,6 +418,9 @@ impl Core {
                 if t.agent != self.me.id {
                     self.table.merge(&t.tasks, t.highest_round);
                     self.members.on_table_merged();
+                    if self.votes_from.is_none() {
+                        self.votes_from = Some(now + self.params.vote_wait);
+                    }
                     self.fence(now);
                 }
             }
@@ -918,6 +945,53 @@ mod tests {
             "the restarted leader proposed {} after {}",
             after.ballot,
             before.ballot
+        );
+    }
+
+    /// Issue 11, sequence 3, the voter's side: promises are not stored,
+    /// so a new incarnation does not vote on another's proposal until
+    /// `vote_wait` after it first merged a peer's table (every round it
+    /// may have promised in before has closed by then, and the table
+    /// carries what they committed).
+    #[test]
+    fn a_restarted_voter_stays_silent_until_the_rounds_it_forgot_have_closed() {
+        use flotilla_protocol::alloc::TaskTable;
+        let (_, p, now) = leader_proposing(1);
+        let fleet = FleetConfig::load(None).unwrap();
+        let me = fleet
+            .agent(&RobotId::new("worker-1".to_string()).unwrap())
+            .cloned()
+            .unwrap();
+        let sc = tiny();
+        let mut core = Core::new(me, fleet.clone(), Params::default(), 2, 5_000_000);
+        core.handle(now, Inbound::Scenario(Box::new(sc.clone())));
+        core.handle(now, Inbound::World(Arc::new(world(&sc, [4.0, 2.0], &[]))));
+        for a in &fleet.agents {
+            core.handle(now, Inbound::Alive(a.id.clone(), true));
+        }
+        let votes = |core: &mut Core| {
+            core.take_outbox()
+                .into_iter()
+                .filter(|o| matches!(o, Outbound::Vote(_)))
+                .count()
+        };
+        core.handle(now, Inbound::Proposal(p.clone()));
+        assert_eq!(votes(&mut core), 0, "voted before any table merge");
+        let table = TaskTable {
+            v: PROTOCOL_VERSION,
+            agent: RobotId::new("leader-1".to_string()).unwrap(),
+            highest_round: 1,
+            tasks: vec![],
+        };
+        core.handle(now, Inbound::Table(Box::new(table)));
+        let wait = Params::default().vote_wait;
+        core.handle(now + wait / 2, Inbound::Proposal(p.clone()));
+        assert_eq!(votes(&mut core), 0, "voted within vote_wait of the merge");
+        core.handle(now + wait, Inbound::Proposal(p));
+        assert_eq!(
+            votes(&mut core),
+            1,
+            "votes once the forgotten rounds closed"
         );
     }
 
