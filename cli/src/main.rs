@@ -95,6 +95,17 @@ enum Cmd {
         #[arg(long, default_value = "demo")]
         fleet: String,
     },
+    /// Run a Zenoh router (the hub of the docker-compose fleet: every
+    /// container connects to it as a client) until SIGTERM or Ctrl-C.
+    Router {
+        /// Endpoints to listen on.
+        #[arg(long, default_value = "tcp/0.0.0.0:7447", num_args = 1..)]
+        listen: Vec<String>,
+        /// Link lease (ms): a client frozen this long is dropped, and its
+        /// liveliness tokens with it.
+        #[arg(long, default_value_t = 1000)]
+        lease_ms: u64,
+    },
     /// List the agents and the missions of a running fleet.
     Status {
         #[arg(long, default_value = "tcp/127.0.0.1:7447")]
@@ -187,6 +198,23 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             let _ = std::fs::remove_dir_all(&tmp);
             Ok(code)
         }
+        Cmd::Router { listen, lease_ms } => {
+            let args = flotilla_net::CommonArgs {
+                listen,
+                mode: flotilla_net::Mode::Router,
+                lease_ms: Some(lease_ms),
+                ..flotilla_net::CommonArgs::default()
+            };
+            let session = flotilla_net::open(&args).await?;
+            eprintln!(
+                "flotilla router {} listening on {:?} (lease {lease_ms} ms)",
+                session.zid(),
+                args.listen
+            );
+            // Runs until the signal in main ends the program.
+            std::future::pending::<()>().await;
+            Ok(ExitCode::SUCCESS)
+        }
         Cmd::Up {
             listen,
             fleet,
@@ -207,14 +235,31 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                 "fleet {fleet} up; connect to {} (e.g. flotilla mission \"Go to the kitchen\" --connect {} --fleet {fleet}); Ctrl-C stops it",
                 local.endpoint, local.endpoint
             );
+            // A fleet survives losing an agent; its launcher must too: a
+            // process that exits is reported once, the rest keep running
+            // (a crashed agent is not restarted behind the operator's back:
+            // it would rejoin idle, but who restarts it is their call).
+            let mut reported = std::collections::BTreeSet::new();
             loop {
                 tokio::time::sleep(Duration::from_secs(1)).await;
-                if let Some(name) = local
-                    .children
-                    .iter_mut()
-                    .find_map(|c| (!c.running()).then(|| c.name.clone()))
-                {
-                    anyhow::bail!("{name} exited; see {}", local.logs.display());
+                for c in local.children.iter_mut() {
+                    if !c.running() && reported.insert(c.name.clone()) {
+                        let agents = launch::AGENTS.len();
+                        let down = launch::AGENTS
+                            .iter()
+                            .filter(|(id, _)| reported.contains(*id))
+                            .count();
+                        eprintln!(
+                            "flotilla: {} exited (see {}/{}.log); the fleet goes on ({} of {agents} agents running); Ctrl-C stops it",
+                            c.name,
+                            local.logs.display(),
+                            c.name,
+                            agents - down
+                        );
+                    }
+                }
+                if reported.len() == local.children.len() {
+                    anyhow::bail!("every process exited; see {}", local.logs.display());
                 }
             }
         }

@@ -34,6 +34,9 @@ pub enum Mode {
     Peer,
     /// Go through a router (behind NAT, in Docker with a router).
     Client,
+    /// Be the router others connect to (`flotilla router`; the
+    /// docker-compose fleet's hub).
+    Router,
 }
 
 /// Flags shared by every Flotilla binary.
@@ -51,7 +54,7 @@ pub struct CommonArgs {
     /// Endpoints to listen on, e.g. `tcp/127.0.0.1:7447`.
     #[arg(short = 'l', long, value_name = "ENDPOINT", num_args = 1..)]
     pub listen: Vec<String>,
-    /// peer or client.
+    /// peer, client or router.
     #[arg(long, value_enum, default_value = "peer")]
     pub mode: Mode,
     /// Turn on multicast scouting (off by default).
@@ -129,6 +132,7 @@ impl CommonArgs {
         let mode = match self.mode {
             Mode::Peer => "\"peer\"",
             Mode::Client => "\"client\"",
+            Mode::Router => "\"router\"",
         };
         set("mode", mode.to_string())?;
         if !self.connect.is_empty() {

@@ -16,6 +16,11 @@
 //!    total cost against the brute-force optimum of the agents' own bids,
 //!    and the protocol messages (`alloc/**`) per committed task.
 //!
+//! 3. runs `--busy-rounds` rounds under load: a task is announced as soon
+//!    as one agent is free, while the earlier rounds' tasks keep the
+//!    others executing (their states, bids refused as busy, Done messages
+//!    all in flight), and announce → commit is measured the same way.
+//!
 //! Prints a table and `figure: <name> <value> <unit>` lines. Needs the
 //! release binaries: `cargo build --release --workspace` first.
 
@@ -53,6 +58,10 @@ struct Cli {
     /// Seed of the place choice.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// Rounds under load: one task announced as soon as one agent is free,
+    /// while the tasks of the rounds before keep the others driving.
+    #[arg(long, default_value_t = 0)]
+    busy_rounds: usize,
 }
 
 /// Reachable places of the tiny scenario.
@@ -379,6 +388,52 @@ async fn main() -> Result<()> {
     let msgs = counts.lock().unwrap_or_else(|e| e.into_inner()).clone();
     let total_msgs: u64 = msgs.values().sum();
 
+    // 3. Rounds under load.
+    let mut busy_ms = Vec::new();
+    let mut executing = Vec::new();
+    if cli.busy_rounds > 0 {
+        eprintln!("{} rounds under load", cli.busy_rounds);
+    }
+    for round in 0..cli.busy_rounds {
+        wait_for(
+            &format!("an idle agent (round {round} under load)"),
+            Duration::from_secs(120),
+            || obs.with(|seen| (idle(seen, &fleet) >= 1).then_some(())),
+        )
+        .await?;
+        let busy = obs.with(|seen| {
+            seen.states
+                .values()
+                .filter(|st| {
+                    fleet.agents.contains_key(st.id.as_str())
+                        && st.status == AgentStatus::Executing
+                })
+                .count()
+        });
+        executing.push(busy as f64);
+        let p = FAR[rng.next(FAR.len())];
+        let t = task(Action::Navigate, p, Capability::Mobility, vec![]);
+        let n0 = obs.with(|seen| seen.commits.len());
+        let t0 = Instant::now();
+        announce(&s, &keys, std::slice::from_ref(&t)).await?;
+        let (at, _) = wait_for(
+            &format!("commit of round {round} under load"),
+            Duration::from_secs(10),
+            || obs.with(|seen| commits_of(seen, t.id, n0)),
+        )
+        .await?;
+        busy_ms.push((at - t0).as_secs_f64() * 1e3);
+        if (round + 1) % 20 == 0 {
+            eprintln!(
+                "  round {:>4}/{} under load: commit p50 {:.1} ms, {} executing",
+                round + 1,
+                cli.busy_rounds,
+                percentile(&busy_ms, 50.0),
+                busy
+            );
+        }
+    }
+
     let doubles = obs.with(|seen| seen.double_claims.len());
 
     println!();
@@ -416,6 +471,15 @@ async fn main() -> Result<()> {
             percentile(ms, 99.0)
         );
     }
+    if !busy_ms.is_empty() {
+        println!(
+            "| under load: announce → commit p50 / p99 (over {}; agents executing at announce, median {:.0}) | {:.1} / {:.1} ms |",
+            busy_ms.len(),
+            percentile(&executing, 50.0),
+            percentile(&busy_ms, 50.0),
+            percentile(&busy_ms, 99.0)
+        );
+    }
     println!("| double executors seen | {doubles} |");
     println!();
     println!("figure: commit_p50 {:.1} ms", percentile(&latency_ms, 50.0));
@@ -429,6 +493,14 @@ async fn main() -> Result<()> {
         let tag = if *crash == "kill -9" { "" } else { "_stop" };
         println!("figure: recommit{tag}_p50 {:.0} ms", percentile(ms, 50.0));
         println!("figure: recommit{tag}_p99 {:.0} ms", percentile(ms, 99.0));
+    }
+    if !busy_ms.is_empty() {
+        println!("figure: commit_busy_p50 {:.1} ms", percentile(&busy_ms, 50.0));
+        println!("figure: commit_busy_p99 {:.1} ms", percentile(&busy_ms, 99.0));
+        println!(
+            "figure: busy_agents_median {:.0} count",
+            percentile(&executing, 50.0)
+        );
     }
     println!("figure: double_executors {doubles} count");
     if doubles > 0 {
