@@ -98,7 +98,20 @@ pub const BUSY: &str = "busy";
 
 impl Fault {
     /// The agent this fault names, if it names exactly one.
-    pub fn agent(&self) -> Option<&RobotId> {
+    pub fn agent(&self) -> Option<RobotId> {
+        self.clone().agent_mut().cloned()
+    }
+
+    /// The same fault naming `to` instead of its agent.
+    pub fn with_agent(&self, to: RobotId) -> Fault {
+        let mut f = self.clone();
+        if let Some(a) = f.agent_mut() {
+            *a = to;
+        }
+        f
+    }
+
+    fn agent_mut(&mut self) -> Option<&mut RobotId> {
         match self {
             Fault::Kill(a)
             | Fault::Restart { agent: a, .. }
@@ -112,25 +125,6 @@ impl Fault {
             | Fault::Loss { agent: a, .. } => Some(a),
             _ => None,
         }
-    }
-
-    /// The same fault naming `to` instead of its agent.
-    pub fn with_agent(&self, to: RobotId) -> Fault {
-        let mut f = self.clone();
-        match &mut f {
-            Fault::Kill(a)
-            | Fault::Restart { agent: a, .. }
-            | Fault::Freeze { agent: a, .. }
-            | Fault::Isolate(a)
-            | Fault::Rejoin(a)
-            | Fault::Bump(a)
-            | Fault::Release(a)
-            | Fault::Jam(a)
-            | Fault::Unjam(a)
-            | Fault::Loss { agent: a, .. } => *a = to,
-            _ => {}
-        }
-        f
     }
 
     /// Whether this fault undoes an earlier one (its `busy` is the agent

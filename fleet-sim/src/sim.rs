@@ -501,17 +501,8 @@ impl FleetSim {
     /// Adds faults (and missions) to the schedule.
     pub fn schedule(&mut self, events: Vec<FaultEvent>) -> Result<(), SimError> {
         for e in &events {
-            let who = match &e.fault {
-                Fault::Kill(a)
-                | Fault::Restart { agent: a, .. }
-                | Fault::Freeze { agent: a, .. }
-                | Fault::Isolate(a)
-                | Fault::Rejoin(a)
-                | Fault::Bump(a)
-                | Fault::Release(a)
-                | Fault::Jam(a)
-                | Fault::Unjam(a)
-                | Fault::Loss { agent: a, .. } => vec![a.clone()],
+            let who: Vec<RobotId> = match &e.fault {
+                f if f.agent().is_some() => f.agent().into_iter().collect(),
                 Fault::Drop {
                     to: Some(Peer::Agent(a)),
                     ..
@@ -524,7 +515,7 @@ impl FleetSim {
                         _ => None,
                     })
                     .collect(),
-                Fault::HealAll | Fault::Mission(_) => Vec::new(),
+                _ => Vec::new(),
             };
             if let Some(w) = who
                 .iter()

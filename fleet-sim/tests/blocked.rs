@@ -19,20 +19,7 @@ fn secs(s: f64) -> Duration {
 fn a_latched_robot_holding_the_object_blocks_its_mission_until_released() {
     let mut sim = FleetSim::new(common::config(1, None)).expect("the fleet starts");
     sim.mission_at(secs(1.0), "Pick up the red cup and place it on the table");
-    let mut t = 1.0;
-    let holder = loop {
-        t += 0.5;
-        assert!(t < 150.0, "nobody picked up the red cup");
-        sim.run_until(secs(t));
-        let w = sim.world().state();
-        if let Some(r) = w
-            .robots
-            .iter()
-            .find(|r| r.held.as_ref().map(|h| h.as_str()) == Some("cup-red"))
-        {
-            break r.id.clone();
-        }
-    };
+    let (holder, t) = common::holder_of(&mut sim, "cup-red", 1.0);
     // A person walks into it: a contact over 50 N latches its stop.
     sim.schedule(vec![FaultEvent {
         at: secs(t + 0.1),

@@ -72,20 +72,7 @@ fn a_jammed_robot_holding_the_object_blocks_its_mission_and_goes_on_when_freed()
         secs(1.0),
         "Pick up the red cup and place it at the packing station",
     );
-    let mut t = 1.0;
-    let holder = loop {
-        t += 0.5;
-        assert!(t < 150.0, "nobody picked up the red cup");
-        sim.run_until(secs(t));
-        let w = sim.world().state();
-        if let Some(r) = w
-            .robots
-            .iter()
-            .find(|r| r.held.as_ref().map(|h| h.as_str()) == Some("cup-red"))
-        {
-            break r.id.clone();
-        }
-    };
+    let (holder, t) = common::holder_of(&mut sim, "cup-red", 1.0);
     sim.schedule(vec![FaultEvent {
         at: secs(t + 0.1),
         fault: Fault::Jam(holder.clone()),

@@ -41,6 +41,25 @@ pub fn executor_at(sim: &mut FleetSim, at: Duration) -> RobotId {
     ex[0].0.clone()
 }
 
+/// Runs in half-second steps from `from` until a robot holds `object`
+/// (by the world's state): that robot and the time (panics after 150 s).
+pub fn holder_of(sim: &mut FleetSim, object: &str, from: f64) -> (RobotId, f64) {
+    let mut t = from;
+    loop {
+        t += 0.5;
+        assert!(t < 150.0, "nobody picked up {object}");
+        sim.run_until(Duration::from_secs_f64(t));
+        let w = sim.world().state();
+        if let Some(r) = w
+            .robots
+            .iter()
+            .find(|r| r.held.as_ref().map(|h| h.as_str()) == Some(object))
+        {
+            return (r.id.clone(), t);
+        }
+    }
+}
+
 /// Every agent of the default fleet (BRIEF.md's eight).
 pub fn agents() -> Vec<RobotId> {
     FleetConfig::load(None)

@@ -405,8 +405,7 @@ async fn main() -> Result<()> {
             seen.states
                 .values()
                 .filter(|st| {
-                    fleet.agents.contains_key(st.id.as_str())
-                        && st.status == AgentStatus::Executing
+                    fleet.agents.contains_key(st.id.as_str()) && st.status == AgentStatus::Executing
                 })
                 .count()
         });
@@ -495,8 +494,14 @@ async fn main() -> Result<()> {
         println!("figure: recommit{tag}_p99 {:.0} ms", percentile(ms, 99.0));
     }
     if !busy_ms.is_empty() {
-        println!("figure: commit_busy_p50 {:.1} ms", percentile(&busy_ms, 50.0));
-        println!("figure: commit_busy_p99 {:.1} ms", percentile(&busy_ms, 99.0));
+        println!(
+            "figure: commit_busy_p50 {:.1} ms",
+            percentile(&busy_ms, 50.0)
+        );
+        println!(
+            "figure: commit_busy_p99 {:.1} ms",
+            percentile(&busy_ms, 99.0)
+        );
         println!(
             "figure: busy_agents_median {:.0} count",
             percentile(&executing, 50.0)
