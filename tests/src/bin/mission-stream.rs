@@ -254,6 +254,29 @@ fn borne_out(text: &str, world: &WorldState, sc: &Scenario) -> Result<(), String
     Ok(())
 }
 
+/// Whether a pick-up-and-place's object came to rest within [`PLACE_M`]
+/// of its destination after `since` (the world's record of a release; the
+/// object may have been picked up again since by another mission).
+fn placed_since(
+    text: &str,
+    rests: &[(Instant, String, [f32; 2])],
+    since: Instant,
+    sc: &Scenario,
+) -> bool {
+    let Some((obj, loc)) = text
+        .strip_prefix("Pick up ")
+        .and_then(|r| r.split_once(" and place it at the "))
+    else {
+        return false;
+    };
+    let Some(l) = sc.locations.iter().find(|l| l.name.as_str() == loc) else {
+        return false;
+    };
+    rests.iter().any(|(at, o, p)| {
+        *at >= since && o == obj && (p[0] - l.pose[0]).hypot(p[1] - l.pose[1]) <= PLACE_M
+    })
+}
+
 /// Every graspable object to every location, in rounds: each round sends
 /// every object to a different location, so missions open at once move
 /// different objects.
@@ -418,12 +441,33 @@ async fn main() -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
     let l = latest.clone();
+    // Where each object came to rest each time a robot let go of it
+    // (when, object, x, y), from the world's own stream: a completed place
+    // is borne out by the rest it made, even if another mission's robot
+    // has picked the object up again since.
+    let rests: Arc<Mutex<Vec<(Instant, String, [f32; 2])>>> = Arc::default();
+    let r = rests.clone();
     let _states = s
         .declare_subscriber(keys.key(&Key::WorldState))
         .callback(move |sample| {
             if let (Ok(st), Ok(mut l)) =
                 (decode::<WorldState>(&sample.payload().to_bytes()), l.lock())
             {
+                if let (Some(prev), Ok(mut r)) = (l.as_ref(), r.lock()) {
+                    for o in &st.objects {
+                        let was_held = prev
+                            .objects
+                            .iter()
+                            .any(|p| p.id == o.id && p.held_by.is_some());
+                        if was_held && o.held_by.is_none() {
+                            r.push((
+                                Instant::now(),
+                                o.id.to_string(),
+                                [o.position.x, o.position.y],
+                            ));
+                        }
+                    }
+                }
                 *l = Some(st);
             }
         })
@@ -494,8 +538,13 @@ async fn main() -> Result<()> {
                 MissionState::Completed => {
                     windows.push((text.clone(), sent, Instant::now()));
                     let world = latest.lock().ok().and_then(|l| l.clone());
+                    let rested = rests
+                        .lock()
+                        .map(|r| placed_since(&text, &r, sent, &sc))
+                        .unwrap_or(false);
                     match world.map(|w| borne_out(&text, &w, &sc)) {
                         Some(Ok(())) => End::Completed,
+                        Some(Err(_)) if rested => End::Completed,
                         Some(Err(why)) => End::NotBorneOut(why),
                         None => End::NotBorneOut("no world state heard".into()),
                     }
