@@ -92,6 +92,11 @@ pub struct GateConfig {
     pub robot_gap_m: f32,
     /// Extra distance swept past the stopping distance (m).
     pub lookahead_extra_m: f32,
+    /// How long the world may keep driving a command after the agent's
+    /// last one (its command watchdog: sim-world `--cmd-timeout-ms`,
+    /// 250 ms by default), s: a turning command is swept along the arc it
+    /// drives for that long.
+    pub command_hold_s: f32,
 }
 
 impl Default for GateConfig {
@@ -104,6 +109,7 @@ impl Default for GateConfig {
             near_people_m: 1.5,
             robot_gap_m: 0.05,
             lookahead_extra_m: 0.1,
+            command_hold_s: 0.25,
         }
     }
 }
@@ -554,6 +560,46 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             }
         }
     }
+    // 5c. The world keeps driving the last command until its watchdog
+    // stops the robot (`command_hold_s`): an agent killed after this
+    // command leaves it in force that long, and a command that turns
+    // (wz ≠ 0) drives an arc, its direction turning with the body. The
+    // sweeps above are straight; the directions the arc takes halfway and
+    // at its end are swept too, and the speed capped to stop short of what
+    // they hit (found by the fleet simulation's whole-fleet restart and the
+    // chaos soak: a robot sliding along rack-d, deflected 40°, killed
+    // mid-turn, ran into the rack at 158 N on its last command).
+    let fv = world_vel(&out.twist, yaw);
+    let fs = fv[0].hypot(fv[1]);
+    let turn = out.twist.wz * cfg.command_hold_s;
+    if fs > 1e-4 && turn.abs() > 1e-3 {
+        let fdir = [fv[0] / fs, fv[1] / fs];
+        let turned = |a: f32| {
+            let (sa, ca) = a.sin_cos();
+            [fdir[0] * ca - fdir[1] * sa, fdir[0] * sa + fdir[1] * ca]
+        };
+        let hit = [turn / 2.0, turn]
+            .into_iter()
+            .filter_map(|a| sweep(turned(a), horizon(fs)))
+            .min_by(|a, b| a.distance.total_cmp(&b.distance));
+        if let Some(hit) = hit {
+            let (cap, rule) = stop_short_of(&hit, cfg);
+            if fs > cap {
+                let k = if cap > 1e-3 { cap / fs } else { 0.0 };
+                out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
+                why = Some((
+                    rule,
+                    format!(
+                        "{} {:.2} m ahead at ({:.2}, {:.2}) on the arc the command drives while held: speed capped to {cap:.2} m/s",
+                        hit.part.name(),
+                        hit.distance,
+                        hit.point[0],
+                        hit.point[1]
+                    ),
+                ));
+            }
+        }
+    }
     finish(out, why)
 }
 
@@ -747,6 +793,44 @@ mod tests {
             "driven toward the rack 2 cm away at {} m/s: {d:?}",
             sent.vy
         );
+    }
+
+    /// A command the world may hold for `command_hold_s` after the agent
+    /// dies drives an arc when it turns: sliding along rack-a 0.1 m below
+    /// it, turning toward it at 2 rad/s, the straight sweep is clear but
+    /// the arc is not, so the speed is capped (the chaos soak: a robot
+    /// killed mid-turn along rack-d ran into it at 158 N).
+    #[test]
+    fn a_turning_command_is_swept_along_the_arc_it_drives_while_held() {
+        let sc = tiny();
+        let r = sc
+            .robot(&RobotId::new("worker-1".to_string()).unwrap())
+            .unwrap()
+            .radius;
+        // rack-a spans y 3.6..4.4; the hull 0.1 m below it, heading east.
+        let w = world(&sc, [4.0, 3.6 - r - 0.1], &[]);
+        let mut c = cmd(0.0);
+        c.twist = Twist2::new(0.6, 0.0, 0.0);
+        assert_eq!(
+            decide(&w, &sc, &c, 20),
+            Decision::Approve,
+            "straight along it is clear"
+        );
+        c.twist = Twist2::new(0.6, 0.0, 2.0);
+        let d = decide(&w, &sc, &c, 20);
+        let sent = match &d {
+            Decision::Modify { command, .. } => command.twist,
+            Decision::Refuse { .. } => Twist2::ZERO,
+            Decision::Approve => c.twist,
+        };
+        assert!(
+            sent.vx.hypot(sent.vy) < 0.5,
+            "turning into the rack 0.1 m away at {} m/s: {d:?}",
+            sent.vx.hypot(sent.vy)
+        );
+        // Turning away from it is not slowed.
+        c.twist = Twist2::new(0.6, 0.0, -2.0);
+        assert_eq!(decide(&w, &sc, &c, 20), Decision::Approve);
     }
 
     #[test]
