@@ -542,20 +542,8 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         if fs > 1e-4 {
             let fdir = [fv[0] / fs, fv[1] / fs];
             if let Some(hit) = sweep(fdir, horizon(fs)) {
-                let (cap, rule) = stop_short_of(&hit, cfg);
-                if fs > cap {
-                    let k = if cap > 1e-3 { cap / fs } else { 0.0 };
-                    out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
-                    why = Some((
-                        rule,
-                        format!(
-                            "{} {:.2} m ahead at ({:.2}, {:.2}) of the turned command: speed capped to {cap:.2} m/s",
-                            hit.part.name(),
-                            hit.distance,
-                            hit.point[0],
-                            hit.point[1]
-                        ),
-                    ));
+                if let Some(w) = slow_short_of(&mut out, &hit, fs, cfg, "of the turned command") {
+                    why = Some(w);
                 }
             }
         }
@@ -583,20 +571,9 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             .filter_map(|a| sweep(turned(a), horizon(fs)))
             .min_by(|a, b| a.distance.total_cmp(&b.distance));
         if let Some(hit) = hit {
-            let (cap, rule) = stop_short_of(&hit, cfg);
-            if fs > cap {
-                let k = if cap > 1e-3 { cap / fs } else { 0.0 };
-                out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
-                why = Some((
-                    rule,
-                    format!(
-                        "{} {:.2} m ahead at ({:.2}, {:.2}) on the arc the command drives while held: speed capped to {cap:.2} m/s",
-                        hit.part.name(),
-                        hit.distance,
-                        hit.point[0],
-                        hit.point[1]
-                    ),
-                ));
+            let what = "on the arc the command drives while held";
+            if let Some(w) = slow_short_of(&mut out, &hit, fs, cfg, what) {
+                why = Some(w);
             }
         }
     }
@@ -614,6 +591,33 @@ fn stop_short_of(hit: &world_mirror::Hit, cfg: &GateConfig) -> (f32, Rule) {
         Rule::CollisionLookahead
     };
     (cap, rule)
+}
+
+/// Scales the translation of `out` (speed `fs`) to stop short of `hit`
+/// (rotation kept); the reason when it had to (`what`: where the hit lies).
+fn slow_short_of(
+    out: &mut RobotCommand,
+    hit: &world_mirror::Hit,
+    fs: f32,
+    cfg: &GateConfig,
+    what: &str,
+) -> Option<(Rule, String)> {
+    let (cap, rule) = stop_short_of(hit, cfg);
+    if fs <= cap {
+        return None;
+    }
+    let k = if cap > 1e-3 { cap / fs } else { 0.0 };
+    out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
+    Some((
+        rule,
+        format!(
+            "{} {:.2} m ahead at ({:.2}, {:.2}) {what}: speed capped to {cap:.2} m/s",
+            hit.part.name(),
+            hit.distance,
+            hit.point[0],
+            hit.point[1]
+        ),
+    ))
 }
 
 /// The decision for a command changed to `out` for `why` (if anything

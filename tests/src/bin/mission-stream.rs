@@ -254,15 +254,14 @@ fn borne_out(text: &str, world: &WorldState, sc: &Scenario) -> Result<(), String
     Ok(())
 }
 
+/// Where an object came to rest when a robot let go of it: (when,
+/// object, x, y).
+type Rest = (Instant, String, [f32; 2]);
+
 /// Whether a pick-up-and-place's object came to rest within [`PLACE_M`]
 /// of its destination after `since` (the world's record of a release; the
 /// object may have been picked up again since by another mission).
-fn placed_since(
-    text: &str,
-    rests: &[(Instant, String, [f32; 2])],
-    since: Instant,
-    sc: &Scenario,
-) -> bool {
+fn placed_since(text: &str, rests: &[Rest], since: Instant, sc: &Scenario) -> bool {
     let Some((obj, loc)) = text
         .strip_prefix("Pick up ")
         .and_then(|r| r.split_once(" and place it at the "))
@@ -445,7 +444,7 @@ async fn main() -> Result<()> {
     // (when, object, x, y), from the world's own stream: a completed place
     // is borne out by the rest it made, even if another mission's robot
     // has picked the object up again since.
-    let rests: Arc<Mutex<Vec<(Instant, String, [f32; 2])>>> = Arc::default();
+    let rests: Arc<Mutex<Vec<Rest>>> = Arc::default();
     let r = rests.clone();
     let _states = s
         .declare_subscriber(keys.key(&Key::WorldState))
