@@ -462,7 +462,7 @@ async fn main() -> Result<()> {
         gaps.iter().sum::<f64>() / gaps.len().max(1) as f64,
         percentile(&gaps, 100.0)
     );
-    for (crash, ms) in &failovers {
+    for (crash, ms) in failovers.iter().filter(|(_, ms)| !ms.is_empty()) {
         println!(
             "| {crash} → re-commit p50 / p99 (over {}) | {:.0} / {:.0} ms |",
             ms.len(),
@@ -488,7 +488,7 @@ async fn main() -> Result<()> {
         total_msgs as f64 / committed.max(1) as f64
     );
     println!("figure: cost_gap_max {:.3} %", percentile(&gaps, 100.0));
-    for (crash, ms) in &failovers {
+    for (crash, ms) in failovers.iter().filter(|(_, ms)| !ms.is_empty()) {
         let tag = if *crash == "kill -9" { "" } else { "_stop" };
         println!("figure: recommit{tag}_p50 {:.0} ms", percentile(ms, 50.0));
         println!("figure: recommit{tag}_p99 {:.0} ms", percentile(ms, 99.0));
