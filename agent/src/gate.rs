@@ -755,6 +755,15 @@ mod tests {
         )
     }
 
+    /// The twist a decision on `c` lets through.
+    fn sent_twist(d: &Decision, c: &RobotCommand) -> Twist2 {
+        match d {
+            Decision::Modify { command, .. } => command.twist,
+            Decision::Refuse { .. } => Twist2::ZERO,
+            Decision::Approve => c.twist,
+        }
+    }
+
     fn decide(w: &WorldState, sc: &Scenario, c: &RobotCommand, age_ms: u64) -> Decision {
         let me = w
             .robots
@@ -787,11 +796,7 @@ mod tests {
         let mut c = cmd(0.0);
         c.twist = Twist2::new(-0.19, 0.02, 0.0);
         let d = decide(&w, &sc, &c, 20);
-        let sent = match &d {
-            Decision::Modify { command, .. } => command.twist,
-            Decision::Refuse { .. } => Twist2::ZERO,
-            Decision::Approve => c.twist,
-        };
+        let sent = sent_twist(&d, &c);
         assert!(
             sent.vy <= 0.02,
             "driven toward the rack 2 cm away at {} m/s: {d:?}",
@@ -822,11 +827,7 @@ mod tests {
         );
         c.twist = Twist2::new(0.6, 0.0, 2.0);
         let d = decide(&w, &sc, &c, 20);
-        let sent = match &d {
-            Decision::Modify { command, .. } => command.twist,
-            Decision::Refuse { .. } => Twist2::ZERO,
-            Decision::Approve => c.twist,
-        };
+        let sent = sent_twist(&d, &c);
         assert!(
             sent.vx.hypot(sent.vy) < 0.5,
             "turning into the rack 0.1 m away at {} m/s: {d:?}",
