@@ -26,6 +26,9 @@ if [ -z "${FLOTILLA_BASE:-}" ]; then
     fi
   fi
 fi
+if [ "$FLOTILLA_BASE" = flotilla/bookworm-base:local ]; then
+  "$here/base-image.sh" "$FLOTILLA_BASE"   # at once when it is there already
+fi
 "$here/stage.sh"
 compose=(docker-compose -f "$here/docker-compose.yml" -p "${FLOTILLA_PROJECT:-flotilla}")
 echo "== building flotilla/fleet:local on $FLOTILLA_BASE"

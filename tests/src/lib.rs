@@ -5,6 +5,8 @@
 //! The binaries are those of the workspace build in the same profile as the
 //! test (`cargo test --release --workspace` builds them all).
 
+pub mod compose;
+pub mod record;
 pub mod safety_suite;
 
 use anyhow::{bail, Context, Result};
@@ -446,9 +448,24 @@ pub mod observer {
         pub claims: BTreeMap<RobotId, (TaskId, Instant)>,
         /// Moments two live agents claimed the same task.
         pub double_claims: Vec<(TaskId, RobotId, RobotId)>,
+        /// When each agent's state was last heard.
+        pub heard: BTreeMap<RobotId, Instant>,
+        /// Every withdrawal of an agent's liveliness token (declared gone):
+        /// when, who.
+        pub gone: Vec<(Instant, RobotId)>,
     }
 
     impl Seen {
+        /// True when `id`'s state was heard within `within`.
+        pub fn heard_within(&self, id: &RobotId, within: std::time::Duration) -> bool {
+            self.heard.get(id).is_some_and(|t| t.elapsed() <= within)
+        }
+
+        /// True when `id`'s state was heard after `since`.
+        pub fn heard_since(&self, id: &RobotId, since: Instant) -> bool {
+            self.heard.get(id).is_some_and(|t| *t >= since)
+        }
+
         fn claim(&mut self, id: &RobotId, task: Option<TaskId>) {
             match task {
                 Some(t) => {
@@ -548,6 +565,7 @@ pub mod observer {
                         if let Ok(st) = decode::<AgentState>(&x.payload().to_bytes()) {
                             let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
                             g.claim(&st.id, st.current_task);
+                            g.heard.insert(st.id.clone(), Instant::now());
                             g.states.insert(st.id.clone(), st);
                         }
                     })
@@ -618,7 +636,9 @@ pub mod observer {
                 .callback(move |x| {
                     if x.kind() == zenoh::sample::SampleKind::Delete {
                         if let Ok(Key::Alive(id)) = k.parse(x.key_expr().as_str()) {
-                            s.lock().unwrap_or_else(|e| e.into_inner()).claim(&id, None);
+                            let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                            g.claim(&id, None);
+                            g.gone.push((Instant::now(), id));
                         }
                     }
                 })

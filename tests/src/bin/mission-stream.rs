@@ -34,23 +34,18 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use fleet_sim::rng::SplitMix64;
 use flotilla_protocol::decode;
-use flotilla_protocol::ids::{FleetName, MissionId};
+use flotilla_protocol::ids::FleetName;
 use flotilla_protocol::keys::{FleetKeys, Key};
-use flotilla_protocol::mission::MissionState;
 use flotilla_protocol::scenario::Scenario;
-use flotilla_protocol::world::{WorldMetrics, WorldState};
+use flotilla_protocol::world::WorldMetrics;
 use flotilla_tests::observer::Observer;
+use flotilla_tests::record::{completed_twice, tables_agree, End, Tracker, WorldRecord};
 use flotilla_tests::{
-    data_dir, missions, query, scenario, session, start_gateway, start_gateway_with, unique_fleet,
+    data_dir, query, scenario, session, start_gateway, start_gateway_with, unique_fleet,
     wait_all_quorum, Fleet, Mesh, FLEET,
 };
 use std::collections::{BTreeMap, VecDeque};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-/// A placed object this close to its destination counts as placed there
-/// (m): `fleet_sim::check::PLACE_M`.
-const PLACE_M: f32 = fleet_sim::check::PLACE_M;
 
 /// Run a stream of missions through the real fleet over Zenoh.
 #[derive(Debug, Parser)]
@@ -213,69 +208,6 @@ impl Chaos {
     }
 }
 
-/// How a mission ended.
-#[derive(Debug, Clone, PartialEq)]
-enum End {
-    Completed,
-    /// Completed by the gateway, but the world disagrees.
-    NotBorneOut(String),
-    Failed(String),
-    Refused(String),
-    Cancelled,
-    Stuck(String),
-}
-
-/// Checks a completed mission against the world: a pick-up-and-place's
-/// object lies, not held, within [`PLACE_M`] of its destination.
-fn borne_out(text: &str, world: &WorldState, sc: &Scenario) -> Result<(), String> {
-    let Some(rest) = text.strip_prefix("Pick up ") else {
-        return Ok(());
-    };
-    let Some((obj, loc)) = rest.split_once(" and place it at the ") else {
-        return Ok(());
-    };
-    let o = world
-        .objects
-        .iter()
-        .find(|o| o.id.as_str() == obj)
-        .ok_or(format!("{obj} is not in the world"))?;
-    let l = sc
-        .locations
-        .iter()
-        .find(|l| l.name.as_str() == loc)
-        .ok_or(format!("{loc} is not in the scenario"))?;
-    if let Some(by) = &o.held_by {
-        return Err(format!("{obj} is still held by {by}"));
-    }
-    let d = (o.position.x - l.pose[0]).hypot(o.position.y - l.pose[1]);
-    if d > PLACE_M {
-        return Err(format!("{obj} lies {d:.2} m from {loc}"));
-    }
-    Ok(())
-}
-
-/// Where an object came to rest when a robot let go of it: (when,
-/// object, x, y).
-type Rest = (Instant, String, [f32; 2]);
-
-/// Whether a pick-up-and-place's object came to rest within [`PLACE_M`]
-/// of its destination after `since` (the world's record of a release; the
-/// object may have been picked up again since by another mission).
-fn placed_since(text: &str, rests: &[Rest], since: Instant, sc: &Scenario) -> bool {
-    let Some((obj, loc)) = text
-        .strip_prefix("Pick up ")
-        .and_then(|r| r.split_once(" and place it at the "))
-    else {
-        return false;
-    };
-    let Some(l) = sc.locations.iter().find(|l| l.name.as_str() == loc) else {
-        return false;
-    };
-    rests.iter().any(|(at, o, p)| {
-        *at >= since && o == obj && (p[0] - l.pose[0]).hypot(p[1] - l.pose[1]) <= PLACE_M
-    })
-}
-
 /// Every graspable object to every location, in rounds: each round sends
 /// every object to a different location, so missions open at once move
 /// different objects.
@@ -290,100 +222,6 @@ fn matrix(sc: &Scenario) -> VecDeque<String> {
         }
     }
     out
-}
-
-/// Every agent's `alloc/table` reply, asked until all eight are identical
-/// (anti-entropy repairs within seconds) or 20 s pass: how many replied,
-/// or the first difference.
-async fn tables_agree(s: &zenoh::Session, keys: &FleetKeys) -> Result<usize, String> {
-    use flotilla_protocol::alloc::{TaskState, TaskTable};
-    let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
-        let replies = flotilla_net::query_all(s, &keys.all_tables(), Duration::from_secs(2)).await;
-        let tables: Vec<TaskTable> = replies
-            .iter()
-            .filter_map(|b| decode::<TaskTable>(b).ok())
-            .collect();
-        let states = |t: &TaskTable| -> BTreeMap<String, TaskState> {
-            t.tasks
-                .iter()
-                .map(|e| (e.spec.id.to_string(), e.state.clone()))
-                .collect()
-        };
-        let verdict = match tables.first() {
-            None => Err("no table replies".to_string()),
-            Some(first) => {
-                let base = states(first);
-                let odd = tables.iter().find(|t| states(t) != base);
-                match (odd, tables.len()) {
-                    (Some(t), _) => {
-                        let mine = states(t);
-                        let id = base
-                            .keys()
-                            .chain(mine.keys())
-                            .find(|k| base.get(*k) != mine.get(*k))
-                            .cloned()
-                            .unwrap_or_default();
-                        Err(format!(
-                            "task {id}: {} has {:?}, {} has {:?}",
-                            first.agent,
-                            base.get(&id),
-                            t.agent,
-                            mine.get(&id)
-                        ))
-                    }
-                    (None, n) if n < FLEET.len() => Err(format!("{n} of {} replied", FLEET.len())),
-                    (None, n) => Ok(n),
-                }
-            }
-        };
-        if verdict.is_ok() || Instant::now() >= deadline {
-            return verdict;
-        }
-        tokio::time::sleep(Duration::from_millis(500)).await;
-    }
-}
-
-/// Tasks two different robots reported done (successes).
-fn completed_twice(obs: &Observer) -> Vec<String> {
-    obs.with(|seen| {
-        let mut by: BTreeMap<String, std::collections::BTreeSet<String>> = BTreeMap::new();
-        for (_, d) in seen
-            .dones
-            .iter()
-            .filter(|(_, d)| d.success && !d.handed_back)
-        {
-            by.entry(d.task.to_string())
-                .or_default()
-                .insert(d.agent.to_string());
-        }
-        by.into_iter()
-            .filter(|(_, a)| a.len() > 1)
-            .map(|(t, a)| format!("task {t} completed by {a:?}"))
-            .collect()
-    })
-}
-
-/// Completed pick-up-and-place missions whose object the world saw
-/// grasped by two robots while the mission was open.
-fn grasped_twice(
-    windows: &[(String, Instant, Instant)],
-    grasps: &Mutex<Vec<(Instant, String, String)>>,
-) -> Vec<String> {
-    let g = grasps.lock().map(|g| g.clone()).unwrap_or_default();
-    windows
-        .iter()
-        .filter_map(|(text, from, to)| {
-            let rest = text.strip_prefix("Pick up ")?;
-            let (obj, _) = rest.split_once(" and place it at the ")?;
-            let robots: std::collections::BTreeSet<&str> = g
-                .iter()
-                .filter(|(t, _, o)| t >= from && t <= to && o == obj)
-                .map(|(_, r, _)| r.as_str())
-                .collect();
-            (robots.len() > 1).then(|| format!("{obj} grasped by {robots:?} in {text:?}"))
-        })
-        .collect()
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -421,58 +259,8 @@ async fn main() -> Result<()> {
         );
     }
     let mut chaos = cli.chaos.then(|| Chaos::new(cli.seed, cli.fault_every_s));
-    // Every grasp the world reports: (when, robot, object).
-    let grasps: Arc<Mutex<Vec<(Instant, String, String)>>> = Arc::default();
-    let g = grasps.clone();
-    let _events = s
-        .declare_subscriber(keys.key(&Key::WorldEvents))
-        .callback(move |sample| {
-            if let (Ok(ev), Ok(mut g)) = (
-                decode::<flotilla_protocol::event::WorldEvent>(&sample.payload().to_bytes()),
-                g.lock(),
-            ) {
-                if let flotilla_protocol::event::EventKind::Grasped { robot, object } = ev.event {
-                    g.push((Instant::now(), robot.to_string(), object.to_string()));
-                }
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
-    let l = latest.clone();
-    // Where each object came to rest each time a robot let go of it
-    // (when, object, x, y), from the world's own stream: a completed place
-    // is borne out by the rest it made, even if another mission's robot
-    // has picked the object up again since.
-    let rests: Arc<Mutex<Vec<Rest>>> = Arc::default();
-    let r = rests.clone();
-    let _states = s
-        .declare_subscriber(keys.key(&Key::WorldState))
-        .callback(move |sample| {
-            if let (Ok(st), Ok(mut l)) =
-                (decode::<WorldState>(&sample.payload().to_bytes()), l.lock())
-            {
-                if let (Some(prev), Ok(mut r)) = (l.as_ref(), r.lock()) {
-                    for o in &st.objects {
-                        let was_held = prev
-                            .objects
-                            .iter()
-                            .any(|p| p.id == o.id && p.held_by.is_some());
-                        if was_held && o.held_by.is_none() {
-                            r.push((
-                                Instant::now(),
-                                o.id.to_string(),
-                                [o.position.x, o.position.y],
-                            ));
-                        }
-                    }
-                }
-                *l = Some(st);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-
+    // The world's record (grasps, rests, latest state) and the missions.
+    let world = WorldRecord::new(&s, &keys).await?;
     let mut queue = if cli.matrix {
         matrix(&sc)
     } else {
@@ -482,10 +270,7 @@ async fn main() -> Result<()> {
     let mut rng = SplitMix64::new(cli.seed);
     let t0 = Instant::now();
     let send_until = t0 + Duration::from_secs_f64(cli.minutes * 60.0);
-    let mut open: Vec<(MissionId, String, Instant, usize)> = Vec::new();
-    let mut ends: Vec<(String, End, f64, usize)> = Vec::new();
-    // Completed missions: (text, sent, seen completed).
-    let mut windows: Vec<(String, Instant, Instant)> = Vec::new();
+    let mut tr = Tracker::default();
     let mut drain_until = None;
     loop {
         let now = Instant::now();
@@ -494,7 +279,7 @@ async fn main() -> Result<()> {
         } else {
             now < send_until
         };
-        while sending && open.len() < cli.concurrent {
+        while sending && tr.open.len() < cli.concurrent {
             let text = if cli.matrix {
                 match queue.pop_front() {
                     Some(t) => t,
@@ -503,62 +288,22 @@ async fn main() -> Result<()> {
             } else {
                 fleet_sim::soak::random_mission(&sc, &mut rng)
             };
-            match missions::send_raw(&s, &keys, text.as_bytes(), Duration::from_secs(20)).await? {
-                Ok(v) => open.push((v.id, text, Instant::now(), v.tasks.len())),
-                Err(e) => {
-                    eprintln!("  refused {text:?}: {}", e.message);
-                    ends.push((text, End::Refused(e.message), 0.0, 0));
-                }
-            }
+            tr.send(&s, &keys, &text).await?;
         }
         if !sending {
             let until =
                 *drain_until.get_or_insert(now + Duration::from_secs_f64(cli.drain_minutes * 60.0));
-            if open.is_empty() || now >= until {
+            if tr.open.is_empty() || now >= until {
                 break;
             }
         }
-        let mut still = Vec::new();
-        for (id, text, sent, tasks) in open.drain(..) {
-            let view = match missions::status(&s, &keys, id).await {
-                Ok(Some(Ok(v))) => v,
-                _ => {
-                    still.push((id, text, sent, tasks));
-                    continue;
-                }
-            };
-            if !view.state.is_terminal() {
-                still.push((id, text, sent, tasks));
-                continue;
-            }
-            let took = sent.elapsed().as_secs_f64();
-            let reason = view.reason.clone().unwrap_or_default();
-            let end = match view.state {
-                MissionState::Completed => {
-                    windows.push((text.clone(), sent, Instant::now()));
-                    let world = latest.lock().ok().and_then(|l| l.clone());
-                    let rested = rests
-                        .lock()
-                        .map(|r| placed_since(&text, &r, sent, &sc))
-                        .unwrap_or(false);
-                    match world.map(|w| borne_out(&text, &w, &sc)) {
-                        Some(Ok(())) => End::Completed,
-                        Some(Err(_)) if rested => End::Completed,
-                        Some(Err(why)) => End::NotBorneOut(why),
-                        None => End::NotBorneOut("no world state heard".into()),
-                    }
-                }
-                MissionState::Cancelled => End::Cancelled,
-                _ => End::Failed(reason),
-            };
+        for (text, end, took) in tr.poll(&s, &keys, &world, &sc).await {
             eprintln!(
                 "  [{:>6.0} s] {:>3} done: {text:?} {end:?} after {took:.1} s",
                 t0.elapsed().as_secs_f64(),
-                ends.len() + 1
+                tr.ends.len()
             );
-            ends.push((text, end, took, tasks));
         }
-        open = still;
         // A poll every 500 ms; the fault injector every 100 ms.
         for _ in 0..5 {
             if let (Some(m), Some(c)) = (mesh.as_mut(), chaos.as_mut()) {
@@ -570,20 +315,14 @@ async fn main() -> Result<()> {
     if let (Some(m), Some(c)) = (mesh.as_mut(), chaos.as_mut()) {
         c.finish(m, &obs, t0)?;
     }
-    for (id, text, sent, tasks) in open {
-        let state = match missions::status(&s, &keys, id).await {
-            Ok(Some(Ok(v))) => v.state.to_string(),
-            _ => "unanswered".into(),
-        };
-        let took = sent.elapsed().as_secs_f64();
-        ends.push((text, End::Stuck(state), took, tasks));
-    }
+    tr.give_up(&s, &keys).await;
     let wall_s = t0.elapsed().as_secs_f64();
     let m: WorldMetrics =
         decode(&query(&s, &keys.key(&Key::WorldMetrics), Duration::from_secs(5)).await?)?;
-    let tables = tables_agree(&s, &keys).await;
+    let tables = tables_agree(&s, &keys, Duration::from_secs(20)).await;
     let twice = completed_twice(&obs);
-    let grasped_twice = grasped_twice(&windows, &grasps);
+    let grasped_twice = world.grasped_twice(&tr.windows);
+    let ends = &tr.ends;
 
     let count = |f: &dyn Fn(&End) -> bool| ends.iter().filter(|(_, e, _, _)| f(e)).count();
     let completed = count(&|e| *e == End::Completed);
@@ -609,7 +348,7 @@ async fn main() -> Result<()> {
 
     println!();
     let mut why: BTreeMap<String, usize> = BTreeMap::new();
-    for (text, e, _, _) in &ends {
+    for (text, e, _, _) in ends {
         let line = match e {
             End::Completed | End::Cancelled => continue,
             End::NotBorneOut(w) => format!("not borne out by the world: {w} ({text})"),
