@@ -5,7 +5,9 @@
 #
 #   deploy/up.sh                 FLOTILLA_BASE=debian:bookworm-slim to use the registry's base
 #
-# Then, from the host:
+# Then, from the host (the router demands a password: deploy/secrets.sh
+# wrote the operator's):
+#   export FLOTILLA_ZENOH_USER=operator FLOTILLA_ZENOH_PASSWORD_FILE=deploy/secrets/operator.password
 #   ./target/release/flotilla mission "Go to the kitchen" --connect tcp/127.0.0.1:7447 --fleet docker
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -29,6 +31,7 @@ fi
 if [ "$FLOTILLA_BASE" = flotilla/bookworm-base:local ]; then
   "$here/base-image.sh" "$FLOTILLA_BASE"   # at once when it is there already
 fi
+"$here/secrets.sh"
 "$here/stage.sh"
 compose=(docker-compose -f "$here/docker-compose.yml" -p "${FLOTILLA_PROJECT:-flotilla}")
 echo "== building flotilla/fleet:local on $FLOTILLA_BASE"
@@ -36,6 +39,8 @@ echo "== building flotilla/fleet:local on $FLOTILLA_BASE"
 echo "== starting the fleet ($FLOTILLA_FLEET)"
 "${compose[@]}" up -d
 cli="$root/target/release/flotilla"
+# The host speaks to the fleet as the operator identity (deploy/secrets.sh).
+export FLOTILLA_ZENOH_USER=operator FLOTILLA_ZENOH_PASSWORD_FILE="$here/secrets/operator.password"
 deadline=$((SECONDS + 90))
 echo "== waiting for the eight agents to hold a quorum"
 until out="$("$cli" status --connect "tcp/127.0.0.1:$FLOTILLA_PORT" --fleet "$FLOTILLA_FLEET" 2>/dev/null)" \
@@ -51,5 +56,6 @@ until out="$("$cli" status --connect "tcp/127.0.0.1:$FLOTILLA_PORT" --fleet "$FL
   sleep 2
 done
 echo "$out"
-echo "== fleet up: send missions with"
+echo "== fleet up: send missions as the operator with"
+echo "   export FLOTILLA_ZENOH_USER=operator FLOTILLA_ZENOH_PASSWORD_FILE=$here/secrets/operator.password"
 echo "   $cli mission \"Go to the kitchen\" --connect tcp/127.0.0.1:$FLOTILLA_PORT --fleet $FLOTILLA_FLEET"

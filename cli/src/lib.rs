@@ -23,6 +23,26 @@ pub mod launch {
         ("specialist-1", "specialist"),
     ];
 
+    /// The agent ids of fleet file `path` (`agent/fleet.json`'s format:
+    /// `{"agents": [{"id": …}, …]}`), validated.
+    pub fn fleet_agents(path: &Path) -> Result<Vec<flotilla_protocol::ids::RobotId>> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading the fleet file {}", path.display()))?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not JSON", path.display()))?;
+        let agents = v["agents"]
+            .as_array()
+            .with_context(|| format!("{} has no \"agents\" list", path.display()))?;
+        agents
+            .iter()
+            .map(|a| {
+                let id = a["id"].as_str().context("an agent without an \"id\"")?;
+                flotilla_protocol::ids::RobotId::new(id)
+                    .with_context(|| format!("agent id {id:?} in {}", path.display()))
+            })
+            .collect()
+    }
+
     /// A sibling binary of the running `flotilla` (same build directory).
     pub fn sibling(name: &str) -> Result<PathBuf> {
         let exe = std::env::current_exe()?;

@@ -105,6 +105,17 @@ enum Cmd {
         /// liveliness tokens with it.
         #[arg(long, default_value_t = 1000)]
         lease_ms: u64,
+        /// Demand user/password authentication against this file's
+        /// `user:password` lines (`deploy/secrets.sh` writes one) and
+        /// enforce the fleet's access-control policy (docs/deploy.md).
+        #[arg(long, value_name = "FILE")]
+        credentials: Option<PathBuf>,
+        /// Fleet the access-control policy is written for.
+        #[arg(long, env = "FLOTILLA_FLEET", default_value = "demo")]
+        fleet: String,
+        /// Fleet file whose agents the policy names (`--credentials`).
+        #[arg(long, value_name = "FILE", default_value = "agent/fleet.json")]
+        fleet_file: PathBuf,
     },
     /// List the agents and the missions of a running fleet.
     Status {
@@ -198,16 +209,40 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             let _ = std::fs::remove_dir_all(&tmp);
             Ok(code)
         }
-        Cmd::Router { listen, lease_ms } => {
+        Cmd::Router {
+            listen,
+            lease_ms,
+            credentials,
+            fleet,
+            fleet_file,
+        } => {
             let args = flotilla_net::CommonArgs {
                 listen,
+                fleet,
                 mode: flotilla_net::Mode::Router,
                 lease_ms: Some(lease_ms),
                 ..flotilla_net::CommonArgs::default()
             };
-            let session = flotilla_net::open(&args).await?;
+            let mut config = args.zenoh_config()?;
+            let secured = match &credentials {
+                Some(file) => {
+                    let agents = launch::fleet_agents(&fleet_file)?;
+                    let policy = flotilla_protocol::acl::router_policy(&args.keys()?, &agents);
+                    flotilla_net::secure_router(&mut config, file, &policy)?;
+                    format!(
+                        "authenticating against {}, access control for fleet {} ({} agents)",
+                        file.display(),
+                        args.fleet,
+                        agents.len()
+                    )
+                }
+                None => "no authentication (open to anyone who can reach it)".to_string(),
+            };
+            let session = zenoh::open(config)
+                .await
+                .map_err(|e| anyhow::anyhow!("cannot open the router: {e}"))?;
             eprintln!(
-                "flotilla router {} listening on {:?} (lease {lease_ms} ms)",
+                "flotilla router {} listening on {:?} (lease {lease_ms} ms); {secured}",
                 session.zid(),
                 args.listen
             );

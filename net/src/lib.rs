@@ -26,6 +26,9 @@ pub const DEFAULT_FLEET: &str = "default";
 pub const DEFAULT_LEASE_MS: u64 = 10_000;
 /// Keep-alives sent per lease period.
 pub const KEEP_ALIVES_PER_LEASE: u64 = 4;
+/// A blocking send waits at most lease / this for queue room before the
+/// link is closed.
+pub const BLOCK_WAIT_PER_LEASE: u64 = 10;
 
 /// How the process joins the Zenoh network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -63,7 +66,19 @@ pub struct CommonArgs {
     /// Link lease in ms: a frozen peer is noticed after about this long.
     #[arg(long, value_name = "MS")]
     pub lease_ms: Option<u64>,
+    /// User name for Zenoh's user/password authentication (the compose
+    /// fleet's router demands one: see docs/deploy.md).
+    #[arg(long, env = ENV_USER, value_name = "USER")]
+    pub zenoh_user: Option<String>,
+    /// File whose first line is that user's password.
+    #[arg(long, env = ENV_PASSWORD_FILE, value_name = "FILE")]
+    pub zenoh_password_file: Option<PathBuf>,
 }
+
+/// Environment variable naming the Zenoh user (`--zenoh-user`).
+pub const ENV_USER: &str = "FLOTILLA_ZENOH_USER";
+/// Environment variable naming the password file (`--zenoh-password-file`).
+pub const ENV_PASSWORD_FILE: &str = "FLOTILLA_ZENOH_PASSWORD_FILE";
 
 /// Why the Zenoh session could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -80,6 +95,8 @@ pub enum NetError {
     },
     #[error("cannot open the Zenoh session: {0}")]
     Open(String),
+    #[error("cannot read the Zenoh password file {path}: {reason}")]
+    PasswordFile { path: PathBuf, reason: String },
 }
 
 impl Default for CommonArgs {
@@ -92,8 +109,14 @@ impl Default for CommonArgs {
             mode: Mode::Peer,
             multicast_scouting: false,
             lease_ms: None,
+            zenoh_user: None,
+            zenoh_password_file: None,
         }
     }
+}
+
+fn json_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".to_string())
 }
 
 fn json_list(items: &[String]) -> String {
@@ -160,14 +183,103 @@ impl CommonArgs {
                 "transport/link/tx/keep_alive",
                 KEEP_ALIVES_PER_LEASE.to_string(),
             )?;
+            // A message that must not be dropped (declarations, our
+            // blocking one-shots) waits at most a tenth of the lease for
+            // room in a link's queue, then that link is closed. Zenoh's
+            // default (5 s) lets one silently dead client stall a router
+            // that forwards to it long enough for every other client's
+            // lease to expire (seen: two workers cut off by `docker network
+            // disconnect` dropped the whole compose fleet's sessions).
+            set(
+                "transport/link/tx/queue/congestion_control/block/wait_before_close",
+                (lease * 1000 / BLOCK_WAIT_PER_LEASE).to_string(),
+            )?;
+        }
+        if let Some((user, password)) = self.credentials()? {
+            set("transport/auth/usrpwd/user", json_string(&user))?;
+            set("transport/auth/usrpwd/password", json_string(&password))?;
         }
         Ok(config)
+    }
+
+    /// The user and password to authenticate with: the flags, else the
+    /// environment ([`ENV_USER`], [`ENV_PASSWORD_FILE`]: args built in
+    /// code, like the CLI's, read them too). Both or neither.
+    pub fn credentials(&self) -> Result<Option<(String, String)>, NetError> {
+        let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+        let user = self.zenoh_user.clone().or_else(|| env(ENV_USER));
+        let file = self
+            .zenoh_password_file
+            .clone()
+            .or_else(|| env(ENV_PASSWORD_FILE).map(PathBuf::from));
+        match (user, file) {
+            (None, None) => Ok(None),
+            (Some(user), Some(path)) => {
+                let text = std::fs::read_to_string(&path).map_err(|e| NetError::PasswordFile {
+                    path: path.clone(),
+                    reason: e.to_string(),
+                })?;
+                let password = text.lines().next().unwrap_or_default().trim().to_string();
+                if password.is_empty() {
+                    return Err(NetError::PasswordFile {
+                        path,
+                        reason: "its first line is empty".into(),
+                    });
+                }
+                Ok(Some((user, password)))
+            }
+            (user, _) => Err(NetError::Setting {
+                key: "transport/auth/usrpwd",
+                value: user.unwrap_or_default(),
+                reason: format!(
+                    "a Zenoh user needs a password file and a password file a user \
+                     (--zenoh-user / {ENV_USER} with --zenoh-password-file / {ENV_PASSWORD_FILE})"
+                ),
+            }),
+        }
     }
 
     /// The lease in force (what a frozen peer costs to notice).
     pub fn lease(&self) -> Duration {
         Duration::from_millis(self.lease_ms.unwrap_or(DEFAULT_LEASE_MS))
     }
+}
+
+/// Makes `config` (a router's) demand user/password authentication
+/// against the `user:password` lines of `credentials` and enforce
+/// `policy` (an `access_control` object, e.g.
+/// `flotilla_protocol::acl::router_policy`).
+pub fn secure_router(
+    config: &mut zenoh::Config,
+    credentials: &std::path::Path,
+    policy: &serde_json::Value,
+) -> Result<(), NetError> {
+    let path = credentials.display().to_string();
+    let text = std::fs::read_to_string(credentials).map_err(|e| NetError::PasswordFile {
+        path: credentials.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    if !text.lines().any(|l| {
+        l.split_once(':')
+            .is_some_and(|(u, p)| !u.is_empty() && !p.is_empty())
+    }) {
+        return Err(NetError::PasswordFile {
+            path: credentials.to_path_buf(),
+            reason: "no user:password line".into(),
+        });
+    }
+    let mut set = |key: &'static str, value: String| {
+        config
+            .insert_json5(key, &value)
+            .map_err(|e| NetError::Setting {
+                key,
+                value: value.chars().take(200).collect(),
+                reason: e.to_string(),
+            })
+    };
+    set("transport/auth/usrpwd/dictionary_file", json_string(&path))?;
+    set("access_control", policy.to_string())?;
+    Ok(())
 }
 
 /// Opens a Zenoh session with `args` and logs its id and locators.
@@ -279,6 +391,12 @@ mod tests {
             .contains("127.0.0.1:0"));
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         assert_eq!(c.get_json("transport/link/tx/lease").unwrap(), "1000");
+        assert_eq!(
+            c.get_json("transport/link/tx/queue/congestion_control/block/wait_before_close")
+                .unwrap(),
+            "100000",
+            "a blocked send gives up after a tenth of the lease"
+        );
     }
 
     #[test]
@@ -299,5 +417,49 @@ mod tests {
             ..CommonArgs::default()
         };
         assert!(args.zenoh_config().is_err());
+    }
+
+    #[test]
+    fn credentials_come_from_a_user_and_a_password_file_both_or_neither() {
+        let dir = std::env::temp_dir().join(format!("flotilla-net-cred-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("pw");
+        std::fs::write(&file, "s3cret\nignored\n").unwrap();
+        let args = CommonArgs {
+            zenoh_user: Some("agent-worker-1".into()),
+            zenoh_password_file: Some(file.clone()),
+            ..CommonArgs::default()
+        };
+        assert_eq!(
+            args.credentials().unwrap(),
+            Some(("agent-worker-1".to_string(), "s3cret".to_string()))
+        );
+        let c = args.zenoh_config().unwrap();
+        assert_eq!(
+            c.get_json("transport/auth/usrpwd/user").unwrap(),
+            "\"agent-worker-1\""
+        );
+        let half = CommonArgs {
+            zenoh_user: Some("operator".into()),
+            zenoh_password_file: None,
+            ..CommonArgs::default()
+        };
+        if std::env::var(ENV_PASSWORD_FILE).is_err() {
+            let e = half.credentials().unwrap_err().to_string();
+            assert!(e.contains("password file"), "{e}");
+        }
+        std::fs::write(&file, "\n").unwrap();
+        let e = args.credentials().unwrap_err().to_string();
+        assert!(e.contains("empty"), "{e}");
+        let missing = CommonArgs {
+            zenoh_password_file: Some(dir.join("nope")),
+            ..args
+        };
+        assert!(missing
+            .credentials()
+            .unwrap_err()
+            .to_string()
+            .contains("nope"));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -17,6 +17,7 @@
 //!   the task cancel.
 //! - [`reach`]: what a robot can grasp and operate, as the world decides.
 //! - [`safety`]: the motion gate's audit records.
+//! - [`acl`]: the identities and the router's access-control policy.
 //! - [`codec`]: the validating [`decode`] / [`encode`] entry points and the
 //!   [`Message`] trait every wire type implements.
 //! - [`error`]: [`ProtocolError`], what was wrong with an inbound message.
@@ -25,6 +26,7 @@
 //! message with another version is rejected, not guessed at. Field names are
 //! part of the protocol: renaming one is a version bump.
 
+pub mod acl;
 pub mod alloc;
 pub mod codec;
 pub mod command;

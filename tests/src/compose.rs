@@ -114,6 +114,12 @@ impl Compose {
         Ok(c)
     }
 
+    /// The operator's password file (`deploy/secrets.sh` writes it; the
+    /// host speaks to the fleet as the operator).
+    pub fn operator_password(&self) -> PathBuf {
+        workspace_root().join("deploy/secrets/operator.password")
+    }
+
     /// The router's endpoint on the host.
     pub fn endpoint(&self) -> String {
         format!("tcp/127.0.0.1:{}", self.port)
@@ -131,9 +137,17 @@ impl Compose {
             .env("FLOTILLA_BASE", base()))
     }
 
-    /// The container id of `service`.
+    /// The container id of `service` (stopped ones included), by the
+    /// labels docker-compose puts on it: one `docker ps`, not a compose run.
     pub fn container(&self, service: &str) -> Result<String> {
-        let id = self.compose(&["ps", "-q", service])?;
+        let id = run(Command::new("docker").args([
+            "ps",
+            "-aq",
+            "--filter",
+            &format!("label=com.docker.compose.project={}", self.project),
+            "--filter",
+            &format!("label=com.docker.compose.service={service}"),
+        ]))?;
         match id.lines().next() {
             Some(id) if !id.is_empty() => Ok(id.to_string()),
             _ => bail!("service {service} has no container"),
@@ -157,42 +171,51 @@ impl Compose {
             .with_context(|| format!("{service}: no program under init {init}"))
     }
 
-    /// A crash: kill -9 of the service's program from the host. Docker
-    /// sees the container exit on its own, so the restart policy fires.
-    pub fn crash(&self, service: &str) -> Result<()> {
-        let pid = self.program_pid(service)?;
-        run(Command::new("kill").args(["-KILL", &pid.to_string()]))?;
-        Ok(())
+    /// A crash: kill -9 of the services' programs from the host, all in
+    /// one `kill` once their PIDs are known. Docker sees each container
+    /// exit on its own, so the restart policy fires. Returns when the
+    /// signal was sent.
+    pub fn crash(&self, services: &[&str]) -> Result<std::time::Instant> {
+        let pids: Vec<String> = services
+            .iter()
+            .map(|s| self.program_pid(s).map(|p| p.to_string()))
+            .collect::<Result<_>>()?;
+        let at = std::time::Instant::now();
+        run(Command::new("kill").arg("-KILL").args(&pids))?;
+        Ok(at)
     }
 
-    fn docker(&self, verb: &[&str], service: &str) -> Result<()> {
+    /// Runs `docker VERB… <container>`; returns when it was started (the
+    /// container looked up first, so the instant is the fault's).
+    fn docker(&self, verb: &[&str], service: &str) -> Result<std::time::Instant> {
         let id = self.container(service)?;
+        let at = std::time::Instant::now();
         run(Command::new("docker").args(verb).arg(&id))?;
-        Ok(())
+        Ok(at)
     }
 
     /// `docker kill -s KILL`: a manual stop, the container stays down.
-    pub fn kill(&self, service: &str) -> Result<()> {
+    pub fn kill(&self, service: &str) -> Result<std::time::Instant> {
         self.docker(&["kill", "-s", "KILL"], service)
     }
 
     /// Starts a stopped service's container again.
-    pub fn start(&self, service: &str) -> Result<()> {
+    pub fn start(&self, service: &str) -> Result<std::time::Instant> {
         self.docker(&["start"], service)
     }
 
     /// Freezes every process of the service (cgroup freezer).
-    pub fn pause(&self, service: &str) -> Result<()> {
+    pub fn pause(&self, service: &str) -> Result<std::time::Instant> {
         self.docker(&["pause"], service)
     }
 
     /// Thaws a paused service.
-    pub fn unpause(&self, service: &str) -> Result<()> {
+    pub fn unpause(&self, service: &str) -> Result<std::time::Instant> {
         self.docker(&["unpause"], service)
     }
 
     /// Restarts the service's container (SIGTERM, then SIGKILL after 2 s).
-    pub fn restart(&self, service: &str) -> Result<()> {
+    pub fn restart(&self, service: &str) -> Result<std::time::Instant> {
         self.docker(&["restart", "-t", "2"], service)
     }
 
@@ -201,10 +224,11 @@ impl Compose {
     }
 
     /// Cuts the service off the fleet's network.
-    pub fn disconnect(&self, service: &str) -> Result<()> {
+    pub fn disconnect(&self, service: &str) -> Result<std::time::Instant> {
         let id = self.container(service)?;
+        let at = std::time::Instant::now();
         run(Command::new("docker").args(["network", "disconnect", &self.network(), &id]))?;
-        Ok(())
+        Ok(at)
     }
 
     /// Joins the service to the fleet's network again, under its name.

@@ -241,6 +241,25 @@ pub async fn session(endpoint: &str, fleet: &str) -> Result<zenoh::Session> {
     Ok(flotilla_net::open(&args).await?)
 }
 
+/// A Zenoh peer session connected to `endpoint` that authenticates as
+/// `user` with the password in `password_file` (a router that demands
+/// one: the compose fleet's, the security tests').
+pub async fn session_as(
+    endpoint: &str,
+    fleet: &str,
+    user: &str,
+    password_file: &std::path::Path,
+) -> Result<zenoh::Session> {
+    let args = CommonArgs {
+        fleet: fleet.to_string(),
+        connect: vec![endpoint.to_string()],
+        zenoh_user: Some(user.to_string()),
+        zenoh_password_file: Some(password_file.to_path_buf()),
+        ..CommonArgs::default()
+    };
+    Ok(flotilla_net::open(&args).await?)
+}
+
 /// Polls `f` every 10 ms until it returns `Some`, or fails after `timeout`
 /// saying `what` was awaited.
 pub async fn wait_for<T>(

@@ -37,6 +37,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use fleet_sim::rng::SplitMix64;
+use flotilla_protocol::acl::OPERATOR_USER;
 use flotilla_protocol::decode;
 use flotilla_protocol::ids::{FleetName, RobotId, TaskId};
 use flotilla_protocol::keys::{FleetKeys, Key};
@@ -45,7 +46,7 @@ use flotilla_protocol::world::WorldMetrics;
 use flotilla_tests::compose::Compose;
 use flotilla_tests::observer::Observer;
 use flotilla_tests::record::{completed_twice, tables_agree, End, Tracker, WorldRecord};
-use flotilla_tests::{missions, percentile, query, scenario, session, FLEET};
+use flotilla_tests::{missions, percentile, query, scenario, session_as, FLEET};
 use std::time::{Duration, Instant};
 
 /// Run the container chaos suite (or a seeded soak) against the compose fleet.
@@ -125,6 +126,31 @@ fn missions_of(name: &str) -> [&'static str; 3] {
             "Pick up book-1 and place it at the kitchen",
             "Inspect the inspection-bay",
         ],
+    }
+}
+
+/// Navigations sent with `pause-leader`'s missions so that all eight
+/// agents have a task.
+const LEADER_WORK: [&str; 5] = [
+    "Go to the shelf-a",
+    "Go to the shelf-b",
+    "Go to the shelf-c",
+    "Go to the shelf-d",
+    "Go to the charging-dock",
+];
+
+/// The task the leader executes, waiting up to `timeout` for one.
+async fn leader_task(ctx: &Ctx, timeout: Duration) -> Option<TaskId> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let ex = ctx.executing(Duration::from_millis(300));
+        if let Some((_, t)) = ex.iter().find(|(a, _)| a == "leader-1") {
+            return Some(*t);
+        }
+        if Instant::now() >= deadline {
+            return None;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
     }
 }
 
@@ -366,6 +392,13 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
     for m in missions_of(name) {
         tr.send(&ctx.s, &ctx.keys, m).await?;
     }
+    if name == "pause-leader" {
+        // Enough work at once that the leader, the weakest mover, gets a
+        // task too: every agent has one.
+        for m in LEADER_WORK {
+            tr.send(&ctx.s, &ctx.keys, m).await?;
+        }
+    }
     let until = Instant::now() + deadline;
     let mut lines = Vec::new();
     match name {
@@ -385,10 +418,8 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                     victims.push((a.to_string(), None));
                 }
             }
-            let at = Instant::now();
-            for (v, _) in &victims {
-                ctx.c.crash(v)?;
-            }
+            let names: Vec<&str> = victims.iter().map(|(v, _)| v.as_str()).collect();
+            let at = ctx.c.crash(&names)?;
             eprintln!(
                 "  [{:>6.1} s] fault: kill -9 {:?}",
                 ctx.since(),
@@ -418,11 +449,9 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
         }
         "pause-leader" => {
             for round in 0..3 {
-                let ex = ctx.wait_executing(1, Duration::from_secs(15)).await;
-                let task = ex.iter().find(|(a, _)| a == "leader-1").map(|(_, t)| *t);
+                let task = leader_task(ctx, Duration::from_secs(20)).await;
                 let pause = 800 + ctx.rng.below(801);
-                let at = Instant::now();
-                ctx.c.pause("leader-1")?;
+                let at = ctx.c.pause("leader-1")?;
                 eprintln!(
                     "  [{:>6.1} s] fault: docker pause leader-1 for {pause} ms ({})",
                     ctx.since(),
@@ -455,10 +484,8 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                 }
             }
             let moving: Vec<bool> = cut.iter().map(|(w, _)| robot_moving(ctx, w)).collect();
-            let at = Instant::now();
-            for (w, _) in &cut {
-                ctx.c.disconnect(w)?;
-            }
+            let at = ctx.c.disconnect(&cut[0].0)?;
+            ctx.c.disconnect(&cut[1].0)?;
             eprintln!(
                 "  [{:>6.1} s] fault: docker network disconnect {} and {}",
                 ctx.since(),
@@ -560,9 +587,8 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
         }
         "gateway-restart" => {
             ctx.wait_executing(1, Duration::from_secs(30)).await;
-            let at = Instant::now();
             eprintln!("  [{:>6.1} s] fault: docker restart gateway", ctx.since());
-            ctx.c.restart("gateway")?;
+            let at = ctx.c.restart("gateway")?;
             let probe = tr.open.first().map(|o| o.0);
             let mut back = None;
             while let Some(id) = probe {
@@ -627,8 +653,7 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
             if during > 0 {
                 lines.push("PROBLEM: something was committed without a quorum".into());
             }
-            let returned = Instant::now();
-            ctx.c.start("worker-1")?;
+            let returned = ctx.c.start("worker-1")?;
             eprintln!(
                 "  [{:>6.1} s] worker-1 started again (weight 5.0 of 9.5 up)",
                 ctx.since()
@@ -857,13 +882,13 @@ async fn soak_fault(ctx: &mut Ctx, tr: &mut Tracker) -> Result<String> {
     let at = Instant::now();
     Ok(match ctx.rng.below(10) {
         0..=2 => {
-            ctx.c.crash(&victim)?;
+            let at = ctx.c.crash(&[&victim])?;
             ctx.failover("kill -9", &victim, task, at, Duration::from_secs(5))
                 .await
         }
         3..=5 => {
             let pause = 800 + ctx.rng.below(801);
-            ctx.c.pause(&victim)?;
+            let at = ctx.c.pause(&victim)?;
             tokio::time::sleep(Duration::from_millis(pause)).await;
             ctx.c.unpause(&victim)?;
             let l = ctx
@@ -873,7 +898,7 @@ async fn soak_fault(ctx: &mut Ctx, tr: &mut Tracker) -> Result<String> {
         }
         6..=7 => {
             let hold = 2000 + ctx.rng.below(3001);
-            ctx.c.disconnect(&victim)?;
+            let at = ctx.c.disconnect(&victim)?;
             let l = ctx
                 .failover("cut", &victim, task, at, Duration::from_millis(hold))
                 .await;
@@ -930,7 +955,13 @@ async fn main() -> Result<()> {
     let c = Compose::up(&cli.project, cli.port, &cli.fleet)?;
     let up_s = t0.elapsed().as_secs_f64();
     let keys = FleetKeys::new(FleetName::new(cli.fleet.clone())?);
-    let s = session(&c.endpoint(), &cli.fleet).await?;
+    let s = session_as(
+        &c.endpoint(),
+        &cli.fleet,
+        OPERATOR_USER,
+        &c.operator_password(),
+    )
+    .await?;
     let obs = Observer::new(&s, &keys).await?;
     let world = WorldRecord::new(&s, &keys).await?;
     let mut ctx = Ctx {
