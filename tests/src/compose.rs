@@ -154,15 +154,21 @@ impl Compose {
         }
     }
 
-    /// The host PID of the program `service` runs (the child of the
-    /// container's init).
-    pub fn program_pid(&self, service: &str) -> Result<u32> {
-        let init = run(Command::new("docker").args([
+    /// The host PID of the container's init (its network namespace's
+    /// owner).
+    fn init_pid(&self, service: &str) -> Result<String> {
+        run(Command::new("docker").args([
             "inspect",
             "-f",
             "{{.State.Pid}}",
             &self.container(service)?,
-        ]))?;
+        ]))
+    }
+
+    /// The host PID of the program `service` runs (the child of the
+    /// container's init).
+    pub fn program_pid(&self, service: &str) -> Result<u32> {
+        let init = self.init_pid(service)?;
         let children = run(Command::new("pgrep").args(["-P", &init]))?;
         children
             .lines()
@@ -246,12 +252,7 @@ impl Compose {
     }
 
     fn iptables(&self, service: &str, op: &str, probability: f64) -> Result<()> {
-        let init = run(Command::new("docker").args([
-            "inspect",
-            "-f",
-            "{{.State.Pid}}",
-            &self.container(service)?,
-        ]))?;
+        let init = self.init_pid(service)?;
         for chain in ["INPUT", "OUTPUT"] {
             run(Command::new("nsenter").args([
                 "-t",

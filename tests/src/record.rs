@@ -36,6 +36,9 @@ pub type Grasp = (Instant, String, String);
 /// to stop listening.
 pub struct WorldRecord {
     grasps: Arc<Mutex<Vec<Grasp>>>,
+    /// Robots the world's command watchdog stopped: (when, robot, ms
+    /// since its last command).
+    timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>>,
     rests: Arc<Mutex<Vec<Rest>>>,
     latest: Arc<Mutex<Option<WorldState>>>,
     _events: zenoh::pubsub::Subscriber<()>,
@@ -50,15 +53,24 @@ impl WorldRecord {
     /// Starts listening to fleet `keys`' world on `s`.
     pub async fn new(s: &zenoh::Session, keys: &FleetKeys) -> Result<WorldRecord> {
         let grasps: Arc<Mutex<Vec<Grasp>>> = Arc::default();
-        let g = grasps.clone();
+        let timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>> = Arc::default();
+        let (g, to) = (grasps.clone(), timeouts.clone());
         let events = s
             .declare_subscriber(keys.key(&Key::WorldEvents))
             .callback(move |sample| {
                 if let (Ok(ev), Ok(mut g)) =
                     (decode::<WorldEvent>(&sample.payload().to_bytes()), g.lock())
                 {
-                    if let EventKind::Grasped { robot, object } = ev.event {
-                        g.push((Instant::now(), robot.to_string(), object.to_string()));
+                    match ev.event {
+                        EventKind::Grasped { robot, object } => {
+                            g.push((Instant::now(), robot.to_string(), object.to_string()))
+                        }
+                        EventKind::CommandTimeout { robot, after_ms } => {
+                            if let Ok(mut t) = to.lock() {
+                                t.push((Instant::now(), robot.to_string(), after_ms));
+                            }
+                        }
+                        _ => {}
                     }
                 }
             })
@@ -95,10 +107,21 @@ impl WorldRecord {
             .map_err(err)?;
         Ok(WorldRecord {
             grasps,
+            timeouts,
             rests,
             latest,
             _events: events,
             _states: states,
+        })
+    }
+
+    /// The first time after `since` the world's command watchdog stopped
+    /// `robot`: (when, ms since its last command).
+    pub fn command_timeout(&self, robot: &str, since: Instant) -> Option<(Instant, u64)> {
+        self.timeouts.lock().ok().and_then(|t| {
+            t.iter()
+                .find(|(at, r, _)| *at >= since && r == robot)
+                .map(|(at, _, ms)| (*at, *ms))
         })
     }
 

@@ -318,6 +318,25 @@ impl Ctx {
         )?)
     }
 
+    /// Polls the tracker for `d` (a fault's own schedule runs meanwhile):
+    /// a mission's time is when its end is seen, not when a fault let go.
+    async fn poll_for(&self, tr: &mut Tracker, d: Duration) {
+        let until = Instant::now() + d;
+        loop {
+            for (text, end, took) in tr.poll(&self.s, &self.keys, &self.world, &self.sc).await {
+                eprintln!(
+                    "  [{:>6.1} s] mission done: {text:?} {end:?} after {took:.1} s",
+                    self.since()
+                );
+            }
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return;
+            }
+            tokio::time::sleep(left.min(Duration::from_millis(300))).await;
+        }
+    }
+
     /// Polls the tracker until every mission ended or `deadline`; prints
     /// each end; what is still open then is recorded as stuck.
     async fn drive(&self, tr: &mut Tracker, deadline: Instant) {
@@ -467,7 +486,7 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                     .failover("pause", "leader-1", task, at, Duration::from_millis(100))
                     .await;
                 lines.push(format!("round {}: pause {pause} ms: {l}", round + 1));
-                tokio::time::sleep(Duration::from_secs(4)).await;
+                ctx.poll_for(&mut tr, Duration::from_secs(4)).await;
             }
         }
         "partition" => {
@@ -494,26 +513,34 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
             );
             for ((w, _), was) in cut.iter().zip(&moving) {
                 let stop = stopped_after(ctx, w, at, Duration::from_secs(3)).await;
-                let l = match (was, stop) {
-                    (false, _) => format!("{w} was standing when cut"),
-                    (true, Some(d)) => {
+                // The world's own record of the stop: its command watchdog
+                // fired, so many ms after the last command that arrived.
+                let watchdog = ctx.world.command_timeout(w, at);
+                let l = match (was, stop, watchdog) {
+                    (false, _, _) => format!("{w} was standing when cut"),
+                    (true, Some(d), Some((_, after))) => {
+                        ctx.figures
+                            .push(format!("figure: container_partition_stop_ms {:.0} ms", ms(d)));
                         ctx.figures.push(format!(
-                            "figure: container_partition_stop_ms {:.0} ms",
-                            ms(d)
+                            "figure: container_partition_watchdog_ms {after} ms"
                         ));
                         format!(
-                            "{w}'s robot stopped by the world {:.0} ms after the cut",
+                            "{w}'s robot stopped by the world's command watchdog {after} ms after its last command, {:.0} ms after `docker network disconnect` was issued",
                             ms(d)
                         )
                     }
-                    (true, None) => format!("{w}'s robot still moving 3 s after the cut"),
+                    (true, Some(d), None) => format!(
+                        "PROBLEM: {w}'s robot stopped {:.0} ms after the cut, but the world recorded no command timeout",
+                        ms(d)
+                    ),
+                    (true, None, _) => format!("PROBLEM: {w}'s robot still moving 3 s after the cut"),
                 };
-                lines.push(l.clone());
-                if let (true, Some(d)) = (was, stop) {
-                    if d > Duration::from_millis(400) {
+                lines.push(l);
+                if let (true, Some((_, after))) = (was, watchdog) {
+                    // 250 ms watchdog, checked every 20 ms world step.
+                    if after > 300 {
                         lines.push(format!(
-                            "PROBLEM: {w} stopped only after {:.0} ms (> 250 ms watchdog + 150 ms)",
-                            ms(d)
+                            "PROBLEM: {w}'s watchdog fired {after} ms after its last command (> 250 ms + a step)"
                         ));
                     }
                 }
@@ -523,7 +550,8 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                 lines.push(l);
             }
             let heal = at + Duration::from_secs(8);
-            tokio::time::sleep(heal.saturating_duration_since(Instant::now())).await;
+            ctx.poll_for(&mut tr, heal.saturating_duration_since(Instant::now()))
+                .await;
             let healed = Instant::now();
             for (w, _) in &cut {
                 ctx.c.connect(w)?;
@@ -557,15 +585,11 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                 "  [{:>6.1} s] fault: 5 % packet loss on {v} for 30 s",
                 ctx.since()
             );
-            while at.elapsed() < Duration::from_secs(30) {
-                for (text, end, took) in tr.poll(&ctx.s, &ctx.keys, &ctx.world, &ctx.sc).await {
-                    eprintln!(
-                        "  [{:>6.1} s] mission done: {text:?} {end:?} after {took:.1} s",
-                        ctx.since()
-                    );
-                }
-                tokio::time::sleep(Duration::from_millis(300)).await;
-            }
+            ctx.poll_for(
+                &mut tr,
+                Duration::from_secs(30).saturating_sub(at.elapsed()),
+            )
+            .await;
             ctx.c.clear_loss(&v, 0.05)?;
             let gone = ctx
                 .obs
@@ -645,7 +669,7 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                     "refused"
                 }
             ));
-            tokio::time::sleep(Duration::from_secs(10)).await;
+            ctx.poll_for(&mut tr, Duration::from_secs(10)).await;
             let during = ctx
                 .obs
                 .with(|s| s.commits.iter().filter(|(t, _)| *t >= quiet_from).count());
@@ -911,10 +935,8 @@ async fn soak_fault(ctx: &mut Ctx, tr: &mut Tracker) -> Result<String> {
         }
         8 => {
             ctx.c.loss(&victim, 0.05)?;
-            while at.elapsed() < Duration::from_secs(30) {
-                tr.poll(&ctx.s, &ctx.keys, &ctx.world, &ctx.sc).await;
-                tokio::time::sleep(Duration::from_millis(300)).await;
-            }
+            ctx.poll_for(tr, Duration::from_secs(30).saturating_sub(at.elapsed()))
+                .await;
             ctx.c.clear_loss(&victim, 0.05)?;
             format!("5 % loss on {victim} for 30 s")
         }
