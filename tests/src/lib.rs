@@ -262,20 +262,29 @@ pub async fn session_as(
 
 /// Polls `f` every 10 ms until it returns `Some`, or fails after `timeout`
 /// saying `what` was awaited.
-pub async fn wait_for<T>(
-    what: &str,
+pub async fn wait_for<T>(what: &str, timeout: Duration, f: impl FnMut() -> Option<T>) -> Result<T> {
+    match poll_until(timeout, Duration::from_millis(10), f).await {
+        Some(v) => Ok(v),
+        None => bail!("timed out after {timeout:?} waiting for {what}"),
+    }
+}
+
+/// Calls `f` every `every` until it returns `Some` (that value), or
+/// `None` once `timeout` has passed.
+pub async fn poll_until<T>(
     timeout: Duration,
+    every: Duration,
     mut f: impl FnMut() -> Option<T>,
-) -> Result<T> {
+) -> Option<T> {
     let deadline = Instant::now() + timeout;
     loop {
         if let Some(v) = f() {
-            return Ok(v);
+            return Some(v);
         }
         if Instant::now() >= deadline {
-            bail!("timed out after {timeout:?} waiting for {what}");
+            return None;
         }
-        tokio::time::sleep(Duration::from_millis(10)).await;
+        tokio::time::sleep(every).await;
     }
 }
 

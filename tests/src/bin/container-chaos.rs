@@ -46,7 +46,7 @@ use flotilla_protocol::world::WorldMetrics;
 use flotilla_tests::compose::Compose;
 use flotilla_tests::observer::Observer;
 use flotilla_tests::record::{completed_twice, tables_agree, End, Tracker, WorldRecord};
-use flotilla_tests::{missions, percentile, query, scenario, session_as, FLEET};
+use flotilla_tests::{missions, percentile, poll_until, query, scenario, session_as, FLEET};
 use std::time::{Duration, Instant};
 
 /// Run the container chaos suite (or a seeded soak) against the compose fleet.
@@ -141,17 +141,13 @@ const LEADER_WORK: [&str; 5] = [
 
 /// The task the leader executes, waiting up to `timeout` for one.
 async fn leader_task(ctx: &Ctx, timeout: Duration) -> Option<TaskId> {
-    let deadline = Instant::now() + timeout;
-    loop {
-        let ex = ctx.executing(Duration::from_millis(300));
-        if let Some((_, t)) = ex.iter().find(|(a, _)| a == "leader-1") {
-            return Some(*t);
-        }
-        if Instant::now() >= deadline {
-            return None;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    poll_until(timeout, Duration::from_millis(50), || {
+        ctx.executing(Duration::from_millis(300))
+            .into_iter()
+            .find(|(a, _)| a == "leader-1")
+            .map(|(_, t)| t)
+    })
+    .await
 }
 
 /// Everything a scenario acts on and observes.
@@ -230,22 +226,15 @@ impl Ctx {
     /// When `who` was declared gone (its liveliness token withdrawn) after
     /// `since`, waiting up to `timeout`.
     async fn detected(&self, who: &str, since: Instant, timeout: Duration) -> Option<Duration> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let at = self.obs.with(|seen| {
+        poll_until(timeout, Duration::from_millis(10), || {
+            self.obs.with(|seen| {
                 seen.gone
                     .iter()
                     .find(|(at, id)| *at >= since && id.as_str() == who)
-                    .map(|(at, _)| *at)
-            });
-            if let Some(at) = at {
-                return Some(at.duration_since(since));
-            }
-            if Instant::now() >= deadline {
-                return None;
-            }
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+                    .map(|(at, _)| at.duration_since(since))
+            })
+        })
+        .await
     }
 
     /// When `task` was next committed to an agent other than `from` after
@@ -257,9 +246,8 @@ impl Ctx {
         since: Instant,
         timeout: Duration,
     ) -> Option<(Duration, String)> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let hit = self.obs.with(|seen| {
+        poll_until(timeout, Duration::from_millis(10), || {
+            self.obs.with(|seen| {
                 seen.commits.iter().find_map(|(at, c)| {
                     (*at >= since)
                         .then(|| {
@@ -270,12 +258,9 @@ impl Ctx {
                         })
                         .flatten()
                 })
-            });
-            if hit.is_some() || Instant::now() >= deadline {
-                return hit;
-            }
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+            })
+        })
+        .await
     }
 
     /// Prints and records fault → detected → re-committed for `who`.
@@ -773,19 +758,12 @@ async fn wait_heard(
     since: Instant,
     timeout: Duration,
 ) -> Option<Duration> {
-    let deadline = Instant::now() + timeout;
-    loop {
-        if ctx
-            .obs
+    poll_until(timeout, Duration::from_millis(50), || {
+        ctx.obs
             .with(|s| ids.iter().all(|id| s.heard_since(&rid(id), since)))
-        {
-            return Some(since.elapsed());
-        }
-        if Instant::now() >= deadline {
-            return None;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+            .then(|| since.elapsed())
+    })
+    .await
 }
 
 /// Waits until every agent of `ids` is heard (within 500 ms) with a
@@ -797,41 +775,31 @@ async fn wait_state(
     f: impl Fn(&flotilla_protocol::alloc::AgentState) -> bool,
 ) -> Option<Duration> {
     let t = Instant::now();
-    loop {
-        let ok = ctx.obs.with(|seen| {
-            ids.iter().all(|id| {
-                let r = rid(id);
-                seen.heard_within(&r, Duration::from_millis(500))
-                    && seen.states.get(&r).is_some_and(&f)
+    poll_until(timeout, Duration::from_millis(50), || {
+        ctx.obs
+            .with(|seen| {
+                ids.iter().all(|id| {
+                    let r = rid(id);
+                    seen.heard_within(&r, Duration::from_millis(500))
+                        && seen.states.get(&r).is_some_and(&f)
+                })
             })
-        });
-        if ok {
-            return Some(t.elapsed());
-        }
-        if t.elapsed() >= timeout {
-            return None;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+            .then(|| t.elapsed())
+    })
+    .await
 }
 
 /// How long after `since` the first commit with an assignment came.
 async fn wait_commit(ctx: &Ctx, since: Instant, timeout: Duration) -> Option<Duration> {
-    loop {
-        let at = ctx.obs.with(|s| {
+    poll_until(timeout, Duration::from_millis(50), || {
+        ctx.obs.with(|s| {
             s.commits
                 .iter()
                 .find(|(t, c)| *t >= since && !c.assignments.is_empty())
-                .map(|(t, _)| *t)
-        });
-        if let Some(at) = at {
-            return Some(at.duration_since(since));
-        }
-        if since.elapsed() >= timeout {
-            return None;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+                .map(|(t, _)| t.duration_since(since))
+        })
+    })
+    .await
 }
 
 /// The soak: random missions, one random fault at a time.
