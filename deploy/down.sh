@@ -3,4 +3,7 @@
 # kept (missions survive); `deploy/down.sh -v` removes it too.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-docker-compose -f "$here/docker-compose.yml" -p "${FLOTILLA_PROJECT:-flotilla}" down "$@"
+files=(-f "$here/docker-compose.yml")
+# FLOTILLA_SITES=2: the two-site fleet of docker-compose.sites.yml.
+[ "${FLOTILLA_SITES:-1}" = 2 ] && files+=(-f "$here/docker-compose.sites.yml")
+docker-compose "${files[@]}" -p "${FLOTILLA_PROJECT:-flotilla}" down "$@"

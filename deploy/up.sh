@@ -4,6 +4,8 @@
 # starts the compose fleet and waits until the eight agents hold a quorum.
 #
 #   deploy/up.sh                 FLOTILLA_BASE=debian:bookworm-slim to use the registry's base
+#   FLOTILLA_SITES=2 deploy/up.sh   two sites joined by two linked routers
+#                                   (docker-compose.sites.yml)
 #
 # Then, from the host (the router demands a password: deploy/secrets.sh
 # wrote the operator's):
@@ -33,7 +35,13 @@ if [ "$FLOTILLA_BASE" = flotilla/bookworm-base:local ]; then
 fi
 "$here/secrets.sh"
 "$here/stage.sh"
-compose=(docker-compose -f "$here/docker-compose.yml" -p "${FLOTILLA_PROJECT:-flotilla}")
+compose=(docker-compose -f "$here/docker-compose.yml")
+case "${FLOTILLA_SITES:-1}" in
+  1) ;;
+  2) compose+=(-f "$here/docker-compose.sites.yml") ;;
+  *) echo "FLOTILLA_SITES must be 1 or 2, not ${FLOTILLA_SITES}" >&2; exit 2 ;;
+esac
+compose+=(-p "${FLOTILLA_PROJECT:-flotilla}")
 echo "== building flotilla/fleet:local on $FLOTILLA_BASE"
 "${compose[@]}" build -q
 echo "== starting the fleet ($FLOTILLA_FLEET)"

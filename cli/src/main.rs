@@ -116,6 +116,19 @@ enum Cmd {
         /// Fleet file whose agents the policy names (`--credentials`).
         #[arg(long, value_name = "FILE", default_value = "agent/fleet.json")]
         fleet_file: PathBuf,
+        /// Other routers to link to (another site's router): the fleet
+        /// spans both. Where that router demands a password, this one
+        /// presents the `router` identity's (`--zenoh-user router
+        /// --zenoh-password-file …`, or FLOTILLA_ZENOH_USER /
+        /// FLOTILLA_ZENOH_PASSWORD_FILE).
+        #[arg(long, value_name = "ENDPOINT", num_args = 1..)]
+        connect: Vec<String>,
+        /// The identity this router presents to the routers it links to.
+        #[arg(long, value_name = "USER")]
+        zenoh_user: Option<String>,
+        /// File whose first line is that identity's password.
+        #[arg(long, value_name = "FILE")]
+        zenoh_password_file: Option<PathBuf>,
     },
     /// List the agents and the missions of a running fleet.
     Status {
@@ -215,12 +228,18 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             credentials,
             fleet,
             fleet_file,
+            connect,
+            zenoh_user,
+            zenoh_password_file,
         } => {
             let args = flotilla_net::CommonArgs {
                 listen,
+                connect,
                 fleet,
                 mode: flotilla_net::Mode::Router,
                 lease_ms: Some(lease_ms),
+                zenoh_user,
+                zenoh_password_file,
                 ..flotilla_net::CommonArgs::default()
             };
             let mut config = args.zenoh_config()?;
@@ -241,8 +260,13 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             let session = zenoh::open(config)
                 .await
                 .map_err(|e| anyhow::anyhow!("cannot open the router: {e}"))?;
+            let linked = if args.connect.is_empty() {
+                String::new()
+            } else {
+                format!(", linked to {:?}", args.connect)
+            };
             eprintln!(
-                "flotilla router {} listening on {:?} (lease {lease_ms} ms); {secured}",
+                "flotilla router {} listening on {:?}{linked} (lease {lease_ms} ms); {secured}",
                 session.zid(),
                 args.listen
             );

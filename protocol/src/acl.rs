@@ -29,14 +29,20 @@ pub const WORLD_USER: &str = "world";
 pub const GATEWAY_USER: &str = "gateway";
 /// An operator's identity (the `flotilla` CLI and test tools).
 pub const OPERATOR_USER: &str = "operator";
+/// The identity a linked router presents to another site's router
+/// (`flotilla router --connect`). The policy names it nowhere: a linked
+/// router is trusted to enforce this same policy on its own clients, so
+/// what it forwards is let through. Its password is a site's key: keep it
+/// as close as the router's own credentials file.
+pub const ROUTER_USER: &str = "router";
 
 /// The identity of agent `id`.
 pub fn agent_user(id: &RobotId) -> String {
     format!("agent-{id}")
 }
 
-/// Every identity of a fleet with `agents`: world, gateway, operator,
-/// then one per agent.
+/// Every identity the policy polices, for a fleet with `agents`: world,
+/// gateway, operator, then one per agent ([`ROUTER_USER`] is not one).
 pub fn identities(agents: &[RobotId]) -> Vec<String> {
     let mut out = vec![
         WORLD_USER.to_string(),
@@ -234,6 +240,25 @@ mod tests {
         }
         let r: Vec<&str> = rule.split('/').collect();
         go(&r, key)
+    }
+
+    #[test]
+    fn a_linked_router_is_named_by_no_rule_and_everyone_else_is_a_subject() {
+        let (keys, agents) = fleet();
+        let p = router_policy(&keys, &agents);
+        assert!(rules_of(&p, ROUTER_USER).is_empty());
+        let subjects = p["subjects"].as_array().unwrap();
+        assert!(!subjects.iter().any(|s| s["usernames"][0] == ROUTER_USER));
+        for u in identities(&agents) {
+            assert!(subjects.iter().any(|s| s["usernames"][0] == u.as_str()), "{u}");
+        }
+        // The router's own rules still bind an agent.
+        assert!(denied(
+            &p,
+            &agent_user(&agents[1]),
+            "put",
+            &keys.key(&Key::RobotCmd(agents[2].clone()))
+        ));
     }
 
     #[test]

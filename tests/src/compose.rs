@@ -6,7 +6,9 @@
 //! manual kill (stays down), `docker pause`, a network cut
 //! (`docker network disconnect`), random packet loss (iptables
 //! `statistic` in the container's network namespace; the kernel here has
-//! no netem) and a restart.
+//! no netem) and a restart. With two sites
+//! (`deploy/docker-compose.sites.yml`) the fleet is split over two
+//! networks joined only by two linked routers; a site's link can be cut.
 
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
@@ -22,7 +24,9 @@ pub struct Compose {
     pub port: u16,
     /// The fleet name every process runs under.
     pub fleet: String,
-    file: PathBuf,
+    /// 1, or 2 for the two-site fleet of `deploy/docker-compose.sites.yml`.
+    pub sites: u8,
+    files: Vec<PathBuf>,
     /// Services with a packet-loss rule in force.
     lossy: std::sync::Mutex<Vec<String>>,
     keep: bool,
@@ -85,12 +89,25 @@ impl Compose {
     /// for a quorum of the eight agents). Its output goes to stderr.
     /// `FLOTILLA_KEEP=1` leaves the fleet running after the test.
     pub fn up(project: &str, port: u16, fleet: &str) -> Result<Compose> {
+        Compose::up_sites(project, port, fleet, 1)
+    }
+
+    /// [`Compose::up`] of the fleet on `sites` sites: 1, or 2 for the
+    /// two-site fleet (`FLOTILLA_SITES=2 deploy/up.sh`).
+    pub fn up_sites(project: &str, port: u16, fleet: &str, sites: u8) -> Result<Compose> {
         let root = workspace_root();
+        let mut files = vec![root.join("deploy/docker-compose.yml")];
+        match sites {
+            1 => {}
+            2 => files.push(root.join("deploy/docker-compose.sites.yml")),
+            n => bail!("a compose fleet has 1 or 2 sites, not {n}"),
+        }
         let c = Compose {
             project: project.to_string(),
             port,
             fleet: fleet.to_string(),
-            file: root.join("deploy/docker-compose.yml"),
+            sites,
+            files,
             lossy: Default::default(),
             keep: std::env::var("FLOTILLA_KEEP").is_ok_and(|v| v == "1"),
         };
@@ -100,6 +117,7 @@ impl Compose {
             .env("FLOTILLA_PORT", port.to_string())
             .env("FLOTILLA_FLEET", fleet)
             .env("FLOTILLA_BASE", base())
+            .env("FLOTILLA_SITES", sites.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::inherit())
             .stderr(Stdio::inherit())
@@ -127,9 +145,11 @@ impl Compose {
 
     /// Runs docker-compose on this project.
     pub fn compose(&self, args: &[&str]) -> Result<String> {
-        run(Command::new("docker-compose")
-            .arg("-f")
-            .arg(&self.file)
+        let mut cmd = Command::new("docker-compose");
+        for f in &self.files {
+            cmd.arg("-f").arg(f);
+        }
+        run(cmd
             .args(["-p", &self.project])
             .args(args)
             .env("FLOTILLA_PORT", self.port.to_string())
@@ -225,30 +245,69 @@ impl Compose {
         self.docker(&["restart", "-t", "2"], service)
     }
 
-    fn network(&self) -> String {
-        format!("{}_default", self.project)
+    /// The Docker name of the project's compose network `network`.
+    fn network(&self, network: &str) -> String {
+        format!("{}_{network}", self.project)
     }
 
-    /// Cuts the service off the fleet's network.
+    /// Cuts the service off the fleet's network (one site).
     pub fn disconnect(&self, service: &str) -> Result<std::time::Instant> {
-        let id = self.container(service)?;
-        let at = std::time::Instant::now();
-        run(Command::new("docker").args(["network", "disconnect", &self.network(), &id]))?;
-        Ok(at)
+        self.disconnect_from(service, "default")
     }
 
     /// Joins the service to the fleet's network again, under its name.
     pub fn connect(&self, service: &str) -> Result<()> {
+        self.connect_to(service, "default")
+    }
+
+    /// Cuts the service off the compose network `network` (`link`,
+    /// `site-a`, … of the two-site fleet).
+    pub fn disconnect_from(&self, service: &str, network: &str) -> Result<std::time::Instant> {
+        let id = self.container(service)?;
+        let at = std::time::Instant::now();
+        run(Command::new("docker").args(["network", "disconnect", &self.network(network), &id]))?;
+        Ok(at)
+    }
+
+    /// Joins the service to the compose network `network` again, under
+    /// its name.
+    pub fn connect_to(&self, service: &str, network: &str) -> Result<()> {
         let id = self.container(service)?;
         run(Command::new("docker").args([
             "network",
             "connect",
             "--alias",
             service,
-            &self.network(),
+            &self.network(network),
             &id,
         ]))?;
         Ok(())
+    }
+
+    /// The service's address on the compose network `network`.
+    pub fn address(&self, service: &str, network: &str) -> Result<String> {
+        let ip = run(Command::new("docker").args([
+            "inspect",
+            "-f",
+            &format!(
+                "{{{{(index .NetworkSettings.Networks \"{}\").IPAddress}}}}",
+                self.network(network)
+            ),
+            &self.container(service)?,
+        ]))?;
+        if ip.is_empty() || ip == "<no value>" {
+            bail!("{service} has no address on {network}");
+        }
+        Ok(ip)
+    }
+
+    /// Runs `argv` inside the service's container (`docker exec`);
+    /// fails when it exits non-zero.
+    pub fn exec(&self, service: &str, argv: &[&str]) -> Result<String> {
+        run(Command::new("docker")
+            .arg("exec")
+            .arg(self.container(service)?)
+            .args(argv))
     }
 
     fn iptables(&self, service: &str, op: &str, probability: f64) -> Result<()> {
@@ -314,7 +373,7 @@ impl Compose {
             if state.starts_with("true") {
                 self.unpause(s)?;
             }
-            if state.ends_with(" 0") {
+            if state.ends_with(" 0") && self.sites == 1 {
                 self.connect(s)?;
             }
         }
@@ -333,8 +392,8 @@ impl Drop for Compose {
     fn drop(&mut self) {
         if self.keep {
             eprintln!(
-                "FLOTILLA_KEEP=1: the fleet stays up (docker-compose -f deploy/docker-compose.yml -p {} down -v)",
-                self.project
+                "FLOTILLA_KEEP=1: the fleet stays up (FLOTILLA_SITES={} FLOTILLA_PROJECT={} deploy/down.sh -v)",
+                self.sites, self.project
             );
             return;
         }

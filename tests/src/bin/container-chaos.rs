@@ -30,6 +30,15 @@
 //! `alloc/table` replies agree. Each prints fault → detected →
 //! re-committed → mission done, then `figure:` lines.
 //!
+//! `--sites 2` brings up the two-site fleet instead
+//! (`deploy/docker-compose.sites.yml`: site-b's four agents reach the
+//! rest only through two linked routers) and runs `link-cut`: it checks
+//! that site-b cannot reach site-a but through the routers, sends
+//! missions that site-b's robots help carry out (the world's odometers
+//! show they moved), then cuts the link between the routers for 8 s: the
+//! world stops site-b's robots, site-a's majority re-commits their tasks,
+//! and when the link is back site-b rejoins and every mission completes.
+//!
 //! `--soak` runs instead a seeded stream of random missions for
 //! `--minutes` with a random fault every `--fault-every-s` (±50 %): crash,
 //! pause, cut, loss or gateway restart (`deploy/chaos.sh`).
@@ -81,6 +90,9 @@ struct Cli {
     /// Fleet name of every process.
     #[arg(long, default_value = "chaos")]
     fleet: String,
+    /// 2: the two-site fleet and its scenario (`link-cut`).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    sites: u8,
 }
 
 const SCENARIOS: [&str; 6] = [
@@ -91,6 +103,36 @@ const SCENARIOS: [&str; 6] = [
     "gateway-restart",
     "quorum",
 ];
+
+/// The scenarios of the two-site fleet (`--sites 2`).
+const SITE_SCENARIOS: [&str; 1] = ["link-cut"];
+
+/// The agents of site-b in the two-site fleet (clients of router-b).
+const SITE_B: [&str; 4] = ["worker-3", "worker-4", "scout-1", "specialist-1"];
+
+/// What the two-site scenario sends: enough at once that site-b's
+/// robots get tasks too.
+const LINK_WORK: [&str; 6] = [
+    "Pick up cup-blue and place it at the table",
+    "Pick up box-1 and place it at the packing-station",
+    "Pick up book-1 and place it at the kitchen",
+    "Go to the shelf-c",
+    "Go to the exit",
+    "Inspect the inspection-bay",
+];
+
+/// Each robot's odometer in the latest world state heard (metres).
+fn odometers(ctx: &Ctx) -> std::collections::BTreeMap<String, f64> {
+    ctx.world
+        .latest()
+        .map(|w| {
+            w.robots
+                .iter()
+                .map(|r| (r.id.to_string(), r.odometer))
+                .collect()
+        })
+        .unwrap_or_default()
+}
 
 /// The missions each scenario sends: two carries (four tasks each) and a
 /// navigation or inspection, moving different objects.
@@ -393,7 +435,13 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
     let before = ctx.metrics().await?;
     let claims_before = ctx.obs.with(|s| s.double_claims.len());
     let mut tr = Tracker::default();
-    for m in missions_of(name) {
+    let odo_before = odometers(ctx);
+    let work: &[&str] = if name == "link-cut" {
+        &LINK_WORK
+    } else {
+        &missions_of(name)
+    };
+    for m in work {
         tr.send(&ctx.s, &ctx.keys, m).await?;
     }
     if name == "pause-leader" {
@@ -695,16 +743,151 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
             }
             ctx.c.start("leader-1")?;
         }
+        "link-cut" => {
+            // Site-b meets site-a only through the routers.
+            let a_ip = ctx.c.address("router", "site-a")?;
+            for target in ["router", a_ip.as_str()] {
+                let probe = format!("exec 3<>/dev/tcp/{target}/7447");
+                lines.push(
+                    match ctx.c.exec("worker-3", &["timeout", "3", "bash", "-c", &probe]) {
+                        Ok(_) => format!(
+                            "PROBLEM: worker-3 (site-b) opened {target}:7447 of site-a directly"
+                        ),
+                        Err(_) => format!(
+                            "worker-3 (site-b) cannot open {target}:7447 of site-a directly"
+                        ),
+                    },
+                );
+            }
+            let b_task = poll_until(Duration::from_secs(30), Duration::from_millis(50), || {
+                ctx.executing(Duration::from_millis(300))
+                    .into_iter()
+                    .find(|(a, _)| SITE_B.contains(&a.as_str()))
+            })
+            .await;
+            let Some((b_agent, _)) = b_task.clone() else {
+                lines.push("PROBLEM: no site-b agent was given a task within 30 s".into());
+                ctx.drive(&mut tr, until).await;
+                return finish(ctx, name, t_start, &tr, lines, &before, claims_before).await;
+            };
+            // Let it drive a while: the world (site-a) moves its robot on
+            // commands that crossed the link.
+            ctx.poll_for(&mut tr, Duration::from_secs(3)).await;
+            let ex: Vec<(String, TaskId)> = ctx
+                .executing(Duration::from_millis(300))
+                .into_iter()
+                .filter(|(a, _)| SITE_B.contains(&a.as_str()))
+                .collect();
+            let moving: Vec<(String, bool)> = SITE_B
+                .iter()
+                .map(|a| (a.to_string(), robot_moving(ctx, a)))
+                .collect();
+            let at = ctx.c.disconnect_from("router-b", "link")?;
+            eprintln!(
+                "  [{:>6.1} s] fault: docker network disconnect router-b from the link ({} executing on site-b, {b_agent} first)",
+                ctx.since(),
+                ex.len()
+            );
+            for (a, was) in &moving {
+                if !was {
+                    continue;
+                }
+                let stop = stopped_after(ctx, a, at, Duration::from_secs(4)).await;
+                let watchdog = ctx.world.command_timeout(a, at);
+                lines.push(match (stop, watchdog) {
+                    (Some(d), Some((_, after))) => {
+                        ctx.figures
+                            .push(format!("figure: container_link_cut_stop_ms {:.0} ms", ms(d)));
+                        format!(
+                            "{a}'s robot stopped by the world's command watchdog {after} ms after its last command, {:.0} ms after the link was cut",
+                            ms(d)
+                        )
+                    }
+                    (Some(d), None) => format!(
+                        "{a}'s robot stopped {:.0} ms after the cut (its agent stopped it: stale world)",
+                        ms(d)
+                    ),
+                    (None, _) => {
+                        format!("PROBLEM: {a}'s robot still moving 4 s after the link was cut")
+                    }
+                });
+            }
+            // One task per agent: a task of site-b waits for a free
+            // site-a agent, so a re-commit's delay is capacity, not only
+            // failover, when all of site-a is busy.
+            let busy = ctx
+                .executing(Duration::from_millis(300))
+                .iter()
+                .filter(|(a, _)| !SITE_B.contains(&a.as_str()))
+                .count();
+            lines.push(format!(
+                "site-a agents executing a task of their own at the cut: {busy} of 4"
+            ));
+            for (a, t) in ex {
+                let l = ctx
+                    .failover("link cut", &a, Some(t), at, Duration::from_secs(5))
+                    .await;
+                lines.push(l);
+            }
+            let heal = at + Duration::from_secs(8);
+            ctx.poll_for(&mut tr, heal.saturating_duration_since(Instant::now()))
+                .await;
+            let healed = Instant::now();
+            ctx.c.connect_to("router-b", "link")?;
+            eprintln!("  [{:>6.1} s] link back", ctx.since());
+            lines.push(
+                match wait_heard(ctx, &SITE_B, healed, Duration::from_secs(60)).await {
+                    Some(d) => format!(
+                        "site-b's four agents heard again {:.1} s after the link came back",
+                        d.as_secs_f64()
+                    ),
+                    None => "PROBLEM: site-b not heard again within 60 s of the link's return"
+                        .into(),
+                },
+            );
+        }
         other => bail!(
-            "unknown scenario {other:?} (known: {})",
-            SCENARIOS.join(", ")
+            "unknown scenario {other:?} (known: {}, {})",
+            SCENARIOS.join(", "),
+            SITE_SCENARIOS.join(", ")
         ),
     }
     ctx.drive(&mut tr, until).await;
+    if name == "link-cut" {
+        let after = odometers(ctx);
+        let moved: Vec<String> = SITE_B
+            .iter()
+            .filter_map(|a| {
+                let d = after.get(*a)? - odo_before.get(*a).copied().unwrap_or(0.0);
+                (d > 0.5).then(|| format!("{a} {d:.1} m"))
+            })
+            .collect();
+        lines.push(if moved.is_empty() {
+            "PROBLEM: no site-b robot moved: nothing crossed the link".into()
+        } else {
+            format!(
+                "site-b robots driven across the link, by the world's odometers: {}",
+                moved.join(", ")
+            )
+        });
+    }
+    finish(ctx, name, t_start, &tr, lines, &before, claims_before).await
+}
+
+/// A scenario's end: its missions' ends, the verdict, the report.
+async fn finish(
+    ctx: &mut Ctx,
+    name: &str,
+    t_start: Instant,
+    tr: &Tracker,
+    mut lines: Vec<String>,
+    before: &WorldMetrics,
+    claims_before: usize,
+) -> Result<Vec<String>> {
     for (text, end, took, _) in &tr.ends {
         lines.push(format!("mission {text:?}: {end:?} after {took:.1} s"));
     }
-    let mut bad = ctx.verdict(&tr, &before, claims_before).await;
+    let mut bad = ctx.verdict(tr, before, claims_before).await;
     bad.extend(
         lines
             .iter()
@@ -918,8 +1101,13 @@ async fn soak_fault(ctx: &mut Ctx, tr: &mut Tracker) -> Result<String> {
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> Result<()> {
     let cli = Cli::parse();
+    let known: &[&str] = if cli.sites == 2 {
+        &SITE_SCENARIOS
+    } else {
+        &SCENARIOS
+    };
     let names: Vec<String> = if cli.scenarios == "all" {
-        SCENARIOS.iter().map(|s| s.to_string()).collect()
+        known.iter().map(|s| s.to_string()).collect()
     } else {
         cli.scenarios
             .split(',')
@@ -927,9 +1115,16 @@ async fn main() -> Result<()> {
             .collect()
     };
     for n in &names {
-        if !SCENARIOS.contains(&n.as_str()) {
-            bail!("unknown scenario {n:?} (known: {})", SCENARIOS.join(", "));
+        if !known.contains(&n.as_str()) {
+            bail!(
+                "unknown scenario {n:?} for {} site(s) (known: {})",
+                cli.sites,
+                known.join(", ")
+            );
         }
+    }
+    if cli.soak && cli.sites == 2 {
+        bail!("--soak runs on one site (--sites 1)");
     }
     if !flotilla_tests::compose::available() {
         bail!("container-chaos needs a Docker engine and docker-compose on this machine");
@@ -939,10 +1134,10 @@ async fn main() -> Result<()> {
         .with_context(|| format!("loading {}", file.display()))?;
     let t0 = Instant::now();
     eprintln!(
-        "== bringing the compose fleet up (project {}, port {}, fleet {})",
-        cli.project, cli.port, cli.fleet
+        "== bringing the compose fleet up (project {}, port {}, fleet {}, {} site(s))",
+        cli.project, cli.port, cli.fleet, cli.sites
     );
-    let c = Compose::up(&cli.project, cli.port, &cli.fleet)?;
+    let c = Compose::up_sites(&cli.project, cli.port, &cli.fleet, cli.sites)?;
     let up_s = t0.elapsed().as_secs_f64();
     let keys = FleetKeys::new(FleetName::new(cli.fleet.clone())?);
     let s = session_as(
@@ -998,7 +1193,7 @@ async fn main() -> Result<()> {
         }
     }
     println!();
-    for kind in ["kill -9", "pause", "cut"] {
+    for kind in ["kill -9", "pause", "cut", "link cut"] {
         let det: Vec<f64> = ctx
             .failovers
             .iter()
