@@ -250,7 +250,10 @@ mod tests {
         let subjects = p["subjects"].as_array().unwrap();
         assert!(!subjects.iter().any(|s| s["usernames"][0] == ROUTER_USER));
         for u in identities(&agents) {
-            assert!(subjects.iter().any(|s| s["usernames"][0] == u.as_str()), "{u}");
+            assert!(
+                subjects.iter().any(|s| s["usernames"][0] == u.as_str()),
+                "{u}"
+            );
         }
         // The router's own rules still bind an agent.
         assert!(denied(

@@ -21,7 +21,10 @@ use std::time::Instant;
 
 /// Echoes every line of `from` to the test's output and keeps the ones a
 /// failure report needs (verdicts, problems, errors).
-fn relay(from: impl Read + Send + 'static, keep: Arc<Mutex<Vec<String>>>) -> std::thread::JoinHandle<()> {
+fn relay(
+    from: impl Read + Send + 'static,
+    keep: Arc<Mutex<Vec<String>>>,
+) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         for line in BufReader::new(from).lines().map_while(Result::ok) {
             println!("{line}");

@@ -749,7 +749,10 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
             for target in ["router", a_ip.as_str()] {
                 let probe = format!("exec 3<>/dev/tcp/{target}/7447");
                 lines.push(
-                    match ctx.c.exec("worker-3", &["timeout", "3", "bash", "-c", &probe]) {
+                    match ctx
+                        .c
+                        .exec("worker-3", &["timeout", "3", "bash", "-c", &probe])
+                    {
                         Ok(_) => format!(
                             "PROBLEM: worker-3 (site-b) opened {target}:7447 of site-a directly"
                         ),
@@ -841,8 +844,9 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                         "site-b's four agents heard again {:.1} s after the link came back",
                         d.as_secs_f64()
                     ),
-                    None => "PROBLEM: site-b not heard again within 60 s of the link's return"
-                        .into(),
+                    None => {
+                        "PROBLEM: site-b not heard again within 60 s of the link's return".into()
+                    }
                 },
             );
         }
