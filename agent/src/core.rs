@@ -417,7 +417,7 @@ impl Core {
             Inbound::Table(t) => {
                 if t.agent != self.me.id {
                     self.table.merge(&t.tasks, t.highest_round);
-                    self.members.on_table_merged();
+                    self.members.on_table_merged(&t.agent);
                     if self.votes_from.is_none() {
                         self.votes_from = Some(now + self.params.vote_wait);
                     }

@@ -44,9 +44,13 @@ pub struct Membership {
     /// When the control half of the last tick ran.
     last_exec: Option<Time>,
     /// Since when a table re-sync has been awaited (after regaining
-    /// sight): the agent holds still until a peer's table was merged, so a
-    /// commit it missed while frozen or cut off fences it first.
-    resync: Option<Time>,
+    /// sight), and the peers whose tables were merged since: the agent
+    /// holds still until those peers and itself weigh a quorum, so a commit
+    /// it missed while frozen or cut off fences it first. One peer is not
+    /// enough: a peer cut off on the same side of a partition is as stale
+    /// as this agent, and only a quorum's tables are sure to meet the side
+    /// that could commit.
+    resync: Option<(Time, BTreeSet<RobotId>)>,
 }
 
 impl Membership {
@@ -118,9 +122,24 @@ impl Membership {
         }
     }
 
-    /// A peer's table was merged: the re-sync is answered.
-    pub fn on_table_merged(&mut self) {
-        self.resync = None;
+    /// Peer `from`'s table was merged: the re-sync is answered once the
+    /// peers merged since it began and this agent weigh a quorum.
+    pub fn on_table_merged(&mut self, from: &RobotId) {
+        let Some((_, merged)) = self.resync.as_mut() else {
+            return;
+        };
+        if *from != self.me && self.weights.contains_key(from) {
+            merged.insert(from.clone());
+        }
+        let mine = self.weights.get(&self.me).copied().unwrap_or(0.0);
+        let w = mine
+            + merged
+                .iter()
+                .filter_map(|id| self.weights.get(id))
+                .sum::<f64>();
+        if consensus::membership_quorum(w, self.total_weight) {
+            self.resync = None;
+        }
     }
 
     /// Whether a re-sync is still awaited.
@@ -176,11 +195,12 @@ impl Membership {
         self.last_exec = Some(now);
         let mut sync = false;
         if sees_quorum && !self.had_sight {
-            self.resync = Some(now);
+            self.resync = Some((now, BTreeSet::new()));
             sync = true;
-        } else if let Some(t) = self.resync {
-            if now.since(t) > RESYNC_RETRY {
-                self.resync = Some(now);
+        } else if let Some((t, _)) = self.resync.as_mut() {
+            // Asked again; the tables merged so far still count.
+            if now.since(*t) > RESYNC_RETRY {
+                *t = now;
                 sync = true;
             }
         }
@@ -190,5 +210,61 @@ impl Membership {
             sync,
             stalled,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fleet() -> FleetConfig {
+        FleetConfig::load(None).unwrap()
+    }
+
+    fn rid(s: &str) -> RobotId {
+        RobotId::new(s).unwrap()
+    }
+
+    /// A scout cut off with three others of a partition regains sight of
+    /// the fleet: its three fellows' tables (4.0 of 9.5 with its own
+    /// weight) do not end its re-sync, a table of the side that could
+    /// commit does.
+    #[test]
+    fn a_re_sync_ends_only_when_a_quorum_s_tables_were_merged() {
+        let me = rid("scout-1");
+        let mut m = Membership::new(me.clone(), fleet(), Duration::from_millis(400));
+        let t0 = Time::from_millis(1_000);
+        for a in m.fleet().agents.clone() {
+            m.on_alive(a.id.clone(), true);
+            m.on_peer_state(&a.id, t0);
+        }
+        let s = m.check_sight(t0);
+        assert!(s.sees_quorum && s.sync && m.resyncing());
+        for fellow in ["worker-3", "worker-4", "specialist-1"] {
+            m.on_table_merged(&rid(fellow));
+            assert!(
+                m.resyncing(),
+                "after {fellow}'s table: 4.0 of 9.5 is no quorum"
+            );
+        }
+        m.on_table_merged(&me);
+        assert!(m.resyncing(), "its own table does not count");
+        // Asked again after a second: what was merged still counts.
+        // Control ticks every 100 ms, peers heard at each.
+        let mut t = t0;
+        let mut asked = false;
+        while t < t0 + RESYNC_RETRY + Duration::from_millis(150) {
+            t = t + Duration::from_millis(100);
+            for a in m.fleet().agents.clone() {
+                m.on_peer_state(&a.id, t);
+            }
+            asked |= m.check_sight(t).sync;
+        }
+        assert!(asked && m.resyncing());
+        m.on_table_merged(&rid("worker-1"));
+        assert!(
+            !m.resyncing(),
+            "5.0 of 9.5 is a quorum: the re-sync is answered"
+        );
     }
 }

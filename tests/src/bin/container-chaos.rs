@@ -135,7 +135,10 @@ fn odometers(ctx: &Ctx) -> std::collections::BTreeMap<String, f64> {
 }
 
 /// The missions each scenario sends: two carries (four tasks each) and a
-/// navigation or inspection, moving different objects.
+/// navigation or inspection. Every carry moves an object no earlier
+/// scenario moved, from where the scenario put it: the suite is about
+/// faults, and picking an object up where an earlier carry left it (on a
+/// table's far side, say) is issue 10's, not this suite's, question.
 fn missions_of(name: &str) -> [&'static str; 3] {
     match name {
         "kill3" => [
@@ -149,23 +152,23 @@ fn missions_of(name: &str) -> [&'static str; 3] {
             "Inspect the inspection-bay",
         ],
         "partition" => [
-            "Pick up cup-blue and place it at the table",
+            "Pick up cup-white and place it at the table",
             "Pick up part-1 and place it at the packing-station",
             "Go to the kitchen",
         ],
         "loss" => [
-            "Pick up book-1 and place it at the packing-station",
-            "Pick up cup-red and place it at the kitchen",
+            "Pick up book-2 and place it at the packing-station",
+            "Pick up box-2 and place it at the kitchen",
             "Inspect the inspection-bay",
         ],
         "gateway-restart" => [
-            "Pick up cup-blue and place it at the kitchen",
-            "Pick up box-1 and place it at the table",
+            "Pick up box-3 and place it at the kitchen",
+            "Pick up box-blue and place it at the table",
             "Go to the exit",
         ],
         _ => [
-            "Pick up part-1 and place it at the table",
-            "Pick up book-1 and place it at the kitchen",
+            "Pick up part-2 and place it at the table",
+            "Pick up cube-red and place it at the kitchen",
             "Inspect the inspection-bay",
         ],
     }
