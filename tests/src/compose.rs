@@ -33,6 +33,9 @@ pub struct Compose {
 }
 
 /// Runs `cmd`, failing with its stderr when it fails; returns stdout.
+/// How often [`Compose::pause`] tries to freeze a container.
+pub const PAUSE_TRIES: u32 = 5;
+
 fn run(cmd: &mut Command) -> Result<String> {
     let out = cmd
         .stdin(Stdio::null())
@@ -230,9 +233,37 @@ impl Compose {
         self.docker(&["start"], service)
     }
 
-    /// Freezes every process of the service (cgroup freezer).
+    /// Freezes every process of the service (cgroup freezer). The kernel
+    /// may fail to freeze a cgroup in time under load ("OCI runtime pause
+    /// failed: unable to freeze", seen on CI); runc thaws it again then,
+    /// so the pause is tried up to [`PAUSE_TRIES`] times. Returns when the
+    /// pause that took was started.
     pub fn pause(&self, service: &str) -> Result<std::time::Instant> {
-        self.docker(&["pause"], service)
+        let id = self.container(service)?;
+        let mut last = None;
+        for attempt in 1..=PAUSE_TRIES {
+            let at = std::time::Instant::now();
+            match run(Command::new("docker").arg("pause").arg(&id)) {
+                Ok(_) => return Ok(at),
+                Err(e) => {
+                    let paused = run(Command::new("docker").args([
+                        "inspect",
+                        "-f",
+                        "{{.State.Paused}}",
+                        &id,
+                    ]));
+                    if paused.as_deref().is_ok_and(|p| p == "true") {
+                        return Ok(at);
+                    }
+                    eprintln!(
+                        "  docker pause {service} failed (try {attempt} of {PAUSE_TRIES}): {e}"
+                    );
+                    last = Some(e);
+                    std::thread::sleep(std::time::Duration::from_millis(200));
+                }
+            }
+        }
+        Err(last.unwrap_or_else(|| anyhow::anyhow!("docker pause {service}: no try made")))
     }
 
     /// Thaws a paused service.

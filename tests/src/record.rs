@@ -31,6 +31,10 @@ pub type Rest = (Instant, String, [f32; 2]);
 /// A grasp the world reported: (when, robot, object).
 pub type Grasp = (Instant, String, String);
 
+/// A collision the world reported: (when, robot, the other party as the
+/// world names it, estimated peak force in N).
+pub type Hit = (Instant, String, String, f32);
+
 /// The world's record as heard on its streams: grasps from
 /// `world/events`, rests and the latest state from `world/state`. Drop it
 /// to stop listening.
@@ -39,6 +43,7 @@ pub struct WorldRecord {
     /// Robots the world's command watchdog stopped: (when, robot, ms
     /// since its last command).
     timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>>,
+    hits: Arc<Mutex<Vec<Hit>>>,
     rests: Arc<Mutex<Vec<Rest>>>,
     latest: Arc<Mutex<Option<WorldState>>>,
     _events: zenoh::pubsub::Subscriber<()>,
@@ -54,7 +59,8 @@ impl WorldRecord {
     pub async fn new(s: &zenoh::Session, keys: &FleetKeys) -> Result<WorldRecord> {
         let grasps: Arc<Mutex<Vec<Grasp>>> = Arc::default();
         let timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>> = Arc::default();
-        let (g, to) = (grasps.clone(), timeouts.clone());
+        let hits: Arc<Mutex<Vec<Hit>>> = Arc::default();
+        let (g, to, hi) = (grasps.clone(), timeouts.clone(), hits.clone());
         let events = s
             .declare_subscriber(keys.key(&Key::WorldEvents))
             .callback(move |sample| {
@@ -68,6 +74,21 @@ impl WorldRecord {
                         EventKind::CommandTimeout { robot, after_ms } => {
                             if let Ok(mut t) = to.lock() {
                                 t.push((Instant::now(), robot.to_string(), after_ms));
+                            }
+                        }
+                        EventKind::Collision {
+                            robot,
+                            other,
+                            force_n,
+                            ..
+                        } => {
+                            if let Ok(mut h) = hi.lock() {
+                                h.push((
+                                    Instant::now(),
+                                    robot.to_string(),
+                                    body_name(&other),
+                                    force_n,
+                                ));
                             }
                         }
                         _ => {}
@@ -108,6 +129,7 @@ impl WorldRecord {
         Ok(WorldRecord {
             grasps,
             timeouts,
+            hits,
             rests,
             latest,
             _events: events,
@@ -123,6 +145,14 @@ impl WorldRecord {
                 .find(|(at, r, _)| *at >= since && r == robot)
                 .map(|(at, _, ms)| (*at, *ms))
         })
+    }
+
+    /// The collisions the world reported after `since`, oldest first.
+    pub fn collisions_since(&self, since: Instant) -> Vec<Hit> {
+        self.hits
+            .lock()
+            .map(|h| h.iter().filter(|c| c.0 >= since).cloned().collect())
+            .unwrap_or_default()
     }
 
     /// The latest world state heard.
@@ -179,6 +209,16 @@ impl WorldRecord {
                 })
             })
             .collect()
+    }
+}
+
+/// "robot worker-2", "person human-1", "shelf-a" (a wall, shelf or door).
+fn body_name(b: &flotilla_protocol::event::Body) -> String {
+    use flotilla_protocol::event::Body;
+    match b {
+        Body::Robot(r) => format!("robot {r}"),
+        Body::Human(h) => format!("person {h}"),
+        Body::Static(s) => s.clone(),
     }
 }
 

@@ -388,6 +388,7 @@ impl Ctx {
         tr: &Tracker,
         before: &WorldMetrics,
         claims_before: usize,
+        from: Instant,
     ) -> Vec<String> {
         let mut bad = Vec::new();
         for (text, end, _, _) in &tr.ends {
@@ -418,6 +419,19 @@ impl Ctx {
                 let rs = m.collisions.robot_static - before.collisions.robot_static;
                 let rh = m.collisions.robot_human - before.collisions.robot_human;
                 eprintln!("  collisions robot-robot {rr}, robot-structure {rs}, a person walking into a robot {rh}");
+                // Who hit what, when and where, by the world's record.
+                let poses = self.world.latest();
+                for (at, robot, other, force) in self.world.collisions_since(from) {
+                    let pose = poses
+                        .as_ref()
+                        .and_then(|w| w.robots.iter().find(|r| r.id.as_str() == robot))
+                        .map(|r| format!(" (now at {:.1}, {:.1})", r.pose.x, r.pose.y))
+                        .unwrap_or_default();
+                    eprintln!(
+                        "    [{:>6.1} s] {robot} hit {other}, {force:.0} N{pose}",
+                        at.duration_since(self.t0).as_secs_f64()
+                    );
+                }
                 if rr > 0 || rs > 0 {
                     bad.push(format!(
                         "robots collided: {rr} with robots, {rs} with the structure"
@@ -898,7 +912,7 @@ async fn finish(
     for (text, end, took, _) in &tr.ends {
         lines.push(format!("mission {text:?}: {end:?} after {took:.1} s"));
     }
-    let mut bad = ctx.verdict(tr, before, claims_before).await;
+    let mut bad = ctx.verdict(tr, before, claims_before, t_start).await;
     bad.extend(
         lines
             .iter()
@@ -1002,7 +1016,8 @@ async fn soak(ctx: &mut Ctx, cli: &Cli) -> Result<Vec<String>> {
     let before = ctx.metrics().await?;
     let mut tr = Tracker::default();
     let mut mrng = SplitMix64::new(cli.seed);
-    let send_until = Instant::now() + Duration::from_secs_f64(cli.minutes * 60.0);
+    let soak_from = Instant::now();
+    let send_until = soak_from + Duration::from_secs_f64(cli.minutes * 60.0);
     let gap = |rng: &mut SplitMix64| {
         Duration::from_secs_f64(cli.fault_every_s * (0.5 + rng.below(1000) as f64 / 1000.0))
     };
@@ -1033,7 +1048,7 @@ async fn soak(ctx: &mut Ctx, cli: &Cli) -> Result<Vec<String>> {
     }
     let drain = Instant::now() + Duration::from_secs_f64(cli.deadline_minutes * 60.0);
     ctx.drive(&mut tr, drain).await;
-    let mut bad = ctx.verdict(&tr, &before, 0).await;
+    let mut bad = ctx.verdict(&tr, &before, 0, soak_from).await;
     let accepted = tr.ends.len() - tr.count(|e| matches!(e, End::Refused(_)));
     let completed = tr.count(|e| *e == End::Completed);
     println!("\n### soak seed {} ({} faults)", cli.seed, faults);
