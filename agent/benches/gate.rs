@@ -121,6 +121,7 @@ fn main() {
             spec: &spec,
             mirror: &mirror,
             latch: None,
+            loop_latency: Duration::ZERO,
         };
         c.bench_function(&format!("gate_decision/{name}"), |b| {
             b.iter(|| black_box(check(black_box(&cmd), &input, &cfg)))

@@ -309,7 +309,7 @@ impl Core {
     pub fn handle(&mut self, now: Time, msg: Inbound) {
         match msg {
             Inbound::World(w) => {
-                self.guard.on_world(&w);
+                self.guard.on_world(&w, now);
                 self.view.set_world(w, now);
             }
             Inbound::Scenario(s) => {

@@ -99,6 +99,31 @@ pub struct GateConfig {
     pub command_hold_s: f32,
 }
 
+/// The agent's control period the measured loop latency is padded with
+/// (s): a command stays in force until the next tick's (50 Hz).
+pub const CONTROL_PERIOD_S: f32 = 0.02;
+
+impl GateConfig {
+    /// This configuration with the reaction time the command loop really
+    /// has: `reaction_s`, or the measured loop latency plus one control
+    /// period when that is longer. The snapshot a command is computed on
+    /// is already that old in the world when the command takes effect
+    /// (the way in is not in the snapshot's age), so under load — two
+    /// router hops, a starved CPU — the robot runs on further than the
+    /// fixed 0.1 s allows. Suspected cause of the two structure contacts
+    /// of one two-site container run on CI (docs/safety.md).
+    pub fn reaction_for(&self, loop_latency: Duration) -> GateConfig {
+        let measured = loop_latency.as_secs_f32() + CONTROL_PERIOD_S;
+        if loop_latency.is_zero() || measured <= self.reaction_s {
+            return self.clone();
+        }
+        GateConfig {
+            reaction_s: measured,
+            ..self.clone()
+        }
+    }
+}
+
 impl Default for GateConfig {
     fn default() -> Self {
         GateConfig {
@@ -177,6 +202,12 @@ pub struct GateInput<'a> {
     /// Why a protective stop is latched (a contact over the force limit),
     /// if one is: every command is refused until an explicit release.
     pub latch: Option<&'a str>,
+    /// The command loop's measured latency: the recent longest time from a
+    /// command sent to a snapshot showing the world applied it
+    /// ([`crate::guard::Guard::loop_latency`]; zero when unmeasured). The
+    /// reaction time the rules use is at least this plus one control
+    /// period ([`GateConfig::reaction_for`]).
+    pub loop_latency: Duration,
 }
 
 fn speed(t: &Twist2) -> f32 {
@@ -237,6 +268,7 @@ fn cap_toward(cmd: &RobotCommand, yaw: f32, dir: [f32; 2], cap: f32) -> Option<R
 
 /// Checks `cmd` for the robot in `input`.
 pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Decision {
+    let cfg = &cfg.reaction_for(input.loop_latency);
     let t = &cmd.twist;
     // 0. A latched contact stop: nothing moves, nothing grips.
     if let Some(why) = input.latch {
@@ -765,6 +797,16 @@ mod tests {
     }
 
     fn decide(w: &WorldState, sc: &Scenario, c: &RobotCommand, age_ms: u64) -> Decision {
+        decide_on_loop(w, sc, c, age_ms, Duration::ZERO)
+    }
+
+    fn decide_on_loop(
+        w: &WorldState,
+        sc: &Scenario,
+        c: &RobotCommand,
+        age_ms: u64,
+        loop_latency: Duration,
+    ) -> Decision {
         let me = w
             .robots
             .iter()
@@ -781,8 +823,36 @@ mod tests {
             spec,
             mirror: &mirror,
             latch: None,
+            loop_latency,
         };
         check(c, &input, &GateConfig::default())
+    }
+
+    /// A slow command loop (the snapshot is that much older in the world
+    /// when the command takes effect) admits less speed toward a wall: the
+    /// reaction time is the measured latency plus a control period when
+    /// that exceeds the configured 0.1 s, and no less otherwise.
+    #[test]
+    fn a_slow_command_loop_admits_less_speed_toward_a_wall() {
+        let sc = tiny();
+        // Facing +x, its hull 0.6 m short of the east wall (face at 11.9 m):
+        // 0.1 s admits ~0.97 m/s, 0.42 s ~0.73 m/s.
+        let w = world(&sc, [11.05, 7.0], &[]);
+        let c = cmd(1.0);
+        let speed_on = |ms: u64| {
+            let d = decide_on_loop(&w, &sc, &c, 20, Duration::from_millis(ms));
+            let t = sent_twist(&d, &c);
+            t.vx.hypot(t.vy)
+        };
+        let (fast, quick, slow) = (speed_on(0), speed_on(50), speed_on(400));
+        assert!(fast > 0.3, "a clear metre admits some speed: {fast}");
+        assert_eq!(fast, quick, "50 ms + a control period is within 0.1 s");
+        assert!(
+            slow < fast - 0.1,
+            "400 ms of loop must slow it: {slow} vs {fast}"
+        );
+        let cfg = GateConfig::default().reaction_for(Duration::from_millis(400));
+        assert!((cfg.reaction_s - (0.4 + CONTROL_PERIOD_S)).abs() < 1e-6);
     }
 
     /// Backing "straight away" from a person inside S_p turns the command;
@@ -1132,6 +1202,7 @@ mod tests {
             spec: sc.robot(&me.id).unwrap(),
             mirror: &mirror,
             latch: Some("contact 180 N with shelf-1"),
+            loop_latency: Duration::ZERO,
         };
         let cfg = GateConfig::default();
         assert!(matches!(

@@ -48,7 +48,26 @@ pub struct Guard {
     decisions: u64,
     audits: VecDeque<SafetyAudit>,
     outbox: Vec<SafetyAudit>,
+    /// The latest commands' seq and send time, oldest first.
+    sent: VecDeque<(u64, Time)>,
+    /// Loop-latency samples (when seen, sent → seen applied), oldest first.
+    loop_samples: VecDeque<(Time, std::time::Duration)>,
+    /// The newest `cmd_seq` a snapshot showed applied.
+    seen_seq: u64,
+    /// Whether the last tick's loop latency was over the configured
+    /// reaction time (logged on change).
+    slow_loop: bool,
+    /// Loop-latency samples taken so far.
+    loop_count: u64,
 }
+
+/// A loop-latency summary is logged every this many samples (~30 s).
+const LOOP_LOG_EVERY: u64 = 1_500;
+
+/// Send times kept to match the world's `cmd_seq` against (2.5 s at 50 Hz).
+const SENT_KEPT: usize = 128;
+/// The loop latency is the longest sample this recent.
+pub const LOOP_LATENCY_WINDOW: std::time::Duration = std::time::Duration::from_secs(3);
 
 impl Guard {
     /// The guard of robot `id`; its commands are numbered from
@@ -66,6 +85,11 @@ impl Guard {
             decisions: 0,
             audits: VecDeque::new(),
             outbox: Vec::new(),
+            sent: VecDeque::new(),
+            loop_samples: VecDeque::new(),
+            seen_seq: 0,
+            slow_loop: false,
+            loop_count: 0,
         }
     }
 
@@ -84,13 +108,56 @@ impl Guard {
         }
     }
 
-    /// Moves the mirror to a new snapshot.
-    pub fn on_world(&mut self, world: &WorldState) {
+    /// Moves the mirror to a new snapshot, arrived at `now`, and times the
+    /// command loop by the newest command it shows applied.
+    pub fn on_world(&mut self, world: &WorldState, now: Time) {
         if let Some(m) = self.mirror.as_mut() {
             if m.world_step() != Some(world.step) {
                 m.update(world);
             }
         }
+        let Some(seq) = world.robot(&self.id).map(|r| r.cmd_seq) else {
+            return;
+        };
+        if seq <= self.seen_seq {
+            return;
+        }
+        self.seen_seq = seq;
+        while self.sent.front().is_some_and(|(s, _)| *s < seq) {
+            self.sent.pop_front();
+        }
+        if let Some((_, at)) = self.sent.front().filter(|(s, _)| *s == seq) {
+            self.loop_samples.push_back((now, now.since(*at)));
+            self.loop_count += 1;
+            if self.loop_count % LOOP_LOG_EVERY == 0 {
+                let mut ms: Vec<u64> = self
+                    .loop_samples
+                    .iter()
+                    .map(|(_, d)| d.as_millis() as u64)
+                    .collect();
+                ms.sort_unstable();
+                tracing::info!(
+                    agent = %self.id,
+                    samples = ms.len(),
+                    p50_ms = ms[ms.len() / 2],
+                    max_ms = ms[ms.len() - 1],
+                    "command loop latency over the last 3 s"
+                );
+            }
+        }
+    }
+
+    /// The command loop's latency at `now`: the longest time, among the
+    /// samples of the last [`LOOP_LATENCY_WINDOW`], from a command sent to
+    /// a snapshot showing it applied (zero when none). It covers the way
+    /// out, the world's step and publish period, and the way back.
+    pub fn loop_latency(&self, now: Time) -> std::time::Duration {
+        self.loop_samples
+            .iter()
+            .filter(|(at, _)| now.since(*at) <= LOOP_LATENCY_WINDOW)
+            .map(|(_, d)| *d)
+            .max()
+            .unwrap_or_default()
     }
 
     /// A world event: a contact of this robot over the force limit
@@ -175,6 +242,17 @@ impl Guard {
         let mut asked = RobotCommand::velocity(self.id.clone(), self.cmd_seq, twist);
         asked.gripper = gripper;
         asked.door = door;
+        if self.sent.len() >= SENT_KEPT {
+            self.sent.pop_front();
+        }
+        self.sent.push_back((self.cmd_seq, now));
+        while self
+            .loop_samples
+            .front()
+            .is_some_and(|(at, _)| now.since(*at) > LOOP_LATENCY_WINDOW)
+        {
+            self.loop_samples.pop_front();
+        }
         self.gate(view, now, asked)
     }
 
@@ -213,6 +291,16 @@ impl Guard {
                 decision: Decision::Approve,
             };
         };
+        let loop_latency = self.loop_latency(now);
+        let slow = loop_latency.as_secs_f32() + gate::CONTROL_PERIOD_S > self.config.reaction_s;
+        if slow != self.slow_loop {
+            self.slow_loop = slow;
+            if slow {
+                tracing::warn!(agent = %self.id, loop_ms = loop_latency.as_millis() as u64, reaction_ms = (self.config.reaction_s * 1000.0) as u64, "command loop slower than the gate's reaction time: the gate uses the measured latency");
+            } else {
+                tracing::info!(agent = %self.id, loop_ms = loop_latency.as_millis() as u64, "command loop back within the gate's reaction time");
+            }
+        }
         let input = gate::GateInput {
             world,
             world_age: age,
@@ -221,6 +309,7 @@ impl Guard {
             spec,
             mirror,
             latch: self.latch.as_deref(),
+            loop_latency,
         };
         let decision = gate::check(&asked, &input, &self.config);
         let (sent, rule, verdict, reason) = match &decision {
@@ -329,4 +418,56 @@ pub fn world_hash(w: &WorldState) -> u64 {
         eat(u64::from(p.pose.x.to_bits()) << 32 | u64::from(p.pose.y.to_bits()));
     }
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gate::testkit::{tiny, world};
+    use std::time::Duration;
+
+    /// The loop latency is the time from a command sent to the first
+    /// snapshot showing the world applied it, the longest of the last
+    /// window's samples; older or repeated `cmd_seq`s add nothing.
+    #[test]
+    fn the_loop_latency_is_timed_from_a_command_to_a_snapshot_showing_it_applied() {
+        let sc = tiny();
+        let id = RobotId::new("worker-1".to_string()).unwrap();
+        let mut g = Guard::new(id, GateConfig::default(), 100);
+        let view = WorldView::new();
+        let ms = Time::from_millis;
+        assert_eq!(g.loop_latency(ms(0)), Duration::ZERO, "unmeasured");
+        let first = g
+            .command(&view, ms(1_000), Twist2::ZERO, None, None)
+            .sent
+            .seq;
+        let second = g
+            .command(&view, ms(1_150), Twist2::ZERO, None, None)
+            .sent
+            .seq;
+        assert_eq!((first, second), (101, 102));
+        let mut w = world(&sc, [2.0, 2.0], &[]);
+        let me = |w: &mut WorldState, seq: u64| {
+            if let Some(r) = w.robots.iter_mut().find(|r| r.id.as_str() == "worker-1") {
+                r.cmd_seq = seq;
+            }
+        };
+        me(&mut w, first);
+        g.on_world(&w, ms(1_180));
+        assert_eq!(g.loop_latency(ms(1_180)), Duration::from_millis(180));
+        // The same seq again, and an older one: no new sample.
+        g.on_world(&w, ms(1_185));
+        me(&mut w, 50);
+        g.on_world(&w, ms(1_190));
+        me(&mut w, second);
+        g.on_world(&w, ms(1_200));
+        assert_eq!(
+            g.loop_latency(ms(1_200)),
+            Duration::from_millis(180),
+            "the longest"
+        );
+        // The window passes with no new sample.
+        let _ = g.command(&view, ms(4_500), Twist2::ZERO, None, None);
+        assert_eq!(g.loop_latency(ms(4_500)), Duration::ZERO);
+    }
 }

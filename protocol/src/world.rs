@@ -38,6 +38,11 @@ pub struct RobotState {
     pub cmd_timed_out: bool,
     /// Distance travelled since the world started, metres.
     pub odometer: f64,
+    /// `seq` of the newest command the world applied for this robot (0:
+    /// none yet). An agent times its command loop by it: sent → seen
+    /// applied in a snapshot (docs/safety.md, the measured reaction time).
+    #[serde(default)]
+    pub cmd_seq: u64,
 }
 
 impl RobotState {

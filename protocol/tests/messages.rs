@@ -80,6 +80,7 @@ fn robot_state() -> RobotState {
         battery: 0.8,
         charging: false,
         cmd_timed_out: false,
+        cmd_seq: 0,
         odometer: 12.5,
     }
 }

@@ -1133,6 +1133,7 @@ impl World {
             battery: r.battery,
             charging: r.charging,
             cmd_timed_out: r.cmd_timed_out,
+            cmd_seq: r.last_seq.unwrap_or(0),
             odometer: r.odometer,
         }
     }

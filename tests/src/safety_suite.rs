@@ -1298,7 +1298,7 @@ impl Sim<'_> {
         // to it. Its age is counted from when it was taken, so a delayed
         // stream is as old to the gate as it is to the agent.
         if let Some(snap) = snap.filter(|s| a.view_step != Some(s.step)) {
-            a.guard.on_world(snap);
+            a.guard.on_world(snap, t_now);
             a.view.set_world(
                 std::sync::Arc::new(snap.clone()),
                 Time::from_millis(snap.step * STEP_MS),
