@@ -454,7 +454,7 @@ pub mod observer {
     use flotilla_protocol::ids::{RobotId, TaskId};
     use flotilla_protocol::keys::{FleetKeys, Key};
     use flotilla_protocol::world::WorldState;
-    use std::collections::BTreeMap;
+    use std::collections::{BTreeMap, BTreeSet};
     use std::sync::{Arc, Mutex};
     use std::time::Instant;
 
@@ -481,6 +481,16 @@ pub mod observer {
         /// Every withdrawal of an agent's liveliness token (declared gone):
         /// when, who.
         pub gone: Vec<(Instant, RobotId)>,
+        /// Agents whose token is withdrawn and not declared again: their
+        /// claims do not count. A state of a killed incarnation can reach
+        /// the observer after its token's withdrawal (declarations travel
+        /// at a higher priority than data and may overtake a queued state).
+        /// The likely cause of the container suite's one kill3 failure:
+        /// worker-2's re-commit (82 ms after worker-1 was declared gone)
+        /// counted as a double claim beside one worker-1 claim. A
+        /// restarted, resumed or reconnected agent declares its token
+        /// again first.
+        pub absent: BTreeSet<RobotId>,
     }
 
     impl Seen {
@@ -495,6 +505,9 @@ pub mod observer {
         }
 
         fn claim(&mut self, id: &RobotId, task: Option<TaskId>) {
+            if self.absent.contains(id) {
+                return;
+            }
             match task {
                 Some(t) => {
                     let now = Instant::now();
@@ -662,11 +675,14 @@ pub mod observer {
                 .liveliness()
                 .declare_subscriber(keys.all_alive())
                 .callback(move |x| {
-                    if x.kind() == zenoh::sample::SampleKind::Delete {
-                        if let Ok(Key::Alive(id)) = k.parse(x.key_expr().as_str()) {
-                            let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                    if let Ok(Key::Alive(id)) = k.parse(x.key_expr().as_str()) {
+                        let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                        if x.kind() == zenoh::sample::SampleKind::Delete {
                             g.claim(&id, None);
+                            g.absent.insert(id.clone());
                             g.gone.push((Instant::now(), id));
+                        } else {
+                            g.absent.remove(&id);
                         }
                     }
                 })
