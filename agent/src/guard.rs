@@ -129,7 +129,7 @@ impl Guard {
         if let Some((_, at)) = self.sent.front().filter(|(s, _)| *s == seq) {
             self.loop_samples.push_back((now, now.since(*at)));
             self.loop_count += 1;
-            if self.loop_count % LOOP_LOG_EVERY == 0 {
+            if self.loop_count.is_multiple_of(LOOP_LOG_EVERY) {
                 let mut ms: Vec<u64> = self
                     .loop_samples
                     .iter()
