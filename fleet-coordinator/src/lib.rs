@@ -5,11 +5,13 @@
 //! list and cancel queries while publishing progress events.
 //!
 //! - [`intake`]: the gateway's logic, no I/O.
+//! - [`corpus`]: the mission language scored against operators' missions.
 //! - [`reach`]: whether the fleet can get to a mission's places at all
 //!   with the doors as they are (a refusal naming the closed door if not).
 //! - [`store`]: the redb mission store.
 //! - [`node`]: the Zenoh adapter.
 
+pub mod corpus;
 pub mod intake;
 pub mod node;
 pub mod reach;
