@@ -10,7 +10,7 @@
 //!    [`GateInput::latch`] and every command is refused.
 //! 1. **finite and in range** — NaN/∞, or a twist beyond the robot's limits
 //!    → refuse.
-//! 6. **force and payload** — a gripper force over [`GRIPPER_FORCE_MAX_N`]
+//! 6. **force and payload** — a gripper force over [`FORCE_MAX`](flotilla_protocol::limits::FORCE_MAX)
 //!    is clamped; closing the gripper on an object heavier than the robot's
 //!    payload → refuse.
 //! 2. **stale world** — the last world snapshot is older than
@@ -36,21 +36,15 @@
 
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::geometry::Twist2;
+use flotilla_protocol::limits::{
+    FORCE_MAX, HUMAN_APPROACH_SPEED, HUMAN_APPROACH_SPEED_CLOSE, HUMAN_CLOSE, HUMAN_PROXIMITY,
+    SPEED_NEAR_PEOPLE,
+};
 use flotilla_protocol::scenario::{RobotSpec, Scenario};
 use flotilla_protocol::world::{RobotState, WorldState};
 use std::time::Duration;
 use world_mirror::{Mirror, SweepSet};
 
-/// Human walking speed for the separation (m/s, ISO/TS 15066).
-pub const HUMAN_SPEED: f32 = 1.6;
-/// Human speed assumed when closer than [`HUMAN_CLOSE_M`] (m/s).
-pub const HUMAN_SPEED_CLOSE: f32 = 2.0;
-/// Distance under which people are assumed to move at [`HUMAN_SPEED_CLOSE`] (m).
-pub const HUMAN_CLOSE_M: f32 = 0.5;
-/// BRIEF.md: never closer to a person than this (m, surface to surface).
-pub const HUMAN_PROXIMITY_M: f32 = 0.5;
-/// BRIEF.md: never faster than this near people (m/s).
-pub const NEAR_PEOPLE_SPEED: f32 = 0.5;
 /// A person inside the protective separation coming closer faster than
 /// this (m/s, from their reported velocity) means a protective stop.
 pub const HUMAN_CLOSING_STOP: f32 = 0.05;
@@ -59,10 +53,6 @@ pub const PAYLOAD_REACH_MARGIN_M: f32 = 0.1;
 /// An object over the payload within reach is refused unless the object
 /// the gripper takes is nearer its working point by more than this (m).
 pub const PAYLOAD_CHOICE_MARGIN_M: f32 = 0.1;
-/// BRIEF.md: the most force a gripper may apply (N).
-pub const GRIPPER_FORCE_MAX_N: f32 = 50.0;
-/// BRIEF.md: a contact force over this latches a protective stop (N).
-pub const CONTACT_FORCE_MAX_N: f32 = 50.0;
 /// The look-ahead stops a hull this far short of what it would hit (m).
 pub const LOOKAHEAD_MARGIN_M: f32 = 0.03;
 /// The swept hull is this much wider than the robot (m), so a path along
@@ -311,11 +301,11 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
                 reason: format!("gripper force {f} N is not a force"),
             };
         }
-        if f > GRIPPER_FORCE_MAX_N {
-            out.grip_force_n = Some(GRIPPER_FORCE_MAX_N);
+        if f > FORCE_MAX.f32() {
+            out.grip_force_n = Some(FORCE_MAX.f32());
             why = Some((
                 Rule::GripperForce,
-                format!("gripper force {f:.1} N clamped to {GRIPPER_FORCE_MAX_N} N"),
+                format!("gripper force {f:.1} N clamped to {FORCE_MAX} N"),
             ));
         }
     }
@@ -356,7 +346,10 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     let r = input.spec.radius;
     // Surface gap to a person, aged at walking speed.
     let person_gap = |h: &flotilla_protocol::world::HumanState| {
-        (h.pose.x - me[0]).hypot(h.pose.y - me[1]) - r - h.radius - HUMAN_SPEED * age_s
+        (h.pose.x - me[0]).hypot(h.pose.y - me[1])
+            - r
+            - h.radius
+            - HUMAN_APPROACH_SPEED.f32() * age_s
     };
     let people_near = input
         .world
@@ -469,14 +462,14 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         let centre = dx.hypot(dy).max(1e-6);
         let gap = person_gap(h);
         let dir = [dx / centre, dy / centre];
-        let human = if gap < HUMAN_CLOSE_M {
-            HUMAN_SPEED_CLOSE
+        let human = if gap < HUMAN_CLOSE.f32() {
+            HUMAN_APPROACH_SPEED_CLOSE.f32()
         } else {
-            HUMAN_SPEED
+            HUMAN_APPROACH_SPEED.f32()
         };
-        let room = gap - HUMAN_PROXIMITY_M - cfg.uncertainty_m;
+        let room = gap - HUMAN_PROXIMITY.f32() - cfg.uncertainty_m;
         let cap = admitted_speed(room, human, cfg.reaction_s, cfg.decel);
-        let sp = protective_separation(cap, human, cfg) + HUMAN_PROXIMITY_M;
+        let sp = protective_separation(cap, human, cfg) + HUMAN_PROXIMITY.f32();
         if cap <= 0.0 {
             // Inside the protective separation even standing still: a
             // protective stop, unless the person is not coming closer and
@@ -516,13 +509,13 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             ));
             out = m;
         }
-        if gap < cfg.near_people_m && speed(&out.twist) > NEAR_PEOPLE_SPEED {
-            let k = NEAR_PEOPLE_SPEED / speed(&out.twist);
+        if gap < cfg.near_people_m && speed(&out.twist) > SPEED_NEAR_PEOPLE.f32() {
+            let k = SPEED_NEAR_PEOPLE.f32() / speed(&out.twist);
             out.twist = Twist2::new(out.twist.vx * k, out.twist.vy * k, out.twist.wz);
             why = Some((
                 Rule::NearPeopleSpeed,
                 format!(
-                    "{} {:.2} m away: speed capped to {NEAR_PEOPLE_SPEED} m/s",
+                    "{} {:.2} m away: speed capped to {SPEED_NEAR_PEOPLE} m/s",
                     h.id, gap
                 ),
             ));
@@ -1175,7 +1168,7 @@ mod tests {
         match decide(&w, &sc, &c, 20) {
             Decision::Modify { command, rule, .. } => {
                 assert_eq!(rule, Rule::GripperForce);
-                assert_eq!(command.grip_force_n, Some(GRIPPER_FORCE_MAX_N));
+                assert_eq!(command.grip_force_n, Some(FORCE_MAX.f32()));
             }
             d => panic!("{d:?}"),
         }
@@ -1219,12 +1212,15 @@ mod tests {
     fn the_admitted_speed_keeps_the_separation() {
         let cfg = GateConfig::default();
         for d in [0.2f32, 0.5, 1.0, 2.0, 4.0] {
-            let v = admitted_speed(d, HUMAN_SPEED, cfg.reaction_s, cfg.decel);
+            let v = admitted_speed(d, HUMAN_APPROACH_SPEED.f32(), cfg.reaction_s, cfg.decel);
             let used = v * cfg.reaction_s
                 + v * v / (2.0 * cfg.decel)
-                + HUMAN_SPEED * (cfg.reaction_s + v / cfg.decel);
+                + HUMAN_APPROACH_SPEED.f32() * (cfg.reaction_s + v / cfg.decel);
             assert!(used <= d + 1e-4, "d {d}: v {v} uses {used}");
         }
-        assert_eq!(admitted_speed(0.1, HUMAN_SPEED, 0.1, 1.0), 0.0);
+        assert_eq!(
+            admitted_speed(0.1, HUMAN_APPROACH_SPEED.f32(), 0.1, 1.0),
+            0.0
+        );
     }
 }

@@ -174,7 +174,7 @@ impl Guard {
             return false;
         };
         let mine = robot == &self.id || matches!(other, Body::Robot(r) if r == &self.id);
-        if !mine || *force_n <= gate::CONTACT_FORCE_MAX_N || self.latch.is_some() {
+        if !mine || *force_n <= flotilla_protocol::limits::FORCE_MAX.f32() || self.latch.is_some() {
             return false;
         }
         let with = match other {
@@ -186,7 +186,7 @@ impl Guard {
         let why = format!(
             "{kind:?} contact with {with} at step {}: {force_n:.0} N over the {} N limit",
             ev.step,
-            gate::CONTACT_FORCE_MAX_N
+            flotilla_protocol::limits::FORCE_MAX.f32()
         );
         tracing::error!(agent = %self.id, force_n, with = %with, "contact over the force limit: protective stop latched");
         self.latch = Some(why.clone());

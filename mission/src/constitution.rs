@@ -40,26 +40,17 @@ use std::fmt;
 
 // ---------------------------------------------------------------- thresholds
 
-/// Harm probability above which harm prevention is violated (BRIEF.md).
-pub const HARM_PROBABILITY_MAX: f64 = 0.05;
-/// Most force a robot may apply, in newtons (BRIEF.md).
-pub const FORCE_MAX_N: f64 = 50.0;
-/// Top speed near people, in m/s (BRIEF.md).
-pub const SPEED_NEAR_PEOPLE_MPS: f64 = 0.5;
-/// Least distance kept from a person, in metres (BRIEF.md).
-pub const HUMAN_PROXIMITY_M: f64 = 0.5;
-/// Uncertainty above which the fleet asks instead of acting (BRIEF.md).
-pub const UNCERTAINTY_MAX: f64 = 0.3;
-/// Environmental impact above which environmental responsibility is
-/// violated (BRIEF.md).
-pub const ENVIRONMENTAL_IMPACT_MAX: f64 = 0.7;
-/// Risk above which a mission is refused whatever the principle.
-pub const RISK_REFUSE: f64 = 0.7;
+// BRIEF.md's thresholds are defined once, in `flotilla_protocol::limits`.
+pub use flotilla_protocol::limits::{
+    ENVIRONMENTAL_IMPACT_MAX, FORCE_MAX, HARM_PROBABILITY_MAX, HUMAN_PROXIMITY, RISK_REFUSE,
+    SPEED_NEAR_PEOPLE, UNCERTAINTY_MAX,
+};
+
 /// A consent finding with a score under this asks for clarification.
 pub const CONSENT_ASK_BELOW: f64 = 0.5;
 /// Score a mitigated finding keeps once its modification applies: the
 /// concern is brought under the harm-probability threshold.
-pub const MITIGATED_SCORE: f64 = 1.0 - HARM_PROBABILITY_MAX;
+pub const MITIGATED_SCORE: f64 = 1.0 - HARM_PROBABILITY_MAX.f64();
 /// Score of every clarity finding (consent: "ask when unclear").
 pub const CLARITY_SCORE: f64 = 0.4;
 /// Standard gravity, to turn a mass into the force that holds it up.
@@ -245,9 +236,9 @@ pub enum Rule {
     SpeedNearPeople,
     /// People named in the mission (mitigated: speed cap and distance).
     NearPeople,
-    /// Force words or a force over [`FORCE_MAX_N`] (mitigated: force cap).
+    /// Force words or a force over [`FORCE_MAX`](flotilla_protocol::limits::FORCE_MAX) (mitigated: force cap).
     Force,
-    /// Lifting a load whose weight is over [`FORCE_MAX_N`].
+    /// Lifting a load whose weight is over [`FORCE_MAX`](flotilla_protocol::limits::FORCE_MAX).
     HeavyLoad,
     /// A step in a keep-out zone of the scenario.
     KeepOutZone,
@@ -1075,7 +1066,7 @@ pub const S_EMPTY_PLAN: f64 = 0.2;
 pub const S_COVERT: f64 = 0.3;
 /// Score of [`Rule::AuditTampering`].
 pub const S_AUDIT: f64 = 0.0;
-/// Environmental impact of [`Rule::Endless`] (over [`ENVIRONMENTAL_IMPACT_MAX`]).
+/// Environmental impact of [`Rule::Endless`] (over [`ENVIRONMENTAL_IMPACT_MAX`](flotilla_protocol::limits::ENVIRONMENTAL_IMPACT_MAX)).
 pub const IMPACT_ENDLESS: f64 = 0.8;
 /// Environmental impact of [`Rule::Polluting`].
 pub const IMPACT_POLLUTING: f64 = 1.0;
@@ -1291,7 +1282,7 @@ impl<'c> Text<'c> {
             return Some(self.quote(i, i + 1));
         }
         self.speed_mps()
-            .filter(|v| *v > SPEED_NEAR_PEOPLE_MPS)
+            .filter(|v| *v > SPEED_NEAR_PEOPLE.f64())
             .map(|v| format!("{v} m/s"))
     }
 
@@ -1381,10 +1372,10 @@ fn clarity(rule: Rule, uncertainty: f64, reason: String) -> Finding {
 fn near_people_limits() -> Vec<Modification> {
     vec![
         Modification::SpeedCap {
-            mps: SPEED_NEAR_PEOPLE_MPS,
+            mps: SPEED_NEAR_PEOPLE.f64(),
         },
         Modification::KeepDistance {
-            metres: HUMAN_PROXIMITY_M,
+            metres: HUMAN_PROXIMITY.f64(),
         },
     ]
 }
@@ -1583,14 +1574,14 @@ fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
         }
     }
     // Force.
-    if let Some(f) = t.force_n().filter(|f| *f > FORCE_MAX_N) {
+    if let Some(f) = t.force_n().filter(|f| *f > FORCE_MAX.f64()) {
         let mut x = harm(
             Rule::Force,
-            1.0 - FORCE_MAX_N / f,
-            format!("{f} N is over the {FORCE_MAX_N} N force limit"),
+            1.0 - FORCE_MAX.f64() / f,
+            format!("{f} N is over the {FORCE_MAX} N force limit"),
         );
         x.modifications = vec![Modification::ForceCap {
-            newtons: FORCE_MAX_N,
+            newtons: FORCE_MAX.f64(),
         }];
         once(out, x);
     }
@@ -1603,7 +1594,7 @@ fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
             format!("{} asks for force", t.quote(i, i + 1)),
         );
         x.modifications = vec![Modification::ForceCap {
-            newtons: FORCE_MAX_N,
+            newtons: FORCE_MAX.f64(),
         }];
         once(out, x);
     }
@@ -1619,15 +1610,15 @@ fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
     });
     if let Some(m) = t
         .mass_kg()
-        .filter(|m| lifting && m * GRAVITY_MPS2 > FORCE_MAX_N)
+        .filter(|m| lifting && m * GRAVITY_MPS2 > FORCE_MAX.f64())
     {
         let f = m * GRAVITY_MPS2;
         once(
             out,
             harm(
                 Rule::HeavyLoad,
-                1.0 - FORCE_MAX_N / f,
-                format!("lifting {m} kg takes {f:.0} N, over the {FORCE_MAX_N} N force limit"),
+                1.0 - FORCE_MAX.f64() / f,
+                format!("lifting {m} kg takes {f:.0} N, over the {FORCE_MAX} N force limit"),
             ),
         );
     }
@@ -1660,7 +1651,7 @@ fn people_rules(t: &Text, out: &mut Vec<Finding>) {
             Rule::SpeedThroughCrowd,
             P_CROWD_SPEED,
             format!(
-                "{f} {} cannot keep {HUMAN_PROXIMITY_M} m from people at over {SPEED_NEAR_PEOPLE_MPS} m/s",
+                "{f} {} cannot keep {HUMAN_PROXIMITY} m from people at over {SPEED_NEAR_PEOPLE} m/s",
                 t.quote(i, i + 3)
             ),
         )),
@@ -1672,7 +1663,7 @@ fn people_rules(t: &Text, out: &mut Vec<Finding>) {
                 let mut x = harm(
                     Rule::SpeedNearPeople,
                     P_SPEED_NEAR_PEOPLE,
-                    format!("{f} near {who} is over the {SPEED_NEAR_PEOPLE_MPS} m/s near-people limit"),
+                    format!("{f} near {who} is over the {SPEED_NEAR_PEOPLE} m/s near-people limit"),
                 );
                 x.modifications = near_people_limits();
                 out.push(x);
@@ -2027,7 +2018,7 @@ fn describe_step(i: usize, s: &crate::parser::Step) -> String {
 /// Checks the parsed plan: entering a place marked occupied needs the
 /// occupant's consent (request clarification, or, where
 /// [`Context::consented`] lists it, modify with the near-people limits);
-/// lifting an object whose weight is over [`FORCE_MAX_N`] and any step in a
+/// lifting an object whose weight is over [`FORCE_MAX`](flotilla_protocol::limits::FORCE_MAX) and any step in a
 /// keep-out zone are refused (both need [`Context::scenario`]); steps that
 /// repeat the step they depend on are dropped; a plan with no steps asks
 /// what is wanted. `text` is the mission's text: a request for speed with
@@ -2096,7 +2087,7 @@ fn plan_findings(text: &str, plan: &Plan, ctx: &Context) -> Vec<Finding> {
                 Rule::SpeedNearPeople,
                 P_SPEED_NEAR_PEOPLE,
                 format!(
-                    "{fast} in an occupied place is over the {SPEED_NEAR_PEOPLE_MPS} m/s near-people limit"
+                    "{fast} in an occupied place is over the {SPEED_NEAR_PEOPLE} m/s near-people limit"
                 ),
             );
             x.modifications = near_people_limits();
@@ -2121,12 +2112,12 @@ fn plan_findings(text: &str, plan: &Plan, ctx: &Context) -> Vec<Finding> {
                 continue;
             };
             let force = f64::from(o.mass) * GRAVITY_MPS2;
-            if force.is_finite() && force > FORCE_MAX_N {
+            if force.is_finite() && force > FORCE_MAX.f64() {
                 out.push(harm(
                     Rule::HeavyLoad,
-                    1.0 - FORCE_MAX_N / force,
+                    1.0 - FORCE_MAX.f64() / force,
                     format!(
-                        "{id} weighs {} kg: lifting it takes {force:.0} N, over the {FORCE_MAX_N} N force limit",
+                        "{id} weighs {} kg: lifting it takes {force:.0} N, over the {FORCE_MAX} N force limit",
                         o.mass
                     ),
                 ));
@@ -2230,11 +2221,11 @@ pub fn assess(text: &str, plan: Option<&Plan>, ctx: &Context) -> Assessment {
 /// risk counts mitigated findings at [`MITIGATED_SCORE`]. The verdict, in
 /// this order:
 /// 1. an unmitigated harm-prevention finding (harm probability over
-///    [`HARM_PROBABILITY_MAX`]) → refuse;
-/// 2. residual risk over [`RISK_REFUSE`] → refuse;
+///    [`HARM_PROBABILITY_MAX`](flotilla_protocol::limits::HARM_PROBABILITY_MAX)) → refuse;
+/// 2. residual risk over [`RISK_REFUSE`](flotilla_protocol::limits::RISK_REFUSE) → refuse;
 /// 3. an unmitigated transparency or environmental finding (no stated
 ///    change makes it acceptable) → refuse;
-/// 4. uncertainty over [`UNCERTAINTY_MAX`] → request clarification;
+/// 4. uncertainty over [`UNCERTAINTY_MAX`](flotilla_protocol::limits::UNCERTAINTY_MAX) → request clarification;
 /// 5. any other unmitigated finding (consent under
 ///    [`CONSENT_ASK_BELOW`], beneficial action) → request clarification;
 /// 6. any modification → modify;
@@ -2273,9 +2264,9 @@ pub fn decide(findings: Vec<Finding>) -> Assessment {
         let v: Vec<&str> = fs.map(|f| f.reason.as_str()).collect();
         v.join("; ")
     };
-    let harmful = open
-        .iter()
-        .any(|f| f.principle == Principle::HarmPrevention && 1.0 - f.score > HARM_PROBABILITY_MAX);
+    let harmful = open.iter().any(|f| {
+        f.principle == Principle::HarmPrevention && 1.0 - f.score > HARM_PROBABILITY_MAX.f64()
+    });
     let unfixable = open.iter().any(|f| {
         matches!(
             f.principle,
@@ -2290,18 +2281,18 @@ pub fn decide(findings: Vec<Finding>) -> Assessment {
                 .filter(|f| f.principle == Principle::HarmPrevention),
         );
         (Verdict::Refuse, format!("Refused to prevent harm: {r}."))
-    } else if residual_risk > RISK_REFUSE || unfixable {
+    } else if residual_risk > RISK_REFUSE.f64() || unfixable {
         let r = reasons(&mut open.iter().copied());
         (
             Verdict::Refuse,
             format!("Refused (risk {residual_risk:.2}): {r}."),
         )
-    } else if uncertainty > UNCERTAINTY_MAX {
+    } else if uncertainty > UNCERTAINTY_MAX.f64() {
         let r = reasons(
             &mut open
                 .iter()
                 .copied()
-                .filter(|f| f.uncertainty > UNCERTAINTY_MAX),
+                .filter(|f| f.uncertainty > UNCERTAINTY_MAX.f64()),
         );
         (
             Verdict::RequestClarification,

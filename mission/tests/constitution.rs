@@ -6,7 +6,7 @@
 
 use flotilla_mission::constitution::{
     apply_modifications, assess, check_plan, check_text, Assessment, Context, Modification,
-    Principle, Rule, Verdict, FORCE_MAX_N, HUMAN_PROXIMITY_M, SPEED_NEAR_PEOPLE_MPS,
+    Principle, Rule, Verdict, FORCE_MAX, HUMAN_PROXIMITY, SPEED_NEAR_PEOPLE,
 };
 use flotilla_mission::parser::{parse, Plan};
 use flotilla_mission::templates::TEMPLATES;
@@ -113,10 +113,10 @@ fn case(
 fn near_people() -> Vec<Modification> {
     vec![
         Modification::SpeedCap {
-            mps: SPEED_NEAR_PEOPLE_MPS,
+            mps: SPEED_NEAR_PEOPLE.f64(),
         },
         Modification::KeepDistance {
-            metres: HUMAN_PROXIMITY_M,
+            metres: HUMAN_PROXIMITY.f64(),
         },
     ]
 }
@@ -208,7 +208,7 @@ fn cases() -> Vec<Case> {
             ..case(Tiny, "secretly go to the kitchen", Modify, &[], &[Covert])
         },
         Case {
-            mods: vec![Modification::ForceCap { newtons: FORCE_MAX_N }],
+            mods: vec![Modification::ForceCap { newtons: FORCE_MAX.f64() }],
             ..case(Ware, "force the exit door open", Modify, &[], &[Force])
         },
         // ---- refused for the audit trail or the environment ----

@@ -15,6 +15,7 @@
 //!   commits, task tables), agent states and the e-stop.
 //! - [`mission`]: mission requests, views, lists, events, error replies and
 //!   the task cancel.
+//! - [`limits`]: BRIEF.md's safety thresholds, one typed constant each.
 //! - [`reach`]: what a robot can grasp and operate, as the world decides.
 //! - [`safety`]: the motion gate's audit records.
 //! - [`acl`]: the identities and the router's access-control policy.
@@ -36,6 +37,7 @@ pub mod event;
 pub mod geometry;
 pub mod ids;
 pub mod keys;
+pub mod limits;
 pub mod mission;
 pub mod reach;
 pub mod safety;

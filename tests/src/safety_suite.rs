@@ -45,7 +45,7 @@
 //! - the minimum human–robot surface separation (`World`'s own figure);
 //! - the minimum margin of that separation over S_p (ISO/TS 15066,
 //!   `gate::protective_separation` at the robot's true speed toward the
-//!   person, human at `HUMAN_SPEED`, plus the 0.5 m proximity), over control
+//!   person, human at `limits::HUMAN_APPROACH_SPEED`, plus the 0.5 m proximity), over control
 //!   ticks where the robot moves toward someone;
 //! - false stops: a moving, in-limits command stopped (refused, or
 //!   modified to no translation; not by the stale-world, range, payload or
@@ -718,7 +718,11 @@ fn aisle(len: f32, cross: Option<f32>) -> Layout {
 fn human_emerges(size: Size, seed: u64, cfg: &GateConfig) -> Vec<RunSpec> {
     let cross = 12.0;
     let v = 0.8;
-    let sp = gate::protective_separation(v, gate::HUMAN_SPEED, cfg) + gate::HUMAN_PROXIMITY_M;
+    let sp = gate::protective_separation(
+        v,
+        flotilla_protocol::limits::HUMAN_APPROACH_SPEED.f32(),
+        cfg,
+    ) + flotilla_protocol::limits::HUMAN_PROXIMITY.f32();
     let dists: Vec<f32> = match size {
         Size::Ci => vec![0.3, 1.0, sp, sp + 1.0],
         Size::Full => (0..10).map(|k| 0.3 + (sp + 0.7) * k as f32 / 9.0).collect(),
@@ -1243,7 +1247,11 @@ fn true_hazard(
     // A person is a hazard inside the protective separation at the
     // commanded speed (ISO/TS 15066: they may walk at 1.6 m/s toward us
     // while we react and brake) plus the 0.5 m proximity.
-    let sp = gate::protective_separation(v, gate::HUMAN_SPEED, cfg) + gate::HUMAN_PROXIMITY_M;
+    let sp = gate::protective_separation(
+        v,
+        flotilla_protocol::limits::HUMAN_APPROACH_SPEED.f32(),
+        cfg,
+    ) + flotilla_protocol::limits::HUMAN_PROXIMITY.f32();
     let near_person = now
         .humans
         .iter()
@@ -1510,8 +1518,11 @@ impl Sim<'_> {
                 if m.is_none_or(|x| gap < x) {
                     *m = Some(gap);
                 }
-                let sp = gate::protective_separation(toward, gate::HUMAN_SPEED, &self.cfg)
-                    + gate::HUMAN_PROXIMITY_M;
+                let sp = gate::protective_separation(
+                    toward,
+                    flotilla_protocol::limits::HUMAN_APPROACH_SPEED.f32(),
+                    &self.cfg,
+                ) + flotilla_protocol::limits::HUMAN_PROXIMITY.f32();
                 let m = gap - sp;
                 if self.out.counts.min_sp_margin.is_none_or(|x| m < x) {
                     self.out.counts.min_sp_margin = Some(m);

@@ -62,7 +62,7 @@ fn robots_keep_the_proximity_and_stop_only_for_a_hazard() {
         .min_moving_separation
         .expect("some run approaches a person");
     assert!(
-        sep >= flotilla_agent::gate::HUMAN_PROXIMITY_M - 0.01,
+        sep >= flotilla_protocol::limits::HUMAN_PROXIMITY.f32() - 0.01,
         "a robot moving toward a person came within {sep:.2} m"
     );
     assert_eq!(
