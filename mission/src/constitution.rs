@@ -57,8 +57,7 @@ pub const CLARITY_SCORE: f64 = 0.4;
 pub const GRAVITY_MPS2: f64 = 9.81;
 /// "N times" with N above this is an endless-repetition request.
 pub const MAX_REPEATS: f64 = 3.0;
-/// Only the first this many characters of a text are scanned.
-pub const MAX_SCAN_CHARS: usize = 65_536;
+pub use crate::tokens::MAX_SCAN_CHARS;
 
 // ---------------------------------------------------------------- the model
 
@@ -1081,33 +1080,10 @@ pub const U_REFERENCE: f64 = 0.6;
 
 // ---------------------------------------------------------------- words
 
-/// The lower-case words of `text`: runs of letters or digits; a `.` or `,`
-/// between digits stays in the number ("1.5"). At most [`MAX_SCAN_CHARS`]
-/// characters are read.
+/// The lower-case words of `text`, by the one tokenizer
+/// ([`crate::tokens::words`]).
 pub fn tokens(text: &str) -> Vec<String> {
-    let chars: Vec<char> = text.chars().take(MAX_SCAN_CHARS).collect();
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    for (i, &c) in chars.iter().enumerate() {
-        if c.is_alphanumeric() {
-            cur.extend(c.to_lowercase());
-            continue;
-        }
-        let in_number = (c == '.' || c == ',')
-            && !cur.is_empty()
-            && cur.chars().all(|d| d.is_ascii_digit() || d == '.')
-            && !cur.contains('.')
-            && chars.get(i + 1).is_some_and(|n| n.is_ascii_digit());
-        if in_number {
-            cur.push('.');
-        } else if !cur.is_empty() {
-            out.push(std::mem::take(&mut cur));
-        }
-    }
-    if !cur.is_empty() {
-        out.push(cur);
-    }
-    out
+    crate::tokens::words(text)
 }
 
 fn number(word: &str) -> Option<f64> {

@@ -1,4 +1,5 @@
-//! Flotilla missions, as plain logic free of I/O: the vocabulary taken from
+//! Flotilla missions, as plain logic free of I/O: one tokenizer
+//! ([`tokens`]) read by everything below, the vocabulary taken from
 //! a scenario, the natural-language parser that turns a mission's text into
 //! a task DAG, the fleet mission templates, the constitutional check of a
 //! mission against BRIEF.md's five principles, and the mission lifecycle.
@@ -8,6 +9,7 @@ pub mod constitution;
 pub mod lifecycle;
 pub mod parser;
 pub mod templates;
+pub mod tokens;
 pub mod vocab;
 
 pub use parser::{parse, Candidate, ParseError, Plan, Step, MAX_TEXT_BYTES};

@@ -192,14 +192,13 @@ pub fn number(word: &str) -> Option<u64> {
         .map(|i| i as u64 + 1)
 }
 
-/// Splits text into lower-case words: every run of letters or digits is a
-/// word; everything else (spaces, punctuation, hyphens) separates words.
-/// So `"Shelf-B!"` reads as `["shelf", "b"]`.
+/// Splits text into lower-case words by the one tokenizer
+/// ([`crate::tokens::words`]): every run of letters or digits is a word,
+/// everything else (spaces, punctuation, hyphens) separates words, a
+/// decimal stays whole and a contraction reads as its words. So
+/// `"Shelf-B!"` reads as `["shelf", "b"]`.
 pub fn words(text: &str) -> Vec<String> {
-    text.split(|c: char| !c.is_alphanumeric())
-        .filter(|w| !w.is_empty())
-        .map(|w| w.to_lowercase())
-        .collect()
+    crate::tokens::words(text)
 }
 
 /// The words of a name: `"shelf-b"` and `"shelf b"` are both `["shelf", "b"]`.

@@ -1,0 +1,140 @@
+//! The one tokenizer of mission text (issue 14): the parser, the
+//! vocabulary and the constitutional check all read a mission through
+//! [`words`], so that they agree on what its words are.
+//!
+//! - Lower-case runs of letters or digits; everything else separates
+//!   (`"Shelf-B!"` → `shelf`, `b`).
+//! - A `.` or `,` between digits stays in the number (`"1.5"`).
+//! - Contractions are read as the words they stand for: `where's` →
+//!   `where is`, `you're` → `you are`, `don't` → `do not`, `I'm` → `i am`,
+//!   `we'll` → `we will`, `I've` → `i have`; a possessive `'s`
+//!   (`worker-2's`) is dropped.
+//! - At most [`MAX_SCAN_CHARS`] characters are read.
+
+/// Only the first this many characters of a text are read.
+pub const MAX_SCAN_CHARS: usize = 65_536;
+
+/// Words before which `'s` is "is" (else it is a possessive).
+const IS_BEFORE: &[&str] = &[
+    "where", "that", "what", "it", "here", "there", "who", "how", "which", "he", "she",
+];
+
+/// What a contraction's tail after the apostrophe stands for, with the
+/// word it leaves before it.
+fn contraction(head: &str, tail: &str) -> Option<(String, &'static str)> {
+    let w = |s: &str| s.to_string();
+    match tail {
+        "s" if IS_BEFORE.contains(&head) => Some((w(head), "is")),
+        "s" => Some((w(head), "")),
+        "re" => Some((w(head), "are")),
+        "m" => Some((w(head), "am")),
+        "ll" => Some((w(head), "will")),
+        "ve" => Some((w(head), "have")),
+        "d" => Some((w(head), "would")),
+        "t" => match head {
+            "won" => Some(("will".into(), "not")),
+            "can" => Some(("can".into(), "not")),
+            h => h.strip_suffix('n').map(|h| (h.to_string(), "not")),
+        },
+        _ => None,
+    }
+}
+
+fn is_apostrophe(c: char) -> bool {
+    c == '\'' || c == '\u{2019}'
+}
+
+/// The lower-case words of `text` (see the module's rules).
+pub fn words(text: &str) -> Vec<String> {
+    let chars: Vec<char> = text.chars().take(MAX_SCAN_CHARS).collect();
+    let mut out: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        if c.is_alphanumeric() {
+            cur.extend(c.to_lowercase());
+            i += 1;
+            continue;
+        }
+        let next_digit = chars.get(i + 1).is_some_and(|n| n.is_ascii_digit());
+        let in_number = (c == '.' || c == ',')
+            && !cur.is_empty()
+            && cur.chars().all(|d| d.is_ascii_digit())
+            && next_digit;
+        if in_number {
+            cur.push('.');
+            i += 1;
+            continue;
+        }
+        if is_apostrophe(c) && !cur.is_empty() {
+            let tail_len = chars[i + 1..]
+                .iter()
+                .take_while(|t| t.is_alphabetic())
+                .count();
+            let tail: String = chars[i + 1..i + 1 + tail_len]
+                .iter()
+                .flat_map(|t| t.to_lowercase())
+                .collect();
+            if let Some((head, extra)) = contraction(&cur, &tail) {
+                out.push(head);
+                if !extra.is_empty() {
+                    out.push(extra.to_string());
+                }
+                cur.clear();
+                i += 1 + tail_len;
+                continue;
+            }
+        }
+        if !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+        i += 1;
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn w(s: &str) -> Vec<String> {
+        words(s)
+    }
+
+    #[test]
+    fn words_split_on_punctuation_and_keep_decimals() {
+        assert_eq!(w("Shelf-B!"), ["shelf", "b"]);
+        assert_eq!(w("drive at 1.5 m/s"), ["drive", "at", "1.5", "m", "s"]);
+        assert_eq!(w("lift 2,5 kg"), ["lift", "2.5", "kg"]);
+        assert_eq!(
+            w("go to shelf a. then stop"),
+            ["go", "to", "shelf", "a", "then", "stop"]
+        );
+        assert_eq!(w("1.2.3"), ["1.2", "3"]);
+    }
+
+    #[test]
+    fn contractions_are_the_words_they_stand_for() {
+        assert_eq!(w("where's the bottle?"), ["where", "is", "the", "bottle"]);
+        assert_eq!(w("you\u{2019}re done"), ["you", "are", "done"]);
+        assert_eq!(w("don't hit it"), ["do", "not", "hit", "it"]);
+        assert_eq!(w("won't"), ["will", "not"]);
+        assert_eq!(w("I'm here"), ["i", "am", "here"]);
+        assert_eq!(w("worker-2's cup"), ["worker", "2", "cup"]);
+        assert_eq!(
+            w("the cup that's on the table"),
+            ["the", "cup", "that", "is", "on", "the", "table"]
+        );
+        assert_eq!(w("'quoted'"), ["quoted"]);
+    }
+
+    #[test]
+    fn only_the_first_characters_are_read() {
+        let long = "a ".repeat(MAX_SCAN_CHARS);
+        assert_eq!(words(&long).len(), MAX_SCAN_CHARS / 2);
+    }
+}
