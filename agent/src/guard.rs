@@ -57,8 +57,51 @@ pub struct Guard {
     /// Whether the last tick's loop latency was over the configured
     /// reaction time (logged on change).
     slow_loop: bool,
+    /// The slow-loop warnings' rate limit.
+    slow_log: SlowLog,
     /// Loop-latency samples taken so far.
     loop_count: u64,
+}
+
+/// A slow command loop is warned of at most this often; the spells in
+/// between are counted into the next warning and logged at debug level
+/// (under load the loop crosses the reaction time several times a minute).
+pub const SLOW_LOG_EVERY: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// When a slow loop was last warned of, and how many slow spells began
+/// since (one warning a [`SLOW_LOG_EVERY`] at most).
+#[derive(Debug, Default)]
+struct SlowLog {
+    warned: Option<Time>,
+    spells: u32,
+}
+
+impl SlowLog {
+    /// Logs a change of the loop's state: the first slow spell of a
+    /// [`SLOW_LOG_EVERY`] as a warning (with the spells since the last
+    /// one), the others and every recovery at debug level.
+    fn log(
+        &mut self,
+        id: &RobotId,
+        reaction_s: f32,
+        slow: bool,
+        latency: std::time::Duration,
+        now: Time,
+    ) {
+        let loop_ms = latency.as_millis() as u64;
+        if !slow {
+            tracing::debug!(agent = %id, loop_ms, "command loop back within the gate's reaction time");
+            return;
+        }
+        self.spells += 1;
+        if self.warned.is_none_or(|at| now.since(at) >= SLOW_LOG_EVERY) {
+            tracing::warn!(agent = %id, loop_ms, reaction_ms = (reaction_s * 1000.0) as u64, spells = self.spells, "command loop slower than the gate's reaction time: the gate uses the measured latency");
+            self.warned = Some(now);
+            self.spells = 0;
+        } else {
+            tracing::debug!(agent = %id, loop_ms, "command loop slower than the gate's reaction time again");
+        }
+    }
 }
 
 /// A loop-latency summary is logged every this many samples (~30 s).
@@ -89,6 +132,7 @@ impl Guard {
             loop_samples: VecDeque::new(),
             seen_seq: 0,
             slow_loop: false,
+            slow_log: SlowLog::default(),
             loop_count: 0,
         }
     }
@@ -295,11 +339,8 @@ impl Guard {
         let slow = loop_latency.as_secs_f32() + gate::CONTROL_PERIOD_S > self.config.reaction_s;
         if slow != self.slow_loop {
             self.slow_loop = slow;
-            if slow {
-                tracing::warn!(agent = %self.id, loop_ms = loop_latency.as_millis() as u64, reaction_ms = (self.config.reaction_s * 1000.0) as u64, "command loop slower than the gate's reaction time: the gate uses the measured latency");
-            } else {
-                tracing::info!(agent = %self.id, loop_ms = loop_latency.as_millis() as u64, "command loop back within the gate's reaction time");
-            }
+            self.slow_log
+                .log(&self.id, self.config.reaction_s, slow, loop_latency, now);
         }
         let input = gate::GateInput {
             world,
@@ -425,6 +466,34 @@ mod tests {
     use super::*;
     use crate::gate::testkit::{tiny, world};
     use std::time::Duration;
+
+    /// A loop that crosses the reaction time again and again is warned
+    /// of once a minute, with the spells since counted into the next
+    /// warning, not once a crossing.
+    #[test]
+    fn a_flapping_slow_loop_is_warned_of_once_a_minute() {
+        let id = RobotId::new("worker-1".to_string()).unwrap();
+        let mut g = Guard::new(id, GateConfig::default(), 0);
+        let ms = Time::from_millis;
+        let slow = Duration::from_millis(150);
+        g.log_slow_loop(true, slow, ms(1_000));
+        assert_eq!((g.slow_warned, g.slow_spells), (Some(ms(1_000)), 0));
+        for t in [5_000, 20_000, 59_000] {
+            g.log_slow_loop(false, Duration::ZERO, ms(t - 1_000));
+            g.log_slow_loop(true, slow, ms(t));
+        }
+        assert_eq!(
+            (g.slow_warned, g.slow_spells),
+            (Some(ms(1_000)), 3),
+            "no new warning within the minute"
+        );
+        g.log_slow_loop(true, slow, ms(61_000));
+        assert_eq!(
+            (g.slow_warned, g.slow_spells),
+            (Some(ms(61_000)), 0),
+            "due again after a minute"
+        );
+    }
 
     /// The loop latency is the time from a command sent to the first
     /// snapshot showing the world applied it, the longest of the last
