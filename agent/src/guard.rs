@@ -473,23 +473,23 @@ mod tests {
     #[test]
     fn a_flapping_slow_loop_is_warned_of_once_a_minute() {
         let id = RobotId::new("worker-1".to_string()).unwrap();
-        let mut g = Guard::new(id, GateConfig::default(), 0);
+        let mut g = SlowLog::default();
         let ms = Time::from_millis;
         let slow = Duration::from_millis(150);
-        g.log_slow_loop(true, slow, ms(1_000));
-        assert_eq!((g.slow_warned, g.slow_spells), (Some(ms(1_000)), 0));
+        g.log(&id, 0.1, true, slow, ms(1_000));
+        assert_eq!((g.warned, g.spells), (Some(ms(1_000)), 0));
         for t in [5_000, 20_000, 59_000] {
-            g.log_slow_loop(false, Duration::ZERO, ms(t - 1_000));
-            g.log_slow_loop(true, slow, ms(t));
+            g.log(&id, 0.1, false, Duration::ZERO, ms(t - 1_000));
+            g.log(&id, 0.1, true, slow, ms(t));
         }
         assert_eq!(
-            (g.slow_warned, g.slow_spells),
+            (g.warned, g.spells),
             (Some(ms(1_000)), 3),
             "no new warning within the minute"
         );
-        g.log_slow_loop(true, slow, ms(61_000));
+        g.log(&id, 0.1, true, slow, ms(61_000));
         assert_eq!(
-            (g.slow_warned, g.slow_spells),
+            (g.warned, g.spells),
             (Some(ms(61_000)), 0),
             "due again after a minute"
         );
