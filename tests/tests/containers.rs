@@ -81,12 +81,46 @@ fn suite(project: &str, args: &[&str]) -> Result<()> {
         "container-chaos {args:?}: {status} after {:.0} s",
         t0.elapsed().as_secs_f64()
     );
+    sweep(project, args);
     let report = keep.lock().map(|k| k.join("\n")).unwrap_or_default();
     ensure!(
         status.success(),
         "container-chaos {args:?} failed ({status}):\n{report}"
     );
     Ok(())
+}
+
+/// Makes sure `project`'s fleet is gone once `container-chaos` exited:
+/// its own teardown (`Compose`'s drop) once left the one-site fleet
+/// running after a passing suite, eleven containers loading the two cores
+/// for the rest of the run. Says so when it finds any, then runs
+/// `deploy/down.sh -v` for the project (not with `FLOTILLA_KEEP=1`).
+fn sweep(project: &str, args: &[&str]) {
+    if std::env::var("FLOTILLA_KEEP").is_ok_and(|v| v == "1") {
+        return;
+    }
+    let label = format!("label=com.docker.compose.project={project}");
+    let left = Command::new("docker")
+        .args(["ps", "-q", "--filter", &label])
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).lines().count())
+        .unwrap_or(0);
+    if left == 0 {
+        return;
+    }
+    println!("container-chaos left {left} containers of {project} running: tearing them down");
+    let sites = if args.contains(&"2") { "2" } else { "1" };
+    let down = flotilla_tests::workspace_root().join("deploy/down.sh");
+    match Command::new("bash")
+        .arg(down)
+        .arg("-v")
+        .env("FLOTILLA_PROJECT", project)
+        .env("FLOTILLA_SITES", sites)
+        .status()
+    {
+        Ok(s) if s.success() => {}
+        other => println!("deploy/down.sh for {project}: {other:?}"),
+    }
 }
 
 #[test]
