@@ -15,7 +15,7 @@ use crate::planner::Grid;
 use crate::table::Table;
 use crate::view::WorldView;
 use flotilla_protocol::alloc::{Ballot, Bid, Commit, Proposal, Vote};
-use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::ids::{ObjectId, RobotId, TaskId};
 use flotilla_protocol::PROTOCOL_VERSION;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -127,6 +127,7 @@ impl Allocation {
             .map(|a| a.task)
             .collect();
         let need = self.battery_needs(&mine, table, cx);
+        let holding = carrying(table, cx);
         let voter = Voter {
             me: cx.me,
             busy: cx.busy,
@@ -134,6 +135,7 @@ impl Allocation {
             battery_need: &need,
             reserve: f64::from(cx.params.reserve),
             live: cx.members.live(),
+            holding: holding.as_deref(),
         };
         let vote = consensus::validate(&voter, table, &p);
         if let Some(b) = &vote.promised {
@@ -300,6 +302,7 @@ impl Allocation {
                         agent: b.agent.clone(),
                         busy: b.busy,
                         costs: b.costs.iter().copied().collect(),
+                        holding: b.holding.is_some(),
                     })
                     .collect();
                 let all_bid = fresh.len() == live.len();
@@ -430,6 +433,7 @@ impl Allocation {
 
     fn make_bid(&mut self, ready: &[TaskId], table: &Table, cx: &Ctx<'_>) -> Bid {
         let mut costs = Vec::new();
+        let holding = carrying(table, cx);
         if !cx.busy {
             let battery = cx.battery();
             let speed = cx.view.spec(&cx.me.id).map_or(0.8, |r| {
@@ -439,6 +443,9 @@ impl Allocation {
                 .iter()
                 .filter_map(|t| {
                     let e = table.get(t)?;
+                    if holding.is_some() && !table.continues(&e.spec, &cx.me.id) {
+                        return None;
+                    }
                     Some((*t, cx.me.proficiency(e.spec.capability)?))
                 })
                 .collect();
@@ -466,8 +473,23 @@ impl Allocation {
             ready: ready.to_vec(),
             busy: cx.busy,
             costs,
+            holding: holding.and_then(|h| ObjectId::new(h).ok()),
         }
     }
+}
+
+/// The object this agent's robot holds while an open step carries on from
+/// what it did (the place after its pick-up, a navigation with the object
+/// on board): the robot takes only those steps, or it would put the
+/// object down on the way (a pick-up opens the gripper first) and its
+/// place would find it empty-handed. A robot holding an object no open
+/// step needs is not held back.
+fn carrying(table: &Table, cx: &Ctx<'_>) -> Option<String> {
+    let held = cx.view.robot(&cx.me.id)?.held.as_ref()?.as_str();
+    table
+        .open_entries()
+        .any(|e| table.continues(&e.spec, &cx.me.id))
+        .then(|| held.to_string())
 }
 
 /// Battery a task would use: its path, the way back to the dock (×1.5)

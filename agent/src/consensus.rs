@@ -38,6 +38,9 @@ pub struct BidView {
     pub agent: RobotId,
     pub busy: bool,
     pub costs: BTreeMap<TaskId, f64>,
+    /// Its robot carries an object for an open task and bids on that
+    /// object's tasks only ([`flotilla_protocol::alloc::Bid::holding`]).
+    pub holding: bool,
 }
 
 /// Builds the proposal for `ready` tasks: tasks no live agent is able to do
@@ -76,7 +79,7 @@ pub fn build_proposal(
         let nobody_can = capable
             && capable_ids.iter().all(|id| {
                 bids.iter()
-                    .any(|b| &b.agent == *id && !b.busy && !b.costs.contains_key(t))
+                    .any(|b| &b.agent == *id && !b.busy && !b.holding && !b.costs.contains_key(t))
             });
         // A verdict for a task not yet judged: pending, given back, or
         // held by an agent no longer live (nobody could take it over).
@@ -185,6 +188,9 @@ pub struct Voter<'a> {
     pub battery_need: &'a BTreeMap<TaskId, f64>,
     pub reserve: f64,
     pub live: &'a BTreeSet<RobotId>,
+    /// The object its robot carries for an open task, if any: it takes
+    /// only the next steps of its carry (see [`BidView::holding`]).
+    pub holding: Option<&'a str>,
 }
 
 /// Checks `p` against the voter's own constraints and its copy of the table.
@@ -251,6 +257,9 @@ pub fn validate(v: &Voter<'_>, table: &Table, p: &Proposal) -> Vote {
             } else if v.busy || mine > 1 {
                 rejected.push(a.task);
                 reasons.push("I am already committed".to_string());
+            } else if let Some(h) = v.holding.filter(|_| !table.continues(&e.spec, &v.me.id)) {
+                rejected.push(a.task);
+                reasons.push(format!("I carry {h} for an open task"));
             } else {
                 let need = v.battery_need.get(&a.task).copied().unwrap_or(0.0);
                 if v.battery - need < v.reserve {
@@ -384,6 +393,7 @@ mod proposal_tests {
             battery_need: needs,
             reserve: 0.2,
             live,
+            holding: None,
         }
     }
 
@@ -406,6 +416,7 @@ mod proposal_tests {
             agent: RobotId::new(agent).unwrap(),
             busy: false,
             costs: costs.iter().copied().collect(),
+            holding: false,
         }
     }
 
@@ -648,5 +659,102 @@ mod proposal_tests {
         );
         let v = validate(&idle_voter(w1, &needs, &live), &table, &p);
         assert!(!v.accept && v.reason.unwrap().contains("promised"));
+    }
+
+    /// A robot carrying an object for an open place takes no other task:
+    /// a pick-up elsewhere would open its gripper first and its place
+    /// would find it empty-handed (the two-site container test: "place
+    /// cup-blue → table failed on worker-2: not holding cup-blue"). Its
+    /// bid leaving a task out is no verdict that nobody can do it.
+    #[test]
+    fn a_robot_carrying_an_object_takes_only_that_object_s_tasks() {
+        let fleet = FleetConfig::load(None).unwrap();
+        let mut pick = spec(Capability::ObjectManipulation);
+        pick.action = Action::PickUp;
+        pick.target = Some("box-1".into());
+        let mut table = Table::new();
+        table.announce(std::slice::from_ref(&pick));
+        let live: BTreeSet<RobotId> = ["leader-1", "worker-2"]
+            .iter()
+            .map(|s| RobotId::new(*s).unwrap())
+            .collect();
+        let ballot = Ballot {
+            round: 3,
+            proposer: RobotId::new("leader-1").unwrap(),
+        };
+        // The only free capable robot carries cup-blue: no verdict.
+        let mut carrying = bid("worker-2", &[]);
+        carrying.holding = true;
+        let leader_busy = BidView {
+            busy: true,
+            ..bid("leader-1", &[])
+        };
+        let p = build_proposal(
+            ballot.clone(),
+            &table,
+            &fleet,
+            &live,
+            &[leader_busy, carrying],
+            &[pick.id],
+            &BTreeSet::new(),
+        );
+        assert!(p.is_none(), "nothing to propose yet: {p:?}");
+        // Proposed to it all the same (an older bid), it refuses.
+        let p = Proposal {
+            v: PROTOCOL_VERSION,
+            ballot,
+            tasks: vec![pick.clone()],
+            assignments: vec![Assignment {
+                task: pick.id,
+                agent: RobotId::new("worker-2").unwrap(),
+                cost: 1.0,
+            }],
+            unassignable: vec![],
+            members: live.iter().cloned().collect(),
+        };
+        let w2 = fleet.agent(&RobotId::new("worker-2").unwrap()).unwrap();
+        let needs = BTreeMap::new();
+        let mut voter = idle_voter(w2, &needs, &live);
+        voter.holding = Some("cup-blue");
+        let v = validate(&voter, &table, &p);
+        assert_eq!(v.rejected_tasks, vec![pick.id], "{v:?}");
+        assert!(v.reason.unwrap().contains("carry cup-blue"));
+        // The next step of its own carry it takes: the place after the
+        // pick-up it completed.
+        let mut took = spec(Capability::ObjectManipulation);
+        took.action = Action::PickUp;
+        took.target = Some("cup-blue".into());
+        let mut place = spec(Capability::ObjectManipulation);
+        place.action = Action::Place;
+        place.target = Some("cup-blue".into());
+        place.deps = vec![took.id];
+        place.same_robot_as_dep = true;
+        table.announce(&[took.clone(), place.clone()]);
+        let w2_id = RobotId::new("worker-2").unwrap();
+        let b1 = Ballot {
+            round: 1,
+            proposer: RobotId::new("leader-1").unwrap(),
+        };
+        table.apply_commit(&committed(&b1, Some((took.id, &w2_id)), vec![]));
+        table.apply_done(&flotilla_protocol::alloc::TaskDone {
+            v: PROTOCOL_VERSION,
+            task: took.id,
+            agent: w2_id.clone(),
+            ballot: b1,
+            success: true,
+            detail: "holding cup-blue".into(),
+            handed_back: false,
+        });
+        let p = Proposal {
+            assignments: vec![Assignment {
+                task: place.id,
+                agent: w2_id,
+                cost: 1.0,
+            }],
+            tasks: vec![place.clone()],
+            ..p
+        };
+        let v = validate(&voter, &table, &p);
+        assert!(v.accept, "{v:?}");
     }
 }

@@ -237,6 +237,18 @@ impl Table {
     }
 
     /// The agent that completed `id`, if it is done.
+    /// True when `spec` carries on what `agent` did: a step bound to its
+    /// dependency's robot (`same_robot_as_dep`) whose dependency `agent`
+    /// completed — the next step of a carry it is in the middle of.
+    pub fn continues(&self, spec: &TaskSpec, agent: &RobotId) -> bool {
+        spec.same_robot_as_dep
+            && spec
+                .deps
+                .first()
+                .and_then(|d| self.done_by(d))
+                .is_some_and(|who| who == agent)
+    }
+
     pub fn done_by(&self, id: &TaskId) -> Option<&RobotId> {
         match self.tasks.get(id).map(|e| &e.state) {
             Some(TaskState::Done { agent }) => Some(agent),

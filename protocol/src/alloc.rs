@@ -4,7 +4,7 @@
 
 use crate::codec::{Check, Message};
 use crate::geometry::Pose2;
-use crate::ids::{MissionId, RobotId, TaskId};
+use crate::ids::{MissionId, ObjectId, RobotId, TaskId};
 use crate::{ProtocolError, PROTOCOL_VERSION};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -218,6 +218,13 @@ pub struct Bid {
     pub busy: bool,
     /// `(task, cost in seconds)`; ready tasks the agent cannot do are absent.
     pub costs: Vec<(TaskId, f64)>,
+    /// The object the agent's robot carries for an open task (between a
+    /// pick-up and its place): it bids on the next steps of its carry
+    /// only, since a robot sent on another pick-up would put the object
+    /// down on the way. A task it left out is no sign that nobody can do
+    /// it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holding: Option<ObjectId>,
 }
 
 impl Message for Bid {

@@ -395,6 +395,7 @@ mod alloc_families {
             ready: vec![t.id],
             busy: false,
             costs: vec![(t.id, 3.5)],
+            holding: Some(flotilla_protocol::ids::ObjectId::new("cup-blue").unwrap()),
         };
         check_family(
             msg,

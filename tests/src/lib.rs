@@ -449,14 +449,57 @@ impl Fleet {
 /// What a test sees of the fleet: agent states, bids, commits, completions,
 /// and a running check that no task is ever claimed by two live agents.
 pub mod observer {
-    use flotilla_protocol::alloc::{AgentState, Bid, Commit, TaskDone};
+    use flotilla_protocol::alloc::{AgentState, Ballot, Bid, Commit, TaskDone};
     use flotilla_protocol::decode;
     use flotilla_protocol::ids::{RobotId, TaskId};
     use flotilla_protocol::keys::{FleetKeys, Key};
     use flotilla_protocol::world::WorldState;
     use std::collections::{BTreeMap, BTreeSet};
+    use std::fmt;
     use std::sync::{Arc, Mutex};
     use std::time::Instant;
+
+    /// How long after the observer first saw a newer ballot for a task an
+    /// agent still claiming it under an older one counts as not fenced:
+    /// the old executor hears the same commit at about the same moment,
+    /// drops the task on its next control tick (20 ms) and says so in its
+    /// next state (100 ms), which then has to cross the router. The
+    /// container suite's partition scenario failed once on that race (a
+    /// task handed over between two live agents, the new one's first
+    /// state a few ms ahead of the old one's last).
+    pub const FENCE_GRACE_MS: u128 = 300;
+
+    /// What an agent last said it executes.
+    #[derive(Debug, Clone)]
+    pub struct Claim {
+        pub task: TaskId,
+        pub ballot: Ballot,
+        pub at: Instant,
+    }
+
+    /// Two live agents claiming one task: `agent` under `ballot` while
+    /// `other`'s claim under `other_ballot` was fresh.
+    #[derive(Debug, Clone)]
+    pub struct DoubleClaim {
+        pub at: Instant,
+        pub task: TaskId,
+        pub agent: RobotId,
+        pub ballot: Ballot,
+        pub other: RobotId,
+        pub other_ballot: Ballot,
+        /// How long the newer of the two ballots had been seen (ms).
+        pub newer_seen_ms: u128,
+    }
+
+    impl fmt::Display for DoubleClaim {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(
+                f,
+                "{} (ballot {}) and {} (ballot {}) both claimed task {}, the newer ballot seen {} ms before",
+                self.agent, self.ballot, self.other, self.other_ballot, self.task, self.newer_seen_ms
+            )
+        }
+    }
 
     /// Everything recorded.
     #[derive(Default)]
@@ -469,13 +512,21 @@ pub mod observer {
         pub commits: Vec<(Instant, Commit)>,
         pub dones: Vec<(Instant, TaskDone)>,
         pub world: Option<WorldState>,
-        /// The task each live agent currently says it executes, and when it
-        /// last said so. A claim older than three state periods (300 ms)
-        /// does not count: the agent's control loop, which publishes its
-        /// state, has stopped too (killed or frozen).
-        pub claims: BTreeMap<RobotId, (TaskId, Instant)>,
+        /// The task each live agent currently says it executes, under which
+        /// ballot, and when it last said so. A claim older than three state
+        /// periods (300 ms) does not count: the agent's control loop, which
+        /// publishes its state, has stopped too (killed or frozen).
+        pub claims: BTreeMap<RobotId, Claim>,
+        /// When the observer first saw each (task, ballot): in a commit or
+        /// in a claim. A claim under an older ballot than one seen longer
+        /// than [`FENCE_GRACE_MS`] ago is an executor that was not fenced.
+        pub ballots_seen: BTreeMap<(TaskId, Ballot), Instant>,
+        /// (task, agent, ballot) the agent has finished or handed back (its
+        /// `alloc/done`): a state of its queued before that Done and
+        /// delivered after it is no claim.
+        pub released: BTreeSet<(TaskId, RobotId, Ballot)>,
         /// Moments two live agents claimed the same task.
-        pub double_claims: Vec<(TaskId, RobotId, RobotId)>,
+        pub double_claims: Vec<DoubleClaim>,
         /// When each agent's state was last heard.
         pub heard: BTreeMap<RobotId, Instant>,
         /// Every withdrawal of an agent's liveliness token (declared gone):
@@ -504,23 +555,88 @@ pub mod observer {
             self.heard.get(id).is_some_and(|t| *t >= since)
         }
 
-        fn claim(&mut self, id: &RobotId, task: Option<TaskId>) {
+        fn claim(&mut self, id: &RobotId, task: Option<TaskId>, ballot: Option<Ballot>) {
+            self.claim_at(id, task, ballot, Instant::now());
+        }
+
+        fn claim_at(
+            &mut self,
+            id: &RobotId,
+            task: Option<TaskId>,
+            ballot: Option<Ballot>,
+            now: Instant,
+        ) {
             if self.absent.contains(id) {
                 return;
             }
-            match task {
-                Some(t) => {
-                    let now = Instant::now();
-                    if let Some((other, _)) = self.claims.iter().find(|(o, (c, at))| {
-                        *o != id && *c == t && now.duration_since(*at).as_millis() <= 300
-                    }) {
-                        self.double_claims.push((t, id.clone(), other.clone()));
-                    }
-                    self.claims.insert(id.clone(), (t, now));
+            let (Some(t), Some(b)) = (task, ballot) else {
+                self.claims.remove(id);
+                return;
+            };
+            if self.released.contains(&(t, id.clone(), b.clone())) {
+                self.claims.remove(id);
+                return;
+            }
+            self.ballots_seen.entry((t, b.clone())).or_insert(now);
+            let other = self.claims.iter().find(|(o, c)| {
+                *o != id && c.task == t && now.duration_since(c.at).as_millis() <= 300
+            });
+            if let Some((other, c)) = other {
+                // The same ballot twice is always wrong. Across ballots the
+                // older claimant may not have heard the newer commit yet:
+                // it is fenced when it does, within a state period or two.
+                // It is a double claim once the newer ballot was seen
+                // longer than the grace ago.
+                let (older, newer) = if c.ballot < b {
+                    (&c.ballot, &b)
+                } else {
+                    (&b, &c.ballot)
+                };
+                let newer_for = self
+                    .ballots_seen
+                    .get(&(t, newer.clone()))
+                    .map_or(0, |at| now.duration_since(*at).as_millis());
+                if older == newer || newer_for > FENCE_GRACE_MS {
+                    self.double_claims.push(DoubleClaim {
+                        at: now,
+                        task: t,
+                        agent: id.clone(),
+                        ballot: b.clone(),
+                        other: other.clone(),
+                        other_ballot: c.ballot.clone(),
+                        newer_seen_ms: newer_for,
+                    });
                 }
-                None => {
-                    self.claims.remove(id);
-                }
+            }
+            self.claims.insert(
+                id.clone(),
+                Claim {
+                    task: t,
+                    ballot: b,
+                    at: now,
+                },
+            );
+        }
+
+        /// A commit seen: when each of its (task, ballot) was first seen.
+        fn committed(&mut self, c: &Commit, now: Instant) {
+            for a in &c.assignments {
+                self.ballots_seen
+                    .entry((a.task, c.ballot.clone()))
+                    .or_insert(now);
+            }
+        }
+
+        /// A completion or hand-back seen: the agent let go of the task.
+        fn released(&mut self, d: &TaskDone) {
+            self.released
+                .insert((d.task, d.agent.clone(), d.ballot.clone()));
+            if self
+                .claims
+                .get(&d.agent)
+                .is_some_and(|c| c.task == d.task && c.ballot == d.ballot)
+            {
+                self.claims.remove(&d.agent);
             }
         }
 
@@ -605,7 +721,7 @@ pub mod observer {
                     .callback(move |x| {
                         if let Ok(st) = decode::<AgentState>(&x.payload().to_bytes()) {
                             let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
-                            g.claim(&st.id, st.current_task);
+                            g.claim(&st.id, st.current_task, st.ballot.clone());
                             g.heard.insert(st.id.clone(), Instant::now());
                             g.states.insert(st.id.clone(), st);
                         }
@@ -633,10 +749,9 @@ pub mod observer {
                     .declare_subscriber(keys.key(&Key::AllocCommit))
                     .callback(move |x| {
                         if let Ok(c) = decode::<Commit>(&x.payload().to_bytes()) {
-                            s.lock()
-                                .unwrap_or_else(|e| e.into_inner())
-                                .commits
-                                .push((Instant::now(), c));
+                            let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                            g.committed(&c, Instant::now());
+                            g.commits.push((Instant::now(), c));
                         }
                     })
                     .await
@@ -648,10 +763,9 @@ pub mod observer {
                     .declare_subscriber(keys.key(&Key::AllocDone))
                     .callback(move |x| {
                         if let Ok(d) = decode::<TaskDone>(&x.payload().to_bytes()) {
-                            s.lock()
-                                .unwrap_or_else(|e| e.into_inner())
-                                .dones
-                                .push((Instant::now(), d));
+                            let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
+                            g.released(&d);
+                            g.dones.push((Instant::now(), d));
                         }
                     })
                     .await
@@ -678,7 +792,7 @@ pub mod observer {
                     if let Ok(Key::Alive(id)) = k.parse(x.key_expr().as_str()) {
                         let mut g = s.lock().unwrap_or_else(|e| e.into_inner());
                         if x.kind() == zenoh::sample::SampleKind::Delete {
-                            g.claim(&id, None);
+                            g.claim(&id, None, None);
                             g.absent.insert(id.clone());
                             g.gone.push((Instant::now(), id));
                         } else {
@@ -700,9 +814,12 @@ pub mod observer {
             self.with(|seen| {
                 assert!(
                     seen.double_claims.is_empty(),
-                    "{} double claims, first {:?}",
+                    "{} double claims, first: {}",
                     seen.double_claims.len(),
-                    seen.double_claims.first()
+                    seen.double_claims
+                        .first()
+                        .map(|d| d.to_string())
+                        .unwrap_or_default()
                 )
             })
         }
@@ -710,6 +827,96 @@ pub mod observer {
         /// Runs `f` on what has been seen.
         pub fn with<T>(&self, f: impl FnOnce(&Seen) -> T) -> T {
             f(&self.seen.lock().unwrap_or_else(|e| e.into_inner()))
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use flotilla_protocol::alloc::Assignment;
+        use std::time::Duration;
+
+        fn r(id: &str) -> RobotId {
+            RobotId::new(id).unwrap_or_else(|_| unreachable!())
+        }
+
+        fn b(round: u64) -> Ballot {
+            Ballot {
+                round,
+                proposer: r("leader-1"),
+            }
+        }
+
+        fn commit(task: TaskId, to: &str, ballot: Ballot) -> Commit {
+            Commit {
+                v: 1,
+                ballot,
+                tasks: vec![],
+                assignments: vec![Assignment {
+                    task,
+                    agent: r(to),
+                    cost: 1.0,
+                }],
+                unassignable: vec![],
+                accepted_weight: 9.5,
+                live_weight: 9.5,
+                fleet_weight: 9.5,
+            }
+        }
+
+        #[test]
+        fn a_handover_is_no_double_claim_but_an_old_executor_not_fenced_is() {
+            let t = TaskId::from_bits(7);
+            let t0 = Instant::now();
+            let ms = |n| t0 + Duration::from_millis(n);
+            let mut s = Seen::default();
+            s.claim_at(&r("specialist-1"), Some(t), Some(b(1)), ms(0));
+            // The task moves under ballot 2; the new executor's first state
+            // arrives before the old one's next.
+            s.committed(&commit(t, "worker-3", b(2)), ms(40));
+            s.claim_at(&r("worker-3"), Some(t), Some(b(2)), ms(90));
+            assert!(s.double_claims.is_empty(), "a handover within the grace");
+            // The old executor still claims it well after the grace.
+            s.claim_at(&r("worker-3"), Some(t), Some(b(2)), ms(350));
+            assert!(s.double_claims.is_empty(), "the old claim aged out");
+            s.claim_at(&r("specialist-1"), Some(t), Some(b(1)), ms(400));
+            s.claim_at(&r("worker-3"), Some(t), Some(b(2)), ms(450));
+            assert_eq!(s.double_claims.len(), 2, "not fenced: both claims count");
+            assert_eq!(s.double_claims[0].other, r("worker-3"));
+        }
+
+        #[test]
+        fn one_ballot_claimed_by_two_is_always_a_double_claim() {
+            let t = TaskId::from_bits(8);
+            let t0 = Instant::now();
+            let mut s = Seen::default();
+            s.claim_at(&r("worker-1"), Some(t), Some(b(3)), t0);
+            s.claim_at(&r("worker-2"), Some(t), Some(b(3)), t0);
+            assert_eq!(s.double_claims.len(), 1);
+            assert!(s.double_claims[0].to_string().contains("both claimed"));
+        }
+
+        #[test]
+        fn a_state_queued_behind_its_own_done_is_no_claim() {
+            let t = TaskId::from_bits(9);
+            let t0 = Instant::now();
+            let ms = |n| t0 + Duration::from_millis(n);
+            let mut s = Seen::default();
+            s.claim_at(&r("worker-1"), Some(t), Some(b(1)), ms(0));
+            s.released(&TaskDone {
+                v: 1,
+                task: t,
+                agent: r("worker-1"),
+                ballot: b(1),
+                success: false,
+                detail: "cannot act".into(),
+                handed_back: true,
+            });
+            assert!(s.claims.is_empty());
+            s.claim_at(&r("worker-1"), Some(t), Some(b(1)), ms(20));
+            s.committed(&commit(t, "worker-2", b(2)), ms(500));
+            s.claim_at(&r("worker-2"), Some(t), Some(b(2)), ms(510));
+            assert!(s.double_claims.is_empty());
         }
     }
 }

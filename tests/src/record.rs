@@ -178,6 +178,37 @@ impl WorldRecord {
         }
     }
 
+    /// The world's record of a carry mission's object, for a failure
+    /// report: every grasp (by whom) and every time it came to rest (where),
+    /// seconds after `t0`. Empty for a mission that carries nothing.
+    pub fn object_story(&self, text: &str, t0: Instant) -> Vec<String> {
+        let Some((obj, _)) = pick_and_place(text) else {
+            return Vec::new();
+        };
+        let at = |t: &Instant| t.saturating_duration_since(t0).as_secs_f64();
+        let mut lines: Vec<(f64, String)> = Vec::new();
+        if let Ok(g) = self.grasps.lock() {
+            lines.extend(
+                g.iter()
+                    .filter(|(_, _, o)| o == obj)
+                    .map(|(t, r, _)| (at(t), format!("{obj} grasped by {r}"))),
+            );
+        }
+        if let Ok(r) = self.rests.lock() {
+            lines.extend(r.iter().filter(|(_, o, _)| o == obj).map(|(t, _, p)| {
+                (
+                    at(t),
+                    format!("{obj} let go, at ({:.2}, {:.2})", p[0], p[1]),
+                )
+            }));
+        }
+        lines.sort_by(|a, b| a.0.total_cmp(&b.0));
+        lines
+            .into_iter()
+            .map(|(t, l)| format!("[{t:>7.1} s] {l}"))
+            .collect()
+    }
+
     /// Grasps of a completed pick-up-and-place mission's object, while it
     /// was open, by a robot that executed none of the tasks of the
     /// missions moving that object then (the gateway's final view names

@@ -35,7 +35,7 @@ async fn a_frozen_executor_is_replaced_and_fenced() -> anyhow::Result<()> {
     })
     .await?;
     wait_for("executing", Duration::from_secs(10), || {
-        obs.with(|seen| seen.claims.values().any(|(c, _)| *c == t.id).then_some(()))
+        obs.with(|seen| seen.claims.values().any(|c| c.task == t.id).then_some(()))
     })
     .await?;
     let n = obs.with(|seen| seen.commits.len());

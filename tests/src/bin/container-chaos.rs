@@ -394,6 +394,24 @@ impl Ctx {
         for (text, end, _, _) in &tr.ends {
             if *end != End::Completed {
                 bad.push(format!("{text:?}: {end:?}"));
+                // What the world and the fleet did with its object.
+                let story = self.world.object_story(text, self.t0);
+                let obj = story_object(text);
+                let tasks = self.obs.with(|seen| {
+                    let ids: Vec<TaskId> = seen
+                        .commits
+                        .iter()
+                        .flat_map(|(_, c)| c.tasks.iter())
+                        .filter(|t| obj.is_some() && t.target.as_deref() == obj)
+                        .map(|t| t.id)
+                        .collect::<std::collections::BTreeSet<_>>()
+                        .into_iter()
+                        .collect();
+                    task_record(seen, &ids, self.t0)
+                });
+                for l in story.iter().chain(&tasks) {
+                    eprintln!("    {l}");
+                }
             }
         }
         if let Err(e) = self.ready().await {
@@ -409,7 +427,13 @@ impl Ctx {
             seen.double_claims
                 .iter()
                 .skip(claims_before)
-                .map(|(t, a, b)| format!("{a} and {b} both claimed task {t}"))
+                .map(|d| {
+                    format!(
+                        "[{:.1} s] {d}; the task's record: {}",
+                        d.at.duration_since(self.t0).as_secs_f64(),
+                        task_record(seen, &[d.task], self.t0).join("; ")
+                    )
+                })
                 .collect::<Vec<_>>()
         });
         bad.extend(doubles);
@@ -442,6 +466,74 @@ impl Ctx {
         }
         bad
     }
+}
+
+/// The object a "Pick up X and place it at Y" mission carries.
+fn story_object(text: &str) -> Option<&str> {
+    text.strip_prefix("Pick up ")?
+        .split_once(" and place it at the ")
+        .map(|(o, _)| o)
+}
+
+/// Every commit and completion of `tasks` the observer saw, in order,
+/// seconds after `t0`: how a task moved, for a failure report.
+fn task_record(
+    seen: &flotilla_tests::observer::Seen,
+    tasks: &[TaskId],
+    t0: Instant,
+) -> Vec<String> {
+    let at = |t: &Instant| t.saturating_duration_since(t0).as_secs_f64();
+    let mut h: Vec<(f64, String)> = seen
+        .commits
+        .iter()
+        .flat_map(|(t, c)| {
+            c.assignments
+                .iter()
+                .filter(|a| tasks.contains(&a.task))
+                .map(move |a| {
+                    let what = c
+                        .tasks
+                        .iter()
+                        .find(|s| s.id == a.task)
+                        .map(|s| format!("{:?} {}", s.action, s.target.as_deref().unwrap_or("")))
+                        .unwrap_or_default();
+                    (
+                        at(t),
+                        format!(
+                            "{what} ({}) committed to {} (ballot {})",
+                            a.task, a.agent, c.ballot
+                        ),
+                    )
+                })
+        })
+        .collect();
+    h.extend(
+        seen.dones
+            .iter()
+            .filter(|(_, x)| tasks.contains(&x.task))
+            .map(|(t, x)| {
+                (
+                    at(t),
+                    format!(
+                        "{} done by {} (ballot {}, success {}, handed back {}): {}",
+                        x.task, x.agent, x.ballot, x.success, x.handed_back, x.detail
+                    ),
+                )
+            }),
+    );
+    // Agents declared gone while the tasks moved (5 s either side).
+    let lo = h.iter().map(|x| x.0).fold(f64::INFINITY, f64::min) - 5.0;
+    let hi = h.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max) + 5.0;
+    h.extend(
+        seen.gone
+            .iter()
+            .map(|(t, id)| (at(t), format!("{id} declared gone")))
+            .filter(|(t, _)| *t >= lo && *t <= hi),
+    );
+    h.sort_by(|a, b| a.0.total_cmp(&b.0));
+    h.into_iter()
+        .map(|(t, l)| format!("[{t:>7.1} s] {l}"))
+        .collect()
 }
 
 /// One scenario: ready, send, fault, drive, check. Returns the problems.
