@@ -386,7 +386,7 @@ pub struct BatteryModel {
     pub dock_radius: f32,
 }
 
-/// The depth scanner every robot carries.
+/// The depth scanner every robot carries, and its camera.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorSpec {
@@ -396,6 +396,79 @@ pub struct SensorSpec {
     pub range: f32,
     #[serde(deserialize_with = "positive")]
     pub height: f32,
+    /// The egocentric camera (defaults when the scenario names none).
+    #[serde(default)]
+    pub camera: CameraSpec,
+}
+
+/// Most pixels a camera image may have (`width × height`).
+pub const MAX_CAMERA_PIXELS: u32 = 4096;
+
+/// The egocentric camera every robot carries (docs/protocol.md,
+/// "Camera"). A cylindrical projection: column `c` looks
+/// `hfov/2 − (c + ½)·hfov/width` to the left of the robot's heading, row
+/// `r` `vfov/2 − (r + ½)·vfov/height − tilt` above the horizontal, both in
+/// radians; so every column is one vertical fan of rays.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraSpec {
+    /// Pixels across (≥ 1; `width × height` ≤ [`MAX_CAMERA_PIXELS`]).
+    #[serde(deserialize_with = "pixels")]
+    pub width: u32,
+    /// Pixels down.
+    #[serde(deserialize_with = "pixels")]
+    pub height: u32,
+    /// Horizontal field of view, degrees, in (0, 180].
+    #[serde(deserialize_with = "fov")]
+    pub hfov_deg: f32,
+    /// Vertical field of view, degrees, in (0, 180].
+    #[serde(deserialize_with = "fov")]
+    pub vfov_deg: f32,
+    /// Height of the lens above the floor (m).
+    #[serde(deserialize_with = "positive")]
+    pub mount_height: f32,
+    /// How far the optical axis points below the horizontal, degrees.
+    #[serde(deserialize_with = "finite")]
+    pub tilt_deg: f32,
+    /// Farthest depth reported (m); nothing nearer reads as this.
+    #[serde(deserialize_with = "positive")]
+    pub range: f32,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        CameraSpec {
+            width: 48,
+            height: 32,
+            hfov_deg: 90.0,
+            vfov_deg: 60.0,
+            mount_height: 0.6,
+            tilt_deg: 20.0,
+            range: 8.0,
+        }
+    }
+}
+
+fn pixels<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let v = u32::deserialize(d)?;
+    if (1..=MAX_CAMERA_PIXELS).contains(&v) {
+        Ok(v)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "must be within [1, {MAX_CAMERA_PIXELS}], got {v}"
+        )))
+    }
+}
+
+fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    let v = finite(d)?;
+    if v > 0.0 && v <= 180.0 {
+        Ok(v)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "must be within (0, 180] degrees, got {v}"
+        )))
+    }
 }
 
 fn default_step_hz() -> u32 {
@@ -540,6 +613,17 @@ impl Scenario {
         }
         if self.robots.is_empty() {
             return Err(("robots".into(), "\"robots\"".into(), "no robots".into()));
+        }
+        let cam = &self.sensor.camera;
+        if cam.width * cam.height > MAX_CAMERA_PIXELS {
+            return Err((
+                "sensor.camera".into(),
+                "\"camera\"".into(),
+                format!(
+                    "{} × {} pixels is over the {MAX_CAMERA_PIXELS} a camera image may have",
+                    cam.width, cam.height
+                ),
+            ));
         }
         let quoted = |s: &str| format!("\"{s}\"");
         let mut ids = BTreeSet::new();

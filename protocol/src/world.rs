@@ -181,6 +181,59 @@ pub struct Observation {
     pub reachable_object: Option<ObjectId>,
     /// The nearest door within reach, if any.
     pub reachable_door: Option<DoorId>,
+    /// What the robot's camera sees (docs/protocol.md, "Camera").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraImage>,
+}
+
+/// One egocentric camera image ([`crate::scenario::CameraSpec`] says the
+/// projection): `width × height` pixels, row-major from the top left.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraImage {
+    pub width: u32,
+    pub height: u32,
+    /// Fields of view and tilt (radians), lens height and range (m).
+    pub hfov: f32,
+    pub vfov: f32,
+    pub tilt: f32,
+    pub mount_height: f32,
+    pub range_max: f32,
+    /// Metres along each pixel's ray to the first surface it meets, to
+    /// the millimetre; `range_max` where nothing is nearer.
+    pub depth: Vec<f32>,
+    /// Red, green, blue of each pixel (3 bytes a pixel): the colour of
+    /// what it sees (docs/protocol.md lists the palette); black where
+    /// nothing is within range.
+    pub rgb: Vec<u8>,
+}
+
+impl CameraImage {
+    fn check(&self, c: &Check) -> Result<(), ProtocolError> {
+        let n = self.width as usize * self.height as usize;
+        if n > crate::scenario::MAX_CAMERA_PIXELS as usize {
+            return Err(c.invalid(format!("camera has {n} pixels, over the maximum")));
+        }
+        if self.depth.len() != n || self.rgb.len() != 3 * n {
+            return Err(c.invalid(format!(
+                "camera {}×{} carries {} depths and {} colour bytes",
+                self.width,
+                self.height,
+                self.depth.len(),
+                self.rgb.len()
+            )));
+        }
+        c.range("camera.range_max", self.range_max.into(), 0.0, 1000.0)?;
+        for (i, d) in self.depth.iter().enumerate() {
+            c.range(
+                &format!("camera.depth[{i}]"),
+                (*d).into(),
+                0.0,
+                self.range_max.into(),
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Message for Observation {
@@ -208,6 +261,9 @@ impl Message for Observation {
                 0.0,
                 s.range_max.into(),
             )?;
+        }
+        if let Some(cam) = &self.camera {
+            cam.check(&c)?;
         }
         Ok(())
     }

@@ -192,6 +192,17 @@ fn observation() {
         },
         reachable_object: None,
         reachable_door: Some(DoorId::new("door-exit").unwrap()),
+        camera: Some(flotilla_protocol::world::CameraImage {
+            width: 2,
+            height: 1,
+            hfov: 1.57,
+            vfov: 1.05,
+            tilt: 0.35,
+            mount_height: 0.6,
+            range_max: 8.0,
+            depth: vec![1.25, 8.0],
+            rgb: vec![220, 30, 30, 0, 0, 0],
+        }),
     };
     check_family(
         obs,
@@ -200,6 +211,11 @@ fn observation() {
             ("/scan/ranges/0", json!(-1.0)),
             ("/scan/range_max", json!(-8.0)),
             ("/robot/battery", json!(-0.1)),
+            ("/camera/depth/0", json!(9.0)),
+            ("/camera/depth", json!([1.0])),
+            ("/camera/rgb", json!([1, 2, 3])),
+            ("/camera/width", json!(200)),
+            ("/camera/rgb/0", json!(300)),
         ],
     );
 }

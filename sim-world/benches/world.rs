@@ -9,6 +9,7 @@ use criterion::Criterion;
 use flotilla_protocol::command::RobotCommand;
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::RobotId;
+use sim_world::camera::Camera;
 use sim_world::{scenario_file, World};
 use std::hint::black_box;
 use std::time::Instant;
@@ -54,8 +55,13 @@ fn main() {
     });
     let w2 = warehouse();
     let id = RobotId::new("worker-1").expect("valid id");
-    c.bench_function("scan/64_rays", |b| {
+    c.bench_function("observation/scan_64_rays_and_camera", |b| {
         b.iter(|| black_box(w2.observation(&id).expect("robot exists")))
+    });
+    let cam = Camera::new(w2.scenario());
+    let st = w2.state();
+    c.bench_function("camera/48x32_one_robot", |b| {
+        b.iter(|| black_box(cam.render(&st, 0)))
     });
     c.final_summary();
 
@@ -68,20 +74,38 @@ fn main() {
     let scans = sample(5000, || {
         black_box(w.observation(&id).expect("robot exists"));
     });
+    let cam = Camera::new(w.scenario());
+    let st = w.state();
+    let n = st.robots.len();
+    let mut k = 0;
+    let renders = sample(8000, || {
+        black_box(cam.render(&st, k % n));
+        k += 1;
+    });
     println!(
         "world step (warehouse, 8 robots, 2 humans, 14 objects): p50 {:.1} µs, p99 {:.1} µs",
         percentile(&steps, 0.5),
         percentile(&steps, 0.99)
     );
     println!(
-        "observation (64-ray scan): p50 {:.1} µs, p99 {:.1} µs",
+        "observation (64-ray scan, camera): p50 {:.1} µs, p99 {:.1} µs",
         percentile(&scans, 0.5),
         percentile(&scans, 0.99)
     );
+    let spec = cam.spec();
+    println!(
+        "camera render ({} × {}, every robot in turn): p50 {:.1} µs, p99 {:.1} µs",
+        spec.width,
+        spec.height,
+        percentile(&renders, 0.5),
+        percentile(&renders, 0.99)
+    );
     println!("figure: world_step_p50 {:.1} us", percentile(&steps, 0.5));
     println!("figure: world_step_p99 {:.1} us", percentile(&steps, 0.99));
-    println!("figure: scan64_p50 {:.1} us", percentile(&scans, 0.5));
-    println!("figure: scan64_p99 {:.1} us", percentile(&scans, 0.99));
+    println!("figure: observation_p50 {:.1} us", percentile(&scans, 0.5));
+    println!("figure: observation_p99 {:.1} us", percentile(&scans, 0.99));
+    println!("figure: camera_render_p50 {:.1} us", percentile(&renders, 0.5));
+    println!("figure: camera_render_p99 {:.1} us", percentile(&renders, 0.99));
     println!(
         "figure: world_step_max_rate {:.0} Hz",
         1e6 / percentile(&steps, 0.5)

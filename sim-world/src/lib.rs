@@ -6,6 +6,8 @@
 //! - [`shapes`] and [`mirror`]: re-exported from `flotilla-world-mirror`,
 //!   the crate the world and the agents share (the colliders of a scenario
 //!   and an agent's rapier copy of the world for the gate's look-ahead).
+//! - [`camera`]: each robot's egocentric colour and depth image, rendered
+//!   from a world state (pure).
 //! - [`server`]: the Zenoh adapter that steps the world in (scaled) real
 //!   time, publishes its state and events, applies commands and answers
 //!   queries.
@@ -14,6 +16,7 @@
 //! - [`scenario_file`]: loading a scenario file from disk with errors that
 //!   name the file, the field and the line.
 
+pub mod camera;
 pub mod scenario_file;
 pub mod server;
 pub mod watchdog;

@@ -186,6 +186,7 @@ pub struct World {
     commands_rejected: u64,
     command_timeouts: u64,
     objects_recovered: u64,
+    camera: crate::camera::Camera,
 }
 
 /// An object whose centre is this far below the floor's top (m) fell
@@ -208,6 +209,7 @@ impl World {
     /// Builds the world of `scenario` (already validated by
     /// [`Scenario::from_json`]).
     pub fn new(scenario: Scenario) -> World {
+        let camera = crate::camera::Camera::new(&scenario);
         let mut pw = PhysicsWorld::new();
         pw.gravity = Vector::new(0.0, 0.0, scenario.physics.gravity);
         let dt = 1.0 / scenario.physics.step_hz as f32;
@@ -375,6 +377,7 @@ impl World {
             commands_rejected: 0,
             command_timeouts: 0,
             objects_recovered: 0,
+            camera,
         }
     }
 
@@ -1246,6 +1249,7 @@ impl World {
             reachable_door: self
                 .reachable_door(i)
                 .map(|d| self.scenario.doors[d].id.clone()),
+            camera: self.camera.render(&self.state(), i),
         })
     }
 
