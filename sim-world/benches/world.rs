@@ -104,8 +104,14 @@ fn main() {
     println!("figure: world_step_p99 {:.1} us", percentile(&steps, 0.99));
     println!("figure: observation_p50 {:.1} us", percentile(&scans, 0.5));
     println!("figure: observation_p99 {:.1} us", percentile(&scans, 0.99));
-    println!("figure: camera_render_p50 {:.1} us", percentile(&renders, 0.5));
-    println!("figure: camera_render_p99 {:.1} us", percentile(&renders, 0.99));
+    println!(
+        "figure: camera_render_p50 {:.1} us",
+        percentile(&renders, 0.5)
+    );
+    println!(
+        "figure: camera_render_p99 {:.1} us",
+        percentile(&renders, 0.99)
+    );
     println!(
         "figure: world_step_max_rate {:.0} Hz",
         1e6 / percentile(&steps, 0.5)

@@ -63,9 +63,9 @@ pub fn colour_of(word: &str) -> Rgb {
         "grey" | "gray" => [128, 128, 128],
         "purple" => [140, 50, 170],
         other => {
-            let h = other
-                .bytes()
-                .fold(2166136261u32, |h, b| (h ^ u32::from(b)).wrapping_mul(16777619));
+            let h = other.bytes().fold(2166136261u32, |h, b| {
+                (h ^ u32::from(b)).wrapping_mul(16777619)
+            });
             [(h >> 16) as u8, (h >> 8) as u8, h as u8]
         }
     }
