@@ -3,6 +3,7 @@
 //! a NaN command is rejected with an error event while the server keeps
 //! running; queries answer; SIGTERM shuts it down cleanly.
 
+use anyhow::Context;
 use flotilla_protocol::command::RobotCommand;
 use flotilla_protocol::event::{EventKind, WorldEvent};
 use flotilla_protocol::geometry::Twist2;
@@ -154,6 +155,21 @@ async fn commands_move_robots_and_bad_commands_are_rejected() -> anyhow::Result<
     )?;
     assert_eq!(obs.scan.ranges.len(), 64);
     assert!(obs.robot.pose.x > x0 + 0.2);
+    // Its camera crossed the wire whole: 48 × 32 depths and colours, the
+    // floor in view below the horizon.
+    let cam = obs
+        .camera
+        .as_ref()
+        .context("the observation carries a camera image")?;
+    assert_eq!((cam.width, cam.height), (48, 32));
+    assert_eq!(cam.depth.len(), 48 * 32);
+    assert_eq!(cam.rgb.len(), 3 * 48 * 32);
+    let bottom = (31 * 48 + 24) as usize;
+    assert!(
+        cam.depth[bottom] < 1.5,
+        "the floor just ahead: {}",
+        cam.depth[bottom]
+    );
     let sc: ScenarioReply =
         decode(&query(&s, &keys.key(&Key::WorldScenario), Duration::from_secs(5)).await?)?;
     assert_eq!(sc.scenario.name, "tiny");
