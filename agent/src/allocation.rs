@@ -135,7 +135,7 @@ impl Allocation {
             battery_need: &need,
             reserve: f64::from(cx.params.reserve),
             live: cx.members.live(),
-            holding: holding.as_deref(),
+            holding: holding.as_ref(),
         };
         let vote = consensus::validate(&voter, table, &p);
         if let Some(b) = &vote.promised {
@@ -473,7 +473,7 @@ impl Allocation {
             ready: ready.to_vec(),
             busy: cx.busy,
             costs,
-            holding: holding.and_then(|h| ObjectId::new(h).ok()),
+            holding,
         }
     }
 }
@@ -484,12 +484,12 @@ impl Allocation {
 /// object down on the way (a pick-up opens the gripper first) and its
 /// place would find it empty-handed. A robot holding an object no open
 /// step needs is not held back.
-fn carrying(table: &Table, cx: &Ctx<'_>) -> Option<String> {
-    let held = cx.view.robot(&cx.me.id)?.held.as_ref()?.as_str();
+fn carrying(table: &Table, cx: &Ctx<'_>) -> Option<ObjectId> {
+    let held = cx.view.robot(&cx.me.id)?.held.as_ref()?;
     table
         .open_entries()
         .any(|e| table.continues(&e.spec, &cx.me.id))
-        .then(|| held.to_string())
+        .then(|| held.clone())
 }
 
 /// Battery a task would use: its path, the way back to the dock (×1.5)

@@ -8,7 +8,7 @@ use crate::table::Table;
 use flotilla_protocol::alloc::{
     Assignment, Ballot, Commit, Proposal, TaskState, Unassignable, Vote,
 };
-use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::ids::{ObjectId, RobotId, TaskId};
 use flotilla_protocol::PROTOCOL_VERSION;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -38,8 +38,8 @@ pub struct BidView {
     pub agent: RobotId,
     pub busy: bool,
     pub costs: BTreeMap<TaskId, f64>,
-    /// Its robot carries an object for an open task and bids on that
-    /// object's tasks only ([`flotilla_protocol::alloc::Bid::holding`]).
+    /// Its robot carries an object for an open step and bids on its
+    /// carry's next steps only ([`flotilla_protocol::alloc::Bid::holding`]).
     pub holding: bool,
 }
 
@@ -190,7 +190,7 @@ pub struct Voter<'a> {
     pub live: &'a BTreeSet<RobotId>,
     /// The object its robot carries for an open task, if any: it takes
     /// only the next steps of its carry (see [`BidView::holding`]).
-    pub holding: Option<&'a str>,
+    pub holding: Option<&'a ObjectId>,
 }
 
 /// Checks `p` against the voter's own constraints and its copy of the table.
@@ -661,13 +661,14 @@ mod proposal_tests {
         assert!(!v.accept && v.reason.unwrap().contains("promised"));
     }
 
-    /// A robot carrying an object for an open place takes no other task:
+    /// A robot carrying an object for an open place takes only its carry's
+    /// next steps:
     /// a pick-up elsewhere would open its gripper first and its place
     /// would find it empty-handed (the two-site container test: "place
     /// cup-blue → table failed on worker-2: not holding cup-blue"). Its
     /// bid leaving a task out is no verdict that nobody can do it.
     #[test]
-    fn a_robot_carrying_an_object_takes_only_that_object_s_tasks() {
+    fn a_robot_carrying_an_object_takes_only_its_carry_s_next_steps() {
         let fleet = FleetConfig::load(None).unwrap();
         let mut pick = spec(Capability::ObjectManipulation);
         pick.action = Action::PickUp;
@@ -715,7 +716,8 @@ mod proposal_tests {
         let w2 = fleet.agent(&RobotId::new("worker-2").unwrap()).unwrap();
         let needs = BTreeMap::new();
         let mut voter = idle_voter(w2, &needs, &live);
-        voter.holding = Some("cup-blue");
+        let cup = ObjectId::new("cup-blue").unwrap();
+        voter.holding = Some(&cup);
         let v = validate(&voter, &table, &p);
         assert_eq!(v.rejected_tasks, vec![pick.id], "{v:?}");
         assert!(v.reason.unwrap().contains("carry cup-blue"));

@@ -236,7 +236,6 @@ impl Table {
         out
     }
 
-    /// The agent that completed `id`, if it is done.
     /// True when `spec` carries on what `agent` did: a step bound to its
     /// dependency's robot (`same_robot_as_dep`) whose dependency `agent`
     /// completed — the next step of a carry it is in the middle of.
@@ -249,6 +248,7 @@ impl Table {
                 .is_some_and(|who| who == agent)
     }
 
+    /// The agent that completed `id`, if it is done.
     pub fn done_by(&self, id: &TaskId) -> Option<&RobotId> {
         match self.tasks.get(id).map(|e| &e.state) {
             Some(TaskState::Done { agent }) => Some(agent),

@@ -264,7 +264,7 @@ pub struct Window {
 }
 
 /// The object and the destination of "Pick up O and place it at the L".
-fn pick_and_place(text: &str) -> Option<(&str, &str)> {
+pub fn pick_and_place(text: &str) -> Option<(&str, &str)> {
     text.strip_prefix("Pick up ")?
         .split_once(" and place it at the ")
 }

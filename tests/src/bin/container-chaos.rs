@@ -54,7 +54,9 @@ use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::WorldMetrics;
 use flotilla_tests::compose::Compose;
 use flotilla_tests::observer::Observer;
-use flotilla_tests::record::{completed_twice, tables_agree, End, Tracker, WorldRecord};
+use flotilla_tests::record::{
+    completed_twice, pick_and_place, tables_agree, End, Tracker, WorldRecord,
+};
 use flotilla_tests::{missions, percentile, poll_until, query, scenario, session_as, FLEET};
 use std::time::{Duration, Instant};
 
@@ -396,7 +398,7 @@ impl Ctx {
                 bad.push(format!("{text:?}: {end:?}"));
                 // What the world and the fleet did with its object.
                 let story = self.world.object_story(text, self.t0);
-                let obj = story_object(text);
+                let obj = pick_and_place(text).map(|(o, _)| o);
                 let tasks = self.obs.with(|seen| {
                     let ids: Vec<TaskId> = seen
                         .commits
@@ -466,13 +468,6 @@ impl Ctx {
         }
         bad
     }
-}
-
-/// The object a "Pick up X and place it at Y" mission carries.
-fn story_object(text: &str) -> Option<&str> {
-    text.strip_prefix("Pick up ")?
-        .split_once(" and place it at the ")
-        .map(|(o, _)| o)
 }
 
 /// Every commit and completion of `tasks` the observer saw, in order,
