@@ -36,6 +36,17 @@ pub fn bin(name: &str) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// One multi-process test at a time: the fleet tests share one test
+/// binary (`tests/tests/fleet`), and libtest runs two tests at once on this
+/// machine's two cores. Each fleet test holds this guard for its whole run,
+/// so that its timing figures (failover, stop times) are measured on a
+/// machine with no second fleet beside it. An async lock, since the guard
+/// is held across awaits.
+pub async fn alone() -> tokio::sync::MutexGuard<'static, ()> {
+    static ONE: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+    ONE.lock().await
+}
+
 /// The workspace root.
 pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -12,6 +12,7 @@ use std::time::Duration;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_input_gets_clear_errors_and_the_gateway_keeps_serving() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("gwinput");
     let sim = start_sim_world("warehouse.json", &name, &[])?;
     let dir = data_dir("gwinput")?;

@@ -18,6 +18,7 @@ use std::time::Duration;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn commands_move_robots_and_bad_commands_are_rejected() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let fleet = unique_fleet("simworld");
     let mut sim = start_sim_world("tiny.json", &fleet, &[])?;
     let keys = FleetKeys::new(FleetName::new(fleet.clone())?);

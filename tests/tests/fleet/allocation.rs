@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn allocation_is_optimal_capable_ordered_and_completes() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let fleet_name = unique_fleet("alloc");
     let mut fleet = Fleet::start("tiny.json", &fleet_name)?;
     let keys = FleetKeys::new(FleetName::new(fleet_name.clone())?);

@@ -16,6 +16,7 @@ fn holder(obs: &Observer, t: TaskId, after: usize) -> Option<String> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_frozen_executor_is_replaced_and_fenced() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("freeze");
     let fleet = Fleet::start("tiny.json", &name)?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);

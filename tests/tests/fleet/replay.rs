@@ -18,6 +18,7 @@ fn err(e: impl std::fmt::Display) -> anyhow::Error {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn replayed_and_forged_messages_cause_no_double_commit() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("replay");
     let fleet = Fleet::start("tiny.json", &name)?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);

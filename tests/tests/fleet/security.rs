@@ -63,6 +63,7 @@ async fn client(
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_router_refuses_strangers_and_enforces_who_may_say_what() -> Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let fleet = unique_fleet("acl");
     let keys = FleetKeys::new(FleetName::new(fleet.clone())?);
     let agents: Vec<RobotId> = FLEET

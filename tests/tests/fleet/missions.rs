@@ -26,6 +26,7 @@ const MISSIONS: [&str; 6] = [
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn six_missions_complete_together() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("missions");
     let fleet = Fleet::start("tiny.json", &name)?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);

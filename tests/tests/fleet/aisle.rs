@@ -31,6 +31,7 @@ type Carried = BTreeMap<String, BTreeMap<String, (f32, f32)>>;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_robots_cross_one_aisle_in_opposite_directions() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("aisle");
     let file = workspace_root().join("tests/fixtures/one-aisle.json");
     let fleet = Fleet::start(&file.display().to_string(), &name)?;

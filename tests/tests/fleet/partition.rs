@@ -36,6 +36,7 @@ fn commits_of(seen: &Seen, t: TaskId) -> Vec<(String, String)> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cut_off_agent_stops_and_only_a_majority_commits() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("partition");
     let mesh = Mesh::start("tiny.json", &name).await?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);

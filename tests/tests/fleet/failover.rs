@@ -17,6 +17,7 @@ fn committed_to(obs: &Observer, t: TaskId, after: usize) -> Option<(String, Stri
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn killed_executor_and_killed_leader_are_replaced() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let name = unique_fleet("failover");
     let mut fleet = Fleet::start("tiny.json", &name)?;
     let keys = FleetKeys::new(FleetName::new(name.clone())?);

@@ -26,6 +26,7 @@ struct Seen {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_contact_latches_until_an_explicit_release() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     // The tiny world, the person's loop passing through worker-1's spot
     // (3.9, 1.2) about 14 s after the start, so the agent is up by then.
     let text = std::fs::read_to_string(workspace_root().join("sim-world/scenarios/tiny.json"))?;

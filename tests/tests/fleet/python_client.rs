@@ -18,6 +18,7 @@ use std::process::Command;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_python_zenoh_client_sends_a_mission_and_sees_it_complete() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let python = std::env::var("FLOTILLA_PYTHON")
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|_| workspace_root().join("target/py-venv/bin/python"));

@@ -17,6 +17,7 @@ use std::time::Duration;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_mission_survives_killed_agents_and_a_killed_gateway() -> anyhow::Result<()> {
+    let _alone = flotilla_tests::alone().await;
     let seed: u64 = std::env::var("FLOTILLA_CHAOS_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
