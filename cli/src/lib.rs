@@ -570,3 +570,113 @@ pub mod client {
             .unwrap_or_default()
     }
 }
+
+/// `flotilla watch`: a fleet's world state and events as they arrive, so a
+/// person can see what `sim-world` is doing (it was the `world-watch`
+/// binary; one release binary fewer to build).
+pub mod watch {
+    use anyhow::{anyhow, Context, Result};
+    use flotilla_protocol::decode;
+    use flotilla_protocol::event::WorldEvent;
+    use flotilla_protocol::keys::{FleetKeys, Key};
+    use flotilla_protocol::world::WorldState;
+    use std::time::{Duration, Instant};
+
+    /// Prints one summary line per `every` (time, robots and where they
+    /// are, `*` for one moving), or each state whole as a JSON line with
+    /// `json`, and every world event, until the session ends or Ctrl-C.
+    pub async fn run(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        every: Duration,
+        json: bool,
+    ) -> Result<()> {
+        let states = s
+            .declare_subscriber(keys.key(&Key::WorldState))
+            .await
+            .map_err(|e| anyhow!("{e}"))
+            .context("subscribing to the world state")?;
+        let events = s
+            .declare_subscriber(keys.key(&Key::WorldEvents))
+            .await
+            .map_err(|e| anyhow!("{e}"))
+            .context("subscribing to world events")?;
+        eprintln!("watching {} (Ctrl-C to stop)", keys.prefix());
+        let mut last: Option<Instant> = None;
+        loop {
+            tokio::select! {
+                st = states.recv_async() => {
+                    let Ok(st) = st else { break };
+                    if last.is_some_and(|l| l.elapsed() < every) {
+                        continue;
+                    }
+                    last = Some(Instant::now());
+                    match decode::<WorldState>(&st.payload().to_bytes()) {
+                        Ok(st) if json => println!("{}", serde_json::to_string(&st)?),
+                        Ok(st) => println!("{}", summary(&st)),
+                        Err(e) => eprintln!("bad state: {e}"),
+                    }
+                }
+                ev = events.recv_async() => {
+                    let Ok(ev) = ev else { break };
+                    match decode::<WorldEvent>(&ev.payload().to_bytes()) {
+                        Ok(ev) => println!(
+                            "event #{} t={:.2}s {}",
+                            ev.seq,
+                            ev.sim_time,
+                            serde_json::to_string(&ev.event)?
+                        ),
+                        Err(e) => eprintln!("bad event: {e}"),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One state as a line: time, step, each robot where it stands.
+    pub fn summary(st: &WorldState) -> String {
+        let robots: Vec<String> = st
+            .robots
+            .iter()
+            .map(|r| {
+                format!(
+                    "{}@({:.1},{:.1}){}",
+                    r.id,
+                    r.pose.x,
+                    r.pose.y,
+                    if r.twist.is_zero() { "" } else { "*" }
+                )
+            })
+            .collect();
+        format!(
+            "t={:7.2}s step={} {}",
+            st.sim_time,
+            st.step,
+            robots.join(" ")
+        )
+    }
+
+    /// `--every`: seconds, finite and > 0.
+    pub fn parse_every(s: &str) -> Result<Duration, String> {
+        match s.parse::<f64>() {
+            Ok(x) if x > 0.0 && x.is_finite() && x <= 3600.0 => Ok(Duration::from_secs_f64(x)),
+            _ => Err(format!(
+                "{s:?} is not a number of seconds (more than 0, at most 3600)"
+            )),
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn every_takes_positive_seconds_only() {
+            assert_eq!(parse_every("0.5"), Ok(Duration::from_millis(500)));
+            for bad in ["0", "-1", "nan", "inf", "soon", "7200"] {
+                assert!(parse_every(bad).is_err(), "{bad} accepted");
+            }
+        }
+    }
+}

@@ -130,6 +130,20 @@ enum Cmd {
         #[arg(long, value_name = "FILE")]
         zenoh_password_file: Option<PathBuf>,
     },
+    /// Print a running fleet's world as it goes: a line per second (time,
+    /// robots, `*` moving) and every world event.
+    Watch {
+        /// Seconds between state lines.
+        #[arg(long, default_value = "1", value_parser = flotilla_cli::watch::parse_every)]
+        every: Duration,
+        /// Print whole states as JSON lines instead.
+        #[arg(long)]
+        json: bool,
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+    },
     /// List the agents and the missions of a running fleet.
     Status {
         #[arg(long, default_value = "tcp/127.0.0.1:7447")]
@@ -391,6 +405,17 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                     r.reason
                 );
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Watch {
+            every,
+            json,
+            connect,
+            fleet,
+        } => {
+            let keys = keys(&fleet)?;
+            let s = client::connect(&connect, &fleet).await?;
+            flotilla_cli::watch::run(&s, &keys, every, json).await?;
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Status { connect, fleet } => {

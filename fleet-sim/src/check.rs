@@ -79,6 +79,53 @@ impl Record {
         self.visits.values().map(BTreeMap::len).sum()
     }
 
+    /// Whether the world's record shows `spec` done by `who`: `None` for a
+    /// step the world cannot judge (look_for, charge).
+    pub fn bears_out(
+        &self,
+        who: &RobotId,
+        spec: &TaskSpec,
+        world: &WorldState,
+        scenario: &Scenario,
+    ) -> Option<bool> {
+        let target = spec.target.clone().unwrap_or_default();
+        match spec.action {
+            Action::Navigate | Action::Inspect => Some(self.visited(who, &target)),
+            Action::Return => Some(self.visited(who, scenario.battery.dock.as_str())),
+            Action::PickUp => Some(
+                self.grasps
+                    .iter()
+                    .any(|(_, r, o)| r == who && o.as_str() == target),
+            ),
+            Action::Place => {
+                // Released by the claimant where the destination is
+                // (judged where it came to rest then: a later mission
+                // may move it again).
+                let dest = spec.destination.as_deref().unwrap_or_default();
+                Some(scenario.location(dest).is_some_and(|l| {
+                    self.releases.iter().any(|(_, r, o, at)| {
+                        r == who
+                            && o.as_str() == target
+                            && (at[0] - l.pose[0]).hypot(at[1] - l.pose[1]) <= PLACE_M
+                    })
+                }))
+            }
+            Action::Open | Action::Close => {
+                let want = spec.action == Action::Open;
+                Some(
+                    self.doors
+                        .iter()
+                        .any(|(_, r, door, open)| r == who && *door == target && *open == want)
+                        || world
+                            .doors
+                            .iter()
+                            .any(|dr| dr.id.as_str() == target && dr.open == want),
+                )
+            }
+            Action::LookFor | Action::Charge => None,
+        }
+    }
+
     /// Contacts with a robot moving (must be none).
     pub fn moving_contacts(&self) -> usize {
         self.contacts.iter().filter(|c| c.moving).count()
@@ -227,43 +274,7 @@ impl Checker {
         for (task, (d, spec)) in &claims {
             let who = &d.agent;
             let target = spec.target.clone().unwrap_or_default();
-            let verdict: Option<bool> = match spec.action {
-                Action::Navigate | Action::Inspect => Some(self.record.visited(who, &target)),
-                Action::Return => Some(self.record.visited(who, scenario.battery.dock.as_str())),
-                Action::PickUp => Some(
-                    self.record
-                        .grasps
-                        .iter()
-                        .any(|(_, r, o)| r == who && o.as_str() == target),
-                ),
-                Action::Place => {
-                    // Released by the claimant where the destination is
-                    // (judged where it came to rest then: a later mission
-                    // may move it again).
-                    let dest = spec.destination.as_deref().unwrap_or_default();
-                    Some(scenario.location(dest).is_some_and(|l| {
-                        self.record.releases.iter().any(|(_, r, o, at)| {
-                            r == who
-                                && o.as_str() == target
-                                && (at[0] - l.pose[0]).hypot(at[1] - l.pose[1]) <= PLACE_M
-                        })
-                    }))
-                }
-                Action::Open | Action::Close => {
-                    let want = spec.action == Action::Open;
-                    Some(
-                        self.record
-                            .doors
-                            .iter()
-                            .any(|(_, r, door, open)| r == who && *door == target && *open == want)
-                            || world
-                                .doors
-                                .iter()
-                                .any(|dr| dr.id.as_str() == target && dr.open == want),
-                    )
-                }
-                Action::LookFor | Action::Charge => None,
-            };
+            let verdict = self.record.bears_out(who, spec, world, scenario);
             match verdict {
                 Some(true) => self.record.verified_claims += 1,
                 Some(false) => self.record.unverified_claims.push(format!(

@@ -17,6 +17,8 @@
 //! - [`soak`]: a seeded stream of random missions in a scenario's words.
 //! - [`sequences`]: issue 11's fault sequences as seeded schedules, to
 //!   run across many seeds.
+//! - [`record`]: the scripted expert's demonstrations (observation,
+//!   instruction, command, outcome) for the learned policy, and their files.
 //!
 //! The harness is written up in `docs/simulation.md`.
 
@@ -24,6 +26,7 @@ pub mod check;
 pub mod fault;
 pub mod fleet;
 pub mod net;
+pub mod record;
 pub mod rng;
 pub mod sequences;
 pub mod sim;

@@ -127,6 +127,20 @@ struct Cli {
     /// With --sequences: how many consecutive seeds each sequence runs.
     #[arg(long, default_value_t = 10)]
     seeds: u64,
+    /// Instead of one run: record the scripted expert's demonstrations
+    /// into this folder (issue 12; docs/vla.md): runs of seeds `--seed`,
+    /// `--seed`+1, … each with `--concurrent` random missions, until
+    /// `--episodes` episodes (one step by one robot each) are written.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// With --record: how many episodes to write.
+    #[arg(long, default_value_t = 100)]
+    episodes: usize,
+    /// With --record: keep one control tick in this many (the control loop
+    /// runs at 10 Hz; 2 gives 5 frames a second). Gripper and door
+    /// commands are always kept.
+    #[arg(long, default_value_t = 2)]
+    record_every: u32,
 }
 
 fn main() -> ExitCode {
@@ -428,9 +442,93 @@ fn sequences(cli: &Cli) -> anyhow::Result<bool> {
     Ok(passed_all == runs)
 }
 
+/// `--record`: runs seeded simulations with random missions, recording
+/// every step executed until `--episodes` are written; prints a line per
+/// run and the figures.
+fn record(cli: &Cli, dir: &std::path::Path) -> anyhow::Result<bool> {
+    use fleet_sim::record::Writer;
+    anyhow::ensure!(
+        (1..=1_000_000).contains(&cli.episodes),
+        "--episodes must be within 1..=1000000"
+    );
+    anyhow::ensure!(
+        (1..=100).contains(&cli.record_every),
+        "--record-every must be within 1..=100"
+    );
+    let probe = config(cli, None, cli.seed)?;
+    let cam = probe.scenario.sensor.camera.clone();
+    let rays = probe.scenario.sensor.rays;
+    let fps = probe.control_hz / f64::from(cli.record_every);
+    let mut w = Writer::create(dir, cam.width, cam.height, rays, fps)?;
+    let started = Instant::now();
+    let (mut written, mut ok, mut frames, mut runs) = (0usize, 0usize, 0usize, 0u64);
+    let mut by_action: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
+    while written < cli.episodes {
+        let seed = cli.seed.wrapping_add(runs);
+        runs += 1;
+        let cfg = config(cli, None, seed)?;
+        let scenario = cfg.scenario.clone();
+        let mut sim = FleetSim::new(cfg)?;
+        sim.record(cli.record_every);
+        let mut rng = SplitMix64::new(seed ^ 0x0DE3_0000);
+        for k in 0..cli.concurrent.max(1) {
+            let text = fleet_sim::soak::random_mission(&scenario, &mut rng);
+            sim.mission_at(Duration::from_secs(1 + k as u64), &text);
+        }
+        sim.run_until_done(
+            Duration::from_secs_f64(cli.seconds),
+            Duration::from_secs_f64(cli.calm),
+        );
+        let mut kept = 0;
+        for ep in sim.episodes() {
+            if written >= cli.episodes || ep.frames.is_empty() {
+                continue;
+            }
+            w.episode(seed, &ep)?;
+            written += 1;
+            kept += 1;
+            frames += ep.frames.len();
+            let e = by_action
+                .entry(format!("{:?}", ep.spec.action))
+                .or_default();
+            e.0 += 1;
+            if ep.succeeded() {
+                ok += 1;
+                e.1 += 1;
+            }
+        }
+        eprintln!(
+            "[{:6.1} s] run seed {seed}: {kept} episodes; {written}/{} written, {frames} frames",
+            started.elapsed().as_secs_f64(),
+            cli.episodes
+        );
+    }
+    println!("| step | episodes | succeeded |");
+    println!("|---|---|---|");
+    for (a, (n, s)) in &by_action {
+        println!("| {a} | {n} | {s} |");
+    }
+    println!("recorded into {}", dir.display());
+    println!("figure: record_episodes {written} count");
+    println!("figure: record_frames {frames} count");
+    println!(
+        "figure: record_success_pct {:.1} %",
+        100.0 * ok as f64 / written.max(1) as f64
+    );
+    println!("figure: record_runs {runs} count");
+    println!(
+        "figure: record_wall_s {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(true)
+}
+
 fn run(cli: &Cli) -> anyhow::Result<bool> {
     if !cli.sequences.is_empty() {
         return sequences(cli);
+    }
+    if let Some(dir) = &cli.record {
+        return record(cli, dir);
     }
     if !cli.speed.is_empty() {
         println!("| agents | sim s | wall s (median of 3) | sim s per wall s | digests equal |");

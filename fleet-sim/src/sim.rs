@@ -409,6 +409,8 @@ pub struct FleetSim {
     /// The agent the last `busy` fault chose.
     busy_choice: Option<RobotId>,
     freezes: u64,
+    /// Demonstrations being recorded ([`FleetSim::record`]).
+    recorder: Option<crate::record::Recorder>,
     control: Duration,
     state_period: Duration,
     publish: Duration,
@@ -470,6 +472,7 @@ impl FleetSim {
             jammed: Default::default(),
             busy_choice: None,
             freezes: 0,
+            recorder: None,
             control: period(cfg.control_hz),
             state_period: period(cfg.state_hz),
             publish: period(cfg.publish_hz),
@@ -1014,10 +1017,21 @@ impl FleetSim {
             return;
         };
         let out = core.take_outbox();
+        let executing = core.executing();
+        let robot = core.id().clone();
         let me = Endpoint::Agent(i);
         for o in out {
             match o {
-                Outbound::Command(c) => self.send(me, Endpoint::World, Msg::Command(c)),
+                Outbound::Command(c) => {
+                    if let (Some(rec), Some(task)) = (self.recorder.as_mut(), executing) {
+                        if let (Some(spec), Ok(obs)) =
+                            (self.specs.get(&task), self.world.observation(&robot))
+                        {
+                            rec.command(&robot, task, spec, &self.cfg.scenario, obs, &c);
+                        }
+                    }
+                    self.send(me, Endpoint::World, Msg::Command(c))
+                }
                 Outbound::Bid(b) => self.broadcast_from(me, Msg::Agent(Inbound::Bid(b)), true),
                 Outbound::Vote(v) => self.broadcast_from(me, Msg::Agent(Inbound::Vote(v)), true),
                 Outbound::Proposal(p) => {
@@ -1028,6 +1042,9 @@ impl FleetSim {
                     self.broadcast_from(me, Msg::Agent(Inbound::Commit(c)), true);
                 }
                 Outbound::Done(d) => {
+                    if let Some(rec) = self.recorder.as_mut() {
+                        rec.done(&robot, d.task, d.success);
+                    }
                     self.send(me, Endpoint::Ops, Msg::Done(d.clone()));
                     self.broadcast_from(me, Msg::Agent(Inbound::Done(d)), true);
                 }
@@ -1394,6 +1411,23 @@ impl FleetSim {
 
     /// The report at the end of a run: claims verified against the world,
     /// stranded missions, tables compared.
+    /// From now on, keep the expert's commands to every robot executing a
+    /// step, with what the robot observed (one command in `every`, and
+    /// every gripper or door command): issue 12's demonstrations.
+    pub fn record(&mut self, every: u32) {
+        self.recorder = Some(crate::record::Recorder::new(every));
+    }
+
+    /// The episodes recorded so far (those still open end as unfinished),
+    /// each judged against the world's record; recording goes on.
+    pub fn episodes(&mut self) -> Vec<crate::record::Episode> {
+        let state = self.world.state();
+        match self.recorder.as_mut() {
+            Some(rec) => rec.finish(&self.checker.record, &state, &self.cfg.scenario),
+            None => Vec::new(),
+        }
+    }
+
     pub fn report(&mut self) -> Report {
         let state: WorldState = self.world.state();
         self.checker.verify_claims(&state, &self.cfg.scenario);
