@@ -136,10 +136,10 @@ struct Cli {
     /// With --record: how many episodes to write.
     #[arg(long, default_value_t = 100)]
     episodes: usize,
-    /// With --record: keep one control tick in this many (the control loop
-    /// runs at 10 Hz; 2 gives 5 frames a second). Gripper and door
-    /// commands are always kept.
-    #[arg(long, default_value_t = 2)]
+    /// With --record: keep one control tick in this many (the agents'
+    /// control loop runs at 50 Hz; 5 gives 10 frames a second). Gripper
+    /// and door commands are always kept.
+    #[arg(long, default_value_t = 5)]
     record_every: u32,
 }
 

@@ -94,7 +94,7 @@ pub fn instruction(spec: &TaskSpec, scenario: &Scenario) -> String {
 /// Collects episodes while a simulation runs ([`crate::FleetSim::record`]).
 #[derive(Debug, Default)]
 pub struct Recorder {
-    /// Keep one command in `every` (1: all; the control loop runs at 10 Hz).
+    /// Keep one command in `every` (1: all; the control loop runs at 50 Hz).
     every: u32,
     seen: BTreeMap<RobotId, u32>,
     open: BTreeMap<RobotId, Episode>,
