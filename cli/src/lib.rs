@@ -580,6 +580,7 @@ pub mod watch {
     use flotilla_protocol::event::WorldEvent;
     use flotilla_protocol::keys::{FleetKeys, Key};
     use flotilla_protocol::world::WorldState;
+    use std::io::Write;
     use std::time::{Duration, Instant};
 
     /// Prints one summary line per `every` (time, robots and where they
@@ -603,6 +604,7 @@ pub mod watch {
             .context("subscribing to world events")?;
         eprintln!("watching {} (Ctrl-C to stop)", keys.prefix());
         let mut last: Option<Instant> = None;
+        let mut out = std::io::stdout();
         loop {
             tokio::select! {
                 st = states.recv_async() => {
@@ -611,22 +613,35 @@ pub mod watch {
                         continue;
                     }
                     last = Some(Instant::now());
-                    match decode::<WorldState>(&st.payload().to_bytes()) {
-                        Ok(st) if json => println!("{}", serde_json::to_string(&st)?),
-                        Ok(st) => println!("{}", summary(&st)),
-                        Err(e) => eprintln!("bad state: {e}"),
+                    let line = match decode::<WorldState>(&st.payload().to_bytes()) {
+                        Ok(st) if json => serde_json::to_string(&st)?,
+                        Ok(st) => summary(&st),
+                        Err(e) => {
+                            eprintln!("bad state: {e}");
+                            continue;
+                        }
+                    };
+                    // A closed pipe (`| head`) ends the watch, not a panic.
+                    if writeln!(out, "{line}").and_then(|()| out.flush()).is_err() {
+                        break;
                     }
                 }
                 ev = events.recv_async() => {
                     let Ok(ev) = ev else { break };
-                    match decode::<WorldEvent>(&ev.payload().to_bytes()) {
-                        Ok(ev) => println!(
+                    let line = match decode::<WorldEvent>(&ev.payload().to_bytes()) {
+                        Ok(ev) => format!(
                             "event #{} t={:.2}s {}",
                             ev.seq,
                             ev.sim_time,
                             serde_json::to_string(&ev.event)?
                         ),
-                        Err(e) => eprintln!("bad event: {e}"),
+                        Err(e) => {
+                            eprintln!("bad event: {e}");
+                            continue;
+                        }
+                    };
+                    if writeln!(out, "{line}").and_then(|()| out.flush()).is_err() {
+                        break;
                     }
                 }
             }
