@@ -7,7 +7,7 @@
 //! Judged from the world's record (who reached where) and the gateway's
 //! view.
 
-mod common;
+use crate::common;
 
 use fleet_sim::fault::{Fault, FaultEvent};
 use fleet_sim::FleetSim;

@@ -4,7 +4,7 @@
 //! when the world's record shows no violation, every mission completed and
 //! the eight replicas agree.
 
-mod common;
+use crate::common;
 
 use fleet_sim::sequences;
 

@@ -2,7 +2,7 @@
 //! bit for bit — network jitter, loss and duplication, faults and
 //! missions included — and a different seed gives a different one.
 
-mod common;
+use crate::common;
 
 use common::{config, rough, NAV_MISSIONS};
 use fleet_sim::fault::parse_schedule;

@@ -4,7 +4,7 @@
 //! release lets the same robot finish. Judged from the gateway's view and
 //! the world's record.
 
-mod common;
+use crate::common;
 
 use fleet_sim::fault::{Fault, FaultEvent};
 use fleet_sim::FleetSim;

@@ -7,7 +7,7 @@
 //! replica holds a Done nobody else heard (its mission never goes on).
 //! Judged from the world's record and the replicas at the end.
 
-mod common;
+use crate::common;
 
 use common::{config, NAV_MISSIONS};
 use fleet_sim::fault::parse_schedule;

@@ -3,7 +3,7 @@
 //! times against "held by"), then picks it from where the first put it.
 //! Judged from the world's record of grasps and releases.
 
-mod common;
+use crate::common;
 
 use common::config;
 use fleet_sim::FleetSim;

@@ -6,7 +6,7 @@
 //! up front (too heavy; a place behind a closed door) or fail saying why —
 //! never stall.
 
-mod common;
+use crate::common;
 
 use common::config;
 use fleet_sim::FleetSim;

@@ -4,7 +4,7 @@
 //! success is borne out by the world, and the replicas agree at the end.
 //! Each test prints the command that replays it with a trace.
 
-mod common;
+use crate::common;
 
 use common::{config, executor_at, NAV_MISSIONS};
 use fleet_sim::fault::{Fault, FaultEvent, Peer};
