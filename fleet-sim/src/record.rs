@@ -110,14 +110,16 @@ impl Recorder {
         }
     }
 
-    /// `robot`, executing `task`, observed `obs` and was commanded `cmd`.
+    /// `robot`, executing `task`, was commanded `cmd`; `obs` gives what it
+    /// observed, asked only for a frame that is kept (a camera render is
+    /// not free).
     pub fn command(
         &mut self,
         robot: &RobotId,
         task: TaskId,
         spec: &TaskSpec,
         scenario: &Scenario,
-        obs: Observation,
+        obs: impl FnOnce() -> Option<Observation>,
         cmd: &RobotCommand,
     ) {
         if self.open.get(robot).is_some_and(|e| e.task != task) {
@@ -140,7 +142,7 @@ impl Recorder {
             || cmd.door.is_some()
             || (*n).is_multiple_of(self.every);
         *n = n.wrapping_add(1);
-        if keep {
+        if let Some(obs) = if keep { obs() } else { None } {
             ep.frames.push(Frame {
                 obs,
                 cmd: cmd.clone(),

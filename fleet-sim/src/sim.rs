@@ -1024,9 +1024,9 @@ impl FleetSim {
             match o {
                 Outbound::Command(c) => {
                     if let (Some(rec), Some(task)) = (self.recorder.as_mut(), executing) {
-                        if let (Some(spec), Ok(obs)) =
-                            (self.specs.get(&task), self.world.observation(&robot))
-                        {
+                        if let Some(spec) = self.specs.get(&task) {
+                            let world = &self.world;
+                            let obs = || world.observation(&robot).ok();
                             rec.command(&robot, task, spec, &self.cfg.scenario, obs, &c);
                         }
                     }
