@@ -15,7 +15,7 @@ import struct
 import sys
 
 FORMAT = "flotilla-demonstrations"
-VERSION = 1
+VERSION = 2
 _CODES = {"f64": "d", "f32": "f", "u16": "H", "u8": "B", "i8": "b"}
 
 
@@ -71,6 +71,30 @@ def load_episode(root, meta, info=None, as_numpy=False):
 
         out = {k: np.asarray(v) for k, v in out.items()}
     return out
+
+
+def numpy_dtype(info):
+    """A numpy structured dtype for one row (fields as in info.json)."""
+    import numpy as np
+
+    codes = {"f64": "<f8", "f32": "<f4", "u16": "<u2", "u8": "u1", "i8": "i1"}
+    dt = np.dtype(
+        [(f["name"], codes[f["dtype"]], (f["count"],)) for f in info["fields"]]
+    )
+    if dt.itemsize != info["row_bytes"]:
+        raise DemoError(f"row layout gives {dt.itemsize} bytes, info.json says {info['row_bytes']}")
+    return dt
+
+
+def load_numpy(root, meta, info):
+    """One episode as a numpy structured array (one record per frame)."""
+    import numpy as np
+
+    path = os.path.join(root, "data", f"episode_{meta['episode_index']:06d}.bin")
+    rows = np.fromfile(path, dtype=numpy_dtype(info))
+    if len(rows) != meta["length"]:
+        raise DemoError(f"{path}: {len(rows)} rows, episodes.jsonl says {meta['length']}")
+    return rows
 
 
 def main(argv):

@@ -9,6 +9,7 @@
 
 use crate::planner::{Grid, Path};
 use crate::traffic::MyAdvice;
+use flotilla_policy::contract::Guidance;
 use flotilla_protocol::alloc::{Action, TaskSpec};
 use flotilla_protocol::command::{DoorCommand, GripperCommand};
 use flotilla_protocol::geometry::{Pose2, Twist2};
@@ -16,6 +17,10 @@ use flotilla_protocol::ids::{DoorId, RobotId};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::{RobotState, WorldState};
 
+/// Within this distance of its goal (m), a step that goes to an object
+/// (look_for, pick_up) gives a learned policy no waypoint: the final
+/// approach is found in the camera.
+pub const FINAL_APPROACH_M: f32 = 1.2;
 /// Cruise speed of the scripted navigator (m/s).
 pub const CRUISE_SPEED: f32 = 0.8;
 /// Distance at which a goal counts as reached (m).
@@ -116,6 +121,11 @@ pub trait Controller: Send {
     fn waiting(&self) -> bool {
         false
     }
+    /// What its navigation told the robot on its last tick (the learned
+    /// policy's guidance, and what the demonstrations record).
+    fn guidance(&self) -> Guidance {
+        Guidance::default()
+    }
 }
 
 /// Whether a person's surface is within `gap` of this robot's.
@@ -155,6 +165,9 @@ pub struct Navigator {
     /// when it drives alone.
     kept_since: f64,
     alone_until: f64,
+    /// The point its last tick drove to (`None`: backing away, or not yet
+    /// ticked): the policy's waypoint.
+    aim: Option<[f32; 2]>,
 }
 
 /// Without getting closer under the traffic step for this long (s), a
@@ -186,7 +199,14 @@ impl Navigator {
             checked: None,
             kept_since: f64::NEG_INFINITY,
             alone_until: f64::NEG_INFINITY,
+            aim: None,
         }
+    }
+
+    /// The point its last tick drove to (`None`: backing away from
+    /// someone, or not ticked yet).
+    pub fn aim(&self) -> Option<[f32; 2]> {
+        self.aim
     }
 
     /// The point it drives to.
@@ -201,6 +221,11 @@ impl Navigator {
 
     /// Steps toward the goal: `Ok(None)` when arrived.
     pub fn step(&mut self, input: &ControlInput<'_>) -> Result<Option<Twist2>, String> {
+        self.aim = None;
+        self.drive(input)
+    }
+
+    fn drive(&mut self, input: &ControlInput<'_>) -> Result<Option<Twist2>, String> {
         let p = input.me.pose;
         let d = self.remaining(&p);
         let now = input.world.sim_time;
@@ -234,6 +259,7 @@ impl Navigator {
                     && now - *self.unadvised.get_or_insert(now) < NO_ADVICE_S =>
                 {
                     self.best_at = now;
+                    self.aim = Some([p.x, p.y]);
                     return Ok(Some(Twist2::ZERO));
                 }
                 // Between cells: drive to the cell the step gave us (our
@@ -261,6 +287,7 @@ impl Navigator {
                         self.alone_until = now + ALONE_S;
                         self.kept_since = now + ALONE_S;
                     }
+                    self.aim = Some(to);
                     if waiting && n < 0.05 {
                         return Ok(Some(Twist2::ZERO));
                     }
@@ -359,6 +386,7 @@ impl Navigator {
             self.next += 1;
         }
         let target = path.points[self.next.min(path.points.len() - 1)];
+        self.aim = Some(target);
         let n = (target[0] - p.x).hypot(target[1] - p.y).max(1e-6);
         let speed = CRUISE_SPEED.min(0.2 + 1.2 * d).min(0.15 + 1.5 * n);
         Ok(Some(toward(&p, target, speed)))
@@ -573,6 +601,8 @@ struct Scripted {
     held_since: Option<f64>,
     /// World time of the first snapshot this task saw.
     started: Option<f64>,
+    /// Distance left to the navigation goal at the last tick.
+    left: Option<f32>,
 }
 
 impl Scripted {
@@ -617,6 +647,28 @@ impl Controller for Scripted {
             self.nav.as_ref().map(|n| Heading::To(n.goal()))
         } else {
             Some(Heading::Working)
+        }
+    }
+
+    fn guidance(&self) -> Guidance {
+        let to_object = matches!(self.spec.action, Action::LookFor | Action::PickUp);
+        match (&self.nav, self.phase) {
+            // The last metre to an object is found by eye, not given.
+            (Some(_), 0) if to_object && self.left.is_some_and(|d| d < FINAL_APPROACH_M) => {
+                Guidance {
+                    final_approach: true,
+                    ..Guidance::default()
+                }
+            }
+            (Some(n), 0) => Guidance {
+                waypoint: n.aim(),
+                goal: Some(n.goal()),
+                final_approach: false,
+            },
+            _ => Guidance {
+                final_approach: self.spec.action == Action::PickUp && self.phase == 1,
+                ..Guidance::default()
+            },
         }
     }
 
@@ -674,6 +726,7 @@ impl Controller for Scripted {
             let Some(nav) = self.nav.as_mut() else {
                 return ControlOutput::Failed("no goal".into());
             };
+            self.left = Some(nav.remaining(&input.me.pose));
             match nav.step(input) {
                 Ok(Some(t)) => return ControlOutput::drive(t),
                 Ok(None) => {
@@ -875,6 +928,7 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         closest: f32::INFINITY,
         held_since: None,
         started: None,
+        left: None,
     })
 }
 

@@ -267,6 +267,18 @@ impl Core {
         self.exec.current().map(|(t, _)| t)
     }
 
+    /// Drives the steps the policy covers with it (`None`: the scripted
+    /// experts drive every step).
+    pub fn set_policy(&mut self, policy: Option<std::sync::Arc<crate::vla::VlaSetup>>) {
+        self.exec.set_policy(policy);
+    }
+
+    /// What the task in hand's controller told the robot on its last tick
+    /// (`None`: no task in hand).
+    pub fn guidance(&self) -> Option<flotilla_policy::contract::Guidance> {
+        self.exec.guidance()
+    }
+
     /// The agent's view of the world.
     pub fn view(&self) -> &WorldView {
         &self.view
@@ -494,7 +506,7 @@ impl Core {
             self.out.push(Outbound::SyncTable);
         }
         let sight = sight.sees_quorum;
-        self.exec.pick_up(&self.table);
+        self.exec.pick_up(&self.table, self.view.scenario());
         let latched = self.guard.latched().is_some();
         let resync = self.members.resyncing();
         let low = self.my_battery().is_some_and(|b| b < self.params.reserve);

@@ -12,6 +12,7 @@ use flotilla_protocol::alloc::{Action, Ballot, TaskDone, TaskState};
 use flotilla_protocol::command::{DoorCommand, GripperCommand};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::{RobotId, TaskId};
+use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::PROTOCOL_VERSION;
 
 struct Exec {
@@ -132,6 +133,8 @@ pub struct Execution {
     /// World time the robot became idle.
     idle_since: Option<f64>,
     tasks_done: u64,
+    /// The learned policy for the steps it covers (`None`: scripted).
+    policy: Option<std::sync::Arc<crate::vla::VlaSetup>>,
 }
 
 /// An idle robot waits this long where it stopped (world s) before it
@@ -158,7 +161,13 @@ impl Execution {
             aside: None,
             idle_since: None,
             tasks_done: 0,
+            policy: None,
         }
+    }
+
+    /// Drives the steps the policy covers with it (`None`: scripted).
+    pub fn set_policy(&mut self, policy: Option<std::sync::Arc<crate::vla::VlaSetup>>) {
+        self.policy = policy;
     }
 
     /// Where an idle robot parks (`None`: it stays where it finished).
@@ -188,6 +197,11 @@ impl Execution {
         self.exec.as_ref().map(|e| (e.task, &e.ballot))
     }
 
+    /// The guidance the task in hand's controller gave on its last tick.
+    pub fn guidance(&self) -> Option<flotilla_policy::contract::Guidance> {
+        self.exec.as_ref().map(|ex| ex.controller.guidance())
+    }
+
     /// Executing or on the way to the dock.
     pub fn busy(&self) -> bool {
         self.exec.is_some() || self.charger.is_some()
@@ -205,7 +219,7 @@ impl Execution {
 
     /// Takes up the task committed to this agent, if it has none in hand
     /// and is not charging.
-    pub fn pick_up(&mut self, table: &Table) {
+    pub fn pick_up(&mut self, table: &Table, scenario: Option<&Scenario>) {
         if self.exec.is_some() || self.charger.is_some() {
             return;
         }
@@ -218,11 +232,24 @@ impl Execution {
         if let Some((spec, ballot)) = mine {
             tracing::info!(agent = %self.me, task = %spec.id, action = ?spec.action, ballot = %ballot, "executing");
             self.aside = None;
+            let expert = controller::scripted(spec);
+            let controller: Box<dyn Controller> = match (&self.policy, scenario) {
+                (Some(p), Some(sc)) if p.policy.covers(crate::vla::step_name(spec.action)) => {
+                    let text = flotilla_policy::instruction::instruction(spec, sc);
+                    Box::new(crate::vla::VlaController::new(
+                        expert,
+                        spec,
+                        p.clone(),
+                        &text,
+                    ))
+                }
+                _ => expert,
+            };
             self.exec = Some(Exec {
                 task: spec.id,
                 action: spec.action,
                 target: spec.target.clone(),
-                controller: controller::scripted(spec),
+                controller,
                 ballot,
                 progress: Progress::NEW,
             });
@@ -625,7 +652,7 @@ mod tests {
         };
         let mut ex = Execution::new(me);
         ex.set_parking(Some(park));
-        ex.pick_up(&table);
+        ex.pick_up(&table, None);
         let mut t = 1.0;
         for _ in 0..5 {
             let _ = ex.drive(&view(true, t), 0.2, None);

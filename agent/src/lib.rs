@@ -11,6 +11,8 @@
 //! - [`planner`]: occupancy grid and A* over the scenario's free space.
 //! - [`controller`]: the [`controller::Controller`] trait and the scripted
 //!   expert controllers.
+//! - [`vla`]: the learned policy (`--policy vla`) behind the same trait,
+//!   the expert beside it as its navigation stack and fallback.
 //! - [`clock`]: [`clock::Time`], the time every part is told (never reads).
 //! - [`view`]: the agent's view of the world (scenario, latest snapshot).
 //! - [`membership`]: liveliness, sight of a quorum, proposer, re-sync.
@@ -44,3 +46,4 @@ pub mod table;
 pub mod timing;
 pub mod traffic;
 pub mod view;
+pub mod vla;

@@ -35,6 +35,19 @@ struct Cli {
     /// State publish rate (Hz).
     #[arg(long, default_value_t = DEFAULT_STATE_HZ)]
     state_hz: f64,
+    /// Who drives the robot: `scripted` (the experts) or `vla` (the
+    /// learned policy for the steps its model covers, the experts for the
+    /// rest and as its fallback; docs/policy.md).
+    #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
+    policy: String,
+    /// The policy's sidecar (the ONNX file lies beside it).
+    #[arg(
+        long,
+        value_name = "FILE",
+        default_value = "models/vla-v1.json",
+        env = "FLOTILLA_MODEL"
+    )]
+    model: PathBuf,
     #[command(flatten)]
     common: CommonArgs,
 }
@@ -86,7 +99,23 @@ fn main() -> ExitCode {
         eprintln!("agent: {e}");
         return ExitCode::from(2);
     }
-    match run(cli, fleet, cfg) {
+    // A missing, corrupt or mismatched model fails here, before the
+    // agent joins the fleet.
+    let policy = if cli.policy == "vla" {
+        match flotilla_policy::model::Policy::load(&cli.model) {
+            Ok(p) => {
+                tracing::info!(model = %cli.model.display(), covered = ?p.sidecar().covered, "policy loaded");
+                Some(std::sync::Arc::new(flotilla_agent::vla::VlaSetup::new(p)))
+            }
+            Err(e) => {
+                eprintln!("agent: --policy vla: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    } else {
+        None
+    };
+    match run(cli, fleet, cfg, policy) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("agent: {e:#}");
@@ -100,6 +129,7 @@ async fn run(
     cli: Cli,
     fleet: FleetConfig,
     cfg: flotilla_agent::config::AgentConfig,
+    policy: Option<std::sync::Arc<flotilla_agent::vla::VlaSetup>>,
 ) -> anyhow::Result<()> {
     let keys = cli.common.keys()?;
     let session = flotilla_net::open(&cli.common).await?;
@@ -107,7 +137,8 @@ async fn run(
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap_or_default();
     let epoch = (now.as_nanos() as u64) ^ u64::from(std::process::id());
-    let core = Core::new(cfg, fleet, Params::default(), epoch, now.as_micros() as u64);
+    let mut core = Core::new(cfg, fleet, Params::default(), epoch, now.as_micros() as u64);
+    core.set_policy(policy);
     let config = NodeConfig {
         control_hz: cli.control_hz,
         state_hz: cli.state_hz,

@@ -160,6 +160,9 @@ pub mod launch {
         pub data_dir: PathBuf,
         pub logs: PathBuf,
         pub time_scale: Option<f64>,
+        /// The learned policy's sidecar: the agents run `--policy vla
+        /// --model` it (`None`: the scripted experts).
+        pub policy: Option<PathBuf>,
     }
 
     /// Starts the fleet, printing a line per process.
@@ -200,7 +203,7 @@ pub mod launch {
         );
         let agent = sibling("agent")?;
         for (id, role) in AGENTS {
-            let args = vec![
+            let mut args = vec![
                 "--id".into(),
                 id.into(),
                 "--role".into(),
@@ -212,6 +215,10 @@ pub mod launch {
                 "--listen".into(),
                 format!("tcp/127.0.0.1:{}", free_port()?),
             ];
+            if let Some(m) = &o.policy {
+                args.extend(["--policy".into(), "vla".into(), "--model".into()]);
+                args.push(m.display().to_string());
+            }
             f.children
                 .push(start(id, &agent, &args, &o.logs, Duration::from_secs(30))?);
             eprintln!("  {id} ({role}) up");

@@ -38,6 +38,13 @@ enum Cmd {
         /// Give up after this long (s).
         #[arg(long, default_value_t = 300)]
         timeout_s: u64,
+        /// Who drives the robots: `scripted` or `vla` (the learned policy
+        /// for the steps it covers; docs/policy.md).
+        #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
+        policy: String,
+        /// The policy's sidecar, with --policy vla.
+        #[arg(long, value_name = "FILE", default_value = "models/vla-v1.json")]
+        model: PathBuf,
     },
     /// Start the local fleet and keep it running until Ctrl-C.
     Up {
@@ -53,6 +60,13 @@ enum Cmd {
         /// Where the gateway stores missions.
         #[arg(long, default_value = "flotilla-data")]
         data_dir: PathBuf,
+        /// Who drives the robots: `scripted` or `vla` (the learned policy
+        /// for the steps it covers; docs/policy.md).
+        #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
+        policy: String,
+        /// The policy's sidecar, with --policy vla.
+        #[arg(long, value_name = "FILE", default_value = "models/vla-v1.json")]
+        model: PathBuf,
     },
     /// Send a mission to a running fleet and follow it to the end.
     Mission {
@@ -204,6 +218,8 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             mission,
             scenario,
             timeout_s,
+            policy,
+            model,
         } => {
             let fleet = format!("demo-{}", std::process::id());
             let tmp = std::env::temp_dir().join(format!("flotilla-demo-{}", std::process::id()));
@@ -215,6 +231,7 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                 data_dir: tmp.join("data"),
                 logs: tmp.join("logs"),
                 time_scale: None,
+                policy: (policy == "vla").then_some(model),
             };
             let local = tokio::task::block_in_place(|| launch::up(&opts))?;
             let keys = keys(&fleet)?;
@@ -293,6 +310,8 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             fleet,
             scenario,
             data_dir,
+            policy,
+            model,
         } => {
             let logs = data_dir.join("logs");
             let opts = launch::Options {
@@ -302,6 +321,7 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                 data_dir,
                 logs,
                 time_scale: None,
+                policy: (policy == "vla").then_some(model),
             };
             let mut local = tokio::task::block_in_place(|| launch::up(&opts))?;
             println!(

@@ -19,10 +19,13 @@
 //!   run across many seeds.
 //! - [`record`]: the scripted expert's demonstrations (observation,
 //!   instruction, command, outcome) for the learned policy, and their files.
+//! - [`eval`]: the learned policy against the expert on held-out seeded
+//!   single-step missions, judged from the world's record.
 //!
 //! The harness is written up in `docs/simulation.md`.
 
 pub mod check;
+pub mod eval;
 pub mod fault;
 pub mod fleet;
 pub mod net;

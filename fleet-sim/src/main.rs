@@ -17,6 +17,7 @@ use fleet_sim::{fleet, FleetSim, Report, SimConfig};
 use flotilla_agent::config::FleetConfig;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Missions sent when none is given (warehouse words).
@@ -141,6 +142,20 @@ struct Cli {
     /// and door commands are always kept.
     #[arg(long, default_value_t = 5)]
     record_every: u32,
+    /// Instead of one run: evaluate the learned policy whose sidecar this
+    /// is (models/vla-v1.json) against the scripted expert on `--episodes`
+    /// held-out seeded single-step missions per covered step, in
+    /// `--scenario` (docs/policy.md, "Evaluation"); prints the table and
+    /// figures, writes `--report` as JSON.
+    #[arg(long, value_name = "SIDECAR")]
+    eval_policy: Option<PathBuf>,
+    /// With --eval-policy: where to write the JSON report.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    /// Agents drive their covered steps with this policy (sidecar), as
+    /// `agent --policy vla --model FILE` does.
+    #[arg(long, value_name = "SIDECAR")]
+    policy: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -179,6 +194,12 @@ fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConf
         anyhow::bail!("--seconds must be within (0, 86400]");
     }
     let mut cfg = SimConfig::new(scenario, fleet, seed);
+    if let Some(side) = &cli.policy {
+        flotilla_policy::contract::check_camera(&cfg.scenario.sensor.camera)?;
+        cfg.policy = Some(Arc::new(flotilla_agent::vla::VlaSetup::new(
+            flotilla_policy::model::Policy::load(side)?,
+        )));
+    }
     cfg.link = LinkConfig {
         delay: Duration::from_micros(cli.delay_us),
         jitter: Duration::from_micros(cli.jitter_us),
@@ -457,7 +478,7 @@ fn record(cli: &Cli, dir: &std::path::Path) -> anyhow::Result<bool> {
     );
     let probe = config(cli, None, cli.seed)?;
     let cam = probe.scenario.sensor.camera.clone();
-    let rays = probe.scenario.sensor.rays;
+    let rays = flotilla_policy::contract::SCAN_RAYS as u32;
     let fps = probe.control_hz / f64::from(cli.record_every);
     let mut w = Writer::create(dir, cam.width, cam.height, rays, fps)?;
     let started = Instant::now();
@@ -523,12 +544,146 @@ fn record(cli: &Cli, dir: &std::path::Path) -> anyhow::Result<bool> {
     Ok(true)
 }
 
+/// `--eval-policy`: the policy against the expert, case by case.
+fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
+    use fleet_sim::eval::{self, HELD_OUT_SEED_BASE};
+    use flotilla_protocol::alloc::Action;
+    anyhow::ensure!(
+        (1..=100_000).contains(&cli.episodes),
+        "--episodes must be within 1..=100000"
+    );
+    let setup = Arc::new(flotilla_agent::vla::VlaSetup::new(
+        flotilla_policy::model::Policy::load(sidecar)?,
+    ));
+    let probe = config(cli, None, cli.seed)?;
+    flotilla_policy::contract::check_camera(&probe.scenario.sensor.camera)?;
+    let started = Instant::now();
+    let mut outcomes = Vec::new();
+    let steps: Vec<Action> = [Action::Navigate, Action::LookFor, Action::PickUp]
+        .into_iter()
+        .filter(|a| setup.policy.covers(flotilla_agent::vla::step_name(*a)))
+        .collect();
+    for step in &steps {
+        for k in 0..cli.episodes as u64 {
+            let seed = HELD_OUT_SEED_BASE + cli.seed.wrapping_mul(100_000) + k;
+            let Some(case) = eval::case(&probe.scenario, *step, seed) else {
+                anyhow::bail!("the scenario has nothing to {step:?}");
+            };
+            for policy in [None, Some(setup.clone())] {
+                let cfg = config(cli, None, seed)?;
+                let o = eval::run(cfg, &case, policy, Duration::from_secs_f64(cli.seconds))?;
+                eprintln!(
+                    "[{:7.1} s] {} {:>6} seed {seed} {:?}: {} ({}), {:.1} s, fallbacks {}",
+                    started.elapsed().as_secs_f64(),
+                    case.step,
+                    o.controller,
+                    case.text,
+                    if o.success { "success" } else { "FAILED" },
+                    o.mission,
+                    o.time_s.unwrap_or(f64::NAN),
+                    o.fallbacks
+                );
+                outcomes.push(o);
+            }
+        }
+    }
+    let runs = setup
+        .stats
+        .infer_runs
+        .load(std::sync::atomic::Ordering::Relaxed);
+    let ns = setup
+        .stats
+        .infer_ns
+        .load(std::sync::atomic::Ordering::Relaxed);
+    println!("| step | controller | episodes | success | 95 % interval | median time | collisions | gate changes | fallbacks (steps) | policy / stack / fallback ticks |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut figures = Vec::new();
+    let mut ok = true;
+    for step in &steps {
+        let name = flotilla_agent::vla::step_name(*step);
+        let mut rates = Vec::new();
+        for ctl in ["expert", "vla"] {
+            let mine: Vec<&eval::Outcome> = outcomes
+                .iter()
+                .filter(|o| o.case.step == name && o.controller == ctl)
+                .collect();
+            let n = mine.len();
+            let k = mine.iter().filter(|o| o.success).count();
+            let (lo, hi) = eval::wilson(k, n);
+            let times: Vec<f64> = mine
+                .iter()
+                .filter(|o| o.success)
+                .filter_map(|o| o.time_s)
+                .collect();
+            let coll: usize = mine.iter().map(|o| o.collisions).sum();
+            let gate: u64 = mine.iter().map(|o| o.gate_changes).sum();
+            let fb: u64 = mine.iter().map(|o| o.fallbacks).sum();
+            let t = |f: fn(&eval::Outcome) -> u64| mine.iter().map(|o| f(o)).sum::<u64>();
+            let rate = 100.0 * k as f64 / n.max(1) as f64;
+            // Fallbacks count as failures for the policy's figure.
+            let strict = if ctl == "vla" {
+                let k2 = mine
+                    .iter()
+                    .filter(|o| o.success && o.fallbacks == 0)
+                    .count();
+                100.0 * k2 as f64 / n.max(1) as f64
+            } else {
+                rate
+            };
+            rates.push(strict);
+            println!(
+                "| {name} | {ctl} | {n} | {rate:.1} % | {lo:.1}–{hi:.1} % | {:.1} s | {coll} | {gate} | {fb} | {} / {} / {} |",
+                median(times.clone()),
+                t(|o| o.policy_ticks),
+                t(|o| o.stack_ticks),
+                t(|o| o.fallback_ticks)
+            );
+            figures.push(format!("figure: eval_{name}_{ctl}_success {rate:.1} %"));
+            if ctl == "vla" {
+                figures.push(format!(
+                    "figure: eval_{name}_vla_success_without_fallback {strict:.1} %"
+                ));
+            }
+            figures.push(format!("figure: eval_{name}_{ctl}_collisions {coll} count"));
+            ok &= coll == 0;
+        }
+        if let [e, v] = rates[..] {
+            figures.push(format!(
+                "figure: eval_{name}_vla_over_expert {:.1} %",
+                100.0 * v / e.max(1e-9)
+            ));
+        }
+    }
+    figures.push(format!(
+        "figure: eval_inference_mean {:.1} us",
+        ns as f64 / runs.max(1) as f64 / 1000.0
+    ));
+    for f in &figures {
+        println!("{f}");
+    }
+    if let Some(path) = &cli.report {
+        let json = serde_json::json!({
+            "sidecar": sidecar.display().to_string(),
+            "scenario": probe.scenario.name,
+            "episodes_per_step": cli.episodes,
+            "outcomes": outcomes,
+            "figures": figures,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&json)?)?;
+        println!("report written to {}", path.display());
+    }
+    Ok(ok)
+}
+
 fn run(cli: &Cli) -> anyhow::Result<bool> {
     if !cli.sequences.is_empty() {
         return sequences(cli);
     }
     if let Some(dir) = &cli.record {
         return record(cli, dir);
+    }
+    if let Some(side) = &cli.eval_policy {
+        return eval_policy(cli, side);
     }
     if !cli.speed.is_empty() {
         println!("| agents | sim s | wall s (median of 3) | sim s per wall s | digests equal |");

@@ -14,25 +14,38 @@
 //! loads one back (the Python side reads the same layout, `vla/`).
 
 use crate::check::Record;
+use flotilla_policy::contract::Frame as PolicyFrame;
+use flotilla_policy::contract::STATE_DIM;
 use flotilla_protocol::alloc::{Action, TaskSpec};
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::ids::{RobotId, TaskId};
 use flotilla_protocol::scenario::Scenario;
-use flotilla_protocol::world::{GripperState, Observation, WorldState};
+use flotilla_protocol::world::{GripperState, RobotState, WorldState};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::Path;
+use world_mirror::camera::Camera;
 
 /// Layout version of the files [`write`] makes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// One tick of one robot: what it observed, what the expert commanded.
 #[derive(Debug, Clone)]
 pub struct Frame {
-    pub obs: Observation,
+    /// World time of the snapshot the agent acted on.
+    pub time: f64,
+    /// The robot as that snapshot shows it.
+    pub robot: RobotState,
+    /// The policy's inputs on that snapshot (`flotilla_policy::contract`:
+    /// camera, scan and state as the agent itself would build them).
+    pub input: PolicyFrame,
     pub cmd: RobotCommand,
 }
+
+/// What a kept frame observed: the snapshot's time, the robot, the
+/// policy's inputs.
+pub type Observed = (f64, RobotState, PolicyFrame);
 
 /// One step executed by one robot, start to end.
 #[derive(Debug, Clone)]
@@ -60,36 +73,7 @@ impl Episode {
     }
 }
 
-/// The instruction a person would give for `spec`, in the scenario's
-/// words: "pick up the blue cup", "place the blue cup at the table",
-/// "go to the kitchen", "open door-exit".
-pub fn instruction(spec: &TaskSpec, scenario: &Scenario) -> String {
-    let target = spec.target.as_deref().unwrap_or_default();
-    let object = || {
-        scenario
-            .objects
-            .iter()
-            .find(|o| o.id.as_str() == target)
-            .map(|o| format!("the {} {}", o.colour, o.kind))
-            .unwrap_or_else(|| target.to_string())
-    };
-    let place = |p: &str| format!("the {}", p.replace('_', " "));
-    match spec.action {
-        Action::Navigate => format!("go to {}", place(target)),
-        Action::Inspect => format!("inspect {}", place(target)),
-        Action::LookFor => format!("look for {}", object()),
-        Action::PickUp => format!("pick up {}", object()),
-        Action::Place => format!(
-            "place {} at {}",
-            object(),
-            place(spec.destination.as_deref().unwrap_or("its destination"))
-        ),
-        Action::Open => format!("open {target}"),
-        Action::Close => format!("close {target}"),
-        Action::Charge => "go and charge".to_string(),
-        Action::Return => "return to the dock".to_string(),
-    }
-}
+pub use flotilla_policy::instruction::instruction;
 
 /// Collects episodes while a simulation runs ([`crate::FleetSim::record`]).
 #[derive(Debug, Default)]
@@ -98,6 +82,8 @@ pub struct Recorder {
     every: u32,
     seen: BTreeMap<RobotId, u32>,
     open: BTreeMap<RobotId, Episode>,
+    /// The scenario's camera (built at the first command).
+    camera: Option<Camera>,
     closed: Vec<Episode>,
 }
 
@@ -119,7 +105,7 @@ impl Recorder {
         task: TaskId,
         spec: &TaskSpec,
         scenario: &Scenario,
-        obs: impl FnOnce() -> Option<Observation>,
+        obs: impl FnOnce(&Camera) -> Option<Observed>,
         cmd: &RobotCommand,
     ) {
         if self.open.get(robot).is_some_and(|e| e.task != task) {
@@ -142,9 +128,12 @@ impl Recorder {
             || cmd.door.is_some()
             || (*n).is_multiple_of(self.every);
         *n = n.wrapping_add(1);
-        if let Some(obs) = if keep { obs() } else { None } {
+        let cam = self.camera.get_or_insert_with(|| Camera::new(scenario));
+        if let Some((time, robot, input)) = if keep { obs(cam) } else { None } {
             ep.frames.push(Frame {
-                obs,
+                time,
+                robot,
+                input,
                 cmd: cmd.clone(),
             });
         }
@@ -274,7 +263,13 @@ pub fn layout(w: u32, h: u32, rays: u32) -> Vec<Field> {
             "observation.scan",
             "f32",
             rays,
-            "metres per ray, counter-clockwise",
+            "metres per ray, the first straight behind, counter-clockwise (the policy's scan)",
+        ),
+        field(
+            "observation.state",
+            "f32",
+            STATE_DIM as u32,
+            "the policy's state input (docs/policy.md): velocities, gripper, the navigation's waypoint and goal in the robot frame, final approach",
         ),
         field(
             "observation.depth",
@@ -320,8 +315,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RecordError + '_ {
 
 /// One row's bytes.
 fn row(f: &Frame, w: u32, h: u32, rays: u32, out: &mut Vec<u8>) {
-    let r = &f.obs.robot;
-    out.extend(f.obs.sim_time.to_le_bytes());
+    let r = &f.robot;
+    out.extend(f.time.to_le_bytes());
     for x in [
         r.pose.x, r.pose.y, r.pose.yaw, r.twist.vx, r.twist.vy, r.twist.wz,
     ] {
@@ -329,24 +324,21 @@ fn row(f: &Frame, w: u32, h: u32, rays: u32, out: &mut Vec<u8>) {
     }
     out.push(u8::from(r.gripper == GripperState::Closed));
     out.push(u8::from(r.held.is_some()));
+    let inp = &f.input;
     for i in 0..rays as usize {
-        let v = f
-            .obs
-            .scan
-            .ranges
-            .get(i)
-            .copied()
-            .unwrap_or(f.obs.scan.range_max);
+        let v = inp.scan.get(i).copied().unwrap_or(inp.scan_max);
         out.extend(v.to_le_bytes());
     }
+    for x in inp.state {
+        out.extend(x.to_le_bytes());
+    }
     let n = (w * h) as usize;
-    let cam = f.obs.camera.as_ref();
     for i in 0..n {
-        let d = cam.and_then(|c| c.depth.get(i)).copied().unwrap_or(0.0);
+        let d = inp.depth.get(i).copied().unwrap_or(0.0);
         out.extend(((d * 1000.0).round().clamp(0.0, 65535.0) as u16).to_le_bytes());
     }
     for i in 0..3 * n {
-        out.push(cam.and_then(|c| c.rgb.get(i)).copied().unwrap_or(0));
+        out.push(inp.rgb.get(i).copied().unwrap_or(0));
     }
     let t = &f.cmd.twist;
     for x in [t.vx, t.vy, t.wz] {
@@ -611,14 +603,30 @@ mod tests {
             .frames
             .iter()
             .any(|fr| fr.cmd.gripper == Some(GripperCommand::Close)));
-        assert!(pick.frames.iter().all(|fr| fr.obs.camera.is_some()));
+        let pixels = (s.sensor.camera.width * s.sensor.camera.height) as usize;
+        assert!(pick.frames.iter().all(|fr| fr.input.rgb.len() == 3 * pixels
+            && fr.input.scan.len() == flotilla_policy::contract::SCAN_RAYS));
+        // The navigation's guidance is recorded, and the final approach
+        // goes without it.
+        assert!(pick.frames.iter().any(|fr| fr.input.state[5] == 1.0));
+        assert!(pick
+            .frames
+            .iter()
+            .filter(|fr| fr.cmd.gripper == Some(GripperCommand::Close))
+            .all(|fr| fr.input.state[11] == 1.0 && fr.input.state[5] == 0.0));
         assert!(pick.frames.len() > 5, "{} frames", pick.frames.len());
 
         let dir = std::env::temp_dir().join(format!("flotilla-record-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let cam = &s.sensor.camera;
-        let mut w =
-            Writer::create(&dir, cam.width, cam.height, s.sensor.rays, 5.0).expect("writer");
+        let mut w = Writer::create(
+            &dir,
+            cam.width,
+            cam.height,
+            flotilla_policy::contract::SCAN_RAYS as u32,
+            5.0,
+        )
+        .expect("writer");
         for e in &eps {
             w.episode(3, e).expect("written");
         }
@@ -641,7 +649,7 @@ mod tests {
         assert!(got.meta.success);
         let first = &pick.frames[0];
         let pose = values(&info, &got.rows[0], "state.pose").expect("pose field");
-        assert!((pose[0] - f64::from(first.obs.robot.pose.x)).abs() < 1e-6);
+        assert!((pose[0] - f64::from(first.robot.pose.x)).abs() < 1e-6);
         let k = pick
             .frames
             .iter()

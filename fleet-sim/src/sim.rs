@@ -85,6 +85,9 @@ pub struct SimConfig {
     pub trace: bool,
     /// Print these robots' poses, speeds and tasks every half second.
     pub watch: Vec<RobotId>,
+    /// The learned policy every agent drives its covered steps with
+    /// (`agent --policy vla`); `None`: the scripted experts.
+    pub policy: Option<std::sync::Arc<flotilla_agent::vla::VlaSetup>>,
 }
 
 impl SimConfig {
@@ -109,6 +112,7 @@ impl SimConfig {
             sample_every: Duration::from_millis(20),
             trace: false,
             watch: Vec::new(),
+            policy: None,
         }
     }
 
@@ -1019,15 +1023,32 @@ impl FleetSim {
         let out = core.take_outbox();
         let executing = core.executing();
         let robot = core.id().clone();
+        // What the policy would see now, from the agent's own view (only
+        // while recording: it is a camera render).
+        let seen = match (&self.recorder, core.guidance()) {
+            (Some(_), Some(g)) => core.view().world().cloned().map(|w| (w, g)),
+            _ => None,
+        };
         let me = Endpoint::Agent(i);
         for o in out {
             match o {
                 Outbound::Command(c) => {
                     if let (Some(rec), Some(task)) = (self.recorder.as_mut(), executing) {
                         if let Some(spec) = self.specs.get(&task) {
-                            let world = &self.world;
-                            let obs = || world.observation(&robot).ok();
-                            rec.command(&robot, task, spec, &self.cfg.scenario, obs, &c);
+                            let scenario = &self.cfg.scenario;
+                            let obs = |cam: &world_mirror::camera::Camera| {
+                                let (world, g) = seen.as_ref()?;
+                                let k = world.robots.iter().position(|r| r.id == robot)?;
+                                let input = flotilla_policy::contract::observe(
+                                    cam,
+                                    &scenario.sensor,
+                                    world,
+                                    k,
+                                    g,
+                                )?;
+                                Some((world.sim_time, world.robots[k].clone(), input))
+                            };
+                            rec.command(&robot, task, spec, scenario, obs, &c);
                         }
                     }
                     self.send(me, Endpoint::World, Msg::Command(c))
@@ -1089,6 +1110,7 @@ impl FleetSim {
                     self.now,
                     Inbound::Scenario(Box::new(self.cfg.scenario.clone())),
                 );
+                c.set_policy(self.cfg.policy.clone());
                 c
             }
         };

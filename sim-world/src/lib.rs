@@ -3,11 +3,11 @@
 //! # Layout
 //! - [`world`]: the pure world model (physics, sensing, batteries, metrics),
 //!   built from a [`flotilla_protocol::scenario::Scenario`]; no clock, no I/O.
-//! - [`shapes`] and [`mirror`]: re-exported from `flotilla-world-mirror`,
-//!   the crate the world and the agents share (the colliders of a scenario
-//!   and an agent's rapier copy of the world for the gate's look-ahead).
-//! - [`camera`]: each robot's egocentric colour and depth image, rendered
-//!   from a world state (pure).
+//! - [`shapes`], [`mirror`] and [`camera`]: re-exported from
+//!   `flotilla-world-mirror`, the crate the world and the agents share (the
+//!   colliders of a scenario, an agent's rapier copy of the world for the
+//!   gate's look-ahead, and each robot's egocentric colour and depth image,
+//!   which the world serves and a learned policy renders for itself).
 //! - [`server`]: the Zenoh adapter that steps the world in (scaled) real
 //!   time, publishes its state and events, applies commands and answers
 //!   queries.
@@ -16,12 +16,13 @@
 //! - [`scenario_file`]: loading a scenario file from disk with errors that
 //!   name the file, the field and the line.
 
-pub mod camera;
+#[cfg(test)]
+mod camera_tests;
 pub mod scenario_file;
 pub mod server;
 pub mod watchdog;
 pub mod world;
 
-pub use world_mirror::{mirror, shapes};
+pub use world_mirror::{camera, mirror, shapes};
 
 pub use world::{Applied, World, WorldError};

@@ -12,7 +12,12 @@
 //!   planner (the agents' paths and bids, the gateway's "can the fleet get
 //!   there at all"). No rapier: the only module without the `rapier`
 //!   feature.
+//! - [`camera`]: each robot's egocentric colour and depth image, rendered
+//!   from a world state and its scenario (pure; its sizes are the shapes'):
+//!   the shared world serves it, an agent's learned policy renders its own.
 
+#[cfg(feature = "rapier")]
+pub mod camera;
 pub mod grid;
 #[cfg(feature = "rapier")]
 pub mod mirror;

@@ -1,0 +1,42 @@
+//! The committed learned policy (`models/vla-v1`) in closed loop on the
+//! fleet simulation, one held-out case per covered step, in the warehouse:
+//! the world's record says the step was done, the policy drove (not just
+//! the expert beside it), nobody was hit.
+
+use crate::common;
+use fleet_sim::eval::{self, HELD_OUT_SEED_BASE};
+use flotilla_agent::vla::VlaSetup;
+use flotilla_protocol::alloc::Action;
+use std::sync::Arc;
+use std::time::Duration;
+
+fn setup() -> Arc<VlaSetup> {
+    let side = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/vla-v1.json");
+    Arc::new(VlaSetup::new(
+        flotilla_policy::model::Policy::load(&side).expect("the committed model loads"),
+    ))
+}
+
+fn closed_loop(step: Action, seed: u64) {
+    let cfg = common::config(seed, None);
+    let case = eval::case(&cfg.scenario, step, seed).expect("a case");
+    let o = eval::run(cfg, &case, Some(setup()), Duration::from_secs(120)).expect("runs");
+    assert!(o.success, "{:?}: {} ({:?})", case.text, o.mission, o);
+    assert_eq!(o.collisions, 0);
+    assert!(
+        o.policy_ticks > 50,
+        "the policy drove only {} ticks",
+        o.policy_ticks
+    );
+    assert_eq!(o.fallbacks, 0, "fell back: {o:?}");
+}
+
+#[test]
+fn the_policy_drives_a_held_out_navigate_step_to_its_goal() {
+    closed_loop(Action::Navigate, HELD_OUT_SEED_BASE + 7);
+}
+
+#[test]
+fn the_policy_picks_up_the_named_object_in_a_held_out_case() {
+    closed_loop(Action::PickUp, HELD_OUT_SEED_BASE + 3);
+}
