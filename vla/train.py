@@ -74,6 +74,16 @@ def encode(vocab_index, text):
     return ids + [0] * (TOKENS - len(ids))
 
 
+_CACHE = {}
+
+
+def _encoded(vocab_index, text):
+    ids = _CACHE.get(text)
+    if ids is None:
+        ids = _CACHE[text] = encode(vocab_index, text)
+    return ids
+
+
 def paraphrase(text, rng):
     for verb, alts in PARAPHRASES.items():
         if text.startswith(verb + " ") and rng.random() < 0.5:
@@ -95,7 +105,7 @@ def primitive_of(gripper, door):
     return 0
 
 
-def load(dirs, log):
+def load(dirs, log, nav_every=1):
     """Every frame the policy learns from, as arrays, with its episode's
     seed and instruction."""
     rgb, depth, scan, state, act, prim, text, seed, ep_of = [], [], [], [], [], [], [], [], []
@@ -112,7 +122,12 @@ def load(dirs, log):
                 continue
             rows = demos.load_numpy(root, meta, info)
             covered = meta["action"] in COVERED
-            keep = np.ones(len(rows), bool) if covered else rows["observation.state"][:, 5] == 1.0
+            st = rows["observation.state"]
+            keep = np.ones(len(rows), bool) if covered else st[:, 5] == 1.0
+            # Following a waypoint changes slowly: one frame in nav_every
+            # of it is kept; every final-approach and primitive frame is.
+            special = (st[:, 11] == 1.0) | (rows["action.gripper"][:, 0] >= 0) | (rows["action.door"][:, 0] >= 0)
+            keep &= special | (np.arange(len(rows)) % nav_every == 0)
             if not keep.any():
                 continue
             tw = rows["action.twist"].astype(np.float32)
@@ -172,15 +187,15 @@ class Block(nn.Module):
 class Policy(nn.Module):
     """Camera → 24 vision tokens (conv stem), scan → 8 tokens, state → 4,
     instruction → 12, plus 4 readout tokens: 52 tokens through a small
-    transformer; the readouts give the action chunk, the primitive and the
-    uncertainty."""
+    transformer (2 blocks, d = 64); the readouts give the action chunk,
+    the primitive and the uncertainty."""
 
-    def __init__(self, vocab, d=64, layers=3, heads=4, ff=128):
+    def __init__(self, vocab, d=64, layers=2, heads=4, ff=128):
         super().__init__()
         self.d = d
         self.stem = nn.Sequential(
-            nn.Conv2d(IMAGE_C, 32, 5, stride=2, padding=2), nn.GELU(),
-            nn.Conv2d(32, 48, 3, stride=2, padding=1), nn.GELU(),
+            nn.Conv2d(IMAGE_C, 24, 5, stride=2, padding=2), nn.GELU(),
+            nn.Conv2d(24, 48, 3, stride=2, padding=1), nn.GELU(),
             nn.Conv2d(48, d, 3, stride=2, padding=1),
         )
         self.n_vis = (IMAGE_H // 8) * (IMAGE_W // 8)
@@ -227,7 +242,7 @@ def tensors(data, idx, vocab_index, mean, std, rng=None):
     texts = [data["text"][i] for i in idx]
     if rng is not None:
         texts = [paraphrase(t, rng) for t in texts]
-    tokens = torch.tensor([encode(vocab_index, t) for t in texts], dtype=torch.int64)
+    tokens = torch.tensor([_encoded(vocab_index, t) for t in texts], dtype=torch.int64)
     chunk = (torch.from_numpy(data["chunk"][idx]) - mean) / std
     prim = torch.from_numpy(data["prim"][idx])
     return (image, scan, state, tokens), chunk, prim
@@ -242,6 +257,7 @@ def main():
     ap.add_argument("--batch", type=int, default=256)
     ap.add_argument("--val-share", type=float, default=0.1, help="share of the recording seeds held out")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--nav-every", type=int, default=3, help="keep one waypoint-following frame in this many")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
 
@@ -253,7 +269,7 @@ def main():
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     rng = random.Random(args.seed)
-    data = load(args.data, log)
+    data = load(args.data, log, args.nav_every)
 
     # Held-out seeds: whole simulation runs never trained on.
     seeds = sorted(set(data["seed"].tolist()))

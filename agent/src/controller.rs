@@ -21,6 +21,11 @@ use flotilla_protocol::world::{RobotState, WorldState};
 /// (look_for, pick_up) gives a learned policy no waypoint: the final
 /// approach is found in the camera.
 pub const FINAL_APPROACH_M: f32 = 1.2;
+/// A look-for at its object turns until the object lies within this
+/// bearing (rad)…
+pub const FACED_RAD: f32 = 0.12;
+/// …for at most this long (s).
+pub const FACE_S: f64 = 3.0;
 /// Cruise speed of the scripted navigator (m/s).
 pub const CRUISE_SPEED: f32 = 0.8;
 /// Distance at which a goal counts as reached (m).
@@ -666,7 +671,7 @@ impl Controller for Scripted {
                 final_approach: false,
             },
             _ => Guidance {
-                final_approach: self.spec.action == Action::PickUp && self.phase == 1,
+                final_approach: to_object && self.phase == 1,
                 ..Guidance::default()
             },
         }
@@ -739,7 +744,7 @@ impl Controller for Scripted {
         let waited = now - self.since;
         match self.spec.action {
             Action::Navigate | Action::Return => ControlOutput::Done("arrived".into()),
-            Action::LookFor => ControlOutput::Done(format!("found {}", self.object_id())),
+            Action::LookFor => self.face_object(input, waited),
             Action::Inspect => {
                 // One full turn on the spot at 1 rad/s, looking around.
                 self.turned = waited as f32;
@@ -800,6 +805,21 @@ impl Controller for Scripted {
 }
 
 impl Scripted {
+    /// A look-for once at the object: turn to face it (the object centred
+    /// in view), at most [`FACE_S`].
+    fn face_object(&mut self, input: &ControlInput<'_>, waited: f64) -> ControlOutput {
+        let id = self.object_id();
+        let Some(o) = input.world.objects.iter().find(|o| o.id.as_str() == id) else {
+            return ControlOutput::Failed(format!("unknown object {id}"));
+        };
+        let p = input.me.pose;
+        let bearing = wrap((o.position.y - p.y).atan2(o.position.x - p.x) - p.yaw);
+        if bearing.abs() < FACED_RAD || waited > FACE_S {
+            return ControlOutput::Done(format!("found {id}"));
+        }
+        ControlOutput::drive(Twist2::new(0.0, 0.0, (2.0 * bearing).clamp(-1.0, 1.0)))
+    }
+
     /// The pick-up once the approach ended: in the world's grasp range
     /// ([`flotilla_protocol::reach`]) close the gripper (opening it first
     /// if an earlier try left it closed on nothing); out of range creep
