@@ -343,7 +343,12 @@ def main():
 
     model.eval()
     val = evaluate(model, data, val_idx, vocab_index, mean, std)
-    thr = float(np.quantile(val["unc"], 0.995)) if len(val["unc"]) else 1.0
+    # The fallback threshold: twice the 99.5th percentile of the held-out
+    # frames' uncertainty (closed loop drifts a little off the recorded
+    # states; at the percentile itself a policy that drives well falls
+    # back in most steps).
+    thr = 2.0 * float(np.quantile(val["unc"], 0.995)) if len(val["unc"]) else 1.0
+    torch.save(model.state_dict(), args.out + ".pt")
     export(model, args.out, vocab, vocab_index, mean, std, thr, val, data, val_idx, params,
            dict(epochs=epoch + 1, stopped_early=stopped_early, minutes=(time.time() - started) / 60.0,
                 train_frames=int(len(train_idx)), val_frames=int(len(val_idx)),

@@ -285,6 +285,7 @@ impl Controller for VlaController {
         if act.uncertainty > self.setup.policy.sidecar().uncertainty_threshold {
             self.over += 1;
             if self.over >= UNCERTAIN_TICKS {
+                tracing::debug!(robot = %input.me.id, uncertainty = act.uncertainty, state = ?frame.state, "uncertain");
                 self.fall_back("uncertain", input);
                 stats.fallback_ticks.fetch_add(1, Ordering::Relaxed);
                 return expert;

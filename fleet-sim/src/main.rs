@@ -563,15 +563,28 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
         .into_iter()
         .filter(|a| setup.policy.covers(flotilla_agent::vla::step_name(*a)))
         .collect();
+    let mut refused = 0usize;
     for step in &steps {
-        for k in 0..cli.episodes as u64 {
+        let (mut accepted, mut k) = (0usize, 0u64);
+        while accepted < cli.episodes && k < 4 * cli.episodes as u64 {
             let seed = HELD_OUT_SEED_BASE + cli.seed.wrapping_mul(100_000) + k;
+            k += 1;
             let Some(case) = eval::case(&probe.scenario, *step, seed) else {
                 anyhow::bail!("the scenario has nothing to {step:?}");
             };
             for policy in [None, Some(setup.clone())] {
                 let cfg = config(cli, None, seed)?;
                 let o = eval::run(cfg, &case, policy, Duration::from_secs_f64(cli.seconds))?;
+                // A case the gateway refuses up front (behind a closed
+                // door, too heavy, ambiguous) tests no controller.
+                if o.mission == "not sent" {
+                    eprintln!("[{:7.1} s] {} seed {seed} {:?}: refused up front, not counted", started.elapsed().as_secs_f64(), case.step, case.text);
+                    refused += 1;
+                    break;
+                }
+                if o.controller == "vla" {
+                    accepted += 1;
+                }
                 eprintln!(
                     "[{:7.1} s] {} {:>6} seed {seed} {:?}: {} ({}), {:.1} s, fallbacks {}",
                     started.elapsed().as_secs_f64(),
@@ -654,6 +667,7 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
             ));
         }
     }
+    figures.push(format!("figure: eval_cases_refused_up_front {refused} count"));
     figures.push(format!(
         "figure: eval_inference_mean {:.1} us",
         ns as f64 / runs.max(1) as f64 / 1000.0

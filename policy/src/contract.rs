@@ -67,9 +67,9 @@ pub const OUTPUT_SHAPES: [&[usize]; 3] = [&[1, CHUNK, ACTION_DIM], &[1, PRIMITIV
 /// Scale of the state vector's velocities (m/s) and turn rate (rad/s).
 pub const V_SCALE: f32 = 1.0;
 pub const W_SCALE: f32 = 1.5;
-/// Scale of the waypoint's offset (m).
-pub const WAYPOINT_SCALE: f32 = 4.0;
-/// Scale of the goal's offset and distance (m).
+/// Scale of the waypoint's distance (m).
+pub const WAYPOINT_SCALE: f32 = 2.0;
+/// Scale of the goal's distance (m).
 pub const GOAL_SCALE: f32 = 10.0;
 
 /// What the model does besides driving, one a tick.
@@ -186,9 +186,13 @@ fn body(me: &RobotState, p: [f32; 2]) -> [f32; 2] {
 }
 
 /// The `state` input: `[vx, vy, wz, gripper closed, holding, waypoint
-/// given, waypoint x, y, goal x, y, goal distance, final approach]`,
-/// velocities ÷ [`V_SCALE`] / [`W_SCALE`], offsets in the robot's frame ÷
-/// [`WAYPOINT_SCALE`] / [`GOAL_SCALE`] and clamped to ±1.
+/// given, waypoint direction cos, sin, waypoint distance, goal distance,
+/// waypoint is the goal, final approach]`: velocities ÷ [`V_SCALE`] /
+/// [`W_SCALE`] clamped to ±1; the waypoint's direction in the robot's
+/// frame as a unit vector and its distance ÷ [`WAYPOINT_SCALE`] (at most
+/// 1); the goal's distance as √(d ÷ [`GOAL_SCALE`]) (at most 1: fine near
+/// the goal, where precision matters); 1 when the waypoint lies within
+/// 5 cm of the goal (the last stretch, where the robot must stop on it).
 pub fn state_vector(me: &RobotState, g: &Guidance) -> [f32; STATE_DIM] {
     let unit = |v: f32| v.clamp(-1.0, 1.0);
     let mut s = [0.0; STATE_DIM];
@@ -199,15 +203,20 @@ pub fn state_vector(me: &RobotState, g: &Guidance) -> [f32; STATE_DIM] {
     s[4] = f32::from(u8::from(me.held.is_some()));
     if let Some(w) = g.waypoint {
         let b = body(me, w);
+        let d = b[0].hypot(b[1]);
         s[5] = 1.0;
-        s[6] = unit(b[0] / WAYPOINT_SCALE);
-        s[7] = unit(b[1] / WAYPOINT_SCALE);
+        if d > 1e-4 {
+            s[6] = b[0] / d;
+            s[7] = b[1] / d;
+        }
+        s[8] = (d / WAYPOINT_SCALE).min(1.0);
     }
     if let Some(goal) = g.goal {
         let b = body(me, goal);
-        s[8] = unit(b[0] / GOAL_SCALE);
-        s[9] = unit(b[1] / GOAL_SCALE);
-        s[10] = (b[0].hypot(b[1]) / GOAL_SCALE).min(1.0);
+        s[9] = (b[0].hypot(b[1]) / GOAL_SCALE).min(1.0).sqrt();
+        if let Some(w) = g.waypoint {
+            s[10] = f32::from(u8::from((w[0] - goal[0]).hypot(w[1] - goal[1]) < 0.05));
+        }
     }
     s[11] = f32::from(u8::from(g.final_approach));
     s
@@ -259,11 +268,11 @@ mod tests {
 
     #[test]
     fn the_guidance_is_given_in_the_robot_frame() {
-        // Facing +y: a waypoint 2 m further along +y is 2 m straight ahead.
+        // Facing +y: a waypoint 1 m further along +y is 1 m straight ahead.
         let me = robot(1.0, 1.0, std::f32::consts::FRAC_PI_2);
         let g = Guidance {
-            waypoint: Some([1.0, 3.0]),
-            goal: Some([-4.0, 1.0]),
+            waypoint: Some([1.0, 2.0]),
+            goal: Some([-1.5, 1.0]),
             final_approach: false,
         };
         let s = state_vector(&me, &g);
@@ -271,11 +280,22 @@ mod tests {
         assert_eq!(s[2], -1.0, "turn rate clamped");
         assert_eq!(s[3], 1.0);
         assert_eq!(s[5], 1.0);
-        assert!((s[6] - 0.5).abs() < 1e-5 && s[7].abs() < 1e-5, "{s:?}");
-        // The goal 5 m to the robot's left.
-        assert!(s[8].abs() < 1e-5 && (s[9] - 0.5).abs() < 1e-5, "{s:?}");
-        assert!((s[10] - 0.5).abs() < 1e-5);
+        assert!((s[6] - 1.0).abs() < 1e-5 && s[7].abs() < 1e-5, "{s:?}");
+        assert!((s[8] - 0.5).abs() < 1e-5, "{s:?}");
+        // The goal 2.5 m away: √(2.5 / 10).
+        assert!((s[9] - 0.5).abs() < 1e-5, "{s:?}");
+        assert_eq!(s[10], 0.0, "the waypoint is not the goal");
         assert_eq!(s[11], 0.0);
+        let last = state_vector(
+            &me,
+            &Guidance {
+                waypoint: Some([-1.5, 1.0]),
+                ..g
+            },
+        );
+        // The goal to the robot's left, and the last stretch.
+        assert!(last[6].abs() < 1e-5 && (last[7] - 1.0).abs() < 1e-5, "{last:?}");
+        assert_eq!(last[10], 1.0);
         let none = state_vector(&me, &Guidance::default());
         assert_eq!(&none[5..11], &[0.0; 6]);
     }

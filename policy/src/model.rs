@@ -109,7 +109,8 @@ type Plan = std::sync::Arc<TypedSimplePlan>;
 
 /// A loaded, optimised, runnable policy.
 pub struct Policy {
-    plan: Plan,
+    /// The plan's run state, kept between ticks (no allocation per run).
+    state: std::sync::Mutex<TypedSimpleState>,
     sidecar: Sidecar,
     vocab: Vocab,
     path: PathBuf,
@@ -252,8 +253,13 @@ impl Policy {
             why: format!("{e:#}"),
             expected: expected_inputs(),
         })?;
+        let state = plan.spawn().map_err(|e| PolicyError::Load {
+            path: opath.clone(),
+            why: format!("{e:#}"),
+            expected: expected_inputs(),
+        })?;
         Ok(Policy {
-            plan,
+            state: std::sync::Mutex::new(state),
             sidecar: side,
             vocab,
             path: onnx,
@@ -298,7 +304,12 @@ impl Policy {
                 .map_err(run)?
                 .into(),
         );
-        let out = self.plan.run(inputs).map_err(run)?;
+        let out = self
+            .state
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .run(inputs)
+            .map_err(run)?;
         let take = |k: usize| -> Result<Vec<f32>, PolicyError> {
             let t = out
                 .get(k)
