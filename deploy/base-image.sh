@@ -11,6 +11,10 @@
 # debian:bookworm-slim.
 set -euo pipefail
 tag="${1:-flotilla/bookworm-base:local}"
+# One build at a time (CI starts one in the background while it compiles;
+# a test's deploy/up.sh then waits for it here and finds the image).
+exec 9>"${TMPDIR:-/tmp}/flotilla-base-image.lock"
+flock 9
 if docker image inspect "$tag" >/dev/null 2>&1; then
   echo "== base image $tag already present"
   exit 0

@@ -18,9 +18,13 @@ use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::{RobotState, WorldState};
 
 /// Within this distance of its goal (m), a step that goes to an object
-/// (look_for, pick_up) gives a learned policy no waypoint: the final
-/// approach is found in the camera.
+/// (look_for, pick_up) gives a learned policy no waypoint while the object
+/// is in view ([`FINAL_VIEW_RAD`]): the final approach is found in the
+/// camera.
 pub const FINAL_APPROACH_M: f32 = 1.2;
+/// The object counts as in view within this bearing (rad; the camera
+/// sees ±45°).
+pub const FINAL_VIEW_RAD: f32 = 0.7;
 /// A look-for at its object turns until the object lies within this
 /// bearing (rad)…
 pub const FACED_RAD: f32 = 0.12;
@@ -608,6 +612,8 @@ struct Scripted {
     started: Option<f64>,
     /// Distance left to the navigation goal at the last tick.
     left: Option<f32>,
+    /// Whether the step's object lay in the camera's view at the last tick.
+    in_view: bool,
 }
 
 impl Scripted {
@@ -659,7 +665,9 @@ impl Controller for Scripted {
         let to_object = matches!(self.spec.action, Action::LookFor | Action::PickUp);
         match (&self.nav, self.phase) {
             // The last metre to an object is found by eye, not given.
-            (Some(_), 0) if to_object && self.left.is_some_and(|d| d < FINAL_APPROACH_M) => {
+            (Some(_), 0)
+                if to_object && self.in_view && self.left.is_some_and(|d| d < FINAL_APPROACH_M) =>
+            {
                 Guidance {
                     final_approach: true,
                     ..Guidance::default()
@@ -728,10 +736,21 @@ impl Controller for Scripted {
             if let Err(e) = self.plan_goal(input) {
                 return ControlOutput::Failed(e);
             }
+            self.left = self.nav.as_ref().map(|n| n.remaining(&input.me.pose));
+            let id = self.spec.target.as_deref().unwrap_or("");
+            self.in_view = input
+                .world
+                .objects
+                .iter()
+                .find(|o| o.id.as_str() == id)
+                .is_some_and(|o| {
+                    let p = input.me.pose;
+                    let b = wrap((o.position.y - p.y).atan2(o.position.x - p.x) - p.yaw);
+                    b.abs() < FINAL_VIEW_RAD
+                });
             let Some(nav) = self.nav.as_mut() else {
                 return ControlOutput::Failed("no goal".into());
             };
-            self.left = Some(nav.remaining(&input.me.pose));
             match nav.step(input) {
                 Ok(Some(t)) => return ControlOutput::drive(t),
                 Ok(None) => {
@@ -949,6 +968,7 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         held_since: None,
         started: None,
         left: None,
+        in_view: false,
     })
 }
 

@@ -30,8 +30,9 @@ use world_mirror::camera::Camera;
 /// (0.1 s at 50 Hz).
 pub const UNCERTAIN_TICKS: u32 = 5;
 /// Seconds the policy may drive without getting 0.3 m closer to the
-/// stack's goal before falling back.
-pub const STALL_S: f64 = 8.0;
+/// stack's goal before falling back (the traffic step's holds and people
+/// crossing make the expert wait this long too).
+pub const STALL_S: f64 = 15.0;
 /// Seconds of final approach without a grasp before falling back.
 pub const APPROACH_STALL_S: f64 = 8.0;
 /// A look-for is done when its object lies within this bearing (rad) and
@@ -256,6 +257,17 @@ impl Controller for VlaController {
             return expert;
         }
         if self.stalled(&g, input) {
+            if let Some(o) = self
+                .target
+                .as_deref()
+                .and_then(|id| input.world.objects.iter().find(|o| o.id.as_str() == id))
+            {
+                let p = input.me.pose;
+                let (dx, dy) = (o.position.x - p.x, o.position.y - p.y);
+                tracing::debug!(robot = %input.me.id, final_approach = g.final_approach,
+                    distance = dx.hypot(dy), bearing = (dy.atan2(dx) - p.yaw), reach = input.radius + input.reach,
+                    "stalled beside the object");
+            }
             self.fall_back("stalled", input);
             stats.fallback_ticks.fetch_add(1, Ordering::Relaxed);
             return expert;

@@ -578,7 +578,12 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
                 // A case the gateway refuses up front (behind a closed
                 // door, too heavy, ambiguous) tests no controller.
                 if o.mission == "not sent" {
-                    eprintln!("[{:7.1} s] {} seed {seed} {:?}: refused up front, not counted", started.elapsed().as_secs_f64(), case.step, case.text);
+                    eprintln!(
+                        "[{:7.1} s] {} seed {seed} {:?}: refused up front, not counted",
+                        started.elapsed().as_secs_f64(),
+                        case.step,
+                        case.text
+                    );
                     refused += 1;
                     break;
                 }
@@ -667,7 +672,9 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
             ));
         }
     }
-    figures.push(format!("figure: eval_cases_refused_up_front {refused} count"));
+    figures.push(format!(
+        "figure: eval_cases_refused_up_front {refused} count"
+    ));
     figures.push(format!(
         "figure: eval_inference_mean {:.1} us",
         ns as f64 / runs.max(1) as f64 / 1000.0

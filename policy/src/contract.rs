@@ -294,7 +294,10 @@ mod tests {
             },
         );
         // The goal to the robot's left, and the last stretch.
-        assert!(last[6].abs() < 1e-5 && (last[7] - 1.0).abs() < 1e-5, "{last:?}");
+        assert!(
+            last[6].abs() < 1e-5 && (last[7] - 1.0).abs() < 1e-5,
+            "{last:?}"
+        );
         assert_eq!(last[10], 1.0);
         let none = state_vector(&me, &Guidance::default());
         assert_eq!(&none[5..11], &[0.0; 6]);

@@ -40,3 +40,8 @@ fn the_policy_drives_a_held_out_navigate_step_to_its_goal() {
 fn the_policy_picks_up_the_named_object_in_a_held_out_case() {
     closed_loop(Action::PickUp, HELD_OUT_SEED_BASE + 3);
 }
+
+#[test]
+fn the_policy_finds_the_named_object_in_a_held_out_case() {
+    closed_loop(Action::LookFor, HELD_OUT_SEED_BASE + 5);
+}
