@@ -38,7 +38,7 @@ fn the_policy_drives_a_held_out_navigate_step_to_its_goal() {
 
 #[test]
 fn the_policy_picks_up_the_named_object_in_a_held_out_case() {
-    closed_loop(Action::PickUp, HELD_OUT_SEED_BASE + 3);
+    closed_loop(Action::PickUp, HELD_OUT_SEED_BASE + 100_007);
 }
 
 #[test]
