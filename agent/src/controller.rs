@@ -942,9 +942,9 @@ impl Scripted {
     }
 }
 
-/// The scripted expert for `spec`.
-pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
-    let name = match spec.action {
+/// A step kind's name, as logs and a policy's `covered` list spell it.
+pub fn step_name(action: Action) -> &'static str {
+    match action {
         Action::Navigate => "navigate",
         Action::LookFor => "look_for",
         Action::PickUp => "pick_up",
@@ -954,7 +954,12 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         Action::Inspect => "inspect",
         Action::Charge => "charge",
         Action::Return => "return",
-    };
+    }
+}
+
+/// The scripted expert for `spec`.
+pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
+    let name = step_name(spec.action);
     Box::new(Scripted {
         name,
         spec: spec.clone(),

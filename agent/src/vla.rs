@@ -97,20 +97,7 @@ impl VlaSetup {
     }
 }
 
-/// The step name the sidecar's `covered` uses.
-pub fn step_name(action: Action) -> &'static str {
-    match action {
-        Action::Navigate => "navigate",
-        Action::LookFor => "look_for",
-        Action::PickUp => "pick_up",
-        Action::Place => "place",
-        Action::Open => "open",
-        Action::Close => "close",
-        Action::Inspect => "inspect",
-        Action::Charge => "charge",
-        Action::Return => "return",
-    }
-}
+pub use crate::controller::step_name;
 
 /// Drives a covered step with the policy, the expert beside it.
 pub struct VlaController {

@@ -182,32 +182,8 @@ impl Policy {
             expected_inputs: expected_inputs(),
             expected_outputs: expected_outputs(),
         };
-        let names = |v: &[TensorSpec]| v.iter().map(|t| t.name.clone()).collect::<Vec<_>>();
-        let got_shapes = |v: &[TensorSpec]| v.iter().map(|t| t.shape.clone()).collect::<Vec<_>>();
-        if names(&side.inputs) != INPUTS
-            || got_shapes(&side.inputs) != INPUT_SHAPES.map(<[usize]>::to_vec)
-        {
-            return Err(contract(format!(
-                "the sidecar's inputs are {}",
-                side.inputs
-                    .iter()
-                    .map(|t| format!("{} {:?}", t.name, t.shape))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
-        if names(&side.outputs) != OUTPUTS
-            || got_shapes(&side.outputs) != OUTPUT_SHAPES.map(<[usize]>::to_vec)
-        {
-            return Err(contract(format!(
-                "the sidecar's outputs are {}",
-                side.outputs
-                    .iter()
-                    .map(|t| format!("{} {:?}", t.name, t.shape))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
+        check_tensors("inputs", &side.inputs, &INPUTS, &INPUT_SHAPES).map_err(&contract)?;
+        check_tensors("outputs", &side.outputs, &OUTPUTS, &OUTPUT_SHAPES).map_err(&contract)?;
         if side.action_std.iter().any(|s| !s.is_finite() || *s <= 0.0)
             || side.action_mean.iter().any(|m| !m.is_finite())
             || !side.uncertainty_threshold.is_finite()
@@ -368,6 +344,31 @@ impl Policy {
             uncertainty: unc[0],
         })
     }
+}
+
+/// Whether the sidecar's `kind` (inputs or outputs) are the contract's
+/// `names` with their `shapes`; else what they are.
+fn check_tensors(
+    kind: &str,
+    got: &[TensorSpec],
+    names: &[&str],
+    shapes: &[&[usize]],
+) -> Result<(), String> {
+    let same = got.len() == names.len()
+        && got
+            .iter()
+            .zip(names.iter().zip(shapes))
+            .all(|(t, (n, s))| t.name == *n && t.shape == *s);
+    if same {
+        return Ok(());
+    }
+    Err(format!(
+        "the sidecar's {kind} are {}",
+        got.iter()
+            .map(|t| format!("{} {:?}", t.name, t.shape))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ))
 }
 
 /// Parses, types, optimises and plans the ONNX model with the contract's
