@@ -3,7 +3,7 @@ by behaviour cloning on the scripted expert's demonstrations, exports it to
 ONNX for the agents (tract-onnx), and checks the export against PyTorch and
 onnxruntime. docs/policy.md is the I/O contract, vla/README.md the commands.
 
-    python vla/train.py --data DIR [DIR ...] --out models/vla-v1 [--minutes 20]
+    python vla/train.py --data DIR [DIR ...] --out models/vla-v2 [--minutes 20]
 
 Writes OUT.onnx, OUT.json (the sidecar: vocabulary, normalisation, the
 ONNX file's sha256, the training figures) and OUT.testvec.json (stored
@@ -118,7 +118,10 @@ def load(dirs, log, nav_every=1):
         if info["scan_rays"] != SCAN_RAYS:
             raise SystemExit(f"{root}: {info['scan_rays']} scan rays, the policy takes {SCAN_RAYS}")
         for meta in demos.episodes(root):
-            if not meta["success"] or meta["length"] == 0:
+            # An episode the learned policy drove (DAgger) is kept whatever
+            # its outcome: its labels are the expert's corrections.
+            relabelled = meta.get("relabelled_frames", 0) > 0
+            if not (meta["success"] or relabelled) or meta["length"] == 0:
                 continue
             rows = demos.load_numpy(root, meta, info)
             covered = meta["action"] in COVERED
@@ -148,14 +151,14 @@ def load(dirs, log, nav_every=1):
             ep_of += [n_eps] * len(sel)
             n_eps += 1
     if not rgb:
-        raise SystemExit("no successful episode to learn from in " + ", ".join(dirs))
+        raise SystemExit("no successful or relabelled episode to learn from in " + ", ".join(dirs))
     data = dict(
         rgb=np.concatenate(rgb), depth=np.concatenate(depth), scan=np.concatenate(scan),
         state=np.concatenate(state), act=np.concatenate(act), chunk=np.concatenate(chunk),
         prim=np.concatenate(prim), seed=np.array(seed), episode=np.array(ep_of),
     )
     data["text"] = text
-    log(f"loaded {len(text)} frames from {n_eps} successful episodes in {', '.join(dirs)}")
+    log(f"loaded {len(text)} frames from {n_eps} successful or relabelled episodes in {', '.join(dirs)}")
     return data
 
 
@@ -251,7 +254,7 @@ def tensors(data, idx, vocab_index, mean, std, rng=None):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", nargs="+", required=True, help="recordings of fleet-sim --record")
-    ap.add_argument("--out", required=True, help="output path without extension (e.g. models/vla-v1)")
+    ap.add_argument("--out", required=True, help="output path without extension (e.g. models/vla-v2)")
     ap.add_argument("--minutes", type=float, default=20.0, help="training time budget")
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--batch", type=int, default=256)
@@ -259,6 +262,9 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--nav-every", type=int, default=3, help="keep one waypoint-following frame in this many")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--init", help="start from this checkpoint (OUT.pt of an earlier run: its weights, vocabulary "
+                    "and normalisation), e.g. to fine-tune on DAgger data")
+    ap.add_argument("--lr", type=float, default=2e-3, help="peak learning rate")
     args = ap.parse_args()
 
     started = time.time()
@@ -279,18 +285,31 @@ def main():
     train_idx, val_idx = np.nonzero(~is_val)[0], np.nonzero(is_val)[0]
     log(f"{len(train_idx)} training frames, {len(val_idx)} held-out frames ({len(val_seeds)} of {len(seeds)} seeds)")
 
-    vocab = ["<pad>", "<unk>"]
-    seen = set(vocab)
-    for t in sorted(set(data["text"])) + [a for alts in PARAPHRASES.values() for a in alts]:
-        for w in words(t):
-            if w not in seen:
-                seen.add(w)
-                vocab.append(w)
+    init = torch.load(args.init, weights_only=False) if args.init else None
+    if init is not None and not (isinstance(init, dict) and "vocab" in init):
+        raise SystemExit(f"{args.init}: not a checkpoint of this script (it holds the weights, vocab, mean and std)")
+    if init is not None:
+        vocab = list(init["vocab"])
+    else:
+        vocab = ["<pad>", "<unk>"]
+        seen = set(vocab)
+        for t in sorted(set(data["text"])) + [a for alts in PARAPHRASES.values() for a in alts]:
+            for w in words(t):
+                if w not in seen:
+                    seen.add(w)
+                    vocab.append(w)
     vocab_index = {w: i for i, w in enumerate(vocab)}
+    unknown = sorted({w for t in set(data["text"]) for w in words(t)} - set(vocab))
+    if unknown:
+        log(f"words not in the vocabulary (read as <unk>): {' '.join(unknown)}")
 
     acts = data["act"][train_idx]
-    mean = torch.tensor(acts.mean(0), dtype=torch.float32)
-    std = torch.tensor(np.maximum(acts.std(0), 0.05), dtype=torch.float32)
+    if init is not None:
+        mean = torch.tensor(init["mean"], dtype=torch.float32)
+        std = torch.tensor(init["std"], dtype=torch.float32)
+    else:
+        mean = torch.tensor(acts.mean(0), dtype=torch.float32)
+        std = torch.tensor(np.maximum(acts.std(0), 0.05), dtype=torch.float32)
     counts = np.bincount(data["prim"][train_idx], minlength=PRIMITIVES).astype(np.float64)
     weights = torch.tensor(np.where(counts > 0, (counts.sum() / np.maximum(counts, 1)) ** 0.5, 0.0), dtype=torch.float32)
     weights = weights / weights[0].clamp(min=1e-6)
@@ -301,12 +320,15 @@ def main():
     log(f"{len(final)} final-approach training frames, each seen {FINAL_APPROACH_REPEAT} times an epoch")
 
     model = Policy(len(vocab))
+    if init is not None:
+        model.load_state_dict(init["model"])
+        log(f"initialised from {args.init}")
     params = sum(p.numel() for p in model.parameters())
     log(f"policy: {params} parameters, vocabulary {len(vocab)} words")
-    opt = torch.optim.AdamW(model.parameters(), lr=2e-3, weight_decay=1e-4)
+    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     steps_per_epoch = max(1, len(train_pool) // args.batch)
     total = steps_per_epoch * args.epochs
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=2e-3, total_steps=total, pct_start=0.1)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=total, pct_start=0.1)
     chunk_w = torch.tensor([1.0, 0.5, 0.35, 0.25]).reshape(1, CHUNK, 1)
     step = 0
     budget = args.minutes * 60.0
@@ -348,11 +370,11 @@ def main():
     # states; at the percentile itself a policy that drives well falls
     # back in most steps).
     thr = 2.0 * float(np.quantile(val["unc"], 0.995)) if len(val["unc"]) else 1.0
-    torch.save(model.state_dict(), args.out + ".pt")
+    torch.save(dict(model=model.state_dict(), vocab=vocab, mean=mean.tolist(), std=std.tolist()), args.out + ".pt")
     export(model, args.out, vocab, vocab_index, mean, std, thr, val, data, val_idx, params,
            dict(epochs=epoch + 1, stopped_early=stopped_early, minutes=(time.time() - started) / 60.0,
                 train_frames=int(len(train_idx)), val_frames=int(len(val_idx)),
-                val_seeds=sorted(int(s) for s in val_seeds), data=args.data), log)
+                val_seeds=sorted(int(s) for s in val_seeds), data=args.data, init=args.init, lr=args.lr), log)
 
 
 @torch.no_grad()

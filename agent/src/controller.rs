@@ -17,13 +17,12 @@ use flotilla_protocol::ids::{DoorId, RobotId};
 use flotilla_protocol::scenario::Scenario;
 use flotilla_protocol::world::{RobotState, WorldState};
 
-/// Within this distance of its goal (m), a step that goes to an object
-/// (look_for, pick_up) gives a learned policy no waypoint while the object
-/// is in view ([`FINAL_VIEW_RAD`]): the final approach is found in the
-/// camera.
-pub const FINAL_APPROACH_M: f32 = 1.2;
-/// The object counts as in view within this bearing (rad; the camera
-/// sees ±45°).
+/// A step that goes to an object (look_for, pick_up) gives a learned
+/// policy no waypoint once the navigation has brought the robot to its
+/// stand-off point beside the object, while the object lies in view: that
+/// final approach (facing the object, creeping into reach, the grasp) is
+/// found in the camera. The object counts as in view within this bearing
+/// (rad; the camera sees ±45°).
 pub const FINAL_VIEW_RAD: f32 = 0.7;
 /// A look-for at its object turns until the object lies within this
 /// bearing (rad)…
@@ -134,6 +133,12 @@ pub trait Controller: Send {
     /// policy's guidance, and what the demonstrations record).
     fn guidance(&self) -> Guidance {
         Guidance::default()
+    }
+    /// When a learned policy drove the last tick instead of this step's
+    /// expert: what the expert would have commanded (a demonstration's
+    /// label for the state the policy led to, as in DAgger).
+    fn expert_label(&self) -> Option<(Twist2, Option<GripperCommand>)> {
+        None
     }
 }
 
@@ -610,8 +615,6 @@ struct Scripted {
     held_since: Option<f64>,
     /// World time of the first snapshot this task saw.
     started: Option<f64>,
-    /// Distance left to the navigation goal at the last tick.
-    left: Option<f32>,
     /// Whether the step's object lay in the camera's view at the last tick.
     in_view: bool,
 }
@@ -664,22 +667,15 @@ impl Controller for Scripted {
     fn guidance(&self) -> Guidance {
         let to_object = matches!(self.spec.action, Action::LookFor | Action::PickUp);
         match (&self.nav, self.phase) {
-            // The last metre to an object is found by eye, not given.
-            (Some(_), 0)
-                if to_object && self.in_view && self.left.is_some_and(|d| d < FINAL_APPROACH_M) =>
-            {
-                Guidance {
-                    final_approach: true,
-                    ..Guidance::default()
-                }
-            }
             (Some(n), 0) => Guidance {
                 waypoint: n.aim(),
                 goal: Some(n.goal()),
                 final_approach: false,
             },
+            // At the object, the work is found by eye, not given (the
+            // stack turns the robot until the object is in view).
             _ => Guidance {
-                final_approach: to_object && self.phase == 1,
+                final_approach: to_object && self.phase == 1 && self.in_view,
                 ..Guidance::default()
             },
         }
@@ -688,6 +684,17 @@ impl Controller for Scripted {
     fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput {
         let now = input.world.sim_time;
         self.started.get_or_insert(now);
+        let id = self.spec.target.as_deref().unwrap_or("");
+        self.in_view = input
+            .world
+            .objects
+            .iter()
+            .find(|o| o.id.as_str() == id)
+            .is_some_and(|o| {
+                let p = input.me.pose;
+                let b = wrap((o.position.y - p.y).atan2(o.position.x - p.x) - p.yaw);
+                b.abs() < FINAL_VIEW_RAD
+            });
         if self.spec.action == Action::PickUp {
             let id = self.object_id().to_string();
             let holder = input
@@ -736,18 +743,6 @@ impl Controller for Scripted {
             if let Err(e) = self.plan_goal(input) {
                 return ControlOutput::Failed(e);
             }
-            self.left = self.nav.as_ref().map(|n| n.remaining(&input.me.pose));
-            let id = self.spec.target.as_deref().unwrap_or("");
-            self.in_view = input
-                .world
-                .objects
-                .iter()
-                .find(|o| o.id.as_str() == id)
-                .is_some_and(|o| {
-                    let p = input.me.pose;
-                    let b = wrap((o.position.y - p.y).atan2(o.position.x - p.x) - p.yaw);
-                    b.abs() < FINAL_VIEW_RAD
-                });
             let Some(nav) = self.nav.as_mut() else {
                 return ControlOutput::Failed("no goal".into());
             };
@@ -920,6 +915,13 @@ impl Scripted {
                 self.closest
             ));
         }
+        // In range but off to the side: face it before closing, so that the
+        // grasp is made with the object in view (where a learned policy,
+        // which finds it in the camera, makes it).
+        let bearing = wrap((o.y - p.y).atan2(o.x - p.x) - p.yaw);
+        if self.closing_since.is_none() && bearing.abs() > FINAL_VIEW_RAD {
+            return ControlOutput::drive(Twist2::new(0.0, 0.0, (2.0 * bearing).clamp(-1.0, 1.0)));
+        }
         let now = input.world.sim_time;
         let since = *self.closing_since.get_or_insert(now);
         if now - since > 1.0 {
@@ -972,7 +974,6 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         closest: f32::INFINITY,
         held_since: None,
         started: None,
-        left: None,
         in_view: false,
     })
 }

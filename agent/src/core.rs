@@ -273,10 +273,27 @@ impl Core {
         self.exec.set_policy(policy);
     }
 
+    /// Perturbs a share of the steps the experts drive, for demonstrations
+    /// (`crate::noise`; `None`: never).
+    pub fn set_label_noise(&mut self, noise: Option<crate::noise::LabelNoise>) {
+        self.exec.set_label_noise(noise);
+    }
+
     /// What the task in hand's controller told the robot on its last tick
     /// (`None`: no task in hand).
     pub fn guidance(&self) -> Option<flotilla_policy::contract::Guidance> {
         self.exec.guidance()
+    }
+
+    /// What the expert would have commanded on the last tick, when the
+    /// learned policy drove it instead (a demonstration's label).
+    pub fn expert_label(
+        &self,
+    ) -> Option<(
+        flotilla_protocol::geometry::Twist2,
+        Option<flotilla_protocol::command::GripperCommand>,
+    )> {
+        self.exec.expert_label()
     }
 
     /// The agent's view of the world.

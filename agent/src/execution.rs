@@ -135,6 +135,8 @@ pub struct Execution {
     tasks_done: u64,
     /// The learned policy for the steps it covers (`None`: scripted).
     policy: Option<std::sync::Arc<crate::vla::VlaSetup>>,
+    /// Label noise for demonstrations (`None`: never perturbed).
+    noise: Option<crate::noise::LabelNoise>,
 }
 
 /// An idle robot waits this long where it stopped (world s) before it
@@ -162,7 +164,14 @@ impl Execution {
             idle_since: None,
             tasks_done: 0,
             policy: None,
+            noise: None,
         }
+    }
+
+    /// Perturbs a share of the steps the experts drive (recording only:
+    /// [`crate::noise`]).
+    pub fn set_label_noise(&mut self, noise: Option<crate::noise::LabelNoise>) {
+        self.noise = noise;
     }
 
     /// Drives the steps the policy covers with it (`None`: scripted).
@@ -200,6 +209,19 @@ impl Execution {
     /// The guidance the task in hand's controller gave on its last tick.
     pub fn guidance(&self) -> Option<flotilla_policy::contract::Guidance> {
         self.exec.as_ref().map(|ex| ex.controller.guidance())
+    }
+
+    /// What the step's expert would have commanded on the last tick, when
+    /// the learned policy drove it instead ([`Controller::expert_label`]).
+    pub fn expert_label(
+        &self,
+    ) -> Option<(
+        flotilla_protocol::geometry::Twist2,
+        Option<flotilla_protocol::command::GripperCommand>,
+    )> {
+        self.exec
+            .as_ref()
+            .and_then(|ex| ex.controller.expert_label())
     }
 
     /// Executing or on the way to the dock.
@@ -243,7 +265,15 @@ impl Execution {
                         &text,
                     ))
                 }
-                _ => expert,
+                _ => match self.noise {
+                    Some(n) => {
+                        let mut h = std::collections::hash_map::DefaultHasher::new();
+                        std::hash::Hash::hash(&(spec.id.to_string(), self.me.as_str()), &mut h);
+                        let seed = std::hash::Hasher::finish(&h);
+                        Box::new(crate::noise::Perturbed::new(expert, n, seed))
+                    }
+                    None => expert,
+                },
             };
             self.exec = Some(Exec {
                 task: spec.id,

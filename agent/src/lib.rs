@@ -41,6 +41,7 @@ pub mod guard;
 pub mod hungarian;
 pub mod membership;
 pub mod node;
+pub mod noise;
 pub mod planner;
 pub mod table;
 pub mod timing;

@@ -40,14 +40,12 @@ struct Cli {
     /// rest and as its fallback; docs/policy.md).
     #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
     policy: String,
-    /// The policy's sidecar (the ONNX file lies beside it).
-    #[arg(
-        long,
-        value_name = "FILE",
-        default_value = "models/vla-v1.json",
-        env = "FLOTILLA_MODEL"
-    )]
-    model: PathBuf,
+    /// The policy's sidecar (the ONNX file lies beside it). Default:
+    /// `$FLOTILLA_MODEL`, else the committed `models/vla-v2.json` of the
+    /// tree this binary was built from, else the container image's
+    /// (`/opt/flotilla/models`).
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
     #[command(flatten)]
     common: CommonArgs,
 }
@@ -102,9 +100,13 @@ fn main() -> ExitCode {
     // A missing, corrupt or mismatched model fails here, before the
     // agent joins the fleet.
     let policy = if cli.policy == "vla" {
-        match flotilla_policy::model::Policy::load(&cli.model) {
+        let model = cli
+            .model
+            .clone()
+            .unwrap_or_else(flotilla_policy::model::default_sidecar);
+        match flotilla_policy::model::Policy::load(&model) {
             Ok(p) => {
-                tracing::info!(model = %cli.model.display(), covered = ?p.sidecar().covered, "policy loaded");
+                tracing::info!(model = %model.display(), covered = ?p.sidecar().covered, "policy loaded");
                 Some(std::sync::Arc::new(flotilla_agent::vla::VlaSetup::new(p)))
             }
             Err(e) => {

@@ -46,6 +46,11 @@ pub const PRIMITIVE_P: f32 = 0.5;
 pub struct PolicyStats {
     /// Ticks the policy's command was driven.
     pub policy_ticks: AtomicU64,
+    /// Of those, ticks in the final approach (no waypoint given: the
+    /// object found in the camera).
+    pub approach_ticks: AtomicU64,
+    /// Gripper closes the policy commanded.
+    pub policy_closes: AtomicU64,
     /// Ticks the stack's own command was driven (recovery manoeuvres,
     /// working on the spot, steps the policy does not cover).
     pub stack_ticks: AtomicU64,
@@ -111,6 +116,8 @@ pub struct VlaController {
     best: f32,
     best_at: Option<f64>,
     approach_since: Option<f64>,
+    /// The expert's command on the last tick the policy drove.
+    label: Option<(Twist2, Option<GripperCommand>)>,
 }
 
 impl VlaController {
@@ -135,6 +142,7 @@ impl VlaController {
             best: f32::INFINITY,
             best_at: None,
             approach_since: None,
+            label: None,
         }
     }
 
@@ -221,7 +229,12 @@ impl Controller for VlaController {
         self.expert.guidance()
     }
 
+    fn expert_label(&self) -> Option<(Twist2, Option<GripperCommand>)> {
+        self.label
+    }
+
     fn tick(&mut self, input: &ControlInput<'_>) -> ControlOutput {
+        self.label = None;
         let expert = self.expert.tick(input);
         let setup = self.setup.clone();
         let stats = &setup.stats;
@@ -293,6 +306,9 @@ impl Controller for VlaController {
             self.over = 0;
         }
         stats.policy_ticks.fetch_add(1, Ordering::Relaxed);
+        if let ControlOutput::Drive { twist, gripper, .. } = &expert {
+            self.label = Some((*twist, *gripper));
+        }
         let [vx, vy, wz] = act.chunk[0];
         let gripper = match act.primitive {
             _ if act.primitive_p < PRIMITIVE_P => None,
@@ -300,6 +316,12 @@ impl Controller for VlaController {
             Primitive::GripperClose => Some(GripperCommand::Close),
             _ => None,
         };
+        if g.final_approach {
+            stats.approach_ticks.fetch_add(1, Ordering::Relaxed);
+        }
+        if gripper == Some(GripperCommand::Close) {
+            stats.policy_closes.fetch_add(1, Ordering::Relaxed);
+        }
         ControlOutput::Drive {
             twist: Twist2::new(vx, vy, wz),
             gripper,

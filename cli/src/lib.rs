@@ -160,9 +160,12 @@ pub mod launch {
         pub data_dir: PathBuf,
         pub logs: PathBuf,
         pub time_scale: Option<f64>,
-        /// The learned policy's sidecar: the agents run `--policy vla
-        /// --model` it (`None`: the scripted experts).
-        pub policy: Option<PathBuf>,
+        /// Who drives the robots, passed on as `agent --policy`
+        /// (`scripted` or `vla`; `None`: the agent's default).
+        pub policy: Option<String>,
+        /// The learned policy's sidecar, passed on as `agent --model`
+        /// (`None`: the agent's default, the committed model).
+        pub model: Option<PathBuf>,
     }
 
     /// Starts the fleet, printing a line per process.
@@ -215,9 +218,11 @@ pub mod launch {
                 "--listen".into(),
                 format!("tcp/127.0.0.1:{}", free_port()?),
             ];
-            if let Some(m) = &o.policy {
-                args.extend(["--policy".into(), "vla".into(), "--model".into()]);
-                args.push(m.display().to_string());
+            if let Some(p) = &o.policy {
+                args.extend(["--policy".into(), p.clone()]);
+            }
+            if let Some(m) = &o.model {
+                args.extend(["--model".into(), m.display().to_string()]);
             }
             f.children
                 .push(start(id, &agent, &args, &o.logs, Duration::from_secs(30))?);

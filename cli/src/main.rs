@@ -39,12 +39,13 @@ enum Cmd {
         #[arg(long, default_value_t = 300)]
         timeout_s: u64,
         /// Who drives the robots: `scripted` or `vla` (the learned policy
-        /// for the steps it covers; docs/policy.md).
-        #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
-        policy: String,
-        /// The policy's sidecar, with --policy vla.
-        #[arg(long, value_name = "FILE", default_value = "models/vla-v1.json")]
-        model: PathBuf,
+        /// for the steps it covers; docs/policy.md). Default: the agent's.
+        #[arg(long, value_parser = ["scripted", "vla"])]
+        policy: Option<String>,
+        /// The policy's sidecar, with --policy vla (default: the
+        /// committed model, as `agent` finds it).
+        #[arg(long, value_name = "FILE")]
+        model: Option<PathBuf>,
     },
     /// Start the local fleet and keep it running until Ctrl-C.
     Up {
@@ -61,12 +62,13 @@ enum Cmd {
         #[arg(long, default_value = "flotilla-data")]
         data_dir: PathBuf,
         /// Who drives the robots: `scripted` or `vla` (the learned policy
-        /// for the steps it covers; docs/policy.md).
-        #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
-        policy: String,
-        /// The policy's sidecar, with --policy vla.
-        #[arg(long, value_name = "FILE", default_value = "models/vla-v1.json")]
-        model: PathBuf,
+        /// for the steps it covers; docs/policy.md). Default: the agent's.
+        #[arg(long, value_parser = ["scripted", "vla"])]
+        policy: Option<String>,
+        /// The policy's sidecar, with --policy vla (default: the
+        /// committed model, as `agent` finds it).
+        #[arg(long, value_name = "FILE")]
+        model: Option<PathBuf>,
     },
     /// Send a mission to a running fleet and follow it to the end.
     Mission {
@@ -231,7 +233,8 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                 data_dir: tmp.join("data"),
                 logs: tmp.join("logs"),
                 time_scale: None,
-                policy: (policy == "vla").then_some(model),
+                policy,
+                model,
             };
             let local = tokio::task::block_in_place(|| launch::up(&opts))?;
             let keys = keys(&fleet)?;
@@ -321,7 +324,8 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
                 data_dir,
                 logs,
                 time_scale: None,
-                policy: (policy == "vla").then_some(model),
+                policy,
+                model,
             };
             let mut local = tokio::task::block_in_place(|| launch::up(&opts))?;
             println!(

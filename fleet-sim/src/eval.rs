@@ -94,16 +94,22 @@ pub struct Outcome {
     pub policy_ticks: u64,
     pub stack_ticks: u64,
     pub fallback_ticks: u64,
+    /// Of the policy's ticks, those in the final approach (no waypoint).
+    pub approach_ticks: u64,
+    /// Gripper closes the policy commanded.
+    pub policy_closes: u64,
 }
 
-fn counters(s: &Option<Arc<VlaSetup>>) -> [u64; 4] {
-    s.as_ref().map_or([0; 4], |s| {
+fn counters(s: &Option<Arc<VlaSetup>>) -> [u64; 6] {
+    s.as_ref().map_or([0; 6], |s| {
         let st = &s.stats;
         [
             st.fell_back(),
             st.policy_ticks.load(Ordering::Relaxed),
             st.stack_ticks.load(Ordering::Relaxed),
             st.fallback_ticks.load(Ordering::Relaxed),
+            st.approach_ticks.load(Ordering::Relaxed),
+            st.policy_closes.load(Ordering::Relaxed),
         ]
     })
 }
@@ -156,6 +162,8 @@ pub fn run(
         policy_ticks: after[1] - before[1],
         stack_ticks: after[2] - before[2],
         fallback_ticks: after[3] - before[3],
+        approach_ticks: after[4] - before[4],
+        policy_closes: after[5] - before[5],
     })
 }
 

@@ -143,12 +143,16 @@ struct Cli {
     #[arg(long, default_value_t = 5)]
     record_every: u32,
     /// Instead of one run: evaluate the learned policy whose sidecar this
-    /// is (models/vla-v1.json) against the scripted expert on `--episodes`
+    /// is (models/vla-v2.json) against the scripted expert on `--episodes`
     /// held-out seeded single-step missions per covered step, in
     /// `--scenario` (docs/policy.md, "Evaluation"); prints the table and
     /// figures, writes `--report` as JSON.
     #[arg(long, value_name = "SIDECAR")]
     eval_policy: Option<PathBuf>,
+    /// With --eval-policy: only these steps (comma-separated, e.g.
+    /// `pick_up`; default: every step the model covers).
+    #[arg(long)]
+    eval_steps: Option<String>,
     /// With --eval-policy: where to write the JSON report.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
@@ -156,6 +160,11 @@ struct Cli {
     /// `agent --policy vla --model FILE` does.
     #[arg(long, value_name = "SIDECAR")]
     policy: Option<PathBuf>,
+    /// With --record: perturb this share (0..=1) of the experts' steps and
+    /// label each frame with the clean command (DART label noise;
+    /// `flotilla_agent::noise`).
+    #[arg(long, value_name = "SHARE")]
+    label_noise: Option<f32>,
 }
 
 fn main() -> ExitCode {
@@ -199,6 +208,16 @@ fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConf
         cfg.policy = Some(Arc::new(flotilla_agent::vla::VlaSetup::new(
             flotilla_policy::model::Policy::load(side)?,
         )));
+    }
+    if let Some(share) = cli.label_noise {
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&share),
+            "--label-noise is a share within 0..=1"
+        );
+        cfg.label_noise = Some(flotilla_agent::noise::LabelNoise {
+            share,
+            ..Default::default()
+        });
     }
     cfg.link = LinkConfig {
         delay: Duration::from_micros(cli.delay_us),
@@ -483,6 +502,7 @@ fn record(cli: &Cli, dir: &std::path::Path) -> anyhow::Result<bool> {
     let mut w = Writer::create(dir, cam.width, cam.height, rays, fps)?;
     let started = Instant::now();
     let (mut written, mut ok, mut frames, mut runs) = (0usize, 0usize, 0usize, 0u64);
+    let mut relabelled = 0usize;
     let mut by_action: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
     while written < cli.episodes {
         let seed = cli.seed.wrapping_add(runs);
@@ -509,6 +529,7 @@ fn record(cli: &Cli, dir: &std::path::Path) -> anyhow::Result<bool> {
             written += 1;
             kept += 1;
             frames += ep.frames.len();
+            relabelled += ep.relabelled_frames;
             let e = by_action
                 .entry(format!("{:?}", ep.spec.action))
                 .or_default();
@@ -532,6 +553,11 @@ fn record(cli: &Cli, dir: &std::path::Path) -> anyhow::Result<bool> {
     println!("recorded into {}", dir.display());
     println!("figure: record_episodes {written} count");
     println!("figure: record_frames {frames} count");
+    if cli.policy.is_some() || cli.label_noise.is_some() {
+        // DAgger and label noise: frames driven by the policy or by a
+        // perturbed expert, labelled with the expert's clean command.
+        println!("figure: record_relabelled_frames {relabelled} count");
+    }
     println!(
         "figure: record_success_pct {:.1} %",
         100.0 * ok as f64 / written.max(1) as f64
@@ -559,9 +585,27 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
     flotilla_policy::contract::check_camera(&probe.scenario.sensor.camera)?;
     let started = Instant::now();
     let mut outcomes = Vec::new();
+    let wanted: Option<Vec<String>> = cli
+        .eval_steps
+        .as_ref()
+        .map(|s| s.split(',').map(|w| w.trim().to_string()).collect());
+    if let Some(w) = &wanted {
+        for name in w {
+            anyhow::ensure!(
+                setup.policy.covers(name),
+                "--eval-steps: the model does not cover {name:?} (it covers {:?})",
+                setup.policy.sidecar().covered
+            );
+        }
+    }
     let steps: Vec<Action> = [Action::Navigate, Action::LookFor, Action::PickUp]
         .into_iter()
         .filter(|a| setup.policy.covers(flotilla_agent::vla::step_name(*a)))
+        .filter(|a| {
+            wanted
+                .as_ref()
+                .is_none_or(|w| w.iter().any(|n| n == flotilla_agent::vla::step_name(*a)))
+        })
         .collect();
     let mut refused = 0usize;
     for step in &steps {
@@ -613,7 +657,7 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
         .stats
         .infer_ns
         .load(std::sync::atomic::Ordering::Relaxed);
-    println!("| step | controller | episodes | success | 95 % interval | median time | collisions | gate changes | fallbacks (steps) | policy / stack / fallback ticks |");
+    println!("| step | controller | episodes | success | 95 % interval | median time | collisions | gate changes | fallbacks (steps) | policy (of it final approach) / stack / fallback ticks |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut figures = Vec::new();
     let mut ok = true;
@@ -650,9 +694,10 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
             };
             rates.push(strict);
             println!(
-                "| {name} | {ctl} | {n} | {rate:.1} % | {lo:.1}–{hi:.1} % | {:.1} s | {coll} | {gate} | {fb} | {} / {} / {} |",
+                "| {name} | {ctl} | {n} | {rate:.1} % | {lo:.1}–{hi:.1} % | {:.1} s | {coll} | {gate} | {fb} | {} ({}) / {} / {} |",
                 median(times.clone()),
                 t(|o| o.policy_ticks),
+                t(|o| o.approach_ticks),
                 t(|o| o.stack_ticks),
                 t(|o| o.fallback_ticks)
             );

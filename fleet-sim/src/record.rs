@@ -59,6 +59,9 @@ pub struct Episode {
     /// What the executor reported (`None`: it never finished, e.g. the run
     /// ended or the robot was killed).
     pub reported: Option<bool>,
+    /// Kept frames whose label is the expert's correction of a command
+    /// the learned policy made (DAgger), not a command the expert drove.
+    pub relabelled_frames: usize,
     /// What the world's record says: `Some(true)` when it shows the step
     /// done by this robot, `None` for a step the world cannot judge
     /// (look_for, charge).
@@ -74,6 +77,17 @@ impl Episode {
 }
 
 pub use flotilla_policy::instruction::instruction;
+
+/// How a command came about ([`Recorder::command`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct How {
+    /// The command is the expert's label for a tick that the learned
+    /// policy or a perturbation drove (DAgger, label noise), not the
+    /// command that was sent.
+    pub relabelled: bool,
+    /// The robot was in a final approach (no waypoint given).
+    pub final_approach: bool,
+}
 
 /// Collects episodes while a simulation runs ([`crate::FleetSim::record`]).
 #[derive(Debug, Default)]
@@ -96,9 +110,10 @@ impl Recorder {
         }
     }
 
-    /// `robot`, executing `task`, was commanded `cmd`; `obs` gives what it
-    /// observed, asked only for a frame that is kept (a camera render is
-    /// not free).
+    /// `robot`, executing `task`, was commanded `cmd` (`how`: whether it is
+    /// a relabelled command, whether the robot is in a final approach);
+    /// `obs` gives what it observed, asked only for a frame that is kept
+    /// (a camera render is not free).
     pub fn command(
         &mut self,
         robot: &RobotId,
@@ -107,6 +122,7 @@ impl Recorder {
         scenario: &Scenario,
         obs: impl FnOnce(&Camera) -> Option<Observed>,
         cmd: &RobotCommand,
+        how: How,
     ) {
         if self.open.get(robot).is_some_and(|e| e.task != task) {
             self.close(robot, None);
@@ -117,16 +133,20 @@ impl Recorder {
             spec: spec.clone(),
             instruction: instruction(spec, scenario),
             frames: Vec::new(),
+            relabelled_frames: 0,
             reported: None,
             world: None,
         });
         let n = self.seen.entry(robot.clone()).or_insert(0);
         // A gripper or door command is never skipped: it is the moment the
         // policy must learn.
+        // The final approach (few ticks, and the ones the policy finds
+        // hardest) is kept at half the control rate.
         let keep = ep.frames.is_empty()
             || cmd.gripper.is_some()
             || cmd.door.is_some()
-            || (*n).is_multiple_of(self.every);
+            || (*n).is_multiple_of(self.every)
+            || (how.final_approach && (*n).is_multiple_of(2));
         *n = n.wrapping_add(1);
         let cam = self.camera.get_or_insert_with(|| Camera::new(scenario));
         if let Some((time, robot, input)) = if keep { obs(cam) } else { None } {
@@ -136,6 +156,7 @@ impl Recorder {
                 input,
                 cmd: cmd.clone(),
             });
+            ep.relabelled_frames += usize::from(how.relabelled);
         }
     }
 
@@ -217,6 +238,11 @@ pub struct EpisodeMeta {
     pub reported: Option<bool>,
     pub world: Option<bool>,
     pub success: bool,
+    /// Frames labelled with the expert's correction of the learned
+    /// policy's command (recorded with `--policy`: DAgger); 0 for the
+    /// expert's own demonstrations.
+    #[serde(default)]
+    pub relabelled_frames: usize,
 }
 
 fn field(name: &str, dtype: &str, count: u32, note: &str) -> Field {
@@ -438,6 +464,7 @@ impl Writer {
             reported: ep.reported,
             world: ep.world,
             success: ep.succeeded(),
+            relabelled_frames: ep.relabelled_frames,
         };
         let line = serde_json::to_string(&meta).map_err(|e| RecordError::Bad {
             path: path.display().to_string(),

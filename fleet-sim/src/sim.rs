@@ -88,6 +88,9 @@ pub struct SimConfig {
     /// The learned policy every agent drives its covered steps with
     /// (`agent --policy vla`); `None`: the scripted experts.
     pub policy: Option<std::sync::Arc<flotilla_agent::vla::VlaSetup>>,
+    /// Label noise on the experts' steps, for demonstrations
+    /// (`flotilla_agent::noise`; `None`: never perturbed).
+    pub label_noise: Option<flotilla_agent::noise::LabelNoise>,
 }
 
 impl SimConfig {
@@ -113,6 +116,7 @@ impl SimConfig {
             trace: false,
             watch: Vec::new(),
             policy: None,
+            label_noise: None,
         }
     }
 
@@ -1029,6 +1033,9 @@ impl FleetSim {
             (Some(_), Some(g)) => core.view().world().cloned().map(|w| (w, g)),
             _ => None,
         };
+        // While recording with a policy driving: the expert's command for
+        // the same tick is the frame's label (DAgger).
+        let label = self.recorder.as_ref().and_then(|_| core.expert_label());
         let me = Endpoint::Agent(i);
         for o in out {
             match o {
@@ -1048,7 +1055,21 @@ impl FleetSim {
                                 )?;
                                 Some((world.sim_time, world.robots[k].clone(), input))
                             };
-                            rec.command(&robot, task, spec, scenario, obs, &c);
+                            let how = crate::record::How {
+                                relabelled: label.is_some(),
+                                final_approach: seen
+                                    .as_ref()
+                                    .is_some_and(|(_, g)| g.final_approach),
+                            };
+                            match label {
+                                Some((twist, gripper)) => {
+                                    let mut l = c.clone();
+                                    l.twist = twist;
+                                    l.gripper = gripper;
+                                    rec.command(&robot, task, spec, scenario, obs, &l, how);
+                                }
+                                None => rec.command(&robot, task, spec, scenario, obs, &c, how),
+                            }
                         }
                     }
                     self.send(me, Endpoint::World, Msg::Command(c))
@@ -1111,6 +1132,7 @@ impl FleetSim {
                     Inbound::Scenario(Box::new(self.cfg.scenario.clone())),
                 );
                 c.set_policy(self.cfg.policy.clone());
+                c.set_label_noise(self.cfg.label_noise);
                 c
             }
         };

@@ -18,6 +18,27 @@ use tract_onnx::prelude::*;
 pub const SIDECAR_FORMAT: &str = "flotilla-policy";
 pub const SIDECAR_VERSION: u32 = 1;
 
+/// The committed model's sidecar, in `models/`.
+pub const SHIPPED_MODEL: &str = "vla-v2.json";
+/// Where the container image keeps the models (deploy/stage.sh).
+pub const IMAGE_MODELS: &str = "/opt/flotilla/models";
+
+/// The sidecar to run when none is named: `$FLOTILLA_MODEL` if set, else
+/// the committed model in the source tree this binary was built from, else
+/// the one in the container image.
+pub fn default_sidecar() -> PathBuf {
+    if let Some(p) = std::env::var_os("FLOTILLA_MODEL").filter(|p| !p.is_empty()) {
+        return PathBuf::from(p);
+    }
+    let tree = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../models")
+        .join(SHIPPED_MODEL);
+    if tree.is_file() {
+        return tree;
+    }
+    Path::new(IMAGE_MODELS).join(SHIPPED_MODEL)
+}
+
 /// Why a policy could not be loaded or run.
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyError {
@@ -154,7 +175,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 impl Policy {
-    /// Loads the sidecar at `sidecar` (`models/vla-v1.json`) and the ONNX
+    /// Loads the sidecar at `sidecar` (`models/vla-v2.json`) and the ONNX
     /// file it names (beside it), checks both against the contract and
     /// makes the model runnable.
     pub fn load(sidecar: &Path) -> Result<Policy, PolicyError> {

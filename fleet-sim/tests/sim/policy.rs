@@ -1,4 +1,4 @@
-//! The committed learned policy (`models/vla-v1`) in closed loop on the
+//! The committed learned policy (`models/vla-v2`) in closed loop on the
 //! fleet simulation, one held-out case per covered step, in the warehouse:
 //! the world's record says the step was done, the policy drove (not just
 //! the expert beside it), nobody was hit.
@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 fn setup() -> Arc<VlaSetup> {
-    let side = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/vla-v1.json");
+    let side = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/vla-v2.json");
     Arc::new(VlaSetup::new(
         flotilla_policy::model::Policy::load(&side).expect("the committed model loads"),
     ))
@@ -29,6 +29,17 @@ fn closed_loop(step: Action, seed: u64) {
         o.policy_ticks
     );
     assert_eq!(o.fallbacks, 0, "fell back: {o:?}");
+    if step != Action::Navigate {
+        // The part no waypoint guides: the object found in the camera.
+        assert!(
+            o.approach_ticks > 5,
+            "the policy drove only {} ticks of the final approach",
+            o.approach_ticks
+        );
+    }
+    if step == Action::PickUp {
+        assert!(o.policy_closes > 0, "the policy never closed the gripper");
+    }
 }
 
 #[test]
