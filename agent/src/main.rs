@@ -35,10 +35,10 @@ struct Cli {
     /// State publish rate (Hz).
     #[arg(long, default_value_t = DEFAULT_STATE_HZ)]
     state_hz: f64,
-    /// Who drives the robot: `scripted` (the experts) or `vla` (the
-    /// learned policy for the steps its model covers, the experts for the
-    /// rest and as its fallback; docs/policy.md).
-    #[arg(long, default_value = "scripted", value_parser = ["scripted", "vla"])]
+    /// Who drives the robot: `vla` (the learned policy for the steps its
+    /// model covers, the experts for the rest and as its fallback;
+    /// docs/policy.md) or `scripted` (the experts alone).
+    #[arg(long, default_value = "vla", value_parser = ["scripted", "vla"])]
     policy: String,
     /// The policy's sidecar (the ONNX file lies beside it). Default:
     /// `$FLOTILLA_MODEL`, else the committed `models/vla-v2.json` of the

@@ -49,10 +49,14 @@ fn the_policy_drives_a_held_out_navigate_step_to_its_goal() {
 
 #[test]
 fn the_policy_picks_up_the_named_object_in_a_held_out_case() {
-    closed_loop(Action::PickUp, HELD_OUT_SEED_BASE + 100_007);
+    // A case of the evaluation (docs/policy-eval.json) whose final
+    // approach is long (most end in one tick: the stand-off point is in
+    // reach, and the policy only has to close the gripper).
+    closed_loop(Action::PickUp, HELD_OUT_SEED_BASE + 100_030);
 }
 
 #[test]
 fn the_policy_finds_the_named_object_in_a_held_out_case() {
-    closed_loop(Action::LookFor, HELD_OUT_SEED_BASE + 5);
+    // As for the pick-up: a case where the policy turns to face the object.
+    closed_loop(Action::LookFor, HELD_OUT_SEED_BASE + 100_009);
 }
