@@ -110,20 +110,20 @@ impl Recorder {
         }
     }
 
-    /// `robot`, executing `task`, was commanded `cmd` (`how`: whether it is
+    /// `robot`, executing `spec`, was commanded `cmd` (`how`: whether it is
     /// a relabelled command, whether the robot is in a final approach);
     /// `obs` gives what it observed, asked only for a frame that is kept
     /// (a camera render is not free).
     pub fn command(
         &mut self,
         robot: &RobotId,
-        task: TaskId,
         spec: &TaskSpec,
         scenario: &Scenario,
         obs: impl FnOnce(&Camera) -> Option<Observed>,
         cmd: &RobotCommand,
         how: How,
     ) {
+        let task = spec.id;
         if self.open.get(robot).is_some_and(|e| e.task != task) {
             self.close(robot, None);
         }

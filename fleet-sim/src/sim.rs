@@ -1066,9 +1066,9 @@ impl FleetSim {
                                     let mut l = c.clone();
                                     l.twist = twist;
                                     l.gripper = gripper;
-                                    rec.command(&robot, task, spec, scenario, obs, &l, how);
+                                    rec.command(&robot, spec, scenario, obs, &l, how);
                                 }
-                                None => rec.command(&robot, task, spec, scenario, obs, &c, how),
+                                None => rec.command(&robot, spec, scenario, obs, &c, how),
                             }
                         }
                     }
