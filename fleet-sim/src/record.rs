@@ -382,11 +382,102 @@ fn row(f: &Frame, w: u32, h: u32, rays: u32, out: &mut Vec<u8>) {
     out.extend([g as u8, d as u8]);
 }
 
+/// Running moments of one field, per dimension (`meta/stats.json`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FieldStats {
+    pub count: u64,
+    pub mean: Vec<f64>,
+    pub std: Vec<f64>,
+    pub min: Vec<f64>,
+    pub max: Vec<f64>,
+    #[serde(skip)]
+    sum: Vec<f64>,
+    #[serde(skip)]
+    sum_sq: Vec<f64>,
+}
+
+impl FieldStats {
+    fn add(&mut self, xs: impl IntoIterator<Item = f64>) {
+        let xs: Vec<f64> = xs.into_iter().collect();
+        if self.sum.is_empty() {
+            self.sum = vec![0.0; xs.len()];
+            self.sum_sq = vec![0.0; xs.len()];
+            self.min = vec![f64::INFINITY; xs.len()];
+            self.max = vec![f64::NEG_INFINITY; xs.len()];
+        }
+        for (i, x) in xs.iter().enumerate().take(self.sum.len()) {
+            self.sum[i] += x;
+            self.sum_sq[i] += x * x;
+            self.min[i] = self.min[i].min(*x);
+            self.max[i] = self.max[i].max(*x);
+        }
+        self.count += 1;
+    }
+
+    fn finish(&mut self) {
+        let n = self.count.max(1) as f64;
+        self.mean = self.sum.iter().map(|s| s / n).collect();
+        self.std = self
+            .sum_sq
+            .iter()
+            .zip(&self.mean)
+            .map(|(q, m)| (q / n - m * m).max(0.0).sqrt())
+            .collect();
+    }
+}
+
+/// `meta/stats.json`: per field, per dimension, over every frame written
+/// (the images per channel), as LeRobot keeps them.
+fn add_stats(stats: &mut BTreeMap<String, FieldStats>, f: &Frame) {
+    let r = &f.robot;
+    let mut add = |name: &str, xs: Vec<f64>| stats.entry(name.into()).or_default().add(xs);
+    add(
+        "state.pose",
+        vec![
+            f64::from(r.pose.x),
+            f64::from(r.pose.y),
+            f64::from(r.pose.yaw),
+        ],
+    );
+    add(
+        "state.twist",
+        vec![
+            f64::from(r.twist.vx),
+            f64::from(r.twist.vy),
+            f64::from(r.twist.wz),
+        ],
+    );
+    add(
+        "observation.scan",
+        f.input.scan.iter().map(|x| f64::from(*x)).collect(),
+    );
+    add(
+        "observation.state",
+        f.input.state.iter().map(|x| f64::from(*x)).collect(),
+    );
+    let n = f.input.depth.len().max(1) as f64;
+    add(
+        "observation.depth",
+        vec![f.input.depth.iter().map(|d| f64::from(*d)).sum::<f64>() / n],
+    );
+    let mut rgb = [0.0f64; 3];
+    for (i, v) in f.input.rgb.iter().enumerate() {
+        rgb[i % 3] += f64::from(*v);
+    }
+    add("observation.rgb", rgb.iter().map(|s| s / n).collect());
+    let t = &f.cmd.twist;
+    add(
+        "action.twist",
+        vec![f64::from(t.vx), f64::from(t.vy), f64::from(t.wz)],
+    );
+}
+
 /// A folder of recorded episodes being written.
 pub struct Writer {
     dir: std::path::PathBuf,
     info: Info,
     episodes: std::fs::File,
+    stats: BTreeMap<String, FieldStats>,
 }
 
 impl Writer {
@@ -422,9 +513,24 @@ impl Writer {
                 frames: 0,
             },
             episodes,
+            stats: BTreeMap::new(),
         };
         wr.save_info()?;
         Ok(wr)
+    }
+
+    fn save_stats(&mut self) -> Result<(), RecordError> {
+        for st in self.stats.values_mut() {
+            st.finish();
+        }
+        let path = self.dir.join("meta/stats.json");
+        let tmp = self.dir.join("meta/stats.json.tmp");
+        let text = serde_json::to_string_pretty(&self.stats).map_err(|e| RecordError::Bad {
+            path: path.display().to_string(),
+            why: e.to_string(),
+        })?;
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &path).map_err(io(&path))
     }
 
     fn save_info(&self) -> Result<(), RecordError> {
@@ -449,6 +555,7 @@ impl Writer {
         let mut bytes = Vec::with_capacity(ep.frames.len() * self.info.row_bytes as usize);
         for f in &ep.frames {
             row(f, w, h, rays, &mut bytes);
+            add_stats(&mut self.stats, f);
         }
         let path = self.dir.join(format!("data/episode_{index:06}.bin"));
         std::fs::write(&path, &bytes).map_err(io(&path))?;
@@ -476,6 +583,7 @@ impl Writer {
         self.info.episodes += 1;
         self.info.frames += ep.frames.len();
         self.save_info()?;
+        self.save_stats()?;
         Ok(index)
     }
 }
@@ -667,6 +775,27 @@ mod tests {
             info.frames,
             eps.iter().map(|e| e.frames.len()).sum::<usize>()
         );
+        // stats.json: every frame counted, the actions' moments as the
+        // frames give them.
+        let stats: BTreeMap<String, FieldStats> = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("meta/stats.json")).expect("stats.json"),
+        )
+        .expect("stats parse");
+        let act = &stats["action.twist"];
+        assert_eq!(act.count as usize, info.frames);
+        let vx: Vec<f64> = eps
+            .iter()
+            .flat_map(|e| e.frames.iter().map(|f| f64::from(f.cmd.twist.vx)))
+            .collect();
+        let mean = vx.iter().sum::<f64>() / vx.len() as f64;
+        assert!(
+            (act.mean[0] - mean).abs() < 1e-9,
+            "{} vs {mean}",
+            act.mean[0]
+        );
+        assert!(act.min[0] <= mean && mean <= act.max[0] && act.std[0] >= 0.0);
+        assert_eq!(stats["observation.state"].mean.len(), 12);
+        assert_eq!(stats["observation.rgb"].mean.len(), 3);
         let i = eps
             .iter()
             .position(|e| e.spec.action == Action::PickUp)
