@@ -153,6 +153,14 @@ struct Cli {
     /// `pick_up`; default: every step the model covers).
     #[arg(long)]
     eval_steps: Option<String>,
+    /// With --eval-policy: also time the model under onnxruntime with this
+    /// Python (vla/requirements.txt), beside tract, for the report.
+    #[arg(long, value_name = "PYTHON")]
+    python: Option<PathBuf>,
+    /// With --eval-policy: timed inferences for the report's inference
+    /// figures (on the stored input, one thread).
+    #[arg(long, default_value_t = 2000)]
+    bench_runs: usize,
     /// With --eval-policy: where to write the JSON report.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
@@ -724,6 +732,51 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
         "figure: eval_inference_mean {:.1} us",
         ns as f64 / runs.max(1) as f64 / 1000.0
     ));
+    // Inference on one thread, tract and (with --python) onnxruntime in
+    // the same run; the held-out frames' figures from the sidecar.
+    anyhow::ensure!(
+        (1..=1_000_000).contains(&cli.bench_runs),
+        "--bench-runs must be within 1..=1000000"
+    );
+    let tract = flotilla_policy::bench::tract(&setup.policy, sidecar, cli.bench_runs)?;
+    figures.push(format!(
+        "figure: eval_tract_infer_p50 {:.1} us",
+        tract.p50_us
+    ));
+    figures.push(format!(
+        "figure: eval_tract_infer_p99 {:.1} us",
+        tract.p99_us
+    ));
+    let ort = match &cli.python {
+        Some(py) => {
+            let (o, _) = flotilla_policy::bench::onnxruntime(py, sidecar, cli.bench_runs)?;
+            figures.push(format!("figure: eval_ort_infer_p50 {:.1} us", o.p50_us));
+            figures.push(format!("figure: eval_ort_infer_p99 {:.1} us", o.p99_us));
+            figures.push(format!(
+                "figure: eval_tract_over_ort_p50 {:.2} x",
+                tract.p50_us / o.p50_us
+            ));
+            figures.push(format!(
+                "figure: eval_tract_over_ort_p99 {:.2} x",
+                tract.p99_us / o.p99_us
+            ));
+            Some(o)
+        }
+        None => None,
+    };
+    let held_out: serde_json::Value = std::fs::read_to_string(sidecar)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .map(|v| v["metrics"].clone())
+        .unwrap_or(serde_json::Value::Null);
+    for (k, name, unit) in [
+        ("val_action_mse", "eval_held_out_action_mse", "(m/s)^2"),
+        ("val_action_cosine", "eval_held_out_action_cosine", "cosine"),
+    ] {
+        if let Some(x) = held_out[k].as_f64() {
+            figures.push(format!("figure: {name} {x:.4} {unit}"));
+        }
+    }
     for f in &figures {
         println!("{f}");
     }
@@ -733,6 +786,8 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
             "scenario": probe.scenario.name,
             "episodes_per_step": cli.episodes,
             "outcomes": outcomes,
+            "inference": { "tract": tract, "onnxruntime": ort, "threads": 1 },
+            "held_out_frames": held_out,
             "figures": figures,
         });
         std::fs::write(path, serde_json::to_string_pretty(&json)?)?;

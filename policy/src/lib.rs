@@ -18,6 +18,7 @@
 //! docs/policy.md documents the contract for anyone who brings their own
 //! exported policy.
 
+pub mod bench;
 pub mod contract;
 pub mod instruction;
 pub mod model;
