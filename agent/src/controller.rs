@@ -114,6 +114,10 @@ impl ControlOutput {
     }
 }
 
+/// An expert's command for a tick that something else drove: the twist
+/// and the gripper command (a demonstration's label).
+pub type Label = (Twist2, Option<GripperCommand>);
+
 /// Executes one task.
 pub trait Controller: Send {
     /// A short name for logs.
@@ -137,7 +141,7 @@ pub trait Controller: Send {
     /// When a learned policy drove the last tick instead of this step's
     /// expert: what the expert would have commanded (a demonstration's
     /// label for the state the policy led to, as in DAgger).
-    fn expert_label(&self) -> Option<(Twist2, Option<GripperCommand>)> {
+    fn expert_label(&self) -> Option<Label> {
         None
     }
 }

@@ -287,12 +287,7 @@ impl Core {
 
     /// What the expert would have commanded on the last tick, when the
     /// learned policy drove it instead (a demonstration's label).
-    pub fn expert_label(
-        &self,
-    ) -> Option<(
-        flotilla_protocol::geometry::Twist2,
-        Option<flotilla_protocol::command::GripperCommand>,
-    )> {
+    pub fn expert_label(&self) -> Option<crate::controller::Label> {
         self.exec.expert_label()
     }
 

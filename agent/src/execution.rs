@@ -213,12 +213,7 @@ impl Execution {
 
     /// What the step's expert would have commanded on the last tick, when
     /// the learned policy drove it instead ([`Controller::expert_label`]).
-    pub fn expert_label(
-        &self,
-    ) -> Option<(
-        flotilla_protocol::geometry::Twist2,
-        Option<flotilla_protocol::command::GripperCommand>,
-    )> {
+    pub fn expert_label(&self) -> Option<crate::controller::Label> {
         self.exec
             .as_ref()
             .and_then(|ex| ex.controller.expert_label())

@@ -12,7 +12,6 @@
 
 use crate::controller::{ControlInput, ControlOutput, Controller, Heading};
 use flotilla_policy::contract::Guidance;
-use flotilla_protocol::command::GripperCommand;
 use flotilla_protocol::geometry::Twist2;
 
 /// How a perturbation is drawn.
@@ -65,7 +64,7 @@ pub struct Perturbed {
     on: bool,
     current: Twist2,
     drawn_at: Option<f64>,
-    label: Option<(Twist2, Option<GripperCommand>)>,
+    label: Option<crate::controller::Label>,
 }
 
 impl Perturbed {
@@ -108,7 +107,7 @@ impl Controller for Perturbed {
         self.inner.guidance()
     }
 
-    fn expert_label(&self) -> Option<(Twist2, Option<GripperCommand>)> {
+    fn expert_label(&self) -> Option<crate::controller::Label> {
         self.label
     }
 

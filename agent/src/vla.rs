@@ -117,7 +117,7 @@ pub struct VlaController {
     best_at: Option<f64>,
     approach_since: Option<f64>,
     /// The expert's command on the last tick the policy drove.
-    label: Option<(Twist2, Option<GripperCommand>)>,
+    label: Option<crate::controller::Label>,
 }
 
 impl VlaController {
@@ -229,7 +229,7 @@ impl Controller for VlaController {
         self.expert.guidance()
     }
 
-    fn expert_label(&self) -> Option<(Twist2, Option<GripperCommand>)> {
+    fn expert_label(&self) -> Option<crate::controller::Label> {
         self.label
     }
 

@@ -472,6 +472,19 @@ fn add_stats(stats: &mut BTreeMap<String, FieldStats>, f: &Frame) {
     );
 }
 
+/// Writes `value` to `dir/meta/name` whole or not at all (a temporary
+/// file renamed over it), so a crash never leaves half a file.
+fn save_json(dir: &Path, name: &str, value: &impl Serialize) -> Result<(), RecordError> {
+    let path = dir.join("meta").join(name);
+    let tmp = dir.join("meta").join(format!("{name}.tmp"));
+    let text = serde_json::to_string_pretty(value).map_err(|e| RecordError::Bad {
+        path: path.display().to_string(),
+        why: e.to_string(),
+    })?;
+    std::fs::write(&tmp, text).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, &path).map_err(io(&path))
+}
+
 /// A folder of recorded episodes being written.
 pub struct Writer {
     dir: std::path::PathBuf,
@@ -523,25 +536,11 @@ impl Writer {
         for st in self.stats.values_mut() {
             st.finish();
         }
-        let path = self.dir.join("meta/stats.json");
-        let tmp = self.dir.join("meta/stats.json.tmp");
-        let text = serde_json::to_string_pretty(&self.stats).map_err(|e| RecordError::Bad {
-            path: path.display().to_string(),
-            why: e.to_string(),
-        })?;
-        std::fs::write(&tmp, text).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &path).map_err(io(&path))
+        save_json(&self.dir, "stats.json", &self.stats)
     }
 
     fn save_info(&self) -> Result<(), RecordError> {
-        let path = self.dir.join("meta/info.json");
-        let tmp = self.dir.join("meta/info.json.tmp");
-        let text = serde_json::to_string_pretty(&self.info).map_err(|e| RecordError::Bad {
-            path: path.display().to_string(),
-            why: e.to_string(),
-        })?;
-        std::fs::write(&tmp, text).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &path).map_err(io(&path))
+        save_json(&self.dir, "info.json", &self.info)
     }
 
     /// Appends one episode of run `seed`; returns its index.
