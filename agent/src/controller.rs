@@ -1072,48 +1072,40 @@ mod tests {
         );
     }
 
-    /// A pick-up that starts on a snapshot still showing the object in the
-    /// gripper (a place let go of it an instant before) does not report
-    /// "holding" at once: over real Zenoh that finished a pick-up of an
-    /// object lying on the floor. Only a hold seen [`HOLD_CONFIRM_S`] of
-    /// world time later counts; when the next snapshot shows the object
-    /// let go, the pick-up goes on to grasp it.
-    #[test]
-    fn a_pick_up_does_not_believe_a_hold_on_a_snapshot_older_than_the_task() {
+    /// The tiny scenario with only `cup-1` lying at `cup_at` (held by
+    /// worker-1 when `held`), worker-1 at `me`, world time `t`.
+    fn cup_world(sc: &Scenario, cup_at: [f32; 2], held: bool, t: f64, me: Pose2) -> WorldState {
         use flotilla_protocol::ids::ObjectId;
         use flotilla_protocol::world::{GripperState, ObjectState};
-        let sc = crate::gate::testkit::tiny();
         let id = RobotId::new("worker-1").unwrap();
         let cup = ObjectId::new("cup-1").unwrap();
-        // The cup on the floor; the robot where its approach ends, facing
-        // the cup (found below from the controller's own goal).
-        let cup_at = [4.55_f32, 3.5_f32];
-        let world = |held: bool, t: f64, me: Pose2| {
-            let mut w = crate::gate::testkit::world(&sc, [me.x, me.y], &[]);
-            w.sim_time = t;
-            let mut o: ObjectState = serde_json::from_value(serde_json::json!({
-                "id": "cup-1", "position": {"x": cup_at[0], "y": cup_at[1], "z": 0.04},
-                "rotation": {"w": 1.0, "x": 0.0, "y": 0.0, "z": 0.0},
-                "linvel": {"x": 0.0, "y": 0.0, "z": 0.0},
-                "angvel": {"x": 0.0, "y": 0.0, "z": 0.0}, "held_by": null
-            }))
-            .unwrap();
-            if held {
-                o.held_by = Some(id.clone());
-            }
-            w.objects = vec![o];
-            for r in w.robots.iter_mut().filter(|r| r.id == id) {
-                r.pose = me;
-                r.held = held.then(|| cup.clone());
-                r.gripper = if held {
-                    GripperState::Closed
-                } else {
-                    GripperState::Open
-                };
-            }
-            w
-        };
-        let spec = TaskSpec {
+        let mut w = crate::gate::testkit::world(sc, [me.x, me.y], &[]);
+        w.sim_time = t;
+        let mut o: ObjectState = serde_json::from_value(serde_json::json!({
+            "id": "cup-1", "position": {"x": cup_at[0], "y": cup_at[1], "z": 0.04},
+            "rotation": {"w": 1.0, "x": 0.0, "y": 0.0, "z": 0.0},
+            "linvel": {"x": 0.0, "y": 0.0, "z": 0.0},
+            "angvel": {"x": 0.0, "y": 0.0, "z": 0.0}, "held_by": null
+        }))
+        .unwrap();
+        if held {
+            o.held_by = Some(id.clone());
+        }
+        w.objects = vec![o];
+        for r in w.robots.iter_mut().filter(|r| r.id == id) {
+            r.pose = me;
+            r.held = held.then(|| cup.clone());
+            r.gripper = if held {
+                GripperState::Closed
+            } else {
+                GripperState::Open
+            };
+        }
+        w
+    }
+
+    fn pick_cup() -> TaskSpec {
+        TaskSpec {
             id: flotilla_protocol::ids::TaskId::new_random(),
             mission: None,
             action: Action::PickUp,
@@ -1123,19 +1115,94 @@ mod tests {
             priority: 5,
             deps: vec![],
             same_robot_as_dep: false,
+        }
+    }
+
+    fn tick_on(c: &mut Box<dyn Controller>, sc: &Scenario, w: &WorldState) -> ControlOutput {
+        let id = RobotId::new("worker-1").unwrap();
+        let me = w.robot(&id).unwrap().clone();
+        c.tick(&ControlInput {
+            world: w,
+            me: &me,
+            scenario: sc,
+            radius: 0.3,
+            reach: 0.5,
+            traffic_on: false,
+            traffic: None,
+        })
+    }
+
+    /// A pick-up in reach of its object but facing 60° away from it turns
+    /// on the spot to face it before closing the gripper, so that the grasp
+    /// is made with the object in view; meanwhile it gives no final
+    /// approach (the stack drives), then, in view, it does.
+    #[test]
+    fn a_pick_up_faces_the_object_before_closing() {
+        let sc = crate::gate::testkit::tiny();
+        let cup_at = [4.55_f32, 3.5_f32];
+        let spec = pick_cup();
+        // Standing on the approach point the controller picks, turned 60°
+        // to the left of the cup.
+        let mut probe = scripted(&spec);
+        tick_on(
+            &mut probe,
+            &sc,
+            &cup_world(&sc, cup_at, false, 9.0, Pose2::new(2.0, 3.5, 0.0)),
+        );
+        let Some(Heading::To(g)) = probe.heading() else {
+            panic!("the pick-up heads for its approach point first");
         };
-        let tick = |c: &mut Box<dyn Controller>, w: &WorldState| {
-            let me = w.robot(&id).unwrap().clone();
-            c.tick(&ControlInput {
-                world: w,
-                me: &me,
-                scenario: &sc,
-                radius: 0.3,
-                reach: 0.5,
-                traffic_on: false,
-                traffic: None,
-            })
-        };
+        let facing = (cup_at[1] - g[1]).atan2(cup_at[0] - g[0]);
+        let mut me = Pose2::new(g[0], g[1], facing + 60f32.to_radians());
+        let mut c = scripted(&spec);
+        let mut closed_at = None;
+        for k in 0..250 {
+            let t = 10.0 + k as f64 * 0.02;
+            let out = tick_on(&mut c, &sc, &cup_world(&sc, cup_at, false, t, me));
+            let bearing = wrap((cup_at[1] - me.y).atan2(cup_at[0] - me.x) - me.yaw);
+            match out {
+                ControlOutput::Drive {
+                    gripper: Some(GripperCommand::Close),
+                    ..
+                } => {
+                    assert!(
+                        bearing.abs() < FINAL_VIEW_RAD,
+                        "closed with the cup {bearing:.2} rad off"
+                    );
+                    assert!(c.guidance().final_approach, "in view: the final approach");
+                    closed_at = Some(t);
+                    break;
+                }
+                ControlOutput::Drive { twist, .. } => {
+                    if bearing.abs() > FINAL_VIEW_RAD {
+                        assert!(
+                            !c.guidance().final_approach,
+                            "out of view, yet a final approach"
+                        );
+                    }
+                    me.x += (twist.vx * me.yaw.cos() - twist.vy * me.yaw.sin()) * 0.02;
+                    me.y += (twist.vx * me.yaw.sin() + twist.vy * me.yaw.cos()) * 0.02;
+                    me.yaw += twist.wz * 0.02;
+                }
+                other => panic!("{other:?} at {t:.2} s"),
+            }
+        }
+        assert!(closed_at.is_some(), "it never closed the gripper");
+    }
+
+    /// A pick-up that starts on a snapshot still showing the object in the
+    /// gripper (a place let go of it an instant before) does not report
+    /// "holding" at once: over real Zenoh that finished a pick-up of an
+    /// object lying on the floor. Only a hold seen [`HOLD_CONFIRM_S`] of
+    /// world time later counts; when the next snapshot shows the object
+    /// let go, the pick-up goes on to grasp it.
+    #[test]
+    fn a_pick_up_does_not_believe_a_hold_on_a_snapshot_older_than_the_task() {
+        let sc = crate::gate::testkit::tiny();
+        let cup_at = [4.55_f32, 3.5_f32];
+        let world = |held: bool, t: f64, me: Pose2| cup_world(&sc, cup_at, held, t, me);
+        let spec = pick_cup();
+        let tick = |c: &mut Box<dyn Controller>, w: &WorldState| tick_on(c, &sc, w);
         // Where the approach ends: the goal a controller picks, facing the
         // cup (asked of a controller of its own: the one tested starts
         // there, its first snapshot the stale one).
