@@ -430,46 +430,28 @@ impl FieldStats {
 /// (the images per channel), as LeRobot keeps them.
 fn add_stats(stats: &mut BTreeMap<String, FieldStats>, f: &Frame) {
     let r = &f.robot;
-    let mut add = |name: &str, xs: Vec<f64>| stats.entry(name.into()).or_default().add(xs);
-    add(
-        "state.pose",
-        vec![
-            f64::from(r.pose.x),
-            f64::from(r.pose.y),
-            f64::from(r.pose.yaw),
-        ],
-    );
-    add(
-        "state.twist",
-        vec![
-            f64::from(r.twist.vx),
-            f64::from(r.twist.vy),
-            f64::from(r.twist.wz),
-        ],
-    );
-    add(
-        "observation.scan",
-        f.input.scan.iter().map(|x| f64::from(*x)).collect(),
-    );
-    add(
-        "observation.state",
-        f.input.state.iter().map(|x| f64::from(*x)).collect(),
-    );
+    let t = &f.cmd.twist;
     let n = f.input.depth.len().max(1) as f64;
-    add(
-        "observation.depth",
-        vec![f.input.depth.iter().map(|d| f64::from(*d)).sum::<f64>() / n],
-    );
     let mut rgb = [0.0f64; 3];
     for (i, v) in f.input.rgb.iter().enumerate() {
         rgb[i % 3] += f64::from(*v);
     }
-    add("observation.rgb", rgb.iter().map(|s| s / n).collect());
-    let t = &f.cmd.twist;
-    add(
-        "action.twist",
-        vec![f64::from(t.vx), f64::from(t.vy), f64::from(t.wz)],
-    );
+    let wide = |xs: &[f32]| xs.iter().map(|x| f64::from(*x)).collect::<Vec<f64>>();
+    let fields: [(&str, Vec<f64>); 7] = [
+        ("state.pose", wide(&[r.pose.x, r.pose.y, r.pose.yaw])),
+        ("state.twist", wide(&[r.twist.vx, r.twist.vy, r.twist.wz])),
+        ("observation.scan", wide(&f.input.scan)),
+        ("observation.state", wide(&f.input.state)),
+        (
+            "observation.depth",
+            vec![f.input.depth.iter().map(|d| f64::from(*d)).sum::<f64>() / n],
+        ),
+        ("observation.rgb", rgb.iter().map(|s| s / n).collect()),
+        ("action.twist", wide(&[t.vx, t.vy, t.wz])),
+    ];
+    for (name, xs) in fields {
+        stats.entry(name.into()).or_default().add(xs);
+    }
 }
 
 /// Writes `value` to `dir/meta/name` whole or not at all (a temporary
