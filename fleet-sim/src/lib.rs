@@ -29,6 +29,7 @@ pub mod eval;
 pub mod fault;
 pub mod fleet;
 pub mod net;
+pub mod randomise;
 pub mod record;
 pub mod rng;
 pub mod sequences;

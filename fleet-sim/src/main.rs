@@ -173,6 +173,12 @@ struct Cli {
     /// `flotilla_agent::noise`).
     #[arg(long, value_name = "SHARE")]
     label_noise: Option<f32>,
+    /// Randomise each run's world from its seed (fleet_sim::randomise):
+    /// robots start anywhere free facing any way, objects lie up to
+    /// 0.3 m off their places, and up to 4 distractor objects of colours
+    /// no object of their kind has lie among them.
+    #[arg(long)]
+    randomise: bool,
 }
 
 fn main() -> ExitCode {
@@ -242,6 +248,16 @@ fn config(cli: &Cli, agents: Option<usize>, seed: u64) -> anyhow::Result<SimConf
     })?;
     cfg.params.traffic = !cli.no_traffic;
     cfg.trace = cli.trace;
+    if cli.randomise {
+        let d = cfg.randomise(&fleet_sim::randomise::Randomise::default());
+        tracing::debug!(
+            seed,
+            robots_moved = d.robots_moved,
+            objects_moved = d.objects_moved,
+            distractors = d.distractors.len(),
+            "world randomised"
+        );
+    }
     for w in &cli.watch {
         let id = flotilla_protocol::ids::RobotId::new(w.clone())?;
         if cfg.fleet.agent(&id).is_none() {
@@ -359,6 +375,9 @@ fn replay(cli: &Cli, report: &Report) -> String {
     }
     if let Some(n) = cli.agents {
         c += &format!(" --agents {n}");
+    }
+    if cli.randomise {
+        c += " --randomise";
     }
     for m in &cli.missions {
         c += &format!(" --mission {m:?}");
@@ -621,7 +640,8 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
         while accepted < cli.episodes && k < 4 * cli.episodes as u64 {
             let seed = HELD_OUT_SEED_BASE + cli.seed.wrapping_mul(100_000) + k;
             k += 1;
-            let Some(case) = eval::case(&probe.scenario, *step, seed) else {
+            // The seed's own world: randomised, it has its own objects.
+            let Some(case) = eval::case(&config(cli, None, seed)?.scenario, *step, seed) else {
                 anyhow::bail!("the scenario has nothing to {step:?}");
             };
             for policy in [None, Some(setup.clone())] {

@@ -91,6 +91,10 @@ pub struct SimConfig {
     /// Label noise on the experts' steps, for demonstrations
     /// (`flotilla_agent::noise`; `None`: never perturbed).
     pub label_noise: Option<flotilla_agent::noise::LabelNoise>,
+    /// Where robots start in the world when not at their scenario pose
+    /// (their home, where they park, stays the scenario's):
+    /// [`SimConfig::randomise`].
+    pub spawn: BTreeMap<RobotId, [f32; 3]>,
 }
 
 impl SimConfig {
@@ -117,7 +121,36 @@ impl SimConfig {
             watch: Vec::new(),
             policy: None,
             label_noise: None,
+            spawn: BTreeMap::new(),
         }
+    }
+
+    /// Randomises the run's world from its seed
+    /// ([`crate::randomise`]): objects and distractors go into the
+    /// scenario everyone sees; the robots' drawn starts go into
+    /// [`SimConfig::spawn`], so that their homes stay where the scenario
+    /// has them.
+    pub fn randomise(&mut self, how: &crate::randomise::Randomise) -> crate::randomise::Drawn {
+        let (drawn_scenario, drawn) = crate::randomise::randomise(&self.scenario, how, self.seed);
+        for (r, home) in drawn_scenario.robots.iter().zip(&self.scenario.robots) {
+            if r.pose != home.pose {
+                self.spawn.insert(r.id.clone(), r.pose);
+            }
+        }
+        self.scenario.objects = drawn_scenario.objects;
+        drawn
+    }
+
+    /// The scenario the world is built from: [`SimConfig::scenario`] with
+    /// the robots at their [`SimConfig::spawn`] poses.
+    pub fn world_scenario(&self) -> Scenario {
+        let mut s = self.scenario.clone();
+        for r in s.robots.iter_mut() {
+            if let Some(p) = self.spawn.get(&r.id) {
+                r.pose = *p;
+            }
+        }
+        s
     }
 
     /// When peers see a frozen or cut-off agent's token vanish.
@@ -462,7 +495,7 @@ impl FleetSim {
             seq: 0,
             agenda: BTreeMap::new(),
             net,
-            world: World::new(cfg.scenario.clone()),
+            world: World::new(cfg.world_scenario()),
             watchdog: CommandWatchdog::new(cfg.cmd_timeout),
             gateway,
             slots: Vec::new(),
