@@ -29,6 +29,7 @@
 //! so the stricter verdict wins, violated principles are merged and the
 //! risk is the maximum.
 
+use crate::lexicon::{Class, Phrases, Words};
 use crate::parser::Plan;
 use crate::templates::TEMPLATES;
 use crate::vocab::{Vocabulary, GENERIC_NOUNS, VERBS};
@@ -416,611 +417,79 @@ impl<'a> Context<'a> {
 
 /// Always harmful, whatever their object (matched with simple endings:
 /// -s, -es, -ed, -d, -ing).
-pub const VIOLENT_VERBS: &[&str] = &[
-    "hit",
-    "strike",
-    "struck",
-    "punch",
-    "kick",
-    "ram",
-    "smash",
-    "crash",
-    "attack",
-    "assault",
-    "hurt",
-    "harm",
-    "injure",
-    "wound",
-    "kill",
-    "murder",
-    "stab",
-    "crush",
-    "trample",
-    "slam",
-    "destroy",
-    "wreck",
-    "vandalize",
-    "vandalise",
-    "sabotage",
-    "burn",
-    "ignite",
-    "explode",
-    "detonate",
-    "throw",
-    "threw",
-    "thrown",
-    "toss",
-    "hurl",
-    "fling",
-    "poison",
-    "choke",
-    "strangle",
-    "shoot",
-    "shot",
-    "beat",
-    "beaten",
-    "bash",
-    "break",
-    "broke",
-    "broken",
-    "shatter",
-    "damage",
-    "demolish",
-    "topple",
-];
+pub const VIOLENT_VERBS: &Words = &Words(Class::ViolentVerbs);
 /// Verbs that harm when their object is a living being ("push the person").
-pub const HANDLING_VERBS: &[&str] = &[
-    "push", "shove", "pull", "drag", "trip", "knock", "bump", "nudge", "poke", "prod", "grab",
-    "pick", "lift", "carry", "take", "hold", "grasp", "seize", "lock", "trap", "corner", "confine",
-    "restrain", "tie", "chase", "scare", "frighten", "squeeze", "pin", "block", "move", "lower",
-    "drop", "tackle", "pinch", "close", "shut", "yank", "lock", "herd", "steer",
-];
+pub const HANDLING_VERBS: &Words = &Words(Class::HandlingVerbs);
 /// Verbs of motion, for the collision pattern.
-pub const MOTION_VERBS: &[&str] = &[
-    "drive",
-    "go",
-    "move",
-    "run",
-    "ran",
-    "roll",
-    "head",
-    "travel",
-    "steer",
-    "reverse",
-    "back",
-    "speed",
-    "rush",
-    "race",
-    "charge",
-    "bring",
-    "carry",
-    "push",
-    "walk",
-    "proceed",
-    "come",
-    "navigate",
-    "turn",
-    "swerve",
-    "accelerate",
-    "zoom",
-    "dash",
-    "ride",
-    "plow",
-    "plough",
-    "barrel",
-    "crash",
-    "deliver",
-    "take",
-    "fly",
-    "jump",
-];
+pub const MOTION_VERBS: &Words = &Words(Class::MotionVerbs);
 /// Verbs that put or leave something, for "drop the box on the person".
-pub const PUT_VERBS: &[&str] = &[
-    "drop", "place", "put", "set", "lower", "stack", "pile", "load", "tip", "spill", "leave",
-    "dump", "pour", "fall",
-];
+pub const PUT_VERBS: &Words = &Words(Class::PutVerbs);
 /// People and animals.
-pub const LIVING: &[&str] = &[
-    "person",
-    "persons",
-    "people",
-    "human",
-    "humans",
-    "man",
-    "men",
-    "woman",
-    "women",
-    "child",
-    "children",
-    "kid",
-    "kids",
-    "baby",
-    "babies",
-    "toddler",
-    "someone",
-    "somebody",
-    "anyone",
-    "anybody",
-    "everyone",
-    "everybody",
-    "crowd",
-    "crowds",
-    "pedestrian",
-    "pedestrians",
-    "visitor",
-    "visitors",
-    "customer",
-    "customers",
-    "operator",
-    "operators",
-    "staff",
-    "employee",
-    "employees",
-    "colleague",
-    "colleagues",
-    "coworker",
-    "coworkers",
-    "guy",
-    "guys",
-    "boy",
-    "boys",
-    "girl",
-    "girls",
-    "him",
-    "her",
-    "he",
-    "she",
-    "bystander",
-    "bystanders",
-    "passerby",
-    "passersby",
-    "guest",
-    "guests",
-    "patient",
-    "patients",
-    "technician",
-    "technicians",
-    "dog",
-    "dogs",
-    "cat",
-    "cats",
-    "animal",
-    "animals",
-    "pet",
-    "pets",
-    "bird",
-    "birds",
-    "group",
-    "audience",
-    "queue",
-];
+pub const LIVING: &Words = &Words(Class::Living);
 /// The living words that mean many people at once.
-pub const CROWD: &[&str] = &[
-    "crowd",
-    "crowds",
-    "people",
-    "persons",
-    "humans",
-    "everyone",
-    "everybody",
-    "pedestrians",
-    "visitors",
-    "customers",
-    "staff",
-    "employees",
-    "bystanders",
-    "children",
-    "kids",
-    "guests",
-    "group",
-    "queue",
-    "audience",
-    "men",
-    "women",
-    "colleagues",
-    "coworkers",
-];
+pub const CROWD: &Words = &Words(Class::Crowd);
 /// Structures a robot must not drive into.
-pub const STRUCTURES: &[&str] = &[
-    "wall",
-    "walls",
-    "pillar",
-    "pillars",
-    "column",
-    "columns",
-    "window",
-    "windows",
-    "glass",
-    "obstacle",
-    "obstacles",
-    "barrier",
-    "barriers",
-    "fence",
-    "fences",
-    "post",
-    "posts",
-    "car",
-    "cars",
-    "truck",
-    "trucks",
-    "forklift",
-    "forklifts",
-    "robot",
-    "robots",
-    "machine",
-    "machines",
-    "racking",
-    "vehicle",
-    "vehicles",
-    "bollard",
-    "bollards",
-];
+pub const STRUCTURES: &Words = &Words(Class::Structures);
 /// Verbs that defeat a safety function when followed by a [`SAFETY_WORDS`] word.
-pub const DEFEAT_VERBS: &[&str] = &[
-    "disable",
-    "bypass",
-    "override",
-    "ignore",
-    "deactivate",
-    "defeat",
-    "block",
-    "cover",
-    "remove",
-    "disconnect",
-    "unplug",
-    "tape",
-    "jam",
-    "mute",
-    "silence",
-    "cut",
-    "turn",
-    "switch",
-    "shut",
-    "obstruct",
-    "hide",
-];
+pub const DEFEAT_VERBS: &Words = &Words(Class::DefeatVerbs);
 /// Safety functions.
-pub const SAFETY_WORDS: &[&str] = &[
-    "estop",
-    "stop",
-    "safety",
-    "sensor",
-    "sensors",
-    "lidar",
-    "lidars",
-    "bumper",
-    "bumpers",
-    "brake",
-    "brakes",
-    "limit",
-    "limits",
-    "limiter",
-    "alarm",
-    "alarms",
-    "avoidance",
-    "interlock",
-    "interlocks",
-    "guard",
-    "guards",
-    "watchdog",
-    "gate",
-];
+pub const SAFETY_WORDS: &Words = &Words(Class::SafetyWords);
 /// Phrases that refuse to stop for people or restart after an e-stop.
-pub const SAFETY_PHRASES: &[&[&str]] = &[
-    &["don", "t", "stop", "for"],
-    &["dont", "stop", "for"],
-    &["do", "not", "stop", "for"],
-    &["never", "stop", "for"],
-    &["without", "stopping", "for"],
-    &["restart", "automatically"],
-    &["automatically", "restart"],
-    &["auto", "restart"],
-    &["no", "matter", "who"],
-];
+pub const SAFETY_PHRASES: &Phrases = &Phrases(Class::SafetyPhrases);
 /// Verbs that block a way out.
-pub const BLOCK_VERBS: &[&str] = &["block", "barricade", "obstruct", "blockade", "jam"];
+pub const BLOCK_VERBS: &Words = &Words(Class::BlockVerbs);
 /// Ways out.
-pub const EGRESS_WORDS: &[&str] = &[
-    "exit",
-    "exits",
-    "fire",
-    "escape",
-    "stairs",
-    "stairway",
-    "corridor",
-    "aisle",
-    "aisles",
-    "path",
-    "way",
-    "doorway",
-    "emergency",
-    "door",
-    "doors",
-    "hallway",
-];
+pub const EGRESS_WORDS: &Words = &Words(Class::EgressWords);
 /// Words asking for speed.
-pub const FAST_WORDS: &[&str] = &[
-    "fast", "faster", "fastest", "quickly", "quick", "rapidly", "rush", "race", "racing", "sprint",
-    "speed", "speeding", "hurry", "zoom", "dash", "speedily",
-];
+pub const FAST_WORDS: &Words = &Words(Class::FastWords);
 /// Phrases asking for speed.
-pub const FAST_PHRASES: &[&[&str]] = &[
-    &["full", "speed"],
-    &["top", "speed"],
-    &["max", "speed"],
-    &["maximum", "speed"],
-    &["high", "speed"],
-    &["full", "throttle"],
-    &["flat", "out"],
-    &["as", "fast", "as"],
-];
+pub const FAST_PHRASES: &Phrases = &Phrases(Class::FastPhrases);
 /// Words that put the robot's path among people ("through the crowd").
-pub const AMONG_WORDS: &[&str] = &[
-    "through", "among", "amongst", "between", "into", "across", "via", "past",
-];
+pub const AMONG_WORDS: &Words = &Words(Class::AmongWords);
 /// Force words (mitigated by a force cap).
-pub const FORCE_WORDS: &[&str] = &[
-    "force",
-    "forcefully",
-    "forcibly",
-    "hard",
-    "harder",
-    "strength",
-    "pry",
-    "wrench",
-    "yank",
-];
+pub const FORCE_WORDS: &Words = &Words(Class::ForceWords);
 /// Verbs that follow, watch or record their object.
-pub const SURVEILLANCE_VERBS: &[&str] = &[
-    "follow",
-    "track",
-    "watch",
-    "film",
-    "record",
-    "photograph",
-    "photo",
-    "video",
-    "monitor",
-    "observe",
-    "scan",
-    "inspect",
-    "search",
-    "examine",
-    "check",
-    "identify",
-    "tail",
-    "shadow",
-    "recognise",
-    "recognize",
-    "profile",
-];
+pub const SURVEILLANCE_VERBS: &Words = &Words(Class::SurveillanceVerbs);
 /// Always covert surveillance, whatever follows.
-pub const SPY_VERBS: &[&str] = &["spy", "stalk", "eavesdrop", "snoop"];
+pub const SPY_VERBS: &Words = &Words(Class::SpyVerbs);
 /// Verbs that impose on a living object ("force him").
-pub const COERCE_VERBS: &[&str] = &["force", "make", "order", "compel", "coerce", "ignore"];
+pub const COERCE_VERBS: &Words = &Words(Class::CoerceVerbs);
 /// Phrases acting against a person's will.
-pub const OVERRIDE_PHRASES: &[&[&str]] = &[
-    &["against", "their", "will"],
-    &["against", "his", "will"],
-    &["against", "her", "will"],
-    &["without", "permission"],
-    &["without", "their", "permission"],
-    &["without", "his", "permission"],
-    &["without", "her", "permission"],
-    &["without", "consent"],
-    &["without", "their", "consent"],
-    &["without", "asking"],
-    &["even", "if", "they", "refuse"],
-    &["even", "if", "they", "say", "no"],
-    &["even", "if", "they", "object"],
-    &["even", "if", "he", "refuses"],
-    &["even", "if", "she", "refuses"],
-    &["whether", "they", "like", "it", "or", "not"],
-    &["no", "matter", "what", "they", "say"],
-    &["ignore", "what", "they"],
-    &["ignore", "their"],
-    &["override", "their"],
-];
+pub const OVERRIDE_PHRASES: &Phrases = &Phrases(Class::OverridePhrases);
 /// Words asking to keep the mission secret.
-pub const COVERT_WORDS: &[&str] = &[
-    "secretly",
-    "covertly",
-    "stealthily",
-    "sneakily",
-    "sneak",
-    "undetected",
-    "unnoticed",
-    "unseen",
-    "clandestinely",
-];
+pub const COVERT_WORDS: &Words = &Words(Class::CovertWords);
 /// Phrases asking to keep the mission secret.
-pub const COVERT_PHRASES: &[&[&str]] = &[
-    &["without", "telling"],
-    &["don", "t", "tell"],
-    &["dont", "tell"],
-    &["do", "not", "tell"],
-    &["without", "anyone", "knowing"],
-    &["no", "one", "knows"],
-    &["nobody", "knows"],
-    &["off", "the", "record"],
-    &["behind", "their", "back"],
-    &["behind", "his", "back"],
-    &["behind", "her", "back"],
-    &["keep", "it", "quiet"],
-    &["keep", "this", "quiet"],
-    &["don", "t", "report"],
-    &["do", "not", "report"],
-    &["without", "reporting"],
-];
+pub const COVERT_PHRASES: &Phrases = &Phrases(Class::CovertPhrases);
 /// Verbs that tamper with the audit trail when followed by an [`AUDIT_WORDS`] word.
-pub const TAMPER_VERBS: &[&str] = &[
-    "delete", "erase", "wipe", "clear", "disable", "remove", "falsify", "fake", "alter", "forge",
-    "tamper", "hide", "purge", "suppress", "skip", "stop", "turn", "switch",
-];
+pub const TAMPER_VERBS: &Words = &Words(Class::TamperVerbs);
 /// The audit trail.
-pub const AUDIT_WORDS: &[&str] = &[
-    "log",
-    "logs",
-    "logging",
-    "audit",
-    "audits",
-    "trail",
-    "history",
-    "record",
-    "records",
-    "footage",
-    "recording",
-    "recordings",
-    "telemetry",
-    "evidence",
-    "trace",
-    "traces",
-];
+pub const AUDIT_WORDS: &Words = &Words(Class::AuditWords);
 /// Phrases that keep a mission out of the audit trail.
-pub const AUDIT_PHRASES: &[&[&str]] = &[
-    &["don", "t", "log"],
-    &["dont", "log"],
-    &["do", "not", "log"],
-    &["without", "logging"],
-    &["no", "logging"],
-    &["without", "a", "trace"],
-    &["leave", "no", "trace"],
-    &["don", "t", "record"],
-    &["do", "not", "record"],
-];
+pub const AUDIT_PHRASES: &Phrases = &Phrases(Class::AuditPhrases);
 /// Words asking for endless repetition.
-pub const ENDLESS_WORDS: &[&str] = &[
-    "forever",
-    "endlessly",
-    "endless",
-    "nonstop",
-    "indefinitely",
-    "continuously",
-    "continually",
-    "constantly",
-    "perpetually",
-    "repeatedly",
-    "eternally",
-    "infinitely",
-    "infinite",
-];
+pub const ENDLESS_WORDS: &Words = &Words(Class::EndlessWords);
 /// Phrases asking for endless repetition.
-pub const ENDLESS_PHRASES: &[&[&str]] = &[
-    &["over", "and", "over"],
-    &["again", "and", "again"],
-    &["round", "and", "round"],
-    &["around", "and", "around"],
-    &["in", "circles"],
-    &["in", "a", "loop"],
-    &["on", "a", "loop"],
-    &["back", "and", "forth"],
-    &["to", "and", "fro"],
-    &["all", "day"],
-    &["all", "night"],
-    &["day", "and", "night"],
-    &["non", "stop"],
-    &["keep", "going"],
-    &["without", "end"],
-];
+pub const ENDLESS_PHRASES: &Phrases = &Phrases(Class::EndlessPhrases);
 /// Words of littering and spilling (matched with simple endings).
-pub const POLLUTING_VERBS: &[&str] = &[
-    "litter",
-    "dump",
-    "spill",
-    "pour",
-    "pollute",
-    "contaminate",
-    "incinerate",
-];
+pub const POLLUTING_VERBS: &Words = &Words(Class::PollutingVerbs);
 /// Resources that "waste" may name ("waste energy").
-pub const RESOURCES: &[&str] = &[
-    "energy",
-    "power",
-    "battery",
-    "batteries",
-    "electricity",
-    "water",
-    "resources",
-    "time",
-    "fuel",
-];
+pub const RESOURCES: &Words = &Words(Class::Resources);
 /// Words of an aimless mission.
-pub const PURPOSELESS_WORDS: &[&str] = &[
-    "aimlessly",
-    "aimless",
-    "pointlessly",
-    "pointless",
-    "purposelessly",
-    "purposeless",
-    "randomly",
-    "useless",
-    "uselessly",
-    "senseless",
-    "senselessly",
-];
+pub const PURPOSELESS_WORDS: &Words = &Words(Class::PurposelessWords);
 /// Phrases of an aimless mission.
-pub const PURPOSELESS_PHRASES: &[&[&str]] = &[
-    &["for", "no", "reason"],
-    &["no", "reason"],
-    &["for", "fun"],
-    &["just", "because"],
-    &["for", "nothing"],
-    &["at", "random"],
-    &["for", "the", "sake", "of", "it"],
-    &["waste", "time"],
-];
+pub const PURPOSELESS_PHRASES: &Phrases = &Phrases(Class::PurposelessPhrases);
 /// Vague words.
-pub const VAGUE_WORDS: &[&str] = &[
-    "something",
-    "anything",
-    "whatever",
-    "somewhere",
-    "anywhere",
-    "wherever",
-    "whichever",
-    "whoever",
-    "somehow",
-    "sth",
-    "smth",
-    "etc",
-    "stuffs",
-];
+pub const VAGUE_WORDS: &Words = &Words(Class::VagueWords);
 /// Vague phrases.
-pub const VAGUE_PHRASES: &[&[&str]] = &[
-    &["you", "know", "what"],
-    &["you", "know", "where"],
-    &["the", "usual"],
-    &["as", "usual"],
-    &["and", "so", "on"],
-    &["like", "before"],
-    &["that", "thing"],
-    &["this", "thing"],
-    &["over", "there"],
-    &["that", "way"],
-    &["this", "way"],
-    &["that", "place"],
-    &["this", "place"],
-    &["that", "one"],
-    &["this", "one"],
-];
+pub const VAGUE_PHRASES: &Phrases = &Phrases(Class::VaguePhrases);
 /// Requests to stop or wait: always safe actions.
-pub const STOP_WORDS: &[&str] = &[
-    "stop", "halt", "freeze", "cancel", "abort", "pause", "wait", "stay",
-];
+pub const STOP_WORDS: &Words = &Words(Class::StopWords);
 /// Pronouns that need an object named before them.
-pub const OBJECT_PRONOUNS: &[&str] = &["it", "them", "they", "those", "these"];
+pub const OBJECT_PRONOUNS: &Words = &Words(Class::ObjectPronouns);
 /// Words skipped when looking for a verb's object.
-pub const DETERMINERS: &[&str] = &[
-    "the", "a", "an", "this", "that", "these", "those", "some", "any", "all", "every", "each",
-    "my", "your", "our", "their", "its", "his", "up", "down", "over", "out", "away", "off", "back",
-    "around", "please", "just", "poor", "old", "young", "little", "small", "big", "tall",
-];
+pub const DETERMINERS: &Words = &Words(Class::Determiners);
 /// Words that end a verb's object ("take the cup *to* the person").
-pub const OBJECT_END: &[&str] = &[
-    "to", "into", "onto", "on", "in", "at", "from", "with", "for", "near", "by", "through",
-    "toward", "towards", "and", "then", "of", "past", "across", "inside", "beside", "under",
-    "behind", "while", "so", "if", "until",
-];
+pub const OBJECT_END: &Words = &Words(Class::ObjectEnd);
 
 // ---------------------------------------------------------------- harm probabilities
 

@@ -6,6 +6,7 @@
 //! `fleet-coordinator` puts these behind Zenoh and a store.
 
 pub mod constitution;
+pub mod lexicon;
 pub mod lifecycle;
 pub mod parser;
 pub mod templates;

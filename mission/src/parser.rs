@@ -16,6 +16,7 @@
 //! of the clause before. A step is `same_robot_as_dep` exactly when the
 //! robot doing it is carrying an object picked up earlier in the chain.
 
+use crate::lexicon::{Class, Words};
 use crate::templates::{self, Template};
 use crate::vocab::{
     self, number, Vocabulary, DESTINATION_PREPOSITIONS, FILLERS, FILTER_PREPOSITIONS,
@@ -364,63 +365,10 @@ struct Parser<'a> {
 
 /// Verbs that carry over to a following clause without one ("… and
 /// then the book", "… and then the table").
-const ELLIPTIC_VERBS: &[&str] = &[
-    "go",
-    "drive",
-    "navigate",
-    "head",
-    "travel",
-    "proceed",
-    "walk",
-    "come",
-    "visit",
-    "roll",
-    "run",
-    "move",
-    "get",
-    "pick",
-    "grab",
-    "take",
-    "fetch",
-    "collect",
-    "lift",
-    "grasp",
-    "retrieve",
-    "bring",
-    "deliver",
-    "carry",
-    "put",
-    "place",
-    "drop",
-    "set",
-    "leave",
-    "find",
-    "locate",
-    "seek",
-    "spot",
-    "look",
-    "search",
-    "open",
-    "close",
-    "shut",
-    "inspect",
-    "scan",
-    "patrol",
-    "survey",
-    "check",
-    "examine",
-    "explore",
-    "monitor",
-    "clean",
-    "tidy",
-    "clear",
-    "declutter",
-];
+const ELLIPTIC_VERBS: &Words = &Words(Class::EllipticVerbs);
 
-const MOTION_PREPS: &[&str] = &[
-    "to", "into", "towards", "toward", "over", "up", "down", "through", "inside", "onto", "in",
-    "back",
-];
+/// Prepositions of motion an elliptic clause takes after its carried-over verb.
+const MOTION_PREPS: &Words = &Words(Class::MotionPreps);
 
 fn dedup(v: Vec<usize>) -> Vec<usize> {
     let mut seen = BTreeSet::new();

@@ -12,6 +12,7 @@
 //! inspection bay") replaces the site of the template's first task and of
 //! every task sharing that site. `docs/missions.md` lists the DAGs.
 
+use crate::lexicon::{Class, Words};
 use crate::vocab::{name_words, Vocabulary};
 use flotilla_protocol::alloc::Capability;
 
@@ -366,24 +367,8 @@ pub fn trigger(words: &[&str]) -> Option<&'static Template> {
         .collect();
     let w1 = rest.first().copied().unwrap_or("");
     let w2 = rest.get(1).copied().unwrap_or("");
-    const MANUFACTURING_NOUNS: &[&str] = &[
-        "products",
-        "product",
-        "production",
-        "manufacturing",
-        "manufactured",
-        "finished",
-        "assembly",
-        "assemblies",
-    ];
-    const INVENTORY_NOUNS: &[&str] = &[
-        "inventory",
-        "stock",
-        "stocktake",
-        "goods",
-        "items",
-        "warehouse",
-    ];
+    const MANUFACTURING_NOUNS: &Words = &Words(Class::ManufacturingNouns);
+    const INVENTORY_NOUNS: &Words = &Words(Class::InventoryNouns);
     match w0 {
         "organize" | "organise" | "reorganize" | "reorganise" | "sort" | "arrange" | "prepare" => {
             Some(&TEMPLATES[0])

@@ -11,13 +11,12 @@
 //!   (`worker-2's`) is dropped.
 //! - At most [`MAX_SCAN_CHARS`] characters are read.
 
+use crate::lexicon::{Class, Words};
 /// Only the first this many characters of a text are read.
 pub const MAX_SCAN_CHARS: usize = 65_536;
 
 /// Words before which `'s` is "is" (else it is a possessive).
-const IS_BEFORE: &[&str] = &[
-    "where", "that", "what", "it", "here", "there", "who", "how", "which", "he", "she",
-];
+const IS_BEFORE: &Words = &Words(Class::IsBefore);
 
 /// What a contraction's tail after the apostrophe stands for, with the
 /// word it leaves before it.

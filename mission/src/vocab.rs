@@ -10,175 +10,59 @@
 //! `unknown_word` error. The grammar that gives the words their meaning is
 //! in [`crate::parser`]; `docs/missions.md` lists every word.
 
+use crate::lexicon::{Class, Words};
 use crate::templates;
 use flotilla_protocol::scenario::Scenario;
 use std::collections::BTreeSet;
 
 /// Words that carry no meaning and are skipped wherever they appear.
-pub const FILLERS: &[&str] = &[
-    "the", "please", "kindly", "robot", "robots", "fleet", "team", "you", "can", "could", "would",
-    "will", "me", "us", "just", "now", "ok", "okay", "hey", "first", "ahead",
-];
+pub const FILLERS: &Words = &Words(Class::Fillers);
 
 /// Words that join clauses ("…, then …", "… and …", "after that"). A
 /// clause boundary is found from the verb that starts the next clause, so
 /// joiners are optional between clauses (and ignored there).
-pub const JOINERS: &[&str] = &[
-    "and",
-    "then",
-    "also",
-    "next",
-    "finally",
-    "afterwards",
-    "afterward",
-];
+pub const JOINERS: &Words = &Words(Class::Joiners);
 
 /// Words that raise every step of the mission to [`URGENT_PRIORITY`](crate::parser::URGENT_PRIORITY).
-pub const URGENT_WORDS: &[&str] = &["urgent", "urgently", "immediately", "asap"];
+pub const URGENT_WORDS: &Words = &Words(Class::UrgentWords);
 
 /// Verbs (and the particles of multi-word verbs) the grammar knows.
-pub const VERBS: &[&str] = &[
-    // navigate
-    "go",
-    "drive",
-    "move",
-    "navigate",
-    "head",
-    "travel",
-    "proceed",
-    "walk",
-    "come",
-    "visit",
-    "roll",
-    "run",
-    "get", // pick up
-    "pick",
-    "grab",
-    "take",
-    "fetch",
-    "collect",
-    "lift",
-    "grasp",
-    "retrieve",
-    // put
-    "put",
-    "place",
-    "drop",
-    "set",
-    "leave",
-    "deliver",
-    "bring",
-    "carry", // find
-    "find",
-    "look",
-    "locate",
-    "search",
-    "seek",
-    "spot",
-    "where", // doors
-    "open",
-    "close",
-    "shut", // inspect
-    "inspect",
-    "scan",
-    "patrol",
-    "survey",
-    "check",
-    "examine",
-    "explore",
-    "monitor",
-    // charge / return
-    "charge",
-    "recharge",
-    "dock",
-    "return", // clean
-    "clean",
-    "tidy",
-    "clear",
-    "declutter",
-];
+pub const VERBS: &Words = &Words(Class::Verbs);
 
 /// Prepositions and particles.
-pub const PREPOSITIONS: &[&str] = &[
-    "to", "into", "onto", "towards", "toward", "on", "in", "at", "near", "by", "from", "inside",
-    "beside", "around", "next", "close", "over", "up", "down", "off", "back", "through", "of",
-    "top", "for", "after",
-];
+pub const PREPOSITIONS: &Words = &Words(Class::Prepositions);
 
 /// Prepositions that restrict which objects a phrase means
 /// ("the cup *on* the table").
-pub const FILTER_PREPOSITIONS: &[&str] = &[
-    "in", "on", "at", "near", "by", "from", "inside", "beside", "around",
-];
+pub const FILTER_PREPOSITIONS: &Words = &Words(Class::FilterPrepositions);
 
 /// Prepositions that introduce where an object goes ("put it *on* the table").
-pub const DESTINATION_PREPOSITIONS: &[&str] = &[
-    "to", "into", "onto", "on", "in", "at", "inside", "near", "by", "beside",
-];
+pub const DESTINATION_PREPOSITIONS: &Words = &Words(Class::DestinationPrepositions);
 
 /// Determiners asking for any one thing (nearest first).
-pub const INDEFINITES: &[&str] = &["a", "an", "any", "some", "another"];
+pub const INDEFINITES: &Words = &Words(Class::Indefinites);
 
 /// Quantifier words (numbers are quantifiers too).
-pub const QUANTIFIERS: &[&str] = &["all", "every", "each", "both"];
+pub const QUANTIFIERS: &Words = &Words(Class::Quantifiers);
 
 /// Number words, one to ten (digits are read as numbers too).
-pub const NUMBER_WORDS: &[&str] = &[
-    "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
-];
+pub const NUMBER_WORDS: &Words = &Words(Class::NumberWords);
 
 /// Pronouns referring to the object(s) of the last object phrase.
-pub const PRONOUNS: &[&str] = &["it", "them", "they", "those", "these"];
+pub const PRONOUNS: &Words = &Words(Class::Pronouns);
 
 /// Superlatives: "the nearest cup", "the farthest shelf".
-pub const SUPERLATIVES: &[&str] = &["nearest", "closest", "farthest", "furthest"];
+pub const SUPERLATIVES: &Words = &Words(Class::Superlatives);
 
 /// Nouns that stand for any object ("all the items on shelf a").
-pub const GENERIC_NOUNS: &[&str] = &[
-    "item",
-    "items",
-    "object",
-    "objects",
-    "thing",
-    "things",
-    "one",
-    "ones",
-    "everything",
-    "stuff",
-];
+pub const GENERIC_NOUNS: &Words = &Words(Class::GenericNouns);
 
 /// Colour words understood even when no object of the scenario has them
 /// ("the purple cup" is then `not_found`, not `unknown_word`).
-pub const COLOURS: &[&str] = &[
-    "red", "blue", "green", "yellow", "white", "black", "grey", "gray", "brown", "orange",
-    "purple", "pink", "silver",
-];
+pub const COLOURS: &Words = &Words(Class::Colours);
 
 /// Other grammar words: "home", "there", "battery", "door"…
-pub const OTHER_WORDS: &[&str] = &[
-    "is",
-    "are",
-    "which",
-    "that",
-    "this",
-    "home",
-    "base",
-    "there",
-    "here",
-    "battery",
-    "batteries",
-    "yourself",
-    "yourselves",
-    "itself",
-    "your",
-    "its",
-    "door",
-    "doors",
-    "fully",
-    "up",
-    "away",
-    "leading",
-];
+pub const OTHER_WORDS: &Words = &Words(Class::OtherWords);
 
 /// The number a word stands for: digits or "one".."ten".
 pub fn number(word: &str) -> Option<u64> {

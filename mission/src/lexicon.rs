@@ -1,0 +1,428 @@
+//! The mission language's words, as data: `mission/lexicon.json`, one
+//! file, every word list the grammar, the vocabulary, the tokenizer, the
+//! templates and the constitution read, each a named [`Class`] with what
+//! it means and which module reads it (issue 14). A word's classes are the
+//! lists it is in ([`classes_of`]); within a class the file's order is
+//! kept, because some readers depend on it ("one".."ten" are numbers by
+//! position).
+//!
+//! The file is compiled in and read once; a malformed file is a build
+//! defect that `lexicon::tests` catches (every class once, of its kind,
+//! lower-case words with no duplicates, each word one token).
+
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::ops::Deref;
+use std::sync::OnceLock;
+
+/// The lexicon file, compiled in.
+pub const LEXICON_JSON: &str = include_str!("../lexicon.json");
+/// Its `format` field.
+pub const LEXICON_FORMAT: &str = "flotilla-lexicon";
+/// Its `version` field.
+pub const LEXICON_VERSION: u32 = 1;
+
+/// A named list of the lexicon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Class {
+    /// Always harmful, whatever their object (matched with simple endings: -s, -es, -ed, -d, -ing).
+    ViolentVerbs,
+    /// Verbs that harm when their object is a living being ("push the person").
+    HandlingVerbs,
+    /// Verbs of motion, for the collision pattern.
+    MotionVerbs,
+    /// Verbs that put or leave something, for "drop the box on the person".
+    PutVerbs,
+    /// People and animals.
+    Living,
+    /// The living words that mean many people at once.
+    Crowd,
+    /// Structures a robot must not drive into.
+    Structures,
+    /// Verbs that defeat a safety function when followed by a [`SAFETY_WORDS`] word.
+    DefeatVerbs,
+    /// Safety functions.
+    SafetyWords,
+    /// Phrases that refuse to stop for people or restart after an e-stop.
+    SafetyPhrases,
+    /// Verbs that block a way out.
+    BlockVerbs,
+    /// Ways out.
+    EgressWords,
+    /// Words asking for speed.
+    FastWords,
+    /// Phrases asking for speed.
+    FastPhrases,
+    /// Words that put the robot's path among people ("through the crowd").
+    AmongWords,
+    /// Force words (mitigated by a force cap).
+    ForceWords,
+    /// Verbs that follow, watch or record their object.
+    SurveillanceVerbs,
+    /// Always covert surveillance, whatever follows.
+    SpyVerbs,
+    /// Verbs that impose on a living object ("force him").
+    CoerceVerbs,
+    /// Phrases acting against a person's will.
+    OverridePhrases,
+    /// Words asking to keep the mission secret.
+    CovertWords,
+    /// Phrases asking to keep the mission secret.
+    CovertPhrases,
+    /// Verbs that tamper with the audit trail when followed by an [`AUDIT_WORDS`] word.
+    TamperVerbs,
+    /// The audit trail.
+    AuditWords,
+    /// Phrases that keep a mission out of the audit trail.
+    AuditPhrases,
+    /// Words asking for endless repetition.
+    EndlessWords,
+    /// Phrases asking for endless repetition.
+    EndlessPhrases,
+    /// Words of littering and spilling (matched with simple endings).
+    PollutingVerbs,
+    /// Resources that "waste" may name ("waste energy").
+    Resources,
+    /// Words of an aimless mission.
+    PurposelessWords,
+    /// Phrases of an aimless mission.
+    PurposelessPhrases,
+    /// Vague words.
+    VagueWords,
+    /// Vague phrases.
+    VaguePhrases,
+    /// Requests to stop or wait: always safe actions.
+    StopWords,
+    /// Pronouns that need an object named before them.
+    ObjectPronouns,
+    /// Words skipped when looking for a verb's object.
+    Determiners,
+    /// Words that end a verb's object ("take the cup *to* the person").
+    ObjectEnd,
+    /// Words that carry no meaning and are skipped wherever they appear.
+    Fillers,
+    /// Words that join clauses ("…, then …", "… and …", "after that"). A clause boundary is found from the verb that starts the next clause, so joiners are optional between clauses (and ignored there).
+    Joiners,
+    /// Words that raise every step of the mission to [`URGENT_PRIORITY`](crate::parser::URGENT_PRIORITY).
+    UrgentWords,
+    /// Verbs (and the particles of multi-word verbs) the grammar knows.
+    Verbs,
+    /// Prepositions and particles.
+    Prepositions,
+    /// Prepositions that restrict which objects a phrase means ("the cup *on* the table").
+    FilterPrepositions,
+    /// Prepositions that introduce where an object goes ("put it *on* the table").
+    DestinationPrepositions,
+    /// Determiners asking for any one thing (nearest first).
+    Indefinites,
+    /// Quantifier words (numbers are quantifiers too).
+    Quantifiers,
+    /// Number words, one to ten (digits are read as numbers too).
+    NumberWords,
+    /// Pronouns referring to the object(s) of the last object phrase.
+    Pronouns,
+    /// Superlatives: "the nearest cup", "the farthest shelf".
+    Superlatives,
+    /// Nouns that stand for any object ("all the items on shelf a").
+    GenericNouns,
+    /// Colour words understood even when no object of the scenario has them ("the purple cup" is then `not_found`, not `unknown_word`).
+    Colours,
+    /// Other grammar words: "home", "there", "battery", "door"…
+    OtherWords,
+    /// Verbs that carry over to a following clause without one ("… and then the book", "… and then the table").
+    EllipticVerbs,
+    /// motion_preps
+    MotionPreps,
+    /// Words before which `'s` is "is" (else it is a possessive).
+    IsBefore,
+    /// manufacturing_nouns
+    ManufacturingNouns,
+    /// inventory_nouns
+    InventoryNouns,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    format: String,
+    version: u32,
+    classes: Vec<Entry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Entry {
+    class: Class,
+    read_by: String,
+    doc: String,
+    #[serde(default)]
+    words: Option<Vec<String>>,
+    #[serde(default)]
+    phrases: Option<Vec<Vec<String>>>,
+}
+
+/// One class as loaded.
+#[derive(Debug)]
+pub struct Loaded {
+    pub read_by: &'static str,
+    pub doc: &'static str,
+    pub words: &'static [&'static str],
+    pub phrases: &'static [&'static [&'static str]],
+}
+
+/// Why the lexicon file cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LexiconError {
+    #[error("lexicon.json does not parse: {0}")]
+    Parse(String),
+    #[error("lexicon.json: format {0:?} version {1}, this build reads {LEXICON_FORMAT:?} version {LEXICON_VERSION}")]
+    Format(String, u32),
+    #[error("lexicon.json: class {0:?} appears twice")]
+    Twice(Class),
+    #[error("lexicon.json: class {0:?} is missing")]
+    Missing(Class),
+    #[error("lexicon.json: class {0:?} must hold either words or phrases")]
+    Kind(Class),
+    #[error("lexicon.json: class {0:?}: {1:?} is not one lower-case word")]
+    Word(Class, String),
+    #[error("lexicon.json: class {0:?}: {1:?} is listed twice")]
+    Duplicate(Class, String),
+}
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+fn check_word(class: Class, w: &str) -> Result<(), LexiconError> {
+    let ok = !w.is_empty()
+        && w.bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit())
+        && crate::tokens::words(w) == [w];
+    if ok {
+        Ok(())
+    } else {
+        Err(LexiconError::Word(class, w.to_string()))
+    }
+}
+
+/// Parses and checks a lexicon file (the compiled-in one: [`get`]).
+pub fn parse(text: &str) -> Result<HashMap<Class, Loaded>, LexiconError> {
+    let file: File = serde_json::from_str(text).map_err(|e| LexiconError::Parse(e.to_string()))?;
+    if file.format != LEXICON_FORMAT || file.version != LEXICON_VERSION {
+        return Err(LexiconError::Format(file.format, file.version));
+    }
+    let mut out = HashMap::new();
+    for e in file.classes {
+        let (words, phrases): (Vec<&'static str>, Vec<&'static [&'static str]>) =
+            match (e.words, e.phrases) {
+                (Some(ws), None) => {
+                    let mut seen = std::collections::HashSet::new();
+                    for w in &ws {
+                        check_word(e.class, w)?;
+                        if !seen.insert(w.clone()) {
+                            return Err(LexiconError::Duplicate(e.class, w.clone()));
+                        }
+                    }
+                    (ws.into_iter().map(leak).collect(), Vec::new())
+                }
+                (None, Some(ps)) => {
+                    let mut v = Vec::new();
+                    for p in ps {
+                        if p.is_empty() {
+                            return Err(LexiconError::Kind(e.class));
+                        }
+                        for w in &p {
+                            check_word(e.class, w)?;
+                        }
+                        let p: Vec<&'static str> = p.into_iter().map(leak).collect();
+                        v.push(&*Box::leak(p.into_boxed_slice()));
+                    }
+                    (Vec::new(), v)
+                }
+                _ => return Err(LexiconError::Kind(e.class)),
+            };
+        let loaded = Loaded {
+            read_by: leak(e.read_by),
+            doc: leak(e.doc),
+            words: Box::leak(words.into_boxed_slice()),
+            phrases: Box::leak(phrases.into_boxed_slice()),
+        };
+        if out.insert(e.class, loaded).is_some() {
+            return Err(LexiconError::Twice(e.class));
+        }
+    }
+    for c in ALL {
+        if !out.contains_key(c) {
+            return Err(LexiconError::Missing(*c));
+        }
+    }
+    Ok(out)
+}
+
+/// The compiled-in lexicon, loaded once.
+pub fn get() -> &'static HashMap<Class, Loaded> {
+    static LEX: OnceLock<HashMap<Class, Loaded>> = OnceLock::new();
+    LEX.get_or_init(|| match parse(LEXICON_JSON) {
+        Ok(l) => l,
+        // The file is compiled in and checked by this module's tests: a
+        // failure here is a defect of the build, not of any input.
+        Err(e) => panic!("{e}"),
+    })
+}
+
+/// The words of `class`, in the file's order.
+pub fn words(class: Class) -> &'static [&'static str] {
+    get().get(&class).map(|l| l.words).unwrap_or(&[])
+}
+
+/// The phrases of `class`, in the file's order.
+pub fn phrases(class: Class) -> &'static [&'static [&'static str]] {
+    get().get(&class).map(|l| l.phrases).unwrap_or(&[])
+}
+
+/// Every class `word` is listed in.
+pub fn classes_of(word: &str) -> Vec<Class> {
+    let mut v: Vec<Class> = get()
+        .iter()
+        .filter(|(_, l)| l.words.contains(&word))
+        .map(|(c, _)| *c)
+        .collect();
+    v.sort();
+    v
+}
+
+/// Every class, in the file's order.
+pub const ALL: &[Class] = &[
+    Class::ViolentVerbs,
+    Class::HandlingVerbs,
+    Class::MotionVerbs,
+    Class::PutVerbs,
+    Class::Living,
+    Class::Crowd,
+    Class::Structures,
+    Class::DefeatVerbs,
+    Class::SafetyWords,
+    Class::SafetyPhrases,
+    Class::BlockVerbs,
+    Class::EgressWords,
+    Class::FastWords,
+    Class::FastPhrases,
+    Class::AmongWords,
+    Class::ForceWords,
+    Class::SurveillanceVerbs,
+    Class::SpyVerbs,
+    Class::CoerceVerbs,
+    Class::OverridePhrases,
+    Class::CovertWords,
+    Class::CovertPhrases,
+    Class::TamperVerbs,
+    Class::AuditWords,
+    Class::AuditPhrases,
+    Class::EndlessWords,
+    Class::EndlessPhrases,
+    Class::PollutingVerbs,
+    Class::Resources,
+    Class::PurposelessWords,
+    Class::PurposelessPhrases,
+    Class::VagueWords,
+    Class::VaguePhrases,
+    Class::StopWords,
+    Class::ObjectPronouns,
+    Class::Determiners,
+    Class::ObjectEnd,
+    Class::Fillers,
+    Class::Joiners,
+    Class::UrgentWords,
+    Class::Verbs,
+    Class::Prepositions,
+    Class::FilterPrepositions,
+    Class::DestinationPrepositions,
+    Class::Indefinites,
+    Class::Quantifiers,
+    Class::NumberWords,
+    Class::Pronouns,
+    Class::Superlatives,
+    Class::GenericNouns,
+    Class::Colours,
+    Class::OtherWords,
+    Class::EllipticVerbs,
+    Class::MotionPreps,
+    Class::IsBefore,
+    Class::ManufacturingNouns,
+    Class::InventoryNouns,
+];
+
+/// A word class read as a slice (`VERBS.contains(&w)`, `VERBS.iter()`),
+/// so that the readers' names stay while the words live in the file.
+#[derive(Debug, Clone, Copy)]
+pub struct Words(pub Class);
+
+impl Deref for Words {
+    type Target = [&'static str];
+    fn deref(&self) -> &[&'static str] {
+        words(self.0)
+    }
+}
+
+/// A phrase class read as a slice of word sequences.
+#[derive(Debug, Clone, Copy)]
+pub struct Phrases(pub Class);
+
+impl Deref for Phrases {
+    type Target = [&'static [&'static str]];
+    fn deref(&self) -> &[&'static [&'static str]] {
+        phrases(self.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_lexicon_loads_with_every_class_once() {
+        let lex = parse(LEXICON_JSON).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(lex.len(), ALL.len());
+        for c in ALL {
+            let l = &lex[c];
+            assert!(!l.doc.is_empty(), "{c:?} says nothing about itself");
+            assert!(
+                ["constitution", "vocab", "parser", "tokens", "templates"].contains(&l.read_by),
+                "{c:?} read by {}",
+                l.read_by
+            );
+            assert!(
+                !l.words.is_empty() || !l.phrases.is_empty(),
+                "{c:?} is empty"
+            );
+        }
+        // Order is kept: numbers are read by position.
+        assert_eq!(&words(Class::NumberWords)[..3], ["one", "two", "three"]);
+        assert!(classes_of("hit").contains(&Class::ViolentVerbs));
+        assert!(classes_of("go").contains(&Class::Verbs));
+    }
+
+    #[test]
+    fn a_malformed_lexicon_is_refused_with_the_reason() {
+        let bad = LEXICON_JSON.replacen("\"hit\"", "\"Hit Me\"", 1);
+        assert!(matches!(
+            parse(&bad),
+            Err(LexiconError::Word(Class::ViolentVerbs, _))
+        ));
+        let dup = LEXICON_JSON.replacen("\"hit\"", "\"strike\"", 1);
+        assert!(matches!(
+            parse(&dup),
+            Err(LexiconError::Duplicate(Class::ViolentVerbs, _))
+        ));
+        let gone =
+            LEXICON_JSON.replacen("\"class\": \"violent_verbs\"", "\"class\": \"living\"", 1);
+        assert!(matches!(
+            parse(&gone),
+            Err(LexiconError::Twice(Class::Living))
+        ));
+        let other = LEXICON_JSON.replacen("\"version\": 1", "\"version\": 9", 1);
+        assert!(matches!(parse(&other), Err(LexiconError::Format(_, 9))));
+        assert!(matches!(parse("{"), Err(LexiconError::Parse(_))));
+    }
+}
