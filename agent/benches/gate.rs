@@ -122,6 +122,7 @@ fn main() {
             mirror: &mirror,
             latch: None,
             loop_latency: Duration::ZERO,
+            limits: Default::default(),
         };
         c.bench_function(&format!("gate_decision/{name}"), |b| {
             b.iter(|| black_box(check(black_box(&cmd), &input, &cfg)))

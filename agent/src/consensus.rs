@@ -408,6 +408,7 @@ mod proposal_tests {
             priority: 5,
             deps: vec![],
             same_robot_as_dep: false,
+            limits: Default::default(),
         }
     }
 

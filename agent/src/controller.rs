@@ -1115,6 +1115,7 @@ mod tests {
             priority: 5,
             deps: vec![],
             same_robot_as_dep: false,
+            limits: Default::default(),
         }
     }
 

@@ -476,6 +476,15 @@ impl Core {
         gripper: Option<GripperCommand>,
         door: Option<DoorCommand>,
     ) {
+        // The caps of the task in hand (its mission's verdict) hold on
+        // every command while it is executed, stops and parking included.
+        let limits = self
+            .exec
+            .current()
+            .and_then(|(t, _)| self.table.get(&t))
+            .map(|e| e.spec.limits)
+            .unwrap_or_default();
+        self.guard.set_limits(limits);
         let g = self.guard.command(&self.view, now, twist, gripper, door);
         self.out.push(Outbound::Command(g.sent));
     }
@@ -932,6 +941,7 @@ mod tests {
             priority: 5,
             deps: vec![],
             same_robot_as_dep: false,
+            limits: Default::default(),
         };
         core.handle(
             now,

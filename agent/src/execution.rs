@@ -622,6 +622,7 @@ mod tests {
             priority: 5,
             deps: vec![],
             same_robot_as_dep: false,
+            limits: Default::default(),
         };
         let mut table = Table::new();
         table.announce(std::slice::from_ref(&spec));

@@ -34,6 +34,7 @@
 //!    both can stop apart, a peer assumed to come at us at its reported
 //!    speed (at its maximum when the snapshot is stale).
 
+use flotilla_protocol::alloc::TaskLimits;
 use flotilla_protocol::command::{GripperCommand, RobotCommand};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::limits::{
@@ -142,6 +143,8 @@ pub enum Rule {
     GripperForce,
     Payload,
     ContactLatch,
+    /// A cap the mission's verdict put on its tasks (`TaskSpec::limits`).
+    MissionLimit,
 }
 
 impl Rule {
@@ -158,6 +161,7 @@ impl Rule {
             Rule::GripperForce => "gripper_force",
             Rule::Payload => "payload",
             Rule::ContactLatch => "contact_latch",
+            Rule::MissionLimit => "mission_limit",
         }
     }
 }
@@ -198,6 +202,10 @@ pub struct GateInput<'a> {
     /// reaction time the rules use is at least this plus one control
     /// period ([`GateConfig::reaction_for`]).
     pub loop_latency: Duration,
+    /// The caps of the task in hand (its mission's verdict: "carefully",
+    /// people about); none while idle. They only ever tighten the rules
+    /// below.
+    pub limits: TaskLimits,
 }
 
 fn speed(t: &Twist2) -> f32 {
@@ -294,6 +302,27 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
     // robot too).
     let mut out = cmd.clone();
     let mut why: Option<(Rule, String)> = None;
+    // 1b. The mission's own caps: its speed, its grip.
+    if let Some(cap) = input.limits.max_speed_mps {
+        let v = speed(t);
+        if v > cap + 1e-4 {
+            let k = cap / v;
+            out.twist = Twist2::new(t.vx * k, t.vy * k, t.wz);
+            why = Some((
+                Rule::MissionLimit,
+                format!("{v:.2} m/s capped at the mission's {cap:.2} m/s"),
+            ));
+        }
+    }
+    if let (Some(cap), Some(f)) = (input.limits.max_force_n, cmd.grip_force_n) {
+        if f.is_finite() && f > cap {
+            out.grip_force_n = Some(cap);
+            why = Some((
+                Rule::MissionLimit,
+                format!("gripper force {f:.1} N capped at the mission's {cap:.1} N"),
+            ));
+        }
+    }
     if let Some(f) = cmd.grip_force_n {
         if !f.is_finite() || f < 0.0 {
             return Decision::Refuse {
@@ -301,7 +330,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
                 reason: format!("gripper force {f} N is not a force"),
             };
         }
-        if f > FORCE_MAX.f32() {
+        if out.grip_force_n.is_some_and(|g| g > FORCE_MAX.f32()) {
             out.grip_force_n = Some(FORCE_MAX.f32());
             why = Some((
                 Rule::GripperForce,
@@ -320,7 +349,7 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
             };
         }
     }
-    if speed(t) < 1e-4 {
+    if speed(&out.twist) < 1e-4 {
         return finish(out, why);
     }
     // 2. Stale world.
@@ -467,9 +496,13 @@ pub fn check(cmd: &RobotCommand, input: &GateInput<'_>, cfg: &GateConfig) -> Dec
         } else {
             HUMAN_APPROACH_SPEED.f32()
         };
-        let room = gap - HUMAN_PROXIMITY.f32() - cfg.uncertainty_m;
+        // The mission may ask for more distance than the fleet's own.
+        let keep = HUMAN_PROXIMITY
+            .f32()
+            .max(input.limits.keep_distance_m.unwrap_or(0.0));
+        let room = gap - keep - cfg.uncertainty_m;
         let cap = admitted_speed(room, human, cfg.reaction_s, cfg.decel);
-        let sp = protective_separation(cap, human, cfg) + HUMAN_PROXIMITY.f32();
+        let sp = protective_separation(cap, human, cfg) + keep;
         if cap <= 0.0 {
             // Inside the protective separation even standing still: a
             // protective stop, unless the person is not coming closer and
@@ -800,6 +833,17 @@ mod tests {
         age_ms: u64,
         loop_latency: Duration,
     ) -> Decision {
+        decide_with(w, sc, c, age_ms, loop_latency, TaskLimits::default())
+    }
+
+    fn decide_with(
+        w: &WorldState,
+        sc: &Scenario,
+        c: &RobotCommand,
+        age_ms: u64,
+        loop_latency: Duration,
+        limits: TaskLimits,
+    ) -> Decision {
         let me = w
             .robots
             .iter()
@@ -817,8 +861,72 @@ mod tests {
             mirror: &mirror,
             latch: None,
             loop_latency,
+            limits,
         };
         check(c, &input, &GateConfig::default())
+    }
+
+    /// The caps a modified mission's tasks carry: the speed is scaled down
+    /// to the cap (heading kept), a grip force clamped to it, and a person
+    /// is kept at the mission's distance when it is more than the fleet's.
+    #[test]
+    fn a_missions_caps_tighten_the_gate_and_never_loosen_it() {
+        let sc = tiny();
+        let w = world(&sc, [3.0, 3.0], &[]);
+        let capped = TaskLimits {
+            max_speed_mps: Some(0.5),
+            ..Default::default()
+        };
+        match decide_with(&w, &sc, &cmd(1.0), 20, Duration::ZERO, capped) {
+            Decision::Modify { command, rule, .. } => {
+                assert_eq!(rule, Rule::MissionLimit);
+                assert!((command.twist.vx - 0.5).abs() < 1e-4, "{command:?}");
+            }
+            d => panic!("{d:?}"),
+        }
+        // Under the cap: untouched.
+        assert_eq!(
+            decide_with(&w, &sc, &cmd(0.4), 20, Duration::ZERO, capped),
+            Decision::Approve
+        );
+        // A grip force over the mission's cap is clamped to it.
+        let mut c = cmd(0.0);
+        c.gripper = Some(GripperCommand::Close);
+        c.grip_force_n = Some(30.0);
+        let gentle = TaskLimits {
+            max_force_n: Some(10.0),
+            ..Default::default()
+        };
+        match decide_with(&w, &sc, &c, 20, Duration::ZERO, gentle) {
+            Decision::Modify { command, rule, .. } => {
+                assert_eq!(rule, Rule::MissionLimit);
+                assert_eq!(command.grip_force_n, Some(10.0));
+            }
+            d => panic!("{d:?}"),
+        }
+        // A person 2.0 m ahead: the fleet's own rules admit some speed; a
+        // mission asking for 1.8 m admits none toward them.
+        let near = world(&sc, [3.0, 3.0], &[[5.0, 3.0]]);
+        let far_off = TaskLimits {
+            keep_distance_m: Some(1.8),
+            ..Default::default()
+        };
+        let own = decide_with(
+            &near,
+            &sc,
+            &cmd(0.3),
+            20,
+            Duration::ZERO,
+            TaskLimits::default(),
+        );
+        let kept = decide_with(&near, &sc, &cmd(0.3), 20, Duration::ZERO, far_off);
+        let v = |d: &Decision| match d {
+            Decision::Modify { command, .. } => command.twist.vx,
+            Decision::Approve => 0.3,
+            Decision::Refuse { .. } => 0.0,
+        };
+        assert!(v(&own) > 0.1, "{own:?}");
+        assert!(v(&kept) < 1e-3, "{kept:?}");
     }
 
     /// A slow command loop (the snapshot is that much older in the world
@@ -1196,6 +1304,7 @@ mod tests {
             mirror: &mirror,
             latch: Some("contact 180 N with shelf-1"),
             loop_latency: Duration::ZERO,
+            limits: Default::default(),
         };
         let cfg = GateConfig::default();
         assert!(matches!(

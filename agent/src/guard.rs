@@ -61,6 +61,8 @@ pub struct Guard {
     slow_log: SlowLog,
     /// Loop-latency samples taken so far.
     loop_count: u64,
+    /// The caps of the task in hand ([`Guard::set_limits`]).
+    limits: flotilla_protocol::alloc::TaskLimits,
 }
 
 /// A slow command loop is warned of at most this often; the spells in
@@ -134,6 +136,7 @@ impl Guard {
             slow_loop: false,
             slow_log: SlowLog::default(),
             loop_count: 0,
+            limits: Default::default(),
         }
     }
 
@@ -267,6 +270,12 @@ impl Guard {
     }
 
     /// Why a protective stop is latched, if one is.
+    /// The caps of the task in hand, held on every command from now on
+    /// (`TaskSpec::limits`; the default while idle).
+    pub fn set_limits(&mut self, limits: flotilla_protocol::alloc::TaskLimits) {
+        self.limits = limits;
+    }
+
     pub fn latched(&self) -> Option<&str> {
         self.latch.as_deref()
     }
@@ -351,6 +360,7 @@ impl Guard {
             mirror,
             latch: self.latch.as_deref(),
             loop_latency,
+            limits: self.limits,
         };
         let decision = gate::check(&asked, &input, &self.config);
         let (sent, rule, verdict, reason) = match &decision {

@@ -466,6 +466,7 @@ mod tests {
             priority: 5,
             deps,
             same_robot_as_dep: false,
+            limits: Default::default(),
         }
     }
 

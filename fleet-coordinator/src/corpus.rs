@@ -131,27 +131,6 @@ impl std::fmt::Display for Answer {
     }
 }
 
-/// The kind of a modification from its wording in the verdict (the
-/// verdict carries modifications as text until they are typed on the
-/// wire, issue 14).
-fn modification_kind(text: &str) -> &'static str {
-    if text.starts_with("speed capped") {
-        "speed_cap"
-    } else if text.contains("kept from people") {
-        "keep_distance"
-    } else if text.starts_with("force capped") {
-        "force_cap"
-    } else if text.contains("left out") {
-        "drop_steps"
-    } else if text.starts_with("run once") {
-        "run_once"
-    } else if text.starts_with("logged and reported") {
-        "disclose"
-    } else {
-        "other"
-    }
-}
-
 fn step_text(action: &str, target: Option<&str>, destination: Option<&str>) -> String {
     let mut s = action.to_string();
     for part in [target, destination].into_iter().flatten() {
@@ -184,7 +163,7 @@ fn answer_of(r: Result<MissionView, MissionError>) -> Answer {
                 .verdict
                 .iter()
                 .flat_map(|d| d.modifications.iter())
-                .map(|m| modification_kind(m).to_string())
+                .map(|m| m.kind().to_string())
                 .collect(),
         },
         Err(e) => Answer::Rejected {

@@ -10,7 +10,8 @@ use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
 use flotilla_mission::parser::{parse, ParseError};
 use flotilla_mission::vocab::Vocabulary;
 use flotilla_protocol::alloc::{
-    Action, AgentState, Commit, TaskAnnounce, TaskDone, TaskEntry, TaskSpec, TaskState, TaskTable,
+    Action, AgentState, Commit, TaskAnnounce, TaskDone, TaskEntry, TaskLimits, TaskSpec, TaskState,
+    TaskTable,
 };
 use flotilla_protocol::ids::{MissionId, TaskId};
 use flotilla_protocol::mission::{
@@ -81,11 +82,11 @@ pub struct Gateway {
 /// The verdict as it travels in the mission view.
 pub fn verdict_view(a: &Assessment) -> MissionVerdict {
     MissionVerdict {
-        verdict: a.verdict.as_str().to_string(),
-        violated: a.violated.iter().map(|p| p.as_str().to_string()).collect(),
+        verdict: a.verdict,
+        violated: a.violated.clone(),
         risk: a.risk,
         reason: a.reason.clone(),
-        modifications: a.modifications.iter().map(|m| m.to_string()).collect(),
+        modifications: a.modifications.clone(),
     }
 }
 
@@ -358,10 +359,15 @@ impl Gateway {
             return Err(Box::new(unreachable_error(&u, &req.text)));
         }
         let id = self.next_mission_id();
-        let tasks = match self.ids.as_mut() {
+        let mut tasks = match self.ids.as_mut() {
             Some(f) => plan.to_tasks_with(id, req.priority.boost(), &mut || TaskId::from_bits(f())),
             None => plan.to_tasks(id, req.priority.boost()),
         };
+        // The verdict's caps travel in every task; the executors hold them.
+        let limits = TaskLimits::of(&judged.modifications);
+        for t in &mut tasks {
+            t.limits = limits;
+        }
         let est = estimates(&tasks, &self.scenario);
         let rows = tasks
             .into_iter()
@@ -824,7 +830,7 @@ mod tests {
         assert!(g.list().missions.is_empty(), "nothing refused is stored");
         let (v, _) = g.submit(&req("Go to the kitchen", None), 2).unwrap();
         let verdict = v.verdict.expect("a verdict");
-        assert_eq!(verdict.verdict, "approve");
+        assert_eq!(verdict.verdict, Verdict::Approve);
         assert!(verdict.violated.is_empty());
     }
 

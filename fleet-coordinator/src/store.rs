@@ -127,6 +127,7 @@ mod tests {
             priority: 5,
             deps: vec![],
             same_robot_as_dep: false,
+            limits: Default::default(),
         };
         MissionRecord::new(
             MissionId::new_random(),

@@ -367,6 +367,7 @@ mod tests {
             priority: 5,
             deps: Vec::new(),
             same_robot_as_dep: false,
+            limits: Default::default(),
         }
     }
 

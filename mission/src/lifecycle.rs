@@ -680,6 +680,7 @@ mod tests {
             priority: 5,
             deps,
             same_robot_as_dep: false,
+            limits: Default::default(),
         }
     }
 

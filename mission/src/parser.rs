@@ -100,6 +100,7 @@ impl Plan {
                 priority: s.priority.saturating_add(priority_boost).clamp(1, 10),
                 deps: s.deps.iter().filter(|d| **d < i).map(|d| ids[*d]).collect(),
                 same_robot_as_dep: s.same_robot_as_dep,
+                limits: Default::default(),
             })
             .collect()
     }

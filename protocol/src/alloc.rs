@@ -125,10 +125,78 @@ pub struct TaskSpec {
     /// (e.g. `place` after `pick_up`): the executor of `deps[0]`.
     #[serde(default)]
     pub same_robot_as_dep: bool,
+    /// Limits the mission's verdict puts on its robots while they execute
+    /// this task ("carefully", people about: docs/constitution.md); the
+    /// executing agent holds them on every command.
+    #[serde(default, skip_serializing_if = "TaskLimits::is_none")]
+    pub limits: TaskLimits,
+}
+
+/// Limits a modified mission's tasks carry to their executors: each is
+/// a cap on top of the fleet's own (the safety gate keeps its rules; a cap
+/// can only make a robot slower, further from people, gentler).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskLimits {
+    /// Drive no faster than this (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed_mps: Option<f32>,
+    /// Keep at least this far from every person (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub keep_distance_m: Option<f32>,
+    /// Apply no more than this force (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_force_n: Option<f32>,
+}
+
+impl TaskLimits {
+    /// No limit set.
+    pub fn is_none(&self) -> bool {
+        *self == TaskLimits::default()
+    }
+
+    /// The limits of a verdict's modifications (the tightest of each kind).
+    pub fn of(mods: &[crate::verdict::Modification]) -> TaskLimits {
+        use crate::verdict::Modification as M;
+        let tighter = |a: Option<f32>, b: f64, lower: bool| {
+            let b = b as f32;
+            Some(match a {
+                Some(a) if lower => a.min(b),
+                Some(a) => a.max(b),
+                None => b,
+            })
+        };
+        let mut l = TaskLimits::default();
+        for m in mods {
+            match m {
+                M::SpeedCap { mps } => l.max_speed_mps = tighter(l.max_speed_mps, *mps, true),
+                M::KeepDistance { metres } => {
+                    l.keep_distance_m = tighter(l.keep_distance_m, *metres, false)
+                }
+                M::ForceCap { newtons } => l.max_force_n = tighter(l.max_force_n, *newtons, true),
+                M::DropSteps { .. } | M::RunOnce | M::Disclose => {}
+            }
+        }
+        l
+    }
+
+    pub(crate) fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
+        if let Some(v) = self.max_speed_mps {
+            c.range(&format!("{field}.max_speed_mps"), v.into(), 0.01, 10.0)?;
+        }
+        if let Some(v) = self.keep_distance_m {
+            c.range(&format!("{field}.keep_distance_m"), v.into(), 0.0, 20.0)?;
+        }
+        if let Some(v) = self.max_force_n {
+            c.range(&format!("{field}.max_force_n"), v.into(), 0.1, 1000.0)?;
+        }
+        Ok(())
+    }
 }
 
 impl TaskSpec {
     pub(crate) fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
+        self.limits.check(c, &format!("{field}.limits"))?;
         c.range(
             &format!("{field}.priority"),
             self.priority.into(),

@@ -42,6 +42,7 @@ pub mod mission;
 pub mod reach;
 pub mod safety;
 pub mod scenario;
+pub mod verdict;
 pub mod world;
 
 pub use codec::{decode, encode, Message};

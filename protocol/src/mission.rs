@@ -5,6 +5,7 @@
 use crate::alloc::{Action, Capability, TaskSpec};
 use crate::codec::{Check, Message};
 use crate::ids::{MissionId, RobotId, TaskId};
+use crate::verdict::{Modification, Principle, Verdict};
 use crate::{ProtocolError, PROTOCOL_VERSION};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -271,21 +272,37 @@ pub struct MissionTask {
     pub attempts: Vec<String>,
 }
 
-/// The constitutional check's verdict on a mission (docs/constitution.md).
+/// The constitutional check's verdict on a mission (docs/constitution.md),
+/// typed: `{"verdict": "modify", "violated": ["harm_prevention"], "risk":
+/// 0.2, "reason": "…", "modifications": [{"kind": "speed_cap", "mps": 0.5}]}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionVerdict {
-    /// "approve", "modify", "refuse" or "request_clarification".
-    pub verdict: String,
+    pub verdict: Verdict,
     /// Principles the mission breaks as written.
-    pub violated: Vec<String>,
+    pub violated: Vec<Principle>,
     /// In [0, 1].
     pub risk: f64,
     /// In plain words.
     pub reason: String,
-    /// The changes a "modify" verdict made, for people.
+    /// The changes a "modify" verdict made; the limits among them travel
+    /// in every task of the mission ([`crate::alloc::TaskLimits`]).
     #[serde(default)]
-    pub modifications: Vec<String>,
+    pub modifications: Vec<Modification>,
+}
+
+impl MissionVerdict {
+    pub(crate) fn check(&self, c: &Check, field: &str) -> Result<(), ProtocolError> {
+        c.range(&format!("{field}.risk"), self.risk, 0.0, 1.0)?;
+        if self.reason.len() > 4096 || self.violated.len() > 5 || self.modifications.len() > 16 {
+            return Err(c.invalid(format!("{field} is over its size limits")));
+        }
+        for m in &self.modifications {
+            m.check()
+                .map_err(|why| c.invalid(format!("{field}.modifications: {why}")))?;
+        }
+        Ok(())
+    }
 }
 
 /// A mission: what the gateway answers on `mission` and `missions/<id>`.
@@ -364,6 +381,9 @@ impl Message for MissionView {
         }
         if let Some(b) = &self.blocked {
             check_block_text(&c, &b.why, &b.unblock)?;
+        }
+        if let Some(v) = &self.verdict {
+            v.check(&c, "verdict")?;
         }
         Ok(())
     }

@@ -365,6 +365,7 @@ mod alloc_families {
             priority: 7,
             deps: vec![TaskId::new_random()],
             same_robot_as_dep: false,
+            limits: Default::default(),
         }
     }
 

@@ -949,6 +949,7 @@ pub fn task(
         priority: 5,
         deps,
         same_robot_as_dep: false,
+        limits: Default::default(),
     }
 }
 

@@ -16,6 +16,7 @@ mod determinism;
 mod entropy;
 mod every_object;
 mod faults;
+mod limits;
 mod policy;
 mod progress;
 mod same_object;
