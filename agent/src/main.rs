@@ -41,7 +41,7 @@ struct Cli {
     #[arg(long, default_value = "vla", value_parser = ["scripted", "vla"])]
     policy: String,
     /// The policy's sidecar (the ONNX file lies beside it). Default:
-    /// `$FLOTILLA_MODEL`, else the committed `models/vla-v2.json` of the
+    /// `$FLOTILLA_MODEL`, else the committed `models/vla-v3.json` of the
     /// tree this binary was built from, else the container image's
     /// (`/opt/flotilla/models`).
     #[arg(long, value_name = "FILE")]

@@ -10,8 +10,8 @@ use std::collections::BTreeSet;
 
 /// Scores measured when the corpus was written (71.4 % and 69.7 %), before
 /// any change to the language: a change may raise these, never lower them.
-const FLOOR_TUNING: f64 = 71.4;
-const FLOOR_HELDOUT: f64 = 69.7;
+const FLOOR_TUNING: f64 = 78.9;
+const FLOOR_HELDOUT: f64 = 73.7;
 
 fn read(rel: &str) -> String {
     let p = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));

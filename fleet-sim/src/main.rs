@@ -143,7 +143,7 @@ struct Cli {
     #[arg(long, default_value_t = 5)]
     record_every: u32,
     /// Instead of one run: evaluate the learned policy whose sidecar this
-    /// is (models/vla-v2.json) against the scripted expert on `--episodes`
+    /// is (models/vla-v3.json) against the scripted expert on `--episodes`
     /// held-out seeded single-step missions per covered step, in
     /// `--scenario` (docs/policy.md, "Evaluation"); prints the table and
     /// figures, writes `--report` as JSON.

@@ -140,6 +140,13 @@ pub enum Class {
     ManufacturingNouns,
     /// inventory_nouns
     InventoryNouns,
+    /// How to do a step ("drive slowly"): skipped by the grammar.
+    MannerWords,
+    /// Manner phrases ("at full speed"): skipped by the grammar.
+    MannerPhrases,
+    /// A caution about people ("watch out for human-1"): skipped by the
+    /// grammar with the people it names; read by the constitution.
+    CautionPhrases,
 }
 
 #[derive(Deserialize)]
@@ -351,6 +358,9 @@ pub const ALL: &[Class] = &[
     Class::IsBefore,
     Class::ManufacturingNouns,
     Class::InventoryNouns,
+    Class::MannerWords,
+    Class::MannerPhrases,
+    Class::CautionPhrases,
 ];
 
 /// A word class read as a slice (`VERBS.contains(&w)`, `VERBS.iter()`),

@@ -16,7 +16,7 @@
 //! of the clause before. A step is `same_robot_as_dep` exactly when the
 //! robot doing it is carrying an object picked up earlier in the chain.
 
-use crate::lexicon::{Class, Words};
+use crate::lexicon::{Class, Phrases, Words};
 use crate::templates::{self, Template};
 use crate::vocab::{
     self, number, Vocabulary, DESTINATION_PREPOSITIONS, FILLERS, FILTER_PREPOSITIONS,
@@ -370,6 +370,14 @@ const ELLIPTIC_VERBS: &Words = &Words(Class::EllipticVerbs);
 
 /// Prepositions of motion an elliptic clause takes after its carried-over verb.
 const MOTION_PREPS: &Words = &Words(Class::MotionPreps);
+/// How to do a step ("slowly", "carefully"): skipped like fillers.
+const MANNER_WORDS: &Words = &Words(Class::MannerWords);
+/// Manner phrases ("at full speed"): skipped like fillers.
+const MANNER_PHRASES: &Phrases = &Phrases(Class::MannerPhrases);
+/// Cautions about people ("watch out for"), skipped with the people named.
+const CAUTION_PHRASES: &Phrases = &Phrases(Class::CautionPhrases);
+/// People and animals (the constitution's living words).
+const LIVING: &Words = &Words(Class::Living);
 
 fn dedup(v: Vec<usize>) -> Vec<usize> {
     let mut seen = BTreeSet::new();
@@ -409,15 +417,63 @@ impl<'a> Parser<'a> {
     // ---- words ---------------------------------------------------------
 
     fn is_filler(w: &str) -> bool {
-        FILLERS.contains(&w) || URGENT_WORDS.contains(&w)
+        FILLERS.contains(&w) || URGENT_WORDS.contains(&w) || MANNER_WORDS.contains(&w)
     }
 
-    /// Skips filler words (noting urgency words).
+    /// The length of the phrase of `phrases` that starts at `at`, if any.
+    fn phrase_at(&self, at: usize, phrases: &[&[&str]]) -> Option<usize> {
+        phrases
+            .iter()
+            .filter(|p| {
+                p.iter()
+                    .enumerate()
+                    .all(|(i, w)| self.toks.get(at + i).is_some_and(|t| t == w))
+            })
+            .map(|p| p.len())
+            .max()
+    }
+
+    /// A caution about people at `at` ("but watch out for human-1", "mind
+    /// the people"): its length with the people it names, if one is there.
+    fn caution_at(&self, at: usize) -> Option<usize> {
+        let start = at + usize::from(self.toks.get(at).is_some_and(|w| w == "but"));
+        let len = self.phrase_at(start, CAUTION_PHRASES)?;
+        let mut end = start + len;
+        let mut named = false;
+        while let Some(w) = self.toks.get(end).map(String::as_str) {
+            let living = LIVING.contains(&w);
+            let id_number = named && number(w).is_some();
+            if living || id_number || (!named && (w == "the" || w == "any" || w == "all")) {
+                named |= living;
+                end += 1;
+            } else if named
+                && matches!(w, "and" | "or")
+                && self
+                    .toks
+                    .get(end + 1)
+                    .is_some_and(|n| LIVING.contains(&n.as_str()) || n == "the")
+            {
+                end += 1;
+            } else {
+                break;
+            }
+        }
+        named.then_some(end - at)
+    }
+
+    /// Skips filler and manner words, manner phrases and cautions about
+    /// people (noting urgency words).
     fn skip(&mut self) {
         while let Some(w) = self.toks.get(self.pos) {
             if URGENT_WORDS.contains(&w.as_str()) {
                 self.urgent = true;
-            } else if !FILLERS.contains(&w.as_str()) {
+            } else if let Some(n) = self
+                .phrase_at(self.pos, MANNER_PHRASES)
+                .or_else(|| self.caution_at(self.pos))
+            {
+                self.pos += n;
+                continue;
+            } else if !Self::is_filler(w) {
                 break;
             }
             self.pos += 1;
@@ -634,6 +690,14 @@ impl<'a> Parser<'a> {
         match verb {
             "go" | "drive" | "navigate" | "head" | "travel" | "proceed" | "walk" | "come"
             | "visit" | "roll" | "run" => self.go(false),
+            // "hurry to the kitchen"; "rush the blue box over to shipping".
+            "hurry" | "rush" => {
+                if self.object_ahead() {
+                    self.put_clause(verb)
+                } else {
+                    self.go(false)
+                }
+            }
             "get" => {
                 if matches!(self.peek(), Some(w) if MOTION_PREPS.contains(&w) || w == "home") {
                     self.go(false)

@@ -322,6 +322,21 @@ impl Vocabulary {
         .flat_map(|l| l.iter())
         .map(|w| w.to_string())
         .collect();
+        // Manner words and phrases, cautions about people and the people
+        // they name: the grammar skips them; the constitution reads them.
+        known.extend(
+            [Class::MannerWords, Class::Living]
+                .iter()
+                .flat_map(|c| crate::lexicon::words(*c).iter())
+                .chain(
+                    [Class::MannerPhrases, Class::CautionPhrases]
+                        .iter()
+                        .flat_map(|c| crate::lexicon::phrases(*c).iter())
+                        .flat_map(|p| p.iter()),
+                )
+                .map(|w| w.to_string()),
+        );
+        known.insert("but".to_string());
         known.extend(
             templates::TEMPLATES
                 .iter()

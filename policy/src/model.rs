@@ -19,7 +19,7 @@ pub const SIDECAR_FORMAT: &str = "flotilla-policy";
 pub const SIDECAR_VERSION: u32 = 1;
 
 /// The committed model's sidecar, in `models/`.
-pub const SHIPPED_MODEL: &str = "vla-v2.json";
+pub const SHIPPED_MODEL: &str = "vla-v3.json";
 /// Where the container image keeps the models (deploy/stage.sh).
 pub const IMAGE_MODELS: &str = "/opt/flotilla/models";
 
@@ -175,7 +175,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 impl Policy {
-    /// Loads the sidecar at `sidecar` (`models/vla-v2.json`) and the ONNX
+    /// Loads the sidecar at `sidecar` (`models/vla-v3.json`) and the ONNX
     /// file it names (beside it), checks both against the contract and
     /// makes the model runnable.
     pub fn load(sidecar: &Path) -> Result<Policy, PolicyError> {

@@ -1,4 +1,4 @@
-//! The committed model (`models/vla-v2.*`) against the contract: it loads,
+//! The committed model (`models/vla-v3.*`) against the contract: it loads,
 //! its stored inputs give its stored outputs under tract, and a missing,
 //! corrupt or mismatched model is refused with an error that names what
 //! the contract expects.
@@ -12,7 +12,7 @@ fn models() -> PathBuf {
 }
 
 fn sidecar() -> PathBuf {
-    models().join("vla-v2.json")
+    models().join("vla-v3.json")
 }
 
 /// A scratch copy of the committed model, to spoil.
@@ -20,7 +20,7 @@ fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("flotilla-policy-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch dir");
-    for f in ["vla-v2.json", "vla-v2.onnx"] {
+    for f in ["vla-v3.json", "vla-v3.onnx"] {
         std::fs::copy(models().join(f), dir.join(f)).expect("copy the model");
     }
     dir
@@ -28,7 +28,7 @@ fn scratch(name: &str) -> PathBuf {
 
 #[test]
 fn the_committed_model_loads_and_covers_its_steps() {
-    let p = Policy::load(&sidecar()).expect("models/vla-v2.json loads");
+    let p = Policy::load(&sidecar()).expect("models/vla-v3.json loads");
     assert!(p.covers("navigate") && p.covers("look_for") && p.covers("pick_up"));
     assert!(!p.covers("place"));
     // Known and unknown words.
@@ -39,7 +39,7 @@ fn the_committed_model_loads_and_covers_its_steps() {
 #[test]
 fn stored_inputs_give_the_stored_outputs_under_tract() {
     let p = Policy::load(&sidecar()).expect("loads");
-    let text = std::fs::read_to_string(models().join("vla-v2.testvec.json")).expect("testvec");
+    let text = std::fs::read_to_string(models().join("vla-v3.testvec.json")).expect("testvec");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     let tol = v["tolerance"].as_f64().expect("tolerance") as f32;
     let vectors = v["vectors"].as_array().expect("vectors");
@@ -90,12 +90,12 @@ fn a_missing_model_is_refused_naming_the_file() {
 #[test]
 fn a_corrupt_model_is_refused_by_its_checksum() {
     let dir = scratch("corrupt");
-    let onnx = dir.join("vla-v2.onnx");
+    let onnx = dir.join("vla-v3.onnx");
     let mut bytes = std::fs::read(&onnx).expect("read");
     let k = bytes.len() / 2;
     bytes[k] ^= 0x5a;
     std::fs::write(&onnx, &bytes).expect("write");
-    let e = Policy::load(&dir.join("vla-v2.json")).expect_err("corrupt");
+    let e = Policy::load(&dir.join("vla-v3.json")).expect_err("corrupt");
     assert!(matches!(e, PolicyError::Checksum { .. }), "{e}");
     assert!(e.to_string().contains("corrupt"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -105,8 +105,8 @@ fn a_corrupt_model_is_refused_by_its_checksum() {
 fn a_model_that_is_not_onnx_is_refused_naming_the_inputs_expected() {
     let dir = scratch("garbage");
     let junk = b"this is not an onnx model".to_vec();
-    std::fs::write(dir.join("vla-v2.onnx"), &junk).expect("write");
-    let side = dir.join("vla-v2.json");
+    std::fs::write(dir.join("vla-v3.onnx"), &junk).expect("write");
+    let side = dir.join("vla-v3.json");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&side).expect("read")).expect("json");
     v["onnx_sha256"] = serde_json::Value::String(sha256_hex(&junk));
@@ -120,7 +120,7 @@ fn a_model_that_is_not_onnx_is_refused_naming_the_inputs_expected() {
 #[test]
 fn a_sidecar_of_other_shapes_is_refused_naming_the_contract() {
     let dir = scratch("shapes");
-    let side = dir.join("vla-v2.json");
+    let side = dir.join("vla-v3.json");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&side).expect("read")).expect("json");
     v["inputs"][0]["shape"] = serde_json::json!([1, 3, 64, 64]);

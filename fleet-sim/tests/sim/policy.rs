@@ -1,4 +1,4 @@
-//! The committed learned policy (`models/vla-v2`) in closed loop on the
+//! The committed learned policy (`models/vla-v3`) in closed loop on the
 //! fleet simulation, one held-out case per covered step, in the warehouse:
 //! the world's record says the step was done, the policy drove (not just
 //! the expert beside it), nobody was hit.
@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 fn setup() -> Arc<VlaSetup> {
-    let side = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/vla-v2.json");
+    let side = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/vla-v3.json");
     Arc::new(VlaSetup::new(
         flotilla_policy::model::Policy::load(&side).expect("the committed model loads"),
     ))

@@ -14,7 +14,7 @@ use std::time::Instant;
 #[command(version, about)]
 struct Cli {
     /// The policy's sidecar.
-    #[arg(long, default_value = "models/vla-v2.json")]
+    #[arg(long, default_value = "models/vla-v3.json")]
     model: PathBuf,
     /// Timed runs (after 200 warm-up runs).
     #[arg(long, default_value_t = 5000)]
