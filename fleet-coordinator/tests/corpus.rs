@@ -8,10 +8,11 @@ use flotilla_fleet_coordinator::corpus::{self, Case, ExpectKind};
 use flotilla_protocol::scenario::Scenario;
 use std::collections::BTreeSet;
 
-/// Scores measured when the corpus was written (71.4 % and 69.7 %), before
-/// any change to the language: a change may raise these, never lower them.
+/// Scores measured when the corpus was written were 71.4 % and 69.7 %,
+/// before any change to the language; these are the latest (105 of 133,
+/// 56 of 76, rounded down): a change may raise them, never lower them.
 const FLOOR_TUNING: f64 = 78.9;
-const FLOOR_HELDOUT: f64 = 73.7;
+const FLOOR_HELDOUT: f64 = 73.6;
 
 fn read(rel: &str) -> String {
     let p = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));

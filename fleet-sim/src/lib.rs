@@ -37,3 +37,17 @@ pub mod sim;
 pub mod soak;
 
 pub use sim::{FleetSim, Report, SimConfig, SimError};
+
+/// Helpers the unit tests share.
+#[cfg(test)]
+pub(crate) mod testkit {
+    use flotilla_protocol::scenario::Scenario;
+
+    /// The shipped warehouse.
+    pub fn warehouse() -> Scenario {
+        sim_world::scenario_file::load(
+            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
+        )
+        .expect("the shipped warehouse loads")
+    }
+}

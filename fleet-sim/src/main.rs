@@ -804,6 +804,7 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
         let json = serde_json::json!({
             "sidecar": sidecar.display().to_string(),
             "scenario": probe.scenario.name,
+            "randomised": cli.randomise,
             "episodes_per_step": cli.episodes,
             "outcomes": outcomes,
             "inference": { "tract": tract, "onnxruntime": ort, "threads": 1 },

@@ -80,18 +80,6 @@ fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-/// Distance from `p` to the segment `a`–`b`.
-fn to_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    dist(p, [a[0] + t * dx, a[1] + t * dy])
-}
-
 /// The distance from `p` to the nearest person's path.
 fn to_paths(s: &Scenario, p: [f32; 2]) -> f32 {
     let mut best = f32::INFINITY;
@@ -104,7 +92,7 @@ fn to_paths(s: &Scenario, p: [f32; 2]) -> f32 {
             } else {
                 a
             };
-            best = best.min(to_segment(p, a, b));
+            best = best.min(crate::fleet::segment_distance(p, a, b));
         }
     }
     best
@@ -375,12 +363,7 @@ pub fn randomise(s: &Scenario, how: &Randomise, seed: u64) -> (Scenario, Drawn) 
 mod tests {
     use super::*;
 
-    fn warehouse() -> Scenario {
-        sim_world::scenario_file::load(
-            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
-        )
-        .expect("the shipped warehouse loads")
-    }
+    use crate::testkit::warehouse;
 
     #[test]
     fn a_randomised_warehouse_repeats_per_seed_and_differs_between_seeds() {

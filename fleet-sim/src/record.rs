@@ -657,12 +657,7 @@ mod tests {
     use flotilla_agent::config::FleetConfig;
     use std::time::Duration;
 
-    fn warehouse() -> Scenario {
-        sim_world::scenario_file::load(
-            &sim_world::scenario_file::shipped_dir().join("warehouse.json"),
-        )
-        .expect("the shipped warehouse loads")
-    }
+    use crate::testkit::warehouse;
 
     #[test]
     fn instructions_use_the_scenario_s_words() {
