@@ -204,7 +204,7 @@ impl<'a> Space<'a> {
 
 /// A new scenario drawn from `s` with `seed`, and what was changed.
 pub fn randomise(s: &Scenario, how: &Randomise, seed: u64) -> (Scenario, Drawn) {
-    let mut rng = SplitMix64::new(seed ^ 0x5EED_0F_0B1EC7);
+    let mut rng = SplitMix64::new(seed ^ 0x5EED_0F0B_1EC7);
     let space = Space::new(s);
     let mut out = s.clone();
     let mut drawn = Drawn::default();
