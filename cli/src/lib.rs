@@ -475,6 +475,15 @@ pub mod client {
                 }
             );
         }
+        // A modified mission: what the constitutional check changed, and
+        // the caps the robots hold while they do it.
+        if let Some(v) = view
+            .verdict
+            .as_ref()
+            .filter(|v| v.verdict == flotilla_protocol::verdict::Verdict::Modify)
+        {
+            println!("  {}", v.reason);
+        }
     }
 
     fn flotilla_protocol_describe(spec: &flotilla_protocol::alloc::TaskSpec) -> String {
