@@ -204,13 +204,23 @@ impl VlaController {
         let held = g
             .waypoint
             .is_some_and(|w| (w[0] - input.me.pose.x).hypot(w[1] - input.me.pose.y) < 0.05);
-        if held {
+        // Held near a person (the gate slows or stops every controller
+        // there, the expert too): not the policy's stall either.
+        let near_person = input.world.humans.iter().any(|h| {
+            (h.pose.x - input.me.pose.x).hypot(h.pose.y - input.me.pose.y) < PERSON_HOLD_M
+        });
+        if held || near_person {
             self.best_at = Some(now);
             return false;
         }
         now - at > STALL_S
     }
 }
+
+/// Within this distance of a person (centre to centre, m) a step that
+/// makes no progress is the gate's doing (rule 3b caps the speed within
+/// 1.5 m of a person's hull), not the policy's stall.
+const PERSON_HOLD_M: f32 = 2.0;
 
 impl Controller for VlaController {
     fn name(&self) -> &'static str {

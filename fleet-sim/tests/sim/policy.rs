@@ -60,3 +60,20 @@ fn the_policy_finds_the_named_object_in_a_held_out_case() {
     // As for the pick-up: a case where the policy turns to face the object.
     closed_loop(Action::LookFor, HELD_OUT_SEED_BASE + 100_009);
 }
+
+#[test]
+fn a_policy_held_back_by_a_pacing_person_is_not_taken_for_stalled() {
+    // Evaluation case 1 100 013 in a randomised world: the robot is sent
+    // down the rack-b/rack-c aisle while human-1 paces it, and the gate
+    // holds it back. Counted as the policy's stall, it fell back to the
+    // expert (and arrived too late); held near a person, it is not.
+    let seed = HELD_OUT_SEED_BASE + 100_013;
+    let mut cfg = common::config(seed, None);
+    cfg.randomise(&fleet_sim::randomise::Randomise::default());
+    let case = eval::case(&cfg.scenario, Action::Navigate, seed).expect("a case");
+    assert_eq!(case.text, "Go to the shelf-c", "the pinned case moved");
+    let o = eval::run(cfg, &case, Some(setup()), Duration::from_secs(120)).expect("runs");
+    assert_eq!(o.collisions, 0);
+    assert_eq!(o.fallbacks, 0, "fell back: {o:?}");
+    assert!(o.success, "{:?}: {} ({:?})", case.text, o.mission, o);
+}
