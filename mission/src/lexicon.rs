@@ -267,11 +267,12 @@ pub fn parse(text: &str) -> Result<HashMap<Class, Loaded>, LexiconError> {
     Ok(out)
 }
 
-/// The compiled-in lexicon, loaded once.
-pub fn get() -> &'static HashMap<Class, Loaded> {
-    static LEX: OnceLock<HashMap<Class, Loaded>> = OnceLock::new();
+/// The compiled-in lexicon, loaded once, indexed by `Class as usize` (the
+/// readers ask it on the parser's every word: no hashing there).
+pub fn get() -> &'static [Loaded] {
+    static LEX: OnceLock<Vec<Loaded>> = OnceLock::new();
     LEX.get_or_init(|| match parse(LEXICON_JSON) {
-        Ok(l) => l,
+        Ok(mut l) => ALL.iter().filter_map(|c| l.remove(c)).collect(),
         // The file is compiled in and checked by this module's tests: a
         // failure here is a defect of the build, not of any input.
         Err(e) => panic!("{e}"),
@@ -280,23 +281,20 @@ pub fn get() -> &'static HashMap<Class, Loaded> {
 
 /// The words of `class`, in the file's order.
 pub fn words(class: Class) -> &'static [&'static str] {
-    get().get(&class).map(|l| l.words).unwrap_or(&[])
+    get().get(class as usize).map(|l| l.words).unwrap_or(&[])
 }
 
 /// The phrases of `class`, in the file's order.
 pub fn phrases(class: Class) -> &'static [&'static [&'static str]] {
-    get().get(&class).map(|l| l.phrases).unwrap_or(&[])
+    get().get(class as usize).map(|l| l.phrases).unwrap_or(&[])
 }
 
 /// Every class `word` is listed in.
 pub fn classes_of(word: &str) -> Vec<Class> {
-    let mut v: Vec<Class> = get()
-        .iter()
-        .filter(|(_, l)| l.words.contains(&word))
-        .map(|(c, _)| *c)
-        .collect();
-    v.sort();
-    v
+    ALL.iter()
+        .copied()
+        .filter(|c| words(*c).contains(&word))
+        .collect()
 }
 
 /// Every class, in the file's order.
@@ -394,6 +392,11 @@ mod tests {
     fn the_shipped_lexicon_loads_with_every_class_once() {
         let lex = parse(LEXICON_JSON).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(lex.len(), ALL.len());
+        // `get` indexes by the discriminant: ALL is in declaration order.
+        for (i, c) in ALL.iter().enumerate() {
+            assert_eq!(*c as usize, i, "{c:?} out of order in ALL");
+        }
+        assert_eq!(get().len(), ALL.len());
         for c in ALL {
             let l = &lex[c];
             assert!(!l.doc.is_empty(), "{c:?} says nothing about itself");
