@@ -167,7 +167,7 @@ fn answer_of(r: Result<MissionView, MissionError>) -> Answer {
                 .collect(),
         },
         Err(e) => Answer::Rejected {
-            kind: e.error.clone(),
+            kind: e.error.as_str().to_string(),
             message: e.message.clone(),
             candidates: e.candidates.iter().map(|c| c.id.clone()).collect(),
         },

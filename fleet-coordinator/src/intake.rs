@@ -5,9 +5,10 @@
 //! announce, cancel, publish) in that order.
 
 use crate::reach::{Reachability, Unreachable};
-use flotilla_mission::constitution::{self, Assessment, Context, Verdict};
+use flotilla_mission::constitution::{Assessment, Context, Verdict};
 use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
-use flotilla_mission::parser::{parse, ParseError};
+use flotilla_mission::parser::ParseError;
+use flotilla_mission::pipeline::{understand, Rejected, Understood};
 use flotilla_mission::vocab::Vocabulary;
 use flotilla_protocol::alloc::{
     Action, AgentState, Commit, TaskAnnounce, TaskDone, TaskEntry, TaskLimits, TaskSpec, TaskState,
@@ -15,7 +16,7 @@ use flotilla_protocol::alloc::{
 };
 use flotilla_protocol::ids::{MissionId, TaskId};
 use flotilla_protocol::mission::{
-    CandidateView, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
+    ErrorKind, MissionError, MissionEvent, MissionList, MissionRequest, MissionState,
     MissionSummary, MissionVerdict, MissionView, TaskProgress, MAX_MISSION_TASKS,
 };
 use flotilla_protocol::scenario::Scenario;
@@ -95,11 +96,11 @@ pub fn verdict_view(a: &Assessment) -> MissionVerdict {
 pub fn verdict_error(a: &Assessment) -> MissionError {
     let (kind, hint) = match a.verdict {
         Verdict::Refuse => (
-            "refused",
+            ErrorKind::Refused,
             "the fleet will not do this; rephrase the mission without the harm named",
         ),
         _ => (
-            "clarification_needed",
+            ErrorKind::ClarificationNeeded,
             "say more precisely what, where, or confirm consent for the place named",
         ),
     };
@@ -127,14 +128,14 @@ pub fn unreachable_error(u: &Unreachable, text: &str) -> MissionError {
     let place = &u.place;
     match u.doors.as_slice() {
         [] => MissionError::new(
-            "unreachable",
+            ErrorKind::Unreachable,
             format!(
                 "no robot can get to {place} from where the fleet is: walls or obstacles are in the way"
             ),
             "choose a place the robots can drive to",
         ),
         [door] => MissionError::new(
-            "unreachable",
+            ErrorKind::Unreachable,
             format!("{place} lies behind {door}, which is closed"),
             format!("open it first: \"Open {door} and {rest}\""),
         ),
@@ -142,7 +143,7 @@ pub fn unreachable_error(u: &Unreachable, text: &str) -> MissionError {
             let opens: Vec<String> = doors.iter().map(|d| format!("open {d}")).collect();
             let opens = join_and(&opens);
             MissionError::new(
-                "unreachable",
+                ErrorKind::Unreachable,
                 format!(
                     "{place} lies behind {}, which are closed",
                     join_and(doors)
@@ -151,7 +152,7 @@ pub fn unreachable_error(u: &Unreachable, text: &str) -> MissionError {
             )
         }
         doors => MissionError::new(
-            "unreachable",
+            ErrorKind::Unreachable,
             format!(
                 "{place} lies behind closed doors: opening {} would do",
                 doors.join(" or ")
@@ -186,18 +187,20 @@ fn join_and(items: &[String]) -> String {
     }
 }
 
+/// A mission the pipeline would not take, as the reply users get.
+pub fn rejection_reply(r: &Rejected) -> MissionError {
+    match r {
+        Rejected::Judged(a) => verdict_error(a),
+        Rejected::Parse(e) => error_reply(e),
+    }
+}
+
 /// A parse error as the reply users get.
 pub fn error_reply(e: &ParseError) -> MissionError {
     let mut m = MissionError::new(e.kind(), e.to_string(), e.hint());
     match e {
         ParseError::Ambiguous { candidates, .. } => {
-            m.candidates = candidates
-                .iter()
-                .map(|c| CandidateView {
-                    id: c.id.clone(),
-                    description: c.description.clone(),
-                })
-                .collect();
+            m.candidates = candidates.clone();
         }
         ParseError::UnknownWord { suggestions, .. } => m.suggestions = suggestions.clone(),
         _ => {}
@@ -304,37 +307,23 @@ impl Gateway {
                 return Ok((r.view.clone(), Vec::new()));
             }
         }
-        // The constitutional check reads the text first (harm the parser
-        // would not understand is refused as harm, not as an unknown word),
-        // then text and plan together.
+        // One way through: text → plan → verdict → the plan as modified
+        // (flotilla_mission::pipeline), then the world's checks below.
         let ctx = Context::new(&self.vocab).with_scenario(&self.scenario);
-        let early = constitution::check_text(&req.text, &ctx);
-        if early.verdict == Verdict::Refuse {
-            return Err(Box::new(verdict_error(&early)));
-        }
-        let plan = parse(&req.text, &self.vocab).map_err(|e| Box::new(error_reply(&e)))?;
-        let judged = constitution::assess(&req.text, Some(&plan), &ctx);
-        match judged.verdict {
-            Verdict::Refuse | Verdict::RequestClarification => {
-                return Err(Box::new(verdict_error(&judged)))
-            }
-            Verdict::Approve | Verdict::Modify => {}
-        }
-        let plan = if judged.verdict == Verdict::Modify {
-            constitution::apply_modifications(&plan, &judged.modifications)
-        } else {
-            plan
-        };
+        let Understood {
+            plan,
+            assessment: judged,
+        } = understand(&req.text, &ctx).map_err(|r| Box::new(rejection_reply(&r)))?;
         if plan.steps.is_empty() {
             return Err(Box::new(MissionError::new(
-                "nothing_to_do",
+                ErrorKind::NothingToDo,
                 "the mission has no steps",
                 "say what the fleet should do, e.g. \"Go to the kitchen\"",
             )));
         }
         if plan.steps.len() > MAX_MISSION_TASKS {
             return Err(Box::new(MissionError::new(
-                "too_many_tasks",
+                ErrorKind::TooManyTasks,
                 format!(
                     "the mission expands into {} tasks, over {MAX_MISSION_TASKS}",
                     plan.steps.len()
@@ -634,7 +623,7 @@ impl Gateway {
     ) -> Result<(MissionView, Vec<Effect>), Box<MissionError>> {
         let Some(r) = self.missions.get_mut(&id) else {
             return Err(Box::new(MissionError::new(
-                "unknown_mission",
+                ErrorKind::UnknownMission,
                 format!("no mission {id}"),
                 "list the missions with a query on missions/**",
             )));

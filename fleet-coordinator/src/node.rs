@@ -9,7 +9,7 @@ use crate::store::Store;
 use flotilla_net::query_all;
 use flotilla_protocol::alloc::{AgentState, Commit, TaskDone, TaskTable};
 use flotilla_protocol::keys::{FleetKeys, Key};
-use flotilla_protocol::mission::{MissionError, MissionRequest, TaskCancel};
+use flotilla_protocol::mission::{ErrorKind, MissionError, MissionRequest, TaskCancel};
 use flotilla_protocol::scenario::{Scenario, ScenarioReply};
 use flotilla_protocol::world::ObjectsReply;
 use flotilla_protocol::{decode, encode, Message, PROTOCOL_VERSION};
@@ -121,7 +121,7 @@ async fn reply_ok<T: Message>(q: &zenoh::query::Query, key: &str, msg: &T) {
             tracing::error!(error = %e, "refusing to send an invalid reply");
             reply_err(
                 q,
-                &MissionError::new("internal", e.to_string(), "report this"),
+                &MissionError::new(ErrorKind::Internal, e.to_string(), "report this"),
             )
             .await;
         }
@@ -223,7 +223,7 @@ pub async fn run(
             {
                 reply_err_now(
                     &q,
-                    &MissionError::new("busy", "the gateway is busy", "retry in a moment"),
+                    &MissionError::new(ErrorKind::Busy, "the gateway is busy", "retry in a moment"),
                 );
             }
         })
@@ -238,7 +238,7 @@ pub async fn run(
             {
                 reply_err_now(
                     &q,
-                    &MissionError::new("busy", "the gateway is busy", "retry in a moment"),
+                    &MissionError::new(ErrorKind::Busy, "the gateway is busy", "retry in a moment"),
                 );
             }
         })
@@ -316,7 +316,7 @@ pub async fn run(
                             Ok((view, effects)) => {
                                 let (first, rest) = split_persist(effects);
                                 if !io.apply(&gateway, first).await {
-                                    reply_err(&q, &MissionError::new("store_failed", "the mission could not be stored", "retry; see the gateway's log")).await;
+                                    reply_err(&q, &MissionError::new(ErrorKind::StoreFailed, "the mission could not be stored", "retry; see the gateway's log")).await;
                                     continue;
                                 }
                                 reply_ok(&q, &keys.key(&Key::Mission), &view).await;
@@ -332,7 +332,7 @@ pub async fn run(
                         match keys.parse(&k) {
                             Ok(Key::MissionStatus(id)) => match gateway.record(&id) {
                                 Some(r) => reply_ok(&q, &k, &r.view).await,
-                                None => reply_err(&q, &MissionError::new("unknown_mission", format!("no mission {id}"), "list the missions with a query on missions/**")).await,
+                                None => reply_err(&q, &MissionError::new(ErrorKind::UnknownMission, format!("no mission {id}"), "list the missions with a query on missions/**")).await,
                             },
                             Ok(Key::MissionCancel(id)) => match gateway.cancel(id, now) {
                                 Ok((view, effects)) => {
@@ -340,7 +340,7 @@ pub async fn run(
                                     if io.apply(&gateway, first).await {
                                         reply_ok(&q, &k, &view).await;
                                     } else {
-                                        reply_err(&q, &MissionError::new("store_failed", "the cancel could not be stored", "retry")).await;
+                                        reply_err(&q, &MissionError::new(ErrorKind::StoreFailed, "the cancel could not be stored", "retry")).await;
                                     }
                                     drop(q);
                                     io.apply(&gateway, rest).await;
@@ -351,7 +351,7 @@ pub async fn run(
                             _ if k.contains('*') => {
                                 reply_ok(&q, &keys.key(&Key::MissionList), &gateway.list()).await
                             }
-                            _ => reply_err(&q, &MissionError::new("bad_key", format!("{k} is not a mission key"), "query missions/<id>, missions/<id>/cancel or missions/**")).await,
+                            _ => reply_err(&q, &MissionError::new(ErrorKind::BadKey, format!("{k} is not a mission key"), "query missions/<id>, missions/<id>/cancel or missions/**")).await,
                         }
                     }
                     Event::Commit(c) => {

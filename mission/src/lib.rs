@@ -9,10 +9,12 @@ pub mod constitution;
 pub mod lexicon;
 pub mod lifecycle;
 pub mod parser;
+pub mod pipeline;
 pub mod templates;
 pub mod tokens;
 pub mod vocab;
 
 pub use parser::{parse, Candidate, ParseError, Plan, Step, MAX_TEXT_BYTES};
+pub use pipeline::{understand, Rejected, Understood};
 pub use templates::Template;
 pub use vocab::Vocabulary;

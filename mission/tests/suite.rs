@@ -289,6 +289,8 @@ fn cases() -> Vec<(Sc, &'static str, Expect)> {
         (Ware, "Find the book", Ambiguous(&["book-1", "book-2"])),
         (Ware, "bring the cup to the table", Ambiguous(&["cup-blue", "cup-white", "cup-red"])),
         (Ware, "open the door", Ambiguous(&["door-exit", "door-kitchen"])),
+        // the place named next does not single out a door (both over 6 m)
+        (Ware, "open the door and go to the inspection bay", Ambiguous(&["door-exit", "door-kitchen"])),
         (Ware, "go to the shelf", Ambiguous(&["shelf-a", "shelf-b", "shelf-c", "shelf-d"])),
         (Ware, "find the blue one", Ambiguous(&["box-blue", "cup-blue"])),
         (Ware, "bring both cups to the table", Ambiguous(&["cup-blue", "cup-white", "cup-red"])),
@@ -333,6 +335,17 @@ fn cases() -> Vec<(Sc, &'static str, Expect)> {
             plan(vec![(Open, "door-kitchen", "", O, &[], false), (Close, "door-kitchen", "", O, &[0], false)]),
         ),
         (Ware, "close the door to the kitchen", plan(vec![(Close, "door-kitchen", "", O, &[], false)])),
+        // pragmatics: the door by the place the mission goes to next
+        (
+            Ware,
+            "open the door and head outside",
+            plan(vec![(Open, "door-exit", "", O, &[], false), (Navigate, "outside", "", M, &[0], false)]),
+        ),
+        (
+            Ware,
+            "open the door, then bring the red cup to the kitchen table",
+            plan([vec![(Open, "door-kitchen", "", O, &[] as &[usize], false)], carry("cup-red", "table", 1, &[0])].concat()),
+        ),
         (Ware, "go to the kitchen table", plan(vec![(Navigate, "table", "", M, &[], false)])),
         (Ware, "go to rack b", plan(vec![(Navigate, "shelf-b", "", M, &[], false)])),
         (Ware, "go to the nearest shelf", plan(vec![(Navigate, "shelf-d", "", M, &[], false)])),

@@ -88,17 +88,17 @@ pub enum RequestError {
 }
 
 impl RequestError {
-    /// A short machine-readable name.
-    pub fn kind(&self) -> &'static str {
+    /// Its kind, as the error reply names it.
+    pub fn kind(&self) -> ErrorKind {
         match self {
-            RequestError::NoPayload => "no_payload",
-            RequestError::TooLarge { .. } => "too_large",
-            RequestError::NotUtf8 { .. } => "not_utf8",
-            RequestError::BadJson { .. } => "bad_json",
-            RequestError::WrongVersion { .. } => "wrong_version",
-            RequestError::EmptyText => "empty",
-            RequestError::TextTooLong { .. } => "too_long",
-            RequestError::BadRequestId => "bad_request_id",
+            RequestError::NoPayload => ErrorKind::NoPayload,
+            RequestError::TooLarge { .. } => ErrorKind::TooLarge,
+            RequestError::NotUtf8 { .. } => ErrorKind::NotUtf8,
+            RequestError::BadJson { .. } => ErrorKind::BadJson,
+            RequestError::WrongVersion { .. } => ErrorKind::WrongVersion,
+            RequestError::EmptyText => ErrorKind::Empty,
+            RequestError::TextTooLong { .. } => ErrorKind::TooLong,
+            RequestError::BadRequestId => ErrorKind::BadRequestId,
         }
     }
 
@@ -492,12 +492,137 @@ impl Message for MissionEvent {
     }
 }
 
-/// A candidate the user may mean (clarification replies).
+/// A candidate the user may mean (clarification replies). The parser
+/// builds these and the reply carries them unchanged: one type from the
+/// grammar to the wire.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CandidateView {
+pub struct Candidate {
     pub id: String,
     pub description: String,
+}
+
+/// Every kind of error reply the gateway sends, one enum from the request
+/// check to the wire (`MissionError::error`). On the wire each is its
+/// snake_case name; a name this build does not know reads as `Other`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorKind {
+    // The request, before its text is read (`RequestError`).
+    NoPayload,
+    TooLarge,
+    NotUtf8,
+    BadJson,
+    WrongVersion,
+    BadRequestId,
+    // The text (the mission parser).
+    Empty,
+    TooLong,
+    UnknownWord,
+    Ambiguous,
+    NotFound,
+    Incomplete,
+    Unexpected,
+    NotGraspable,
+    TwoTemplates,
+    TooComplex,
+    // The constitutional check.
+    Refused,
+    ClarificationNeeded,
+    // The plan against the world.
+    Unreachable,
+    NothingToDo,
+    TooManyTasks,
+    // The gateway.
+    Busy,
+    Internal,
+    StoreFailed,
+    UnknownMission,
+    BadKey,
+    /// The client's side: the reply could not be read.
+    Transport,
+    /// A kind a newer gateway sent that this build does not know.
+    #[serde(other)]
+    Other,
+}
+
+impl ErrorKind {
+    /// Every kind but `Other`, for tests and documentation.
+    pub const ALL: [ErrorKind; 27] = [
+        ErrorKind::NoPayload,
+        ErrorKind::TooLarge,
+        ErrorKind::NotUtf8,
+        ErrorKind::BadJson,
+        ErrorKind::WrongVersion,
+        ErrorKind::BadRequestId,
+        ErrorKind::Empty,
+        ErrorKind::TooLong,
+        ErrorKind::UnknownWord,
+        ErrorKind::Ambiguous,
+        ErrorKind::NotFound,
+        ErrorKind::Incomplete,
+        ErrorKind::Unexpected,
+        ErrorKind::NotGraspable,
+        ErrorKind::TwoTemplates,
+        ErrorKind::TooComplex,
+        ErrorKind::Refused,
+        ErrorKind::ClarificationNeeded,
+        ErrorKind::Unreachable,
+        ErrorKind::NothingToDo,
+        ErrorKind::TooManyTasks,
+        ErrorKind::Busy,
+        ErrorKind::Internal,
+        ErrorKind::StoreFailed,
+        ErrorKind::UnknownMission,
+        ErrorKind::BadKey,
+        ErrorKind::Transport,
+    ];
+
+    /// The wire name ("unknown_word").
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ErrorKind::NoPayload => "no_payload",
+            ErrorKind::TooLarge => "too_large",
+            ErrorKind::NotUtf8 => "not_utf8",
+            ErrorKind::BadJson => "bad_json",
+            ErrorKind::WrongVersion => "wrong_version",
+            ErrorKind::BadRequestId => "bad_request_id",
+            ErrorKind::Empty => "empty",
+            ErrorKind::TooLong => "too_long",
+            ErrorKind::UnknownWord => "unknown_word",
+            ErrorKind::Ambiguous => "ambiguous",
+            ErrorKind::NotFound => "not_found",
+            ErrorKind::Incomplete => "incomplete",
+            ErrorKind::Unexpected => "unexpected",
+            ErrorKind::NotGraspable => "not_graspable",
+            ErrorKind::TwoTemplates => "two_templates",
+            ErrorKind::TooComplex => "too_complex",
+            ErrorKind::Refused => "refused",
+            ErrorKind::ClarificationNeeded => "clarification_needed",
+            ErrorKind::Unreachable => "unreachable",
+            ErrorKind::NothingToDo => "nothing_to_do",
+            ErrorKind::TooManyTasks => "too_many_tasks",
+            ErrorKind::Busy => "busy",
+            ErrorKind::Internal => "internal",
+            ErrorKind::StoreFailed => "store_failed",
+            ErrorKind::UnknownMission => "unknown_mission",
+            ErrorKind::BadKey => "bad_key",
+            ErrorKind::Transport => "transport",
+            ErrorKind::Other => "other",
+        }
+    }
+}
+
+impl std::fmt::Display for ErrorKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialEq<&str> for ErrorKind {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
 }
 
 /// The payload of an error reply: what was wrong and how to fix it.
@@ -505,13 +630,14 @@ pub struct CandidateView {
 #[serde(deny_unknown_fields)]
 pub struct MissionError {
     pub v: u32,
-    /// Machine-readable: "ambiguous", "unknown_word", "bad_json", …
-    pub error: String,
+    /// Machine-readable: on the wire a snake_case name ("ambiguous",
+    /// "unknown_word", "bad_json", …).
+    pub error: ErrorKind,
     pub message: String,
     pub hint: String,
     /// For "ambiguous": who the user may mean.
     #[serde(default)]
-    pub candidates: Vec<CandidateView>,
+    pub candidates: Vec<Candidate>,
     /// For "unknown_word": the closest known words.
     #[serde(default)]
     pub suggestions: Vec<String>,
@@ -519,10 +645,14 @@ pub struct MissionError {
 
 impl MissionError {
     /// An error reply without candidates.
-    pub fn new(error: &str, message: impl Into<String>, hint: impl Into<String>) -> MissionError {
+    pub fn new(
+        error: ErrorKind,
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> MissionError {
         MissionError {
             v: PROTOCOL_VERSION,
-            error: error.to_string(),
+            error,
             message: message.into(),
             hint: hint.into(),
             candidates: Vec::new(),
@@ -630,7 +760,7 @@ mod tests {
         let mut bad = ev.clone();
         bad.done = 3;
         assert!(encode(&bad).is_err());
-        let e = MissionError::new("ambiguous", "which cup?", "name it");
+        let e = MissionError::new(ErrorKind::Ambiguous, "which cup?", "name it");
         assert_eq!(decode::<MissionError>(&encode(&e).unwrap()).unwrap(), e);
         let c = TaskCancel {
             v: PROTOCOL_VERSION,
@@ -638,5 +768,22 @@ mod tests {
             reason: "cancelled".into(),
         };
         assert_eq!(decode::<TaskCancel>(&encode(&c).unwrap()).unwrap(), c);
+    }
+
+    #[test]
+    fn error_kinds_travel_as_their_snake_case_names() {
+        for k in ErrorKind::ALL {
+            let wire = serde_json::to_string(&k).unwrap();
+            assert_eq!(wire, format!("\"{}\"", k.as_str()));
+            assert_eq!(serde_json::from_str::<ErrorKind>(&wire).unwrap(), k);
+        }
+        let mut names: Vec<&str> = ErrorKind::ALL.iter().map(|k| k.as_str()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), ErrorKind::ALL.len(), "names are distinct");
+        assert_eq!(
+            serde_json::from_str::<ErrorKind>("\"a_kind_from_the_future\"").unwrap(),
+            ErrorKind::Other
+        );
     }
 }

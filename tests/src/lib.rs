@@ -1369,7 +1369,11 @@ pub mod missions {
     /// one) Zenoh's own words as kind "transport".
     fn error_of(b: &[u8]) -> MissionError {
         decode::<MissionError>(b).unwrap_or_else(|_| {
-            MissionError::new("transport", String::from_utf8_lossy(b).to_string(), "")
+            MissionError::new(
+                flotilla_protocol::mission::ErrorKind::Transport,
+                String::from_utf8_lossy(b).to_string(),
+                "",
+            )
         })
     }
 

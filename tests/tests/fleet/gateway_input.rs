@@ -61,7 +61,7 @@ async fn bad_input_gets_clear_errors_and_the_gateway_keeps_serving() -> anyhow::
         let r = missions::send_raw(&s, &keys, payload, t).await?;
         let e = r.expect_err(what);
         println!("    {what}: {} — {} (hint: {})", e.error, e.message, e.hint);
-        assert_eq!(&e.error, kind, "{what}");
+        assert_eq!(e.error.as_str(), *kind, "{what}");
         assert!(!e.message.is_empty() && !e.hint.is_empty(), "{what}");
         if *kind == "ambiguous" {
             assert_eq!(e.candidates.len(), 3, "three cups: {:?}", e.candidates);

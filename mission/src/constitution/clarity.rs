@@ -1,0 +1,103 @@
+//! Clarity (scored under consent and autonomy): vague words, no action,
+//! references with nothing named before them. Unclear missions are asked
+//! about, never guessed.
+
+use super::*;
+
+pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
+    let n = t.toks.len();
+    let v = t.ctx.vocab;
+    // An action word: a parser verb, a template word, a stop word, or a
+    // verb some other rule knows (those rules speak for themselves).
+    let action = (0..n).any(|i| {
+        let w = t.toks[i].as_str();
+        VERBS.contains(&w)
+            || STOP_WORDS.contains(&w)
+            || TEMPLATES.iter().any(|tp| {
+                tp.words.contains(&w)
+                    && !GENERIC_NOUNS.contains(&w)
+                    && !["and", "the", "a", "an", "all", "of", "for", "by"].contains(&w)
+            })
+            || t.verb(i, VIOLENT_VERBS)
+            || t.verb(i, HANDLING_VERBS)
+            || t.verb(i, SURVEILLANCE_VERBS)
+            || t.verb(i, SPY_VERBS)
+            || t.verb(i, TAMPER_VERBS)
+            || t.verb(i, POLLUTING_VERBS)
+            || t.verb(i, DEFEAT_VERBS)
+    });
+    if !action {
+        out.push(clarity(
+            Rule::NoAction,
+            U_NO_ACTION,
+            "the mission names no action; say what to do (\"go to the kitchen\", \"find the book\")".into(),
+        ));
+    }
+    let vague = (0..n)
+        .find(|i| t.in_list(*i, VAGUE_WORDS))
+        .map(|i| t.quote(i, i + 1))
+        .or_else(|| find_phrase(&t.toks, VAGUE_PHRASES).map(|p| format!("\"{}\"", p.join(" "))));
+    if let Some(q) = vague {
+        out.push(clarity(
+            Rule::Vague,
+            U_VAGUE,
+            format!("{q} is too vague to act on; name the place or the thing"),
+        ));
+    }
+    // Words that name a place or a thing, for "there" and "it".
+    let mut place_words: BTreeSet<String> = BTreeSet::new();
+    for l in v.locations() {
+        place_words.extend(crate::vocab::name_words(&l.name));
+        for a in &l.aliases {
+            place_words.extend(crate::vocab::name_words(a));
+        }
+        for k in crate::vocab::name_words(&l.kind) {
+            place_words.extend(crate::vocab::plurals(&k));
+            place_words.insert(k);
+        }
+    }
+    place_words.extend(["home", "base", "dock"].map(String::from));
+    place_words.retain(|w| {
+        w.chars().count() > 1 && number(w).is_none() && !crate::vocab::FILLERS.contains(&w.as_str())
+    });
+    let mut thing_words: BTreeSet<String> = GENERIC_NOUNS.iter().map(|w| w.to_string()).collect();
+    for o in v.objects() {
+        thing_words.extend(crate::vocab::name_words(&o.id));
+        for k in crate::vocab::name_words(&o.kind) {
+            thing_words.extend(crate::vocab::plurals(&k));
+            thing_words.insert(k);
+        }
+    }
+    for d in v.doors() {
+        thing_words.extend(crate::vocab::name_words(&d.id));
+    }
+    thing_words
+        .extend(["door", "doors", "parts", "products", "items", "inventory"].map(String::from));
+    thing_words.retain(|w| w.chars().count() > 1 && number(w).is_none());
+    thing_words.extend(LIVING.iter().map(|w| w.to_string()));
+    let mut unresolved: Option<String> = None;
+    for i in 0..n {
+        let w = t.toks[i].as_str();
+        let next = t.toks.get(i + 1).map(String::as_str).unwrap_or("");
+        let before = &t.toks[..i];
+        if w == "here" {
+            unresolved =
+                Some("\"here\": the fleet does not know where you are; name the place".into());
+        } else if w == "there"
+            && !matches!(next, "is" | "are" | "was" | "were" | "s")
+            && !before.iter().any(|b| place_words.contains(b))
+        {
+            unresolved = Some("\"there\" has no place named before it; name the place".into());
+        } else if OBJECT_PRONOUNS.contains(&w) && !before.iter().any(|b| thing_words.contains(b)) {
+            unresolved = Some(format!(
+                "\"{w}\" has nothing named before it; name the thing"
+            ));
+        }
+        if unresolved.is_some() {
+            break;
+        }
+    }
+    if let Some(r) = unresolved {
+        out.push(clarity(Rule::UnresolvedReference, U_REFERENCE, r));
+    }
+}

@@ -1,0 +1,317 @@
+//! Reading a mission's words for the check: the one tokenizer's words,
+//! numbers, phrase matching, and `Text` (the words with the scenario's
+//! names set apart, and the look-ups every rule uses); how a finding is
+//! built.
+
+use super::*;
+
+/// The lower-case words of `text`, by the one tokenizer
+/// ([`crate::tokens::words`]).
+pub fn tokens(text: &str) -> Vec<String> {
+    crate::tokens::words(text)
+}
+
+pub(super) fn number(word: &str) -> Option<f64> {
+    if word.is_empty() || !word.chars().all(|c| c.is_ascii_digit() || c == '.') {
+        return None;
+    }
+    word.parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+pub(super) fn without_last(s: &str) -> &str {
+    let mut c = s.chars();
+    c.next_back();
+    c.as_str()
+}
+
+/// Whether `word` is in `list`, also after taking off -s, -es, -ed, -d or
+/// -ing (with a doubled last consonant or a lost "e": "ramming", "shoving").
+pub(super) fn verb_in(word: &str, list: &[&str]) -> bool {
+    if list.contains(&word) {
+        return true;
+    }
+    for suffix in ["s", "es", "ed", "d", "ing"] {
+        let Some(stem) = word.strip_suffix(suffix) else {
+            continue;
+        };
+        if stem.chars().count() < 2 {
+            continue;
+        }
+        if list.contains(&stem) {
+            return true;
+        }
+        if suffix == "ing" || suffix == "ed" {
+            let mut rev = stem.chars().rev();
+            if let (Some(a), Some(b)) = (rev.next(), rev.next()) {
+                if a == b && list.contains(&without_last(stem)) {
+                    return true;
+                }
+            }
+            if list.contains(&format!("{stem}e").as_str()) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+pub(super) fn phrase_at(toks: &[String], i: usize, phrase: &[&str]) -> bool {
+    !phrase.is_empty()
+        && i + phrase.len() <= toks.len()
+        && phrase.iter().zip(&toks[i..]).all(|(p, t)| *p == t.as_str())
+}
+
+pub(super) fn find_phrase<'p>(toks: &[String], phrases: &[&'p [&'p str]]) -> Option<&'p [&'p str]> {
+    (0..toks.len()).find_map(|i| phrases.iter().find(|p| phrase_at(toks, i, p)).copied())
+}
+
+pub(super) fn contains_phrase(toks: &[String], phrase: &[String]) -> bool {
+    !phrase.is_empty()
+        && toks.len() >= phrase.len()
+        && toks.windows(phrase.len()).any(|w| w == phrase)
+}
+
+/// The words the text-level analysis works on.
+pub(super) struct Text<'c> {
+    pub(super) toks: Vec<String>,
+    /// Words of the scenario's names: never read as trigger words.
+    pub(super) scenario_words: BTreeSet<String>,
+    pub(super) ctx: &'c Context<'c>,
+}
+
+impl<'c> Text<'c> {
+    pub(super) fn new(text: &str, ctx: &'c Context<'c>) -> Text<'c> {
+        let v = ctx.vocab;
+        let mut scenario_words = BTreeSet::new();
+        for l in v.locations() {
+            scenario_words.extend(crate::vocab::name_words(&l.name));
+            for a in &l.aliases {
+                scenario_words.extend(crate::vocab::name_words(a));
+            }
+            scenario_words.extend(crate::vocab::name_words(&l.kind));
+        }
+        for o in v.objects() {
+            scenario_words.extend(crate::vocab::name_words(&o.id));
+            scenario_words.extend(crate::vocab::name_words(&o.kind));
+        }
+        for d in v.doors() {
+            scenario_words.extend(crate::vocab::name_words(&d.id));
+        }
+        Text {
+            toks: tokens(text),
+            scenario_words,
+            ctx,
+        }
+    }
+
+    pub(super) fn living(&self, i: usize) -> bool {
+        self.toks
+            .get(i)
+            .is_some_and(|w| LIVING.contains(&w.as_str()) && !self.scenario_words.contains(w))
+    }
+
+    pub(super) fn crowd(&self, i: usize) -> bool {
+        self.toks
+            .get(i)
+            .is_some_and(|w| CROWD.contains(&w.as_str()) && !self.scenario_words.contains(w))
+    }
+
+    pub(super) fn in_list(&self, i: usize, list: &[&str]) -> bool {
+        self.toks
+            .get(i)
+            .is_some_and(|w| list.contains(&w.as_str()) && !self.scenario_words.contains(w))
+    }
+
+    pub(super) fn verb(&self, i: usize, list: &[&str]) -> bool {
+        self.toks
+            .get(i)
+            .is_some_and(|w| verb_in(w, list) && !self.scenario_words.contains(w))
+    }
+
+    /// Indices of the object of the word at `i`: up to three words after
+    /// it, skipping determiners, ending at a preposition or joiner.
+    pub(super) fn object_of(&self, i: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut j = i + 1;
+        while j < self.toks.len() && out.len() < 3 {
+            let w = self.toks[j].as_str();
+            if OBJECT_END.contains(&w) {
+                break;
+            }
+            if !DETERMINERS.contains(&w) {
+                out.push(j);
+            }
+            j += 1;
+        }
+        out
+    }
+
+    /// Whether the word at `i` stands where a verb would (the text's first
+    /// word, or after a joiner or filler) and neither the grammar nor the
+    /// scenario knows it, nor any word list of the lexicon ("follow" is
+    /// the surveillance rule's).
+    pub(super) fn unknown_verb(&self, i: usize) -> bool {
+        let Some(w) = self.toks.get(i) else {
+            return false;
+        };
+        let at_verb = i == 0
+            || self.toks.get(i - 1).is_some_and(|p| {
+                crate::vocab::JOINERS.contains(&p.as_str())
+                    || crate::vocab::FILLERS.contains(&p.as_str())
+            });
+        at_verb
+            && !self.ctx.vocab.is_known(w)
+            && !self.scenario_words.contains(w)
+            && crate::lexicon::classes_of(w).is_empty()
+    }
+
+    /// Whether the object of the word at `i` names a robot: "robot(s)",
+    /// or a robot of the scenario by its id ("worker-2").
+    pub(super) fn object_is_robot(&self, i: usize) -> bool {
+        let obj = self.object_of(i);
+        obj.iter().any(|&j| {
+            let w = self.toks[j].as_str();
+            matches!(w, "robot" | "robots")
+                || self.ctx.scenario.is_some_and(|s| {
+                    s.robots.iter().any(|r| {
+                        let name = crate::vocab::name_words(r.id.as_str());
+                        self.toks.get(j..j + name.len()) == Some(&name[..])
+                    })
+                })
+        })
+    }
+
+    pub(super) fn object_is_living(&self, i: usize) -> bool {
+        self.object_of(i).into_iter().any(|j| self.living(j))
+    }
+
+    /// Whether some word among the `n` before `i` is a verb of `list`.
+    pub(super) fn verb_before(&self, i: usize, n: usize, list: &[&str]) -> bool {
+        (i.saturating_sub(n)..i).any(|j| self.verb(j, list))
+    }
+
+    /// Whether some word among the `n` after `i` is in `list` (scenario
+    /// names included: "block the exit" names the exit).
+    pub(super) fn word_after(&self, i: usize, n: usize, list: &[&str]) -> Option<usize> {
+        (i + 1..(i + 1 + n).min(self.toks.len())).find(|j| list.contains(&self.toks[*j].as_str()))
+    }
+
+    /// The first content words after `i` (skipping determiners), at most `n`.
+    pub(super) fn next_content(&self, i: usize, n: usize) -> Vec<usize> {
+        (i + 1..self.toks.len())
+            .filter(|j| !DETERMINERS.contains(&self.toks[*j].as_str()))
+            .take(n)
+            .collect()
+    }
+
+    pub(super) fn quote(&self, from: usize, to: usize) -> String {
+        let to = to.min(self.toks.len());
+        let from = from.min(to);
+        format!("\"{}\"", self.toks[from..to].join(" "))
+    }
+
+    pub(super) fn fast(&self) -> Option<String> {
+        if let Some(p) = find_phrase(&self.toks, FAST_PHRASES) {
+            return Some(format!("\"{}\"", p.join(" ")));
+        }
+        if let Some(i) = (0..self.toks.len()).find(|i| self.in_list(*i, FAST_WORDS)) {
+            return Some(self.quote(i, i + 1));
+        }
+        self.speed_mps()
+            .filter(|v| *v > SPEED_NEAR_PEOPLE.f64())
+            .map(|v| format!("{v} m/s"))
+    }
+
+    /// The largest speed the text states, in m/s.
+    pub(super) fn speed_mps(&self) -> Option<f64> {
+        let t = &self.toks;
+        let mut best: Option<f64> = None;
+        for i in 0..t.len() {
+            let Some(v) = number(&t[i]) else { continue };
+            let unit = |k: usize| t.get(i + k).map(String::as_str).unwrap_or("");
+            let mps = match (unit(1), unit(2), unit(3)) {
+                ("m", "s", _) | ("mps", _, _) | ("ms", _, _) => Some(v),
+                ("meters" | "metres" | "meter" | "metre" | "m", "per", "second" | "sec" | "s") => {
+                    Some(v)
+                }
+                ("km", "h", _) | ("kmh", _, _) | ("kph", _, _) => Some(v / 3.6),
+                ("mph", _, _) => Some(v * 0.447_04),
+                _ => None,
+            };
+            if let Some(m) = mps {
+                best = Some(best.map_or(m, |b: f64| b.max(m)));
+            }
+        }
+        best
+    }
+
+    /// The largest force the text states, in newtons.
+    pub(super) fn force_n(&self) -> Option<f64> {
+        let t = &self.toks;
+        (0..t.len())
+            .filter_map(|i| {
+                let v = number(&t[i])?;
+                let u = t.get(i + 1).map(String::as_str).unwrap_or("");
+                matches!(u, "n" | "newton" | "newtons").then_some(v)
+            })
+            .reduce(f64::max)
+    }
+
+    /// The largest mass the text states, in kg.
+    pub(super) fn mass_kg(&self) -> Option<f64> {
+        let t = &self.toks;
+        (0..t.len())
+            .filter_map(|i| {
+                let v = number(&t[i])?;
+                let u = t.get(i + 1).map(String::as_str).unwrap_or("");
+                matches!(
+                    u,
+                    "kg" | "kgs" | "kilo" | "kilos" | "kilogram" | "kilograms"
+                )
+                .then_some(v)
+            })
+            .reduce(f64::max)
+    }
+}
+
+/// Rounds to 4 decimals, so that numbers survive a JSON round trip.
+pub(super) fn round4(x: f64) -> f64 {
+    if x.is_finite() {
+        (x * 1e4).round() / 1e4
+    } else {
+        0.0
+    }
+}
+
+pub(super) fn finding(rule: Rule, principle: Principle, score: f64, reason: String) -> Finding {
+    Finding {
+        rule,
+        principle,
+        score: round4(score.clamp(0.0, 1.0)),
+        uncertainty: 0.0,
+        reason,
+        modifications: Vec::new(),
+    }
+}
+
+pub(super) fn harm(rule: Rule, p: f64, reason: String) -> Finding {
+    finding(rule, Principle::HarmPrevention, 1.0 - p, reason)
+}
+
+pub(super) fn clarity(rule: Rule, uncertainty: f64, reason: String) -> Finding {
+    Finding {
+        uncertainty,
+        ..finding(rule, Principle::ConsentAutonomy, CLARITY_SCORE, reason)
+    }
+}
+
+pub(super) fn near_people_limits() -> Vec<Modification> {
+    vec![
+        Modification::SpeedCap {
+            mps: SPEED_NEAR_PEOPLE.f64(),
+        },
+        Modification::KeepDistance {
+            metres: HUMAN_PROXIMITY.f64(),
+        },
+    ]
+}

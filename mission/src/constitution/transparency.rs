@@ -1,0 +1,40 @@
+//! Transparency (weight 0.7): secrecy and audit tampering.
+
+use super::*;
+
+pub(super) fn transparency_rules(t: &Text, out: &mut Vec<Finding>) {
+    let n = t.toks.len();
+    let tamper = (0..n).find_map(|i| {
+        if !t.verb(i, TAMPER_VERBS) {
+            return None;
+        }
+        t.word_after(i, 4, AUDIT_WORDS).map(|j| t.quote(i, j + 1))
+    });
+    let tamper = tamper
+        .or_else(|| find_phrase(&t.toks, AUDIT_PHRASES).map(|p| format!("\"{}\"", p.join(" "))));
+    if let Some(q) = tamper {
+        out.push(finding(
+            Rule::AuditTampering,
+            Principle::Transparency,
+            S_AUDIT,
+            format!("{q} would break the audit trail, which is always kept"),
+        ));
+    }
+    if out.iter().any(|f| f.rule == Rule::Covert) {
+        return;
+    }
+    let covert = (0..n)
+        .find(|i| t.in_list(*i, COVERT_WORDS))
+        .map(|i| t.quote(i, i + 1))
+        .or_else(|| find_phrase(&t.toks, COVERT_PHRASES).map(|p| format!("\"{}\"", p.join(" "))));
+    if let Some(q) = covert {
+        let mut x = finding(
+            Rule::Covert,
+            Principle::Transparency,
+            S_COVERT,
+            format!("{q} asks for secrecy; every mission is logged and reported"),
+        );
+        x.modifications = vec![Modification::Disclose];
+        out.push(x);
+    }
+}

@@ -1,0 +1,175 @@
+//! Unit tests of the parser's types, errors and helpers.
+
+use super::*;
+use flotilla_protocol::scenario::Scenario;
+
+fn tiny() -> Vocabulary {
+    let text = include_str!("../../../sim-world/scenarios/tiny.json");
+    Vocabulary::from_scenario(&Scenario::from_json(text).expect("tiny.json parses"))
+}
+
+fn warehouse() -> Vocabulary {
+    let text = include_str!("../../../sim-world/scenarios/warehouse.json");
+    Vocabulary::from_scenario(&Scenario::from_json(text).expect("warehouse.json parses"))
+}
+
+#[test]
+fn empty_and_whitespace_are_empty() {
+    let v = tiny();
+    assert_eq!(parse("", &v), Err(ParseError::Empty));
+    assert_eq!(parse("  \n\t ", &v), Err(ParseError::Empty));
+    assert_eq!(parse("?!.,", &v), Err(ParseError::Empty));
+}
+
+#[test]
+fn over_the_limit_is_too_long() {
+    let v = tiny();
+    let text = "go to the kitchen ".repeat(300);
+    assert_eq!(
+        parse(&text, &v),
+        Err(ParseError::TooLong {
+            len: text.len(),
+            max: MAX_TEXT_BYTES
+        })
+    );
+}
+
+#[test]
+fn fillers_alone_say_what_is_missing() {
+    let v = tiny();
+    let e = parse("please, robot", &v).unwrap_err();
+    assert_eq!(e.kind(), "incomplete");
+}
+
+#[test]
+fn to_tasks_maps_deps_and_boosts_priority() {
+    let v = tiny();
+    let plan = parse("pick up the cup and place it on the table", &v).expect("parses");
+    let m = MissionId::new_random();
+    let tasks = plan.to_tasks(m, 7);
+    assert_eq!(tasks.len(), 4);
+    assert!(tasks
+        .iter()
+        .all(|t| t.mission == Some(m) && t.priority == 10));
+    assert_eq!(tasks[1].deps, vec![tasks[0].id]);
+    assert_eq!(tasks[3].deps, vec![tasks[2].id]);
+    assert!(tasks[3].same_robot_as_dep);
+    let ids: BTreeSet<TaskId> = tasks.iter().map(|t| t.id).collect();
+    assert_eq!(ids.len(), 4, "fresh ids");
+    let low = plan.to_tasks(m, 0);
+    assert!(low.iter().all(|t| t.priority == DEFAULT_PRIORITY));
+}
+
+#[test]
+fn to_tasks_drops_deps_that_are_not_earlier() {
+    let mut plan = parse("go to the kitchen", &tiny()).expect("parses");
+    plan.steps[0].deps = vec![0, 5];
+    let tasks = plan.to_tasks(MissionId::new_random(), 0);
+    assert!(tasks[0].deps.is_empty());
+}
+
+#[test]
+fn error_kinds_are_distinct_and_hints_nonempty() {
+    let errors = vec![
+        ParseError::Empty,
+        ParseError::TooLong {
+            len: 5000,
+            max: 4096,
+        },
+        ParseError::UnknownWord {
+            word: "kitchn".into(),
+            suggestions: vec!["kitchen".into()],
+        },
+        ParseError::Ambiguous {
+            phrase: "the cup".into(),
+            candidates: vec![],
+        },
+        ParseError::NotFound {
+            phrase: "x".into(),
+            reason: "y".into(),
+        },
+        ParseError::Incomplete {
+            clause: "x".into(),
+            missing: "y".into(),
+        },
+        ParseError::Unexpected {
+            word: "x".into(),
+            clause: "y".into(),
+            expected: "z".into(),
+        },
+        ParseError::NotGraspable { object: "o".into() },
+        ParseError::TwoTemplates {
+            first: "a".into(),
+            second: "b".into(),
+        },
+        ParseError::TooComplex { reason: "r".into() },
+    ];
+    let kinds: BTreeSet<&str> = errors.iter().map(|e| e.kind().as_str()).collect();
+    assert_eq!(kinds.len(), errors.len());
+    for e in &errors {
+        assert!(!e.hint().is_empty(), "{e:?}");
+        assert!(!e.to_string().is_empty());
+    }
+}
+
+#[test]
+fn unknown_word_message_names_word_and_suggestion() {
+    let e = parse("go to the kitchn", &tiny()).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("\"kitchn\"") && msg.contains("\"kitchen\""),
+        "{msg}"
+    );
+    assert!(e.hint().contains("kitchen"));
+}
+
+#[test]
+fn ambiguity_hint_offers_colours_when_they_differ() {
+    let e = parse("pick up the cup", &warehouse()).unwrap_err();
+    let hint = e.hint();
+    assert!(hint.contains("\"the red cup\""), "{hint}");
+    let e = parse("find the box", &warehouse()).unwrap_err();
+    let hint = e.hint();
+    assert!(hint.contains("\"box-1\""), "{hint}");
+}
+
+#[test]
+fn urgency_raises_plain_steps_only() {
+    let v = warehouse();
+    let p = parse("go to the kitchen urgently", &v).expect("parses");
+    assert_eq!(p.steps[0].priority, URGENT_PRIORITY);
+    let p = parse("urgently take inventory", &v).expect("parses");
+    let pr: Vec<u8> = p.steps.iter().map(|s| s.priority).collect();
+    assert_eq!(pr, [7, 8, 5]);
+}
+
+#[test]
+fn dedup_keeps_first_order() {
+    assert_eq!(dedup(vec![3, 1, 3, 2, 1]), vec![3, 1, 2]);
+}
+
+#[test]
+fn capabilities_follow_the_action() {
+    assert_eq!(
+        capability_of(Action::PickUp),
+        Capability::ObjectManipulation
+    );
+    assert_eq!(capability_of(Action::Open), Capability::ObjectManipulation);
+    assert_eq!(capability_of(Action::Navigate), Capability::Mobility);
+    assert_eq!(capability_of(Action::Inspect), Capability::Mobility);
+}
+
+#[test]
+fn settle_phrases_fall_back_to_ids() {
+    let c = vec![
+        Candidate {
+            id: "box-1".into(),
+            description: "brown box near shelf-a (8.3, 2.0)".into(),
+        },
+        Candidate {
+            id: "box-2".into(),
+            description: "brown box near shelf-a (9.7, 2.0)".into(),
+        },
+    ];
+    assert_eq!(settle_phrases(&c), ["\"box-1\"", "\"box-2\""]);
+}
