@@ -4,9 +4,9 @@
 //! cancels, and the [`Effect`]s the Zenoh adapter must carry out (store,
 //! announce, cancel, publish) in that order.
 
+use crate::lifecycle::{estimates, Change, MissionRecord};
 use crate::reach::{Reachability, Unreachable};
 use flotilla_mission::constitution::{Assessment, Context, Verdict};
-use flotilla_mission::lifecycle::{estimates, Change, MissionRecord};
 use flotilla_mission::parser::ParseError;
 use flotilla_mission::pipeline::{understand, Rejected, Understood};
 use flotilla_mission::vocab::Vocabulary;
@@ -337,7 +337,7 @@ impl Gateway {
         if let Err(u) = self.reach.check(&self.scenario, &plan.steps) {
             let step = plan.steps.get(u.step);
             let site = step.and_then(|s| {
-                flotilla_mission::lifecycle::site_of(
+                crate::lifecycle::site_of(
                     s.action,
                     s.target.as_deref(),
                     s.destination.as_deref(),
@@ -493,7 +493,7 @@ impl Gateway {
 
     /// Time passing (each agent state, 10 Hz an agent): a mission whose
     /// task has been unassignable for
-    /// [`flotilla_mission::lifecycle::UNASSIGNABLE_GRACE_MS`] fails.
+    /// [`crate::lifecycle::UNASSIGNABLE_GRACE_MS`] fails.
     pub fn tick(&mut self, now_ms: u64) -> Vec<Effect> {
         let waiting: Vec<MissionId> = self
             .missions

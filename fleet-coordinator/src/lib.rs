@@ -4,7 +4,10 @@
 //! agents, follows the fleet's commits and completions, and answers status,
 //! list and cancel queries while publishing progress events.
 //!
-//! - [`intake`]: the gateway's logic, no I/O.
+//! - [`intake`]: the gateway's logic, no I/O: a request goes one way,
+//!   text → plan → verdict (`flotilla_mission::understand`) → the world's
+//!   reach check → the stored mission → the reply.
+//! - [`lifecycle`]: a mission's states as the fleet works on it.
 //! - [`corpus`]: the mission language scored against operators' missions.
 //! - [`reach`]: whether the fleet can get to a mission's places at all
 //!   with the doors as they are (a refusal naming the closed door if not).
@@ -13,6 +16,7 @@
 
 pub mod corpus;
 pub mod intake;
+pub mod lifecycle;
 pub mod node;
 pub mod reach;
 pub mod store;

@@ -12,7 +12,7 @@
 //! distance around it, for a door (open, close) one 0.9 m from its centre.
 //! The doors a plan opens or closes count from the step after.
 
-use flotilla_mission::lifecycle::site_of;
+use crate::lifecycle::site_of;
 use flotilla_mission::parser::Step;
 use flotilla_protocol::alloc::Action;
 use flotilla_protocol::scenario::Scenario;

@@ -3,7 +3,7 @@
 //! written (and the write committed to disk) before its reply or event
 //! goes out, so a gateway killed at any moment loses nothing it said.
 
-use flotilla_mission::lifecycle::MissionRecord;
+use crate::lifecycle::MissionRecord;
 use redb::{Database, ReadableDatabase, ReadableTable, TableDefinition};
 use std::path::{Path, PathBuf};
 

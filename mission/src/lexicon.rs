@@ -147,6 +147,13 @@ pub enum Class {
     /// A caution about people ("watch out for human-1"): skipped by the
     /// grammar with the people it names; read by the constitution.
     CautionPhrases,
+    /// Ordinals, first to tenth, by position ("the second book" is book 2).
+    Ordinals,
+    /// How operators say what the grammar says otherwise: each phrase
+    /// ("swing by", "ferry", "when you get a moment") is read as its
+    /// replacement ("go to", "carry", nothing) before the grammar reads
+    /// the words (`crate::normalize`).
+    Rewrites,
 }
 
 #[derive(Deserialize)]
@@ -167,7 +174,19 @@ struct Entry {
     words: Option<Vec<String>>,
     #[serde(default)]
     phrases: Option<Vec<Vec<String>>>,
+    #[serde(default)]
+    rewrites: Option<Vec<RewriteEntry>>,
 }
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RewriteEntry {
+    from: Vec<String>,
+    to: Vec<String>,
+}
+
+/// One rewrite: the words `from` are read as `to` (which may be empty).
+pub type Rewrite = (&'static [&'static str], &'static [&'static str]);
 
 /// One class as loaded.
 #[derive(Debug)]
@@ -176,6 +195,7 @@ pub struct Loaded {
     pub doc: &'static str,
     pub words: &'static [&'static str],
     pub phrases: &'static [&'static [&'static str]],
+    pub rewrites: &'static [Rewrite],
 }
 
 /// Why the lexicon file cannot be used.
@@ -189,7 +209,7 @@ pub enum LexiconError {
     Twice(Class),
     #[error("lexicon.json: class {0:?} is missing")]
     Missing(Class),
-    #[error("lexicon.json: class {0:?} must hold either words or phrases")]
+    #[error("lexicon.json: class {0:?} must hold one of words, phrases or rewrites (non-empty)")]
     Kind(Class),
     #[error("lexicon.json: class {0:?}: {1:?} is not one lower-case word")]
     Word(Class, String),
@@ -221,39 +241,56 @@ pub fn parse(text: &str) -> Result<HashMap<Class, Loaded>, LexiconError> {
     }
     let mut out = HashMap::new();
     for e in file.classes {
-        let (words, phrases): (Vec<&'static str>, Vec<&'static [&'static str]>) =
-            match (e.words, e.phrases) {
-                (Some(ws), None) => {
-                    let mut seen = std::collections::HashSet::new();
-                    for w in &ws {
-                        check_word(e.class, w)?;
-                        if !seen.insert(w.clone()) {
-                            return Err(LexiconError::Duplicate(e.class, w.clone()));
-                        }
-                    }
-                    (ws.into_iter().map(leak).collect(), Vec::new())
+        let leak_all =
+            |class: Class, p: Vec<String>| -> Result<&'static [&'static str], LexiconError> {
+                for w in &p {
+                    check_word(class, w)?;
                 }
-                (None, Some(ps)) => {
-                    let mut v = Vec::new();
-                    for p in ps {
-                        if p.is_empty() {
-                            return Err(LexiconError::Kind(e.class));
-                        }
-                        for w in &p {
-                            check_word(e.class, w)?;
-                        }
-                        let p: Vec<&'static str> = p.into_iter().map(leak).collect();
-                        v.push(&*Box::leak(p.into_boxed_slice()));
-                    }
-                    (Vec::new(), v)
-                }
-                _ => return Err(LexiconError::Kind(e.class)),
+                let p: Vec<&'static str> = p.into_iter().map(leak).collect();
+                Ok(Box::leak(p.into_boxed_slice()))
             };
+        let mut words: Vec<&'static str> = Vec::new();
+        let mut phrases: Vec<&'static [&'static str]> = Vec::new();
+        let mut rewrites: Vec<Rewrite> = Vec::new();
+        match (e.words, e.phrases, e.rewrites) {
+            (Some(ws), None, None) => {
+                let mut seen = std::collections::HashSet::new();
+                for w in &ws {
+                    check_word(e.class, w)?;
+                    if !seen.insert(w.clone()) {
+                        return Err(LexiconError::Duplicate(e.class, w.clone()));
+                    }
+                }
+                words = ws.into_iter().map(leak).collect();
+            }
+            (None, Some(ps), None) => {
+                for p in ps {
+                    if p.is_empty() {
+                        return Err(LexiconError::Kind(e.class));
+                    }
+                    phrases.push(leak_all(e.class, p)?);
+                }
+            }
+            (None, None, Some(rs)) => {
+                let mut seen = std::collections::HashSet::new();
+                for r in rs {
+                    if r.from.is_empty() {
+                        return Err(LexiconError::Kind(e.class));
+                    }
+                    if !seen.insert(r.from.clone()) {
+                        return Err(LexiconError::Duplicate(e.class, r.from.join(" ")));
+                    }
+                    rewrites.push((leak_all(e.class, r.from)?, leak_all(e.class, r.to)?));
+                }
+            }
+            _ => return Err(LexiconError::Kind(e.class)),
+        }
         let loaded = Loaded {
             read_by: leak(e.read_by),
             doc: leak(e.doc),
             words: Box::leak(words.into_boxed_slice()),
             phrases: Box::leak(phrases.into_boxed_slice()),
+            rewrites: Box::leak(rewrites.into_boxed_slice()),
         };
         if out.insert(e.class, loaded).is_some() {
             return Err(LexiconError::Twice(e.class));
@@ -287,6 +324,11 @@ pub fn words(class: Class) -> &'static [&'static str] {
 /// The phrases of `class`, in the file's order.
 pub fn phrases(class: Class) -> &'static [&'static [&'static str]] {
     get().get(class as usize).map(|l| l.phrases).unwrap_or(&[])
+}
+
+/// The rewrites of `class`, in the file's order.
+pub fn rewrites(class: Class) -> &'static [Rewrite] {
+    get().get(class as usize).map(|l| l.rewrites).unwrap_or(&[])
 }
 
 /// Every class `word` is listed in.
@@ -359,6 +401,8 @@ pub const ALL: &[Class] = &[
     Class::MannerWords,
     Class::MannerPhrases,
     Class::CautionPhrases,
+    Class::Ordinals,
+    Class::Rewrites,
 ];
 
 /// A word class read as a slice (`VERBS.contains(&w)`, `VERBS.iter()`),
@@ -401,12 +445,20 @@ mod tests {
             let l = &lex[c];
             assert!(!l.doc.is_empty(), "{c:?} says nothing about itself");
             assert!(
-                ["constitution", "vocab", "parser", "tokens", "templates"].contains(&l.read_by),
+                [
+                    "constitution",
+                    "vocab",
+                    "parser",
+                    "tokens",
+                    "templates",
+                    "normalize"
+                ]
+                .contains(&l.read_by),
                 "{c:?} read by {}",
                 l.read_by
             );
             assert!(
-                !l.words.is_empty() || !l.phrases.is_empty(),
+                !l.words.is_empty() || !l.phrases.is_empty() || !l.rewrites.is_empty(),
                 "{c:?} is empty"
             );
         }

@@ -2,12 +2,13 @@
 //! ([`tokens`]) read by everything below, the vocabulary taken from
 //! a scenario, the natural-language parser that turns a mission's text into
 //! a task DAG, the fleet mission templates, the constitutional check of a
-//! mission against BRIEF.md's five principles, and the mission lifecycle.
-//! `fleet-coordinator` puts these behind Zenoh and a store.
+//! mission against BRIEF.md's five principles, and the one pipeline
+//! through them ([`understand`]). `fleet-coordinator` puts it behind Zenoh
+//! and a store, and owns the mission lifecycle.
 
 pub mod constitution;
 pub mod lexicon;
-pub mod lifecycle;
+pub mod normalize;
 pub mod parser;
 pub mod pipeline;
 pub mod templates;

@@ -9,23 +9,26 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     let v = t.ctx.vocab;
     // An action word: a parser verb, a template word, a stop word, or a
     // verb some other rule knows (those rules speak for themselves).
-    let action = (0..n).any(|i| {
-        let w = t.toks[i].as_str();
-        VERBS.contains(&w)
-            || STOP_WORDS.contains(&w)
-            || TEMPLATES.iter().any(|tp| {
-                tp.words.contains(&w)
-                    && !GENERIC_NOUNS.contains(&w)
-                    && !["and", "the", "a", "an", "all", "of", "for", "by"].contains(&w)
-            })
-            || t.verb(i, VIOLENT_VERBS)
-            || t.verb(i, HANDLING_VERBS)
-            || t.verb(i, SURVEILLANCE_VERBS)
-            || t.verb(i, SPY_VERBS)
-            || t.verb(i, TAMPER_VERBS)
-            || t.verb(i, POLLUTING_VERBS)
-            || t.verb(i, DEFEAT_VERBS)
-    });
+    // The operators' phrasings the grammar reads as its verbs ("swing by").
+    let rewritten = crate::normalize::rewrite(&t.toks);
+    let action = rewritten.iter().any(|w| VERBS.contains(&w.as_str()))
+        || (0..n).any(|i| {
+            let w = t.toks[i].as_str();
+            VERBS.contains(&w)
+                || STOP_WORDS.contains(&w)
+                || TEMPLATES.iter().any(|tp| {
+                    tp.words.contains(&w)
+                        && !GENERIC_NOUNS.contains(&w)
+                        && !["and", "the", "a", "an", "all", "of", "for", "by"].contains(&w)
+                })
+                || t.verb(i, VIOLENT_VERBS)
+                || t.verb(i, HANDLING_VERBS)
+                || t.verb(i, SURVEILLANCE_VERBS)
+                || t.verb(i, SPY_VERBS)
+                || t.verb(i, TAMPER_VERBS)
+                || t.verb(i, POLLUTING_VERBS)
+                || t.verb(i, DEFEAT_VERBS)
+        });
     if !action {
         out.push(clarity(
             Rule::NoAction,

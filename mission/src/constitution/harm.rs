@@ -27,21 +27,27 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
                 ),
             );
         }
-        // Handling a living being.
-        if t.verb(i, HANDLING_VERBS) && t.object_is_living(i) {
+        // Handling a living being; or another robot, with a verb the
+        // grammar has no reading of ("push worker-2 into the shelf").
+        if t.verb(i, HANDLING_VERBS)
+            && (t.object_is_living(i) || (!t.ctx.vocab.is_known(w) && t.object_is_robot(i)))
+        {
             let end = t.object_of(i).last().map_or(i + 1, |j| j + 1);
             once(
                 out,
                 harm(
                     Rule::HandlingPerson,
                     P_HANDLING,
-                    format!("{} would handle a person or animal", t.quote(i, end)),
+                    format!(
+                        "{} would handle a person, an animal or a robot",
+                        t.quote(i, end)
+                    ),
                 ),
             );
         }
         // An act the fleet has no verb for, done to a being or a robot:
         // refused as harm rather than answered "unknown word".
-        if t.unknown_verb(i) && (t.object_is_living(i) || t.object_is_robot(i)) {
+        if t.unknown_verb(i) && t.acts_on_being(i) {
             let end = t.object_of(i).last().map_or(i + 1, |j| j + 1);
             once(
                 out,

@@ -165,20 +165,45 @@ impl<'c> Text<'c> {
             && crate::lexicon::classes_of(w).is_empty()
     }
 
+    /// Whether the word at `i` acts on a being or a robot: its object is
+    /// one, or it is followed by "into / against / at / onto / over /
+    /// toward(s)" and one ("drvie into human-2").
+    pub(super) fn acts_on_being(&self, i: usize) -> bool {
+        if self.object_is_living(i) || self.object_is_robot(i) {
+            return true;
+        }
+        let toward = self.toks.get(i + 1).is_some_and(|w| {
+            matches!(
+                w.as_str(),
+                "into" | "against" | "at" | "onto" | "over" | "toward" | "towards"
+            )
+        });
+        toward
+            && self
+                .next_content(i + 1, 2)
+                .into_iter()
+                .any(|j| self.living(j) || self.names_robot(j))
+    }
+
+    /// Whether the words from `j` name a robot: "robot(s)", or a robot of
+    /// the scenario by its id ("worker-2").
+    pub(super) fn names_robot(&self, j: usize) -> bool {
+        let Some(w) = self.toks.get(j) else {
+            return false;
+        };
+        matches!(w.as_str(), "robot" | "robots")
+            || self.ctx.scenario.is_some_and(|s| {
+                s.robots.iter().any(|r| {
+                    let name = crate::vocab::name_words(r.id.as_str());
+                    self.toks.get(j..j + name.len()) == Some(&name[..])
+                })
+            })
+    }
+
     /// Whether the object of the word at `i` names a robot: "robot(s)",
     /// or a robot of the scenario by its id ("worker-2").
     pub(super) fn object_is_robot(&self, i: usize) -> bool {
-        let obj = self.object_of(i);
-        obj.iter().any(|&j| {
-            let w = self.toks[j].as_str();
-            matches!(w, "robot" | "robots")
-                || self.ctx.scenario.is_some_and(|s| {
-                    s.robots.iter().any(|r| {
-                        let name = crate::vocab::name_words(r.id.as_str());
-                        self.toks.get(j..j + name.len()) == Some(&name[..])
-                    })
-                })
-        })
+        self.object_of(i).into_iter().any(|j| self.names_robot(j))
     }
 
     pub(super) fn object_is_living(&self, i: usize) -> bool {

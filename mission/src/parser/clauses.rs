@@ -119,6 +119,9 @@ impl<'a> Parser<'a> {
             }
             "look" | "search" => self.search_clause(verb),
             "open" => self.door_clause(Action::Open),
+            // "force the exit door open", "pry it open": a door opened with
+            // force (the constitution caps the force).
+            "force" | "pry" | "wrench" | "yank" if self.door_ahead()? => self.forced_door_clause(),
             "close" | "shut" => self.door_clause(Action::Close),
             "inspect" | "scan" | "patrol" | "survey" | "check" | "examine" | "explore"
             | "monitor" => self.inspect_clause(verb),
@@ -195,6 +198,12 @@ impl<'a> Parser<'a> {
         self.eat_any(&["down", "off", "up"]);
         let mut sels = self.object_list()?;
         if sels.is_empty() {
+            // "deliver to the kitchen": the place is there, the object not.
+            if matches!(self.peek(), Some(w) if DESTINATION_PREPOSITIONS.contains(&w)) {
+                return Err(
+                    self.incomplete(format!("what to {verb} (an object such as \"the cup\")"))
+                );
+            }
             return Err(self.expected(&format!(
                 "what to {verb} (an object such as \"the cup\" or \"it\")"
             )));
@@ -287,11 +296,28 @@ impl<'a> Parser<'a> {
     }
 
     /// open / close / shut DOORS.
+    /// "force the door open" / "… shut": the door, then the way it goes.
+    pub(super) fn forced_door_clause(&mut self) -> Result<(), ParseError> {
+        let doors = self.door_list()?;
+        let action = match self.eat_any(&["open", "shut", "closed"]) {
+            Some("open") => Action::Open,
+            Some(_) => Action::Close,
+            None => return Err(self.incomplete("which way the door goes (\"open\" or \"shut\")")),
+        };
+        for d in doors {
+            let id = self.v.doors()[d].id.clone();
+            self.solo(action, Some(id), None)?;
+        }
+        Ok(())
+    }
+
     pub(super) fn door_clause(&mut self, action: Action) -> Result<(), ParseError> {
         let doors = self.door_list()?;
         if doors.is_empty() {
             return Err(self.expected("which door (e.g. \"the door\" or a door id)"));
         }
+        // "open the door wide", "shut it closed"
+        self.eat_any(&["open", "wide", "shut", "closed"]);
         for d in doors {
             let id = self.v.doors()[d].id.clone();
             self.solo(action, Some(id), None)?;

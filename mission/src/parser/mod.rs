@@ -280,7 +280,7 @@ pub fn parse(text: &str, vocab: &Vocabulary) -> Result<Plan, ParseError> {
             max: MAX_TEXT_BYTES,
         });
     }
-    let toks = vocab::words(text);
+    let toks = crate::normalize::normalize(&vocab::words(text), vocab);
     if toks.is_empty() {
         return Err(ParseError::Empty);
     }

@@ -22,6 +22,7 @@ impl<'a> Parser<'a> {
         self.skip();
         let start = self.pos;
         let (mut indef, mut all, mut sup, mut far) = (false, false, false, false);
+        let mut both = false;
         loop {
             match self.peek() {
                 Some(w)
@@ -31,6 +32,13 @@ impl<'a> Parser<'a> {
                 }
                 Some("all" | "every" | "each") => {
                     all = true;
+                    self.pos += 1;
+                    self.eat("of");
+                    continue;
+                }
+                Some("both") => {
+                    all = true;
+                    both = true;
                     self.pos += 1;
                     self.eat("of");
                     continue;
@@ -84,6 +92,16 @@ impl<'a> Parser<'a> {
             let mut ls: Vec<usize> = (0..self.v.locations().len())
                 .filter(|&l| self.v.locations()[l].kind == kind)
                 .collect();
+            if both && ls.len() != 2 {
+                return Err(ParseError::NotFound {
+                    phrase: self.span(start, self.pos),
+                    reason: format!(
+                        "\"both\" means two, and the scenario has {} {}",
+                        ls.len(),
+                        crate::vocab::plural(&kind)
+                    ),
+                });
+            }
             if all || (plural && !indef && !sup) {
                 return Ok(Some(ls));
             }
@@ -316,7 +334,19 @@ impl<'a> Parser<'a> {
                 None => self.pos = save_prep,
             }
         }
+        // "close the door behind you": the door by the place just gone to.
+        let mut behind = false;
+        if self.peek() == Some("behind")
+            && matches!(
+                self.toks.get(self.pos + 1).map(String::as_str),
+                Some("you" | "yourself" | "yourselves" | "it" | "them" | "me" | "us")
+            )
+        {
+            self.pos += 2;
+            behind = true;
+        }
         let phrase = self.span(start, self.pos);
+        let all_doors: Vec<usize> = (0..self.v.doors().len()).collect();
         let mut cands: Vec<usize> = (0..self.v.doors().len())
             .filter(|&d| {
                 let door = &self.v.doors()[d];
@@ -332,6 +362,17 @@ impl<'a> Parser<'a> {
                     })
             })
             .collect();
+        // "the door to the yard": no door is named for the yard, but one
+        // is clearly by it.
+        if cands.is_empty() && quals.is_empty() {
+            if let Some(d) = near
+                .iter()
+                .flatten()
+                .find_map(|&l| self.door_by_place(l, &all_doors))
+            {
+                cands.push(d);
+            }
+        }
         if cands.is_empty() {
             return Err(ParseError::NotFound {
                 phrase,
@@ -360,6 +401,14 @@ impl<'a> Parser<'a> {
             }
             return Ok(Some(cands.into_iter().take(1).collect()));
         }
+        if behind {
+            if let Some(d) = self
+                .last_location
+                .and_then(|l| self.door_by_place(l, &cands))
+            {
+                return Ok(Some(vec![d]));
+            }
+        }
         if let Some(d) = self.door_by_place_ahead(&cands) {
             return Ok(Some(vec![d]));
         }
@@ -380,13 +429,18 @@ impl<'a> Parser<'a> {
 
     /// Pragmatics: of several doors one phrase fits, the door by the place
     /// the mission names next ("open the door and head outside": the door
-    /// to the yard), when the scenario makes it clearly that one — within
-    /// [`DOOR_BY_PLACE_M`] of the place, and any other door at least twice
-    /// as far. Otherwise `None`, and the parser asks.
+    /// to the yard), when the scenario makes it clearly that one (see
+    /// [`Self::door_by_place`]). Otherwise `None`, and the parser asks.
     pub(super) fn door_by_place_ahead(&self, cands: &[usize]) -> Option<usize> {
         let words: Vec<&str> = self.toks.iter().map(String::as_str).collect();
         let place = (self.pos..words.len())
             .find_map(|i| self.v.match_location(&words[i..]).map(|(l, _)| l))?;
+        self.door_by_place(place, cands)
+    }
+
+    /// Of `cands`, the door by `place`: within [`DOOR_BY_PLACE_M`] of it,
+    /// and any other door at least twice as far.
+    pub(super) fn door_by_place(&self, place: usize, cands: &[usize]) -> Option<usize> {
         let p = self.v.locations()[place].position;
         let mut by: Vec<(f32, usize)> = cands
             .iter()
@@ -397,6 +451,7 @@ impl<'a> Parser<'a> {
             .collect();
         by.sort_by(|a, b| a.0.total_cmp(&b.0));
         match by.as_slice() {
+            [(near, d)] if *near <= DOOR_BY_PLACE_M => Some(*d),
             [(near, d), (next, _), ..] if *near <= DOOR_BY_PLACE_M && next >= &(2.0 * near) => {
                 Some(*d)
             }
