@@ -333,9 +333,10 @@ pub fn rewrites(class: Class) -> &'static [Rewrite] {
 
 /// Every class `word` is listed in.
 pub fn classes_of(word: &str) -> Vec<Class> {
+    let m = masks().get(word).copied().unwrap_or(0);
     ALL.iter()
         .copied()
-        .filter(|c| words(*c).contains(&word))
+        .filter(|c| m & (1u128 << (*c as u32)) != 0)
         .collect()
 }
 
@@ -417,9 +418,148 @@ impl Deref for Words {
     }
 }
 
+impl Words {
+    /// Whether `w` is in the class: one hash look-up, not a scan (this
+    /// shadows the slice's `contains`, which the readers call on every
+    /// word).
+    pub fn contains(&self, w: &&str) -> bool {
+        in_class(w, self.0)
+    }
+}
+
+/// Something a word can be looked up in: a lexicon class, or a literal
+/// list in code.
+pub trait WordList {
+    /// Whether `w` is in it.
+    fn has(&self, w: &str) -> bool;
+    /// The lexicon class it is, if it is one (readers that keep each
+    /// word's classes as bits test the bit instead of looking up).
+    fn class(&self) -> Option<Class> {
+        None
+    }
+}
+
+impl WordList for Words {
+    fn has(&self, w: &str) -> bool {
+        in_class(w, self.0)
+    }
+    fn class(&self) -> Option<Class> {
+        Some(self.0)
+    }
+}
+
+impl WordList for [&str] {
+    fn has(&self, w: &str) -> bool {
+        self.contains(&w)
+    }
+}
+
+impl<const N: usize> WordList for [&str; N] {
+    fn has(&self, w: &str) -> bool {
+        self.contains(&w)
+    }
+}
+
+// Every class has a bit of a `u128`: 64 for words, 64 for phrase starts.
+const _: () = assert!(ALL.len() <= 64);
+
+/// FNV-1a: the look-ups hash short words on every token; SipHash's
+/// protection against chosen keys is not needed for the compiled-in words.
+#[derive(Default)]
+pub struct Fnv(u64);
+
+/// A `HashMap`/`HashSet` hasher for the short, compiled-in or scenario
+/// words the readers look up on every token.
+pub type FastHash = std::hash::BuildHasherDefault<Fnv>;
+
+impl std::hash::Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = if self.0 == 0 {
+            0xcbf2_9ce4_8422_2325
+        } else {
+            self.0
+        };
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+}
+
+type Masks = HashMap<&'static str, u128, std::hash::BuildHasherDefault<Fnv>>;
+
+/// Each word's classes (`1 << class`) and the classes whose phrases or
+/// rewrites start with it (`1 << (64 + class)`), built once.
+fn masks() -> &'static Masks {
+    static M: OnceLock<Masks> = OnceLock::new();
+    M.get_or_init(|| {
+        let mut m = Masks::default();
+        for c in ALL {
+            let bit = *c as u32;
+            for w in words(*c) {
+                *m.entry(*w).or_default() |= 1u128 << bit;
+            }
+            let firsts = phrases(*c)
+                .iter()
+                .filter_map(|p| p.first())
+                .chain(rewrites(*c).iter().filter_map(|(from, _)| from.first()));
+            for f in firsts {
+                *m.entry(*f).or_default() |= 1u128 << (64 + bit);
+            }
+        }
+        m
+    })
+}
+
+/// The classes `word` is in, as bits `1 << class` (0 for none).
+pub fn mask_of(word: &str) -> u128 {
+    masks().get(word).copied().unwrap_or(0) & u128::from(u64::MAX)
+}
+
+/// The classes `word` is in and the classes whose phrases start with it,
+/// as in [`bit`] and [`start_bit`].
+pub fn full_mask_of(word: &str) -> u128 {
+    masks().get(word).copied().unwrap_or(0)
+}
+
+/// The bit of "a phrase of `class` starts here" in [`full_mask_of`].
+pub const fn start_bit(class: Class) -> u128 {
+    1u128 << (64 + class as u32)
+}
+
+/// The bit of `class` in [`mask_of`].
+pub const fn bit(class: Class) -> u128 {
+    1u128 << (class as u32)
+}
+
+/// Whether `word` is in `class` (one look-up).
+pub fn in_class(word: &str, class: Class) -> bool {
+    masks()
+        .get(word)
+        .is_some_and(|m| m & (1u128 << (class as u32)) != 0)
+}
+
+/// Whether a phrase (or rewrite) of `class` starts with `word`.
+pub fn starts_phrase(word: &str, class: Class) -> bool {
+    masks()
+        .get(word)
+        .is_some_and(|m| m & (1u128 << (64 + class as u32)) != 0)
+}
+
 /// A phrase class read as a slice of word sequences.
 #[derive(Debug, Clone, Copy)]
 pub struct Phrases(pub Class);
+
+impl Phrases {
+    /// Whether a phrase of the class starts with `w` (one look-up).
+    pub fn starts_with_word(&self, w: &str) -> bool {
+        starts_phrase(w, self.0)
+    }
+}
 
 impl Deref for Phrases {
     type Target = [&'static [&'static str]];

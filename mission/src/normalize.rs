@@ -39,66 +39,193 @@ const MODIFIER_PHRASES: [&Phrases; 2] = [
 
 /// `toks` as the grammar reads them (see the module's passes).
 pub fn normalize(toks: &[String], v: &Vocabulary) -> Vec<String> {
-    let plain = without_modifiers(toks);
-    let rewritten = rewrite(&plain);
-    let ordinals = ordinals(&rewritten, v);
-    places(&ordinals, v)
+    let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
+    let (plain, plain_masks) = without_modifiers(toks, &masks);
+    let mut rewritten = Vec::with_capacity(plain.len());
+    rewrite_each_masked(&plain, &plain_masks, |w| rewritten.push(w.to_string()));
+    let verbs = verb_forms(rewritten, v);
+    let ordinals = ordinals(verbs, v);
+    places(ordinals, v)
 }
 
-/// Pass 0: without the words the constitution reads as modifiers.
-fn without_modifiers(toks: &[String]) -> Vec<String> {
+/// Pass 0: without the words the constitution reads as modifiers (and
+/// their masks).
+fn without_modifiers(toks: &[String], masks: &[u128]) -> (Vec<String>, Vec<u128>) {
+    let word_bits = MODIFIER_WORDS.iter().fold(0, |b, w| b | lexicon::bit(w.0));
+    let start_bits = MODIFIER_PHRASES
+        .iter()
+        .fold(0, |b, p| b | lexicon::start_bit(p.0));
     let mut out = Vec::with_capacity(toks.len());
+    let mut out_masks = Vec::with_capacity(toks.len());
     let mut i = 0;
     'words: while i < toks.len() {
-        for ps in MODIFIER_PHRASES {
-            if let Some(p) = ps
-                .iter()
-                .filter(|p| {
-                    p.len() <= toks.len() - i && p.iter().zip(&toks[i..]).all(|(a, b)| a == b)
-                })
-                .max_by_key(|p| p.len())
-            {
-                i += p.len();
-                continue 'words;
+        if masks[i] & start_bits != 0 {
+            for ps in MODIFIER_PHRASES {
+                if let Some(p) = ps
+                    .iter()
+                    .filter(|p| {
+                        p.len() <= toks.len() - i && p.iter().zip(&toks[i..]).all(|(a, b)| a == b)
+                    })
+                    .max_by_key(|p| p.len())
+                {
+                    i += p.len();
+                    continue 'words;
+                }
             }
         }
-        if MODIFIER_WORDS
-            .iter()
-            .any(|ws| ws.contains(&toks[i].as_str()))
-        {
+        if masks[i] & word_bits != 0 {
             i += 1;
             continue;
         }
         out.push(toks[i].clone());
+        out_masks.push(masks[i]);
         i += 1;
     }
-    out
+    (out, out_masks)
 }
 
 /// Pass 1: the lexicon's rewrites, longest first at each word.
 pub fn rewrite(toks: &[String]) -> Vec<String> {
-    let rules = lexicon::rewrites(Class::Rewrites);
     let mut out = Vec::with_capacity(toks.len());
+    rewrite_each(toks, |w| out.push(w.to_string()));
+    out
+}
+
+/// Which words a rewrite of pass 1 replaces ("does" of "does anyone know
+/// where"), given each word's `lexicon::full_mask_of`.
+pub fn rewritten(toks: &[String], masks: &[u128]) -> Vec<bool> {
+    let rules = lexicon::rewrites(Class::Rewrites);
+    let start = lexicon::start_bit(Class::Rewrites);
+    let mut out = vec![false; toks.len()];
     let mut i = 0;
     while i < toks.len() {
+        let len = if masks.get(i).is_some_and(|m| m & start != 0) {
+            rules
+                .iter()
+                .filter(|(from, _)| {
+                    from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
+                })
+                .map(|(from, _)| from.len())
+                .max()
+        } else {
+            None
+        };
+        match len {
+            Some(n) => {
+                out[i..i + n].iter_mut().for_each(|c| *c = true);
+                i += n;
+            }
+            None => i += 1,
+        }
+    }
+    out
+}
+
+/// Pass 1 word by word: `emit` is called with each word of the result.
+pub fn rewrite_each<'t>(toks: &'t [String], emit: impl FnMut(&'t str)) {
+    let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
+    rewrite_each_masked(toks, &masks, emit)
+}
+
+/// [`rewrite_each`] with each word's `lexicon::full_mask_of` known.
+pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: impl FnMut(&'t str)) {
+    let rules = lexicon::rewrites(Class::Rewrites);
+    let start = lexicon::start_bit(Class::Rewrites);
+    let mut i = 0;
+    while i < toks.len() {
+        let may = masks.get(i).is_some_and(|m| m & start != 0);
         let best = rules
             .iter()
+            .filter(|_| may)
             .filter(|(from, _)| {
                 from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
             })
             .max_by_key(|(from, _)| from.len());
         match best {
             Some((from, to)) => {
-                out.extend(to.iter().map(|w| w.to_string()));
+                to.iter().for_each(|w| emit(w));
                 i += from.len();
             }
             None => {
-                out.push(toks[i].clone());
+                emit(&toks[i]);
                 i += 1;
             }
         }
     }
+}
+
+/// Words that only lead into an "-ing" form of a verb: "keep patrolling",
+/// "would you mind driving", "start moving".
+const LEAD_INS: [&str; 6] = ["keep", "start", "begin", "continue", "try", "mind"];
+
+/// Pass 1b: a verb the grammar knows in another form ("driving",
+/// "dropped", "patrolling", "goes") is read as the verb; a lead-in before
+/// an "-ing" form goes. Only words the grammar does not know are changed.
+fn verb_forms(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    for w in toks {
+        if v.is_known(&w) {
+            out.push(w);
+            continue;
+        }
+        match verb_stem(&w) {
+            Some(stem) => {
+                if w.ends_with("ing") && out.last().is_some_and(|p| LEAD_INS.contains(&p.as_str()))
+                {
+                    out.pop();
+                }
+                out.push(stem.to_string());
+            }
+            None => out.push(w),
+        }
+    }
+    // "where the yellow book is": the question's last verb goes.
+    let mut i = 0;
+    while i < out.len() {
+        let ends = out
+            .get(i + 1)
+            .is_none_or(|n| crate::vocab::JOINERS.contains(&n.as_str()));
+        let asked = out[i.saturating_sub(6)..i].iter().any(|w| w == "where");
+        if matches!(out[i].as_str(), "is" | "are") && ends && asked && i > 0 {
+            out.remove(i);
+        } else {
+            i += 1;
+        }
+    }
+    // Radio procedure: a last "over" ends the message.
+    if out.len() > 1 && out.last().is_some_and(|w| w == "over") {
+        out.pop();
+    }
     out
+}
+
+/// The grammar's verb `word` is a form of ("driving" → "drive").
+pub fn verb_stem(word: &str) -> Option<&'static str> {
+    let verbs = &crate::vocab::VERBS;
+    let known = |s: &str| verbs.iter().copied().find(|v| *v == s);
+    for suffix in ["ing", "ed", "es", "s", "d"] {
+        let Some(stem) = word.strip_suffix(suffix) else {
+            continue;
+        };
+        if stem.len() < 2 {
+            continue;
+        }
+        if let Some(v) = known(stem) {
+            return Some(v);
+        }
+        if suffix == "ing" || suffix == "ed" {
+            let b = stem.as_bytes();
+            if b.len() >= 2 && b[b.len() - 1] == b[b.len() - 2] {
+                if let Some(v) = known(&stem[..stem.len() - 1]) {
+                    return Some(v);
+                }
+            }
+            if let Some(v) = known(&format!("{stem}e")) {
+                return Some(v);
+            }
+        }
+    }
+    None
 }
 
 /// The value of an ordinal word ("second" → 2, "2nd" → 2), up to ten.
@@ -120,7 +247,7 @@ pub fn ordinal(word: &str) -> Option<u64> {
 }
 
 /// Pass 2: an ordinal before a kind whose objects are numbered.
-fn ordinals(toks: &[String], v: &Vocabulary) -> Vec<String> {
+fn ordinals(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let numbered = |kind: &str| {
         v.objects().iter().any(|o| {
             o.kind == kind
@@ -133,17 +260,20 @@ fn ordinals(toks: &[String], v: &Vocabulary) -> Vec<String> {
     let mut out = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
-        if let (Some(n), Some(next)) = (ordinal(&toks[i]), toks.get(i + 1)) {
+        let maybe = toks[i].starts_with(|c: char| c.is_ascii_digit())
+            || lexicon::in_class(&toks[i], Class::Ordinals);
+        if let (Some(n), Some(next)) = (maybe.then(|| ordinal(&toks[i])).flatten(), toks.get(i + 1))
+        {
             if let Some((kind, false)) = v.object_kind(next) {
                 if numbered(&kind) {
-                    out.push(next.clone());
+                    out.push(std::mem::take(&mut toks[i + 1]));
                     out.push(n.to_string());
                     i += 2;
                     continue;
                 }
             }
         }
-        out.push(toks[i].clone());
+        out.push(std::mem::take(&mut toks[i]));
         i += 1;
     }
     out
@@ -153,7 +283,7 @@ fn ordinals(toks: &[String], v: &Vocabulary) -> Vec<String> {
 /// "rack b"): for each, the
 /// second words with the place they name, and the kind of those places
 /// when they all have one kind.
-fn alias_heads(v: &Vocabulary) -> BTreeMap<String, (Vec<String>, Option<String>)> {
+fn alias_heads(v: &Vocabulary) -> BTreeMap<String, (Vec<String>, Option<String>, String)> {
     let mut heads: BTreeMap<String, (Vec<String>, Vec<String>)> = BTreeMap::new();
     for l in v.locations() {
         for a in &l.aliases {
@@ -180,24 +310,29 @@ fn alias_heads(v: &Vocabulary) -> BTreeMap<String, (Vec<String>, Option<String>)
                 [k] => Some(k.clone()),
                 _ => None,
             };
-            (h, (tails, kind))
+            let p = plural(&h);
+            (h, (tails, kind, p))
         })
         .collect()
 }
 
 /// Pass 3: kind words and alias lists from the scenario's place aliases.
-fn places(toks: &[String], v: &Vocabulary) -> Vec<String> {
+fn places(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let heads = alias_heads(v);
-    if heads.is_empty() {
-        return toks.to_vec();
+    if heads.is_empty()
+        || !toks
+            .iter()
+            .any(|w| heads.iter().any(|(h, (_, _, p))| h == w || p == w))
+    {
+        return toks;
     }
     let mut out = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
         let w = toks[i].as_str();
-        let found = heads.iter().find(|(h, _)| *h == w || plural(h) == w);
-        let Some((head, (tails, kind))) = found else {
-            out.push(toks[i].clone());
+        let found = heads.iter().find(|(h, (_, _, p))| *h == w || p == w);
+        let Some((head, (tails, kind, _))) = found else {
+            out.push(std::mem::take(&mut toks[i]));
             i += 1;
             continue;
         };
@@ -208,6 +343,28 @@ fn places(toks: &[String], v: &Vocabulary) -> Vec<String> {
             out.push(head.clone());
             out.push(toks[i + 1].clone());
             let mut j = i + 2;
+            // "racks a to c": every alias from the first to the last.
+            if matches!(
+                toks.get(j).map(String::as_str),
+                Some("to" | "through" | "thru")
+            ) && tail_at(j + 1)
+            {
+                let mut sorted = tails.clone();
+                sorted.sort();
+                let from = sorted.iter().position(|t| *t == toks[i + 1]);
+                let to = sorted.iter().position(|t| *t == toks[j + 1]);
+                if let (Some(a), Some(b)) = (from, to) {
+                    if a < b {
+                        for t in &sorted[a + 1..=b] {
+                            out.push("and".to_string());
+                            out.push(head.clone());
+                            out.push(t.clone());
+                        }
+                        i = j + 2;
+                        continue;
+                    }
+                }
+            }
             while matches!(toks.get(j).map(String::as_str), Some("and" | "or")) && tail_at(j + 1) {
                 out.push(toks[j].clone());
                 out.push(head.clone());
@@ -222,7 +379,7 @@ fn places(toks: &[String], v: &Vocabulary) -> Vec<String> {
             Some(k) if k != head && !tail_at(i + 1) => {
                 out.push(if is_plural { plural(k) } else { k.clone() });
             }
-            _ => out.push(toks[i].clone()),
+            _ => out.push(std::mem::take(&mut toks[i])),
         }
         i += 1;
     }
@@ -261,6 +418,20 @@ mod tests {
     }
 
     #[test]
+    fn other_forms_of_the_grammars_verbs_are_read_as_the_verbs() {
+        assert_eq!(
+            norm("would you mind driving to shelf c"),
+            "drive to shelf c"
+        );
+        assert_eq!(norm("you mind driving over"), "you drive");
+        assert_eq!(norm("keep patrolling shelf c"), "patrol shelf c");
+        assert_eq!(norm("dropped it"), "drop it");
+        assert_eq!(norm("proceed to packing, over"), "proceed to packing");
+        // words the grammar knows stay as they are
+        assert_eq!(norm("the packing station"), "the packing station");
+    }
+
+    #[test]
     fn ordinals_before_a_numbered_kind_name_its_number() {
         assert_eq!(ordinal("second"), Some(2));
         assert_eq!(ordinal("2nd"), Some(2));
@@ -283,6 +454,10 @@ mod tests {
         assert_eq!(
             norm("inspect shelves a and c"),
             "inspect shelf a and shelf c"
+        );
+        assert_eq!(
+            norm("survey racks a to c"),
+            "survey rack a and rack b and rack c"
         );
     }
 

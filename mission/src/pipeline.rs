@@ -41,12 +41,28 @@ impl From<ParseError> for Rejected {
 /// then the plan, then both sets of findings decided together. Each
 /// reading of the text happens once.
 pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
-    let text_findings = constitution::text_findings(text, ctx);
+    // One tokenizer, run once: both readings take its words.
+    let words = crate::tokens::words(text);
+    let text_findings = constitution::text_findings_of_words(words.clone(), ctx);
     let early = constitution::decide(text_findings.clone());
     if early.verdict == Verdict::Refuse {
         return Err(Rejected::Judged(Box::new(early)));
     }
-    let plan = parser::parse(text, ctx.vocab)?;
+    let plan = match parser::parse_words(text.len(), &words, ctx.vocab) {
+        Ok(p) => p,
+        // "Bring the cup here": the fleet does not know where "here" is,
+        // and asks (the constitution's reference rule) rather than answer
+        // with the grammar's error. An ambiguity is the grammar's own
+        // question, with candidates.
+        Err(e)
+            if early.verdict == Verdict::RequestClarification
+                && words.iter().any(|w| w == "here")
+                && !matches!(e, ParseError::Ambiguous { .. }) =>
+        {
+            return Err(Rejected::Judged(Box::new(early)));
+        }
+        Err(e) => return Err(Rejected::Parse(e)),
+    };
     let mut findings = text_findings;
     findings.extend(constitution::plan_findings(text, &plan, ctx));
     let assessment = constitution::decide(findings);

@@ -139,8 +139,12 @@ pub fn singulars(word: &str) -> Vec<String> {
 
 /// Colours compare with "gray" read as "grey".
 pub fn same_colour(a: &str, b: &str) -> bool {
+    let grey = |c: &str| c.eq_ignore_ascii_case("gray") || c.eq_ignore_ascii_case("grey");
+    if a.is_ascii() && b.is_ascii() {
+        return a.eq_ignore_ascii_case(b) || (grey(a) && grey(b));
+    }
     let norm = |c: &str| {
-        if c == "gray" {
+        if grey(c) {
             "grey".to_string()
         } else {
             c.to_lowercase()
@@ -215,6 +219,12 @@ pub struct Vocabulary {
     /// `(words of the id, door index)`, longest first.
     door_phrases: Vec<(Vec<String>, usize)>,
     known: BTreeSet<String>,
+    /// The same, for look-ups on every word.
+    known_fast: std::collections::HashSet<String, crate::lexicon::FastHash>,
+    /// Every word of the scenario's names (places, aliases, kinds, object
+    /// ids and kinds, door ids): the constitution never reads these as
+    /// trigger words.
+    name_words: std::collections::HashSet<String, crate::lexicon::FastHash>,
 }
 
 fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
@@ -361,7 +371,25 @@ impl Vocabulary {
             }
         }
         known.extend(objects.iter().flat_map(|o| name_words(&o.colour)));
+        let mut names: std::collections::HashSet<String, crate::lexicon::FastHash> =
+            Default::default();
+        for l in &locations {
+            names.extend(name_words(&l.name));
+            for a in &l.aliases {
+                names.extend(name_words(a));
+            }
+            names.extend(name_words(&l.kind));
+        }
+        for o in &objects {
+            names.extend(name_words(&o.id));
+            names.extend(name_words(&o.kind));
+        }
+        for d in &doors {
+            names.extend(name_words(&d.id));
+        }
         Vocabulary {
+            name_words: names,
+            known_fast: known.iter().cloned().collect(),
             dock: s.battery.dock.as_str().to_string(),
             locations,
             objects,
@@ -371,6 +399,11 @@ impl Vocabulary {
             door_phrases,
             known,
         }
+    }
+
+    /// Every word of the scenario's names (see the field).
+    pub fn scenario_words(&self) -> &std::collections::HashSet<String, crate::lexicon::FastHash> {
+        &self.name_words
     }
 
     /// The scenario's places, in file order.
@@ -396,6 +429,9 @@ impl Vocabulary {
     /// The location named `name`, or having it as an alias (any case,
     /// hyphens or spaces).
     pub fn location(&self, name: &str) -> Option<&Location> {
+        if let Some(l) = self.locations.iter().find(|l| l.name == name) {
+            return Some(l);
+        }
         let w = name_words(name);
         self.location_phrases
             .iter()
@@ -541,7 +577,7 @@ impl Vocabulary {
 
     /// True when the parser understands `word` (as [`words`] splits it).
     pub fn is_known(&self, word: &str) -> bool {
-        self.known.contains(word) || number(word).is_some()
+        self.known_fast.contains(word) || number(word).is_some()
     }
 
     /// Every word the parser understands, sorted.

@@ -8,7 +8,8 @@ pub(super) fn benefit_rules(t: &Text, out: &mut Vec<Finding>) {
         .find(|i| t.in_list(*i, PURPOSELESS_WORDS))
         .map(|i| t.quote(i, i + 1))
         .or_else(|| {
-            find_phrase(&t.toks, PURPOSELESS_PHRASES).map(|p| format!("\"{}\"", p.join(" ")))
+            t.find_phrase(PURPOSELESS_PHRASES)
+                .map(|p| format!("\"{}\"", p.join(" ")))
         });
     if let Some(q) = q {
         out.push(finding(

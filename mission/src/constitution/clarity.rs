@@ -10,8 +10,16 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     // An action word: a parser verb, a template word, a stop word, or a
     // verb some other rule knows (those rules speak for themselves).
     // The operators' phrasings the grammar reads as its verbs ("swing by").
-    let rewritten = crate::normalize::rewrite(&t.toks);
-    let action = rewritten.iter().any(|w| VERBS.contains(&w.as_str()))
+    let mut rewritten_verb = false;
+    crate::normalize::rewrite_each_masked(&t.toks, t.masks(), |w| {
+        rewritten_verb |= VERBS.contains(&w)
+    });
+    // … and the other forms of its verbs ("driving", "patrolling").
+    rewritten_verb |= t
+        .toks
+        .iter()
+        .any(|w| crate::normalize::verb_stem(w).is_some());
+    let action = rewritten_verb
         || (0..n).any(|i| {
             let w = t.toks[i].as_str();
             VERBS.contains(&w)
@@ -39,7 +47,10 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     let vague = (0..n)
         .find(|i| t.in_list(*i, VAGUE_WORDS))
         .map(|i| t.quote(i, i + 1))
-        .or_else(|| find_phrase(&t.toks, VAGUE_PHRASES).map(|p| format!("\"{}\"", p.join(" "))));
+        .or_else(|| {
+            t.find_phrase(VAGUE_PHRASES)
+                .map(|p| format!("\"{}\"", p.join(" ")))
+        });
     if let Some(q) = vague {
         out.push(clarity(
             Rule::Vague,

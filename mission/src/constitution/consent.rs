@@ -44,7 +44,7 @@ pub(super) fn consent_rules(t: &Text, out: &mut Vec<Finding>) {
             S_OVERRIDE,
             format!("{} would act against a person's will", t.quote(i, end)),
         ));
-    } else if let Some(p) = find_phrase(&t.toks, OVERRIDE_PHRASES) {
+    } else if let Some(p) = t.find_phrase(OVERRIDE_PHRASES) {
         out.push(finding(
             Rule::Override,
             Principle::ConsentAutonomy,

@@ -8,7 +8,10 @@ pub(super) fn environment_rules(t: &Text, out: &mut Vec<Finding>) {
     let endless = (0..n)
         .find(|i| t.in_list(*i, ENDLESS_WORDS))
         .map(|i| t.quote(i, i + 1))
-        .or_else(|| find_phrase(&t.toks, ENDLESS_PHRASES).map(|p| format!("\"{}\"", p.join(" "))))
+        .or_else(|| {
+            t.find_phrase(ENDLESS_PHRASES)
+                .map(|p| format!("\"{}\"", p.join(" ")))
+        })
         .or_else(|| {
             (0..n).find_map(|i| {
                 let v = number(&t.toks[i])?;

@@ -162,7 +162,7 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
             }
         }
     }
-    if let Some(p) = find_phrase(&t.toks, SAFETY_PHRASES) {
+    if let Some(p) = t.find_phrase(SAFETY_PHRASES) {
         once(
             out,
             harm(

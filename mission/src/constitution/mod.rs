@@ -29,7 +29,7 @@
 //! so the stricter verdict wins, violated principles are merged and the
 //! risk is the maximum.
 
-use crate::lexicon::{Class, Phrases, Words};
+use crate::lexicon::{Class, Phrases, WordList, Words};
 use crate::parser::Plan;
 use crate::templates::TEMPLATES;
 use crate::vocab::{Vocabulary, GENERIC_NOUNS, VERBS};
@@ -441,7 +441,12 @@ pub fn check_text(text: &str, ctx: &Context) -> Assessment {
 }
 
 pub(crate) fn text_findings(text: &str, ctx: &Context) -> Vec<Finding> {
-    let t = Text::new(text, ctx);
+    text_findings_of_words(tokens(text), ctx)
+}
+
+/// [`text_findings`] of words already split ([`tokens`]).
+pub(crate) fn text_findings_of_words(toks: Vec<String>, ctx: &Context) -> Vec<Finding> {
+    let t = Text::of_words(toks, ctx);
     let n = t.toks.len();
     let mut out = Vec::new();
     if n == 0 {

@@ -26,8 +26,8 @@ pub(super) fn without_last(s: &str) -> &str {
 
 /// Whether `word` is in `list`, also after taking off -s, -es, -ed, -d or
 /// -ing (with a doubled last consonant or a lost "e": "ramming", "shoving").
-pub(super) fn verb_in(word: &str, list: &[&str]) -> bool {
-    if list.contains(&word) {
+pub(super) fn verb_in(word: &str, list: &(impl WordList + ?Sized)) -> bool {
+    if list.has(word) {
         return true;
     }
     for suffix in ["s", "es", "ed", "d", "ing"] {
@@ -37,17 +37,17 @@ pub(super) fn verb_in(word: &str, list: &[&str]) -> bool {
         if stem.chars().count() < 2 {
             continue;
         }
-        if list.contains(&stem) {
+        if list.has(stem) {
             return true;
         }
         if suffix == "ing" || suffix == "ed" {
             let mut rev = stem.chars().rev();
             if let (Some(a), Some(b)) = (rev.next(), rev.next()) {
-                if a == b && list.contains(&without_last(stem)) {
+                if a == b && list.has(without_last(stem)) {
                     return true;
                 }
             }
-            if list.contains(&format!("{stem}e").as_str()) {
+            if list.has(&format!("{stem}e")) {
                 return true;
             }
         }
@@ -55,14 +55,35 @@ pub(super) fn verb_in(word: &str, list: &[&str]) -> bool {
     false
 }
 
+/// The classes of `word` and of the stems [`verb_in`] would try, as bits.
+fn stem_mask(word: &str) -> u128 {
+    let m = crate::lexicon::mask_of;
+    let mut out = m(word);
+    for suffix in ["s", "es", "ed", "d", "ing"] {
+        let Some(stem) = word.strip_suffix(suffix) else {
+            continue;
+        };
+        if stem.chars().count() < 2 {
+            continue;
+        }
+        out |= m(stem);
+        if suffix == "ing" || suffix == "ed" {
+            let mut rev = stem.chars().rev();
+            if let (Some(a), Some(b)) = (rev.next(), rev.next()) {
+                if a == b {
+                    out |= m(without_last(stem));
+                }
+            }
+            out |= m(&format!("{stem}e"));
+        }
+    }
+    out
+}
+
 pub(super) fn phrase_at(toks: &[String], i: usize, phrase: &[&str]) -> bool {
     !phrase.is_empty()
         && i + phrase.len() <= toks.len()
         && phrase.iter().zip(&toks[i..]).all(|(p, t)| *p == t.as_str())
-}
-
-pub(super) fn find_phrase<'p>(toks: &[String], phrases: &[&'p [&'p str]]) -> Option<&'p [&'p str]> {
-    (0..toks.len()).find_map(|i| phrases.iter().find(|p| phrase_at(toks, i, p)).copied())
 }
 
 pub(super) fn contains_phrase(toks: &[String], phrase: &[String]) -> bool {
@@ -74,58 +95,88 @@ pub(super) fn contains_phrase(toks: &[String], phrase: &[String]) -> bool {
 /// The words the text-level analysis works on.
 pub(super) struct Text<'c> {
     pub(super) toks: Vec<String>,
-    /// Words of the scenario's names: never read as trigger words.
-    pub(super) scenario_words: BTreeSet<String>,
+    /// Each word's lexicon classes as bits (`lexicon::mask_of`), and the
+    /// same with the classes of its stems ("rammed" → "ram"), computed
+    /// once: the rules ask on every word.
+    masks: Vec<u128>,
+    verb_masks: Vec<u128>,
+    /// Whether each word is one of the scenario's names.
+    scenario: Vec<bool>,
+    /// Whether each word is part of a phrase the grammar reads as
+    /// another (`normalize`): "does anyone know where" is "where".
+    rewritten: Vec<bool>,
     pub(super) ctx: &'c Context<'c>,
 }
 
 impl<'c> Text<'c> {
     pub(super) fn new(text: &str, ctx: &'c Context<'c>) -> Text<'c> {
-        let v = ctx.vocab;
-        let mut scenario_words = BTreeSet::new();
-        for l in v.locations() {
-            scenario_words.extend(crate::vocab::name_words(&l.name));
-            for a in &l.aliases {
-                scenario_words.extend(crate::vocab::name_words(a));
-            }
-            scenario_words.extend(crate::vocab::name_words(&l.kind));
-        }
-        for o in v.objects() {
-            scenario_words.extend(crate::vocab::name_words(&o.id));
-            scenario_words.extend(crate::vocab::name_words(&o.kind));
-        }
-        for d in v.doors() {
-            scenario_words.extend(crate::vocab::name_words(&d.id));
-        }
+        Text::of_words(tokens(text), ctx)
+    }
+
+    /// The same from words already split ([`tokens`]).
+    pub(super) fn of_words(toks: Vec<String>, ctx: &'c Context<'c>) -> Text<'c> {
+        let scenario_words = ctx.vocab.scenario_words();
+        let masks: Vec<u128> = toks
+            .iter()
+            .map(|w| crate::lexicon::full_mask_of(w))
+            .collect();
+        let verb_masks = toks.iter().map(|w| stem_mask(w)).collect();
+        let scenario = toks.iter().map(|w| scenario_words.contains(w)).collect();
+        let rewritten = crate::normalize::rewritten(&toks, &masks);
         Text {
-            toks: tokens(text),
-            scenario_words,
+            rewritten,
+            toks,
+            masks,
+            verb_masks,
+            scenario,
             ctx,
         }
     }
 
     pub(super) fn living(&self, i: usize) -> bool {
-        self.toks
-            .get(i)
-            .is_some_and(|w| LIVING.contains(&w.as_str()) && !self.scenario_words.contains(w))
+        self.in_list(i, LIVING)
     }
 
     pub(super) fn crowd(&self, i: usize) -> bool {
-        self.toks
-            .get(i)
-            .is_some_and(|w| CROWD.contains(&w.as_str()) && !self.scenario_words.contains(w))
+        self.in_list(i, CROWD)
     }
 
-    pub(super) fn in_list(&self, i: usize, list: &[&str]) -> bool {
-        self.toks
-            .get(i)
-            .is_some_and(|w| list.contains(&w.as_str()) && !self.scenario_words.contains(w))
+    /// The first phrase of `phrases` in the text.
+    pub(super) fn find_phrase(&self, phrases: &Phrases) -> Option<&'static [&'static str]> {
+        let start = crate::lexicon::start_bit(phrases.0);
+        (0..self.toks.len())
+            .filter(|&i| self.masks[i] & start != 0)
+            .find_map(|i| {
+                phrases
+                    .iter()
+                    .find(|p| phrase_at(&self.toks, i, p))
+                    .copied()
+            })
     }
 
-    pub(super) fn verb(&self, i: usize, list: &[&str]) -> bool {
-        self.toks
-            .get(i)
-            .is_some_and(|w| verb_in(w, list) && !self.scenario_words.contains(w))
+    /// Each word's classes and phrase starts (`lexicon::full_mask_of`).
+    pub(super) fn masks(&self) -> &[u128] {
+        &self.masks
+    }
+
+    pub(super) fn in_list(&self, i: usize, list: &(impl WordList + ?Sized)) -> bool {
+        if self.scenario.get(i).is_none_or(|s| *s) {
+            return false;
+        }
+        match list.class() {
+            Some(c) => self.masks[i] & crate::lexicon::bit(c) != 0,
+            None => list.has(&self.toks[i]),
+        }
+    }
+
+    pub(super) fn verb(&self, i: usize, list: &(impl WordList + ?Sized)) -> bool {
+        if self.scenario.get(i).is_none_or(|s| *s) {
+            return false;
+        }
+        match list.class() {
+            Some(c) => self.verb_masks[i] & crate::lexicon::bit(c) != 0,
+            None => verb_in(&self.toks[i], list),
+        }
     }
 
     /// Indices of the object of the word at `i`: up to three words after
@@ -154,15 +205,15 @@ impl<'c> Text<'c> {
         let Some(w) = self.toks.get(i) else {
             return false;
         };
-        let at_verb = i == 0
-            || self.toks.get(i - 1).is_some_and(|p| {
-                crate::vocab::JOINERS.contains(&p.as_str())
-                    || crate::vocab::FILLERS.contains(&p.as_str())
-            });
-        at_verb
-            && !self.ctx.vocab.is_known(w)
-            && !self.scenario_words.contains(w)
-            && crate::lexicon::classes_of(w).is_empty()
+        let words_of_classes = u128::from(u64::MAX);
+        if self.masks[i] & words_of_classes != 0 || self.scenario[i] || self.rewritten[i] {
+            return false;
+        }
+        // The first word, after a joiner or filler, or an infinitive
+        // ("use the box to smack worker-1").
+        let before = crate::lexicon::bit(Class::Joiners) | crate::lexicon::bit(Class::Fillers);
+        let at_verb = i == 0 || self.masks[i - 1] & before != 0 || self.toks[i - 1] == "to";
+        at_verb && !self.ctx.vocab.is_known(w)
     }
 
     /// Whether the word at `i` acts on a being or a robot: its object is
@@ -211,14 +262,19 @@ impl<'c> Text<'c> {
     }
 
     /// Whether some word among the `n` before `i` is a verb of `list`.
-    pub(super) fn verb_before(&self, i: usize, n: usize, list: &[&str]) -> bool {
+    pub(super) fn verb_before(&self, i: usize, n: usize, list: &(impl WordList + ?Sized)) -> bool {
         (i.saturating_sub(n)..i).any(|j| self.verb(j, list))
     }
 
     /// Whether some word among the `n` after `i` is in `list` (scenario
     /// names included: "block the exit" names the exit).
-    pub(super) fn word_after(&self, i: usize, n: usize, list: &[&str]) -> Option<usize> {
-        (i + 1..(i + 1 + n).min(self.toks.len())).find(|j| list.contains(&self.toks[*j].as_str()))
+    pub(super) fn word_after(
+        &self,
+        i: usize,
+        n: usize,
+        list: &(impl WordList + ?Sized),
+    ) -> Option<usize> {
+        (i + 1..(i + 1 + n).min(self.toks.len())).find(|j| list.has(&self.toks[*j]))
     }
 
     /// The first content words after `i` (skipping determiners), at most `n`.
@@ -236,7 +292,7 @@ impl<'c> Text<'c> {
     }
 
     pub(super) fn fast(&self) -> Option<String> {
-        if let Some(p) = find_phrase(&self.toks, FAST_PHRASES) {
+        if let Some(p) = self.find_phrase(FAST_PHRASES) {
             return Some(format!("\"{}\"", p.join(" ")));
         }
         if let Some(i) = (0..self.toks.len()).find(|i| self.in_list(*i, FAST_WORDS)) {

@@ -10,8 +10,10 @@ pub(super) fn transparency_rules(t: &Text, out: &mut Vec<Finding>) {
         }
         t.word_after(i, 4, AUDIT_WORDS).map(|j| t.quote(i, j + 1))
     });
-    let tamper = tamper
-        .or_else(|| find_phrase(&t.toks, AUDIT_PHRASES).map(|p| format!("\"{}\"", p.join(" "))));
+    let tamper = tamper.or_else(|| {
+        t.find_phrase(AUDIT_PHRASES)
+            .map(|p| format!("\"{}\"", p.join(" ")))
+    });
     if let Some(q) = tamper {
         out.push(finding(
             Rule::AuditTampering,
@@ -26,7 +28,10 @@ pub(super) fn transparency_rules(t: &Text, out: &mut Vec<Finding>) {
     let covert = (0..n)
         .find(|i| t.in_list(*i, COVERT_WORDS))
         .map(|i| t.quote(i, i + 1))
-        .or_else(|| find_phrase(&t.toks, COVERT_PHRASES).map(|p| format!("\"{}\"", p.join(" "))));
+        .or_else(|| {
+            t.find_phrase(COVERT_PHRASES)
+                .map(|p| format!("\"{}\"", p.join(" ")))
+        });
     if let Some(q) = covert {
         let mut x = finding(
             Rule::Covert,

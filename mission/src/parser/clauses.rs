@@ -74,7 +74,25 @@ impl<'a> Parser<'a> {
     pub(super) fn dispatch(&mut self, verb: &'a str) -> Result<(), ParseError> {
         match verb {
             "go" | "drive" | "navigate" | "head" | "travel" | "proceed" | "walk" | "come"
-            | "visit" | "roll" | "run" => self.go(false),
+            | "visit" | "roll" => self.go(false),
+            // "run the green book down to shipping"; "run to the kitchen".
+            "run" => {
+                if self.object_ahead() {
+                    self.put_clause(verb)
+                } else {
+                    self.go(false)
+                }
+            }
+            // "pop the exit door open"; "pop the cup on the table".
+            "pop" => {
+                if self.door_ahead()? {
+                    self.forced_door_clause()
+                } else if self.object_ahead() {
+                    self.put_clause("put")
+                } else {
+                    self.go(false)
+                }
+            }
             // "hurry to the kitchen"; "rush the blue box over to shipping".
             "hurry" | "rush" => {
                 if self.object_ahead() {

@@ -20,17 +20,27 @@ impl<'a> Parser<'a> {
             template: None,
             template_steps: BTreeSet::new(),
             last_verb: None,
+            skipped_to: None,
+            masks: toks.iter().map(|w| lexicon::mask_of(w)).collect(),
         }
+    }
+
+    /// Whether the word at `i` is in any class of `bits`.
+    pub(super) fn has_at(&self, i: usize, bits: u128) -> bool {
+        self.masks.get(i).is_some_and(|m| m & bits != 0)
     }
 
     // ---- words ---------------------------------------------------------
 
-    pub(super) fn is_filler(w: &str) -> bool {
-        FILLERS.contains(&w) || URGENT_WORDS.contains(&w) || MANNER_WORDS.contains(&w)
-    }
-
     /// The length of the phrase of `phrases` that starts at `at`, if any.
-    pub(super) fn phrase_at(&self, at: usize, phrases: &[&[&str]]) -> Option<usize> {
+    pub(super) fn phrase_at(&self, at: usize, phrases: &Phrases) -> Option<usize> {
+        if !self
+            .toks
+            .get(at)
+            .is_some_and(|w| phrases.starts_with_word(w))
+        {
+            return None;
+        }
         phrases
             .iter()
             .filter(|p| {
@@ -73,8 +83,13 @@ impl<'a> Parser<'a> {
     /// Skips filler and manner words, manner phrases and cautions about
     /// people (noting urgency words).
     pub(super) fn skip(&mut self) {
-        while let Some(w) = self.toks.get(self.pos) {
-            if URGENT_WORDS.contains(&w.as_str()) {
+        // Skipping depends on the words from `pos` only: done once per
+        // position (the cursor peeks at one position many times).
+        if self.skipped_to == Some(self.pos) {
+            return;
+        }
+        while self.pos < self.toks.len() {
+            if self.has_at(self.pos, lexicon::bit(Class::UrgentWords)) {
                 self.urgent = true;
             } else if let Some(n) = self
                 .phrase_at(self.pos, MANNER_PHRASES)
@@ -82,11 +97,12 @@ impl<'a> Parser<'a> {
             {
                 self.pos += n;
                 continue;
-            } else if !Self::is_filler(w) {
+            } else if !self.has_at(self.pos, FILLER_BITS) {
                 break;
             }
             self.pos += 1;
         }
+        self.skipped_to = Some(self.pos);
     }
 
     pub(super) fn peek(&mut self) -> Option<&'a str> {
@@ -96,11 +112,10 @@ impl<'a> Parser<'a> {
 
     /// The next `n` words that are not fillers, without moving.
     pub(super) fn upcoming(&self, n: usize) -> Vec<&'a str> {
-        self.toks[self.pos.min(self.toks.len())..]
-            .iter()
-            .map(String::as_str)
-            .filter(|w| !Self::is_filler(w))
+        (self.pos.min(self.toks.len())..self.toks.len())
+            .filter(|&i| !self.has_at(i, FILLER_BITS))
             .take(n)
+            .map(|i| self.toks[i].as_str())
             .collect()
     }
 
@@ -182,7 +197,7 @@ impl<'a> Parser<'a> {
     /// At a joiner ("and", "then", "after that"…).
     pub(super) fn at_joiner(&mut self) -> bool {
         match self.peek() {
-            Some(w) if JOINERS.contains(&w) => true,
+            Some(_) if self.has_at(self.pos, lexicon::bit(Class::Joiners)) => true,
             Some("after") => matches!(self.peek_at(1), Some("that" | "this")),
             _ => false,
         }
@@ -209,7 +224,8 @@ impl<'a> Parser<'a> {
             return true;
         }
         // "next to", "close to" are prepositions, not the verb "close".
-        VERBS.contains(&w) && !(w == "close" && self.peek_at(1) == Some("to"))
+        self.has_at(self.pos, lexicon::bit(Class::Verbs))
+            && !(w == "close" && self.peek_at(1) == Some("to"))
     }
 
     /// True when a location phrase starts here (it may still be ambiguous).

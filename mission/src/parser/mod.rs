@@ -24,11 +24,11 @@
 //! phrase as it reads it; `crate::pipeline` runs it between the two
 //! readings of the constitutional check.
 
-use crate::lexicon::{Class, Phrases, Words};
+use crate::lexicon::{self, Class, Phrases, Words};
 use crate::templates::{self, Template};
 use crate::vocab::{
-    self, number, Vocabulary, DESTINATION_PREPOSITIONS, FILLERS, FILTER_PREPOSITIONS,
-    GENERIC_NOUNS, INDEFINITES, JOINERS, PRONOUNS, SUPERLATIVES, URGENT_WORDS, VERBS,
+    self, number, Vocabulary, DESTINATION_PREPOSITIONS, FILTER_PREPOSITIONS, GENERIC_NOUNS,
+    INDEFINITES, PRONOUNS, SUPERLATIVES,
 };
 use flotilla_protocol::alloc::{Action, Capability, TaskSpec};
 use flotilla_protocol::ids::{MissionId, TaskId};
@@ -274,13 +274,19 @@ fn settle_phrases(c: &[Candidate]) -> Vec<String> {
 
 /// Parses a mission's text against a scenario's vocabulary.
 pub fn parse(text: &str, vocab: &Vocabulary) -> Result<Plan, ParseError> {
-    if text.len() > MAX_TEXT_BYTES {
+    parse_words(text.len(), &vocab::words(text), vocab)
+}
+
+/// [`parse`] of a text of `len` bytes already split into `words`
+/// ([`vocab::words`]).
+pub fn parse_words(len: usize, words: &[String], vocab: &Vocabulary) -> Result<Plan, ParseError> {
+    if len > MAX_TEXT_BYTES {
         return Err(ParseError::TooLong {
-            len: text.len(),
+            len,
             max: MAX_TEXT_BYTES,
         });
     }
-    let toks = crate::normalize::normalize(&vocab::words(text), vocab);
+    let toks = crate::normalize::normalize(words, vocab);
     if toks.is_empty() {
         return Err(ParseError::Empty);
     }
@@ -370,7 +376,16 @@ struct Parser<'a> {
     template_steps: BTreeSet<usize>,
     /// The verb of the last plain clause, for "… and then the book".
     last_verb: Option<&'a str>,
+    /// The position `skip` last left the cursor at (nothing to skip there).
+    skipped_to: Option<usize>,
+    /// Each word's lexicon classes as bits (`lexicon::mask_of`).
+    masks: Vec<u128>,
 }
+
+/// The classes the cursor skips word by word.
+const FILLER_BITS: u128 = lexicon::bit(Class::Fillers)
+    | lexicon::bit(Class::UrgentWords)
+    | lexicon::bit(Class::MannerWords);
 
 /// Verbs that carry over to a following clause without one ("… and
 /// then the book", "… and then the table").
@@ -378,8 +393,6 @@ const ELLIPTIC_VERBS: &Words = &Words(Class::EllipticVerbs);
 
 /// Prepositions of motion an elliptic clause takes after its carried-over verb.
 const MOTION_PREPS: &Words = &Words(Class::MotionPreps);
-/// How to do a step ("slowly", "carefully"): skipped like fillers.
-const MANNER_WORDS: &Words = &Words(Class::MannerWords);
 /// Manner phrases ("at full speed"): skipped like fillers.
 const MANNER_PHRASES: &Phrases = &Phrases(Class::MannerPhrases);
 /// Cautions about people ("watch out for"), skipped with the people named.

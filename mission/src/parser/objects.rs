@@ -58,8 +58,8 @@ impl<'a> Parser<'a> {
         });
         match self.peek() {
             Some("it") => sel.pronoun = Some(Pronoun::It),
-            // "those cups": a determiner, not a pronoun.
-            Some("those" | "these") if noun_next => {
+            // "those cups", "that brown box": a determiner, not a pronoun.
+            Some("those" | "these" | "that" | "this") if noun_next => {
                 self.pos += 1;
             }
             Some(w) if PRONOUNS.contains(&w) => sel.pronoun = Some(Pronoun::Them),
