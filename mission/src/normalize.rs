@@ -43,7 +43,7 @@ pub fn normalize(toks: &[String], v: &Vocabulary) -> Vec<String> {
     let (plain, plain_masks) = without_modifiers(toks, &masks);
     let mut rewritten = Vec::with_capacity(plain.len());
     rewrite_each_masked(&plain, &plain_masks, |w| rewritten.push(w.to_string()));
-    let verbs = verb_forms(rewritten, v);
+    let verbs = colour_after_kind(verb_forms(dedupe(rewritten), v), v);
     let ordinals = ordinals(verbs, v);
     places(ordinals, v)
 }
@@ -152,6 +152,48 @@ pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: imp
             }
         }
     }
+}
+
+/// A word said twice in a row ("go go to the the kitchen", as dictated)
+/// is read once; numbers are kept ("box 1 1" is not "box 1").
+fn dedupe(mut toks: Vec<String>) -> Vec<String> {
+    toks.dedup_by(|b, a| a == b && !a.starts_with(|c: char| c.is_ascii_digit()));
+    toks
+}
+
+/// A colour after its kind is read before it: "take cup blue", "the box
+/// that is blue" → "blue cup", "blue box".
+fn colour_after_kind(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let colour = |w: &str| {
+        v.objects()
+            .iter()
+            .any(|o| crate::vocab::same_colour(&o.colour, w))
+    };
+    let kind = |w: &str| v.object_kind(w).is_some();
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        if kind(&toks[i]) && !colour(&toks[i]) {
+            // "cup blue" / "cup that is blue" / "cup which is blue"
+            let rel = matches!(
+                (
+                    toks.get(i + 1).map(String::as_str),
+                    toks.get(i + 2).map(String::as_str)
+                ),
+                (Some("that" | "which"), Some("is" | "are"))
+            );
+            let at = if rel { i + 3 } else { i + 1 };
+            if let Some(c) = toks.get(at).filter(|c| colour(c) && !kind(c)) {
+                out.push(c.clone());
+                out.push(toks[i].clone());
+                i = at + 1;
+                continue;
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
 }
 
 /// Words that only lead into an "-ing" form of a verb: "keep patrolling",
@@ -429,6 +471,14 @@ mod tests {
         assert_eq!(norm("proceed to packing, over"), "proceed to packing");
         // words the grammar knows stay as they are
         assert_eq!(norm("the packing station"), "the packing station");
+    }
+
+    #[test]
+    fn dictation_and_word_order_are_read_as_meant() {
+        assert_eq!(norm("go go to the the kitchen"), "go to the kitchen");
+        assert_eq!(norm("take cup blue"), "take blue cup");
+        assert_eq!(norm("the box that is blue"), "the blue box");
+        assert_eq!(norm("pls thx"), "please");
     }
 
     #[test]

@@ -75,8 +75,9 @@ impl<'a> Parser<'a> {
         match verb {
             "go" | "drive" | "navigate" | "head" | "travel" | "proceed" | "walk" | "come"
             | "visit" | "roll" => self.go(false),
-            // "run the green book down to shipping"; "run to the kitchen".
-            "run" => {
+            // "run the green book down to shipping"; "run to the kitchen";
+            // "send the blue box to shipping".
+            "run" | "send" | "dispatch" => {
                 if self.object_ahead() {
                     self.put_clause(verb)
                 } else {
