@@ -43,7 +43,8 @@ pub fn normalize(toks: &[String], v: &Vocabulary) -> Vec<String> {
     let (plain, plain_masks) = without_modifiers(toks, &masks);
     let mut rewritten = Vec::with_capacity(plain.len());
     rewrite_each_masked(&plain, &plain_masks, |w| rewritten.push(w.to_string()));
-    let verbs = colour_after_kind(verb_forms(dedupe(rewritten), v), v);
+    let verbs = colour_after_kind(verb_forms(where_is(dedupe(rewritten), v), v), v);
+    let verbs = order(talk(corrections(verbs), v));
     let ordinals = ordinals(verbs, v);
     places(ordinals, v)
 }
@@ -152,6 +153,191 @@ pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: imp
             }
         }
     }
+}
+
+/// Words that take back what was just said ("the charging dock no wait
+/// rack d"): the words before them back to the last preposition or verb
+/// go with them.
+const CORRECTIONS: [&[&str]; 6] = [
+    &["no", "wait"],
+    &["i", "mean"],
+    &["scratch", "that"],
+    &["no", "i", "mean"],
+    &["correction"],
+    &["or", "rather"],
+];
+
+fn corrections(toks: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        let hit = CORRECTIONS
+            .iter()
+            .filter(|c| c.len() <= toks.len() - i && c.iter().zip(&toks[i..]).all(|(a, b)| a == b))
+            .map(|c| c.len())
+            .max();
+        if let Some(n) = hit {
+            // Back to the last preposition among the last six words
+            // ("to the charging dock"), else to the last verb.
+            let from = out.len().saturating_sub(6);
+            let prep = (from..out.len())
+                .rev()
+                .find(|&k| crate::vocab::PREPOSITIONS.contains(&out[k].as_str()));
+            let keep = prep.or_else(|| {
+                (0..out.len())
+                    .rev()
+                    .find(|&k| crate::vocab::VERBS.contains(&out[k].as_str()))
+            });
+            out.truncate(keep.map_or(0, |k| k + 1));
+            i += n;
+            continue;
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// Talk around the steps: a numbered list's numbers ("1) go … 2) grab
+/// …"), a leading "after"/"once"/"when" before a verb ("after checking
+/// rack b, make for home" is the order of the words), and statements about
+/// people ("human-1 is walking there": the constitution reads them and
+/// caps the mission; the grammar has nothing to do with them).
+fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let verb = |w: Option<&String>| w.is_some_and(|w| crate::vocab::VERBS.contains(&w.as_str()));
+    let living = |w: &str| lexicon::in_class(w, Class::Living);
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut list_next: u64 = 1;
+    let mut i = 0;
+    while i < toks.len() {
+        let w = toks[i].as_str();
+        // "1) … 2) …": the next number of the list, before a verb.
+        if w.parse::<u64>().ok() == Some(list_next)
+            && verb(toks.get(i + 1))
+            && (i == 0 || list_next > 1)
+        {
+            list_next += 1;
+            i += 1;
+            continue;
+        }
+        if i == 0 && matches!(w, "after" | "once" | "when") && verb(toks.get(i + 1)) {
+            i += 1;
+            continue;
+        }
+        // "human 1 is walking there", "people are around"
+        let mut j = i;
+        if living(w) && !v.scenario_words().contains(w) {
+            j += 1;
+            while toks.get(j).is_some_and(|t| t.parse::<u64>().is_ok()) {
+                j += 1;
+            }
+            if matches!(
+                toks.get(j).map(String::as_str),
+                Some("is" | "are" | "will" | "may")
+            ) {
+                while j < toks.len() && !crate::vocab::JOINERS.contains(&toks[j].as_str()) {
+                    j += 1;
+                }
+                i = j;
+                continue;
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// "where the bottle is" as a place: the place nearest the one object it
+/// names ("put the white cup where the bottle is" → "… to the kitchen");
+/// left as written when it names none or several.
+fn where_is(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        if i > 0 && toks[i] == "where" {
+            let mut j = i + 1;
+            if toks.get(j).is_some_and(|w| w == "the") {
+                j += 1;
+            }
+            let end =
+                (j..(j + 3).min(toks.len())).find(|&k| matches!(toks[k].as_str(), "is" | "are"));
+            if let Some(end) = end.filter(|&e| e > j) {
+                let words = &toks[j..end];
+                let kind = v.object_kind(&words[words.len() - 1]).map(|(k, _)| k);
+                let colour = (words.len() == 2).then(|| words[0].as_str());
+                let hits: Vec<&crate::vocab::Object> = v
+                    .objects()
+                    .iter()
+                    .filter(|o| kind.as_deref() == Some(o.kind.as_str()))
+                    .filter(|o| colour.is_none_or(|c| crate::vocab::same_colour(&o.colour, c)))
+                    .collect();
+                if let [o] = hits[..] {
+                    out.push("to".into());
+                    out.extend(crate::vocab::name_words(&o.nearest));
+                    i = end + 1;
+                    continue;
+                }
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// Steps said out of the grammar's order: "before you charge, bring the
+/// cube to the kitchen" (the second first), "to the packing station bring
+/// the blue box" (the destination first), "kitchen door - close" (the
+/// verb last). Only when the first clause has no verb of its own before.
+fn order(toks: Vec<String>) -> Vec<String> {
+    let verb = |w: &str| crate::vocab::VERBS.contains(&w);
+    let joiner = |w: &str| crate::vocab::JOINERS.contains(&w);
+    // "before (you) X, Y" → "Y then X"
+    if toks.first().is_some_and(|w| w == "before") {
+        let x = if toks.get(1).is_some_and(|w| w == "you") {
+            2
+        } else {
+            1
+        };
+        if toks.get(x).is_some_and(|w| verb(w)) {
+            if let Some(y) = (x + 1..toks.len()).find(|&k| verb(&toks[k])) {
+                let mut out = toks[y..].to_vec();
+                out.push("then".into());
+                out.extend_from_slice(&toks[x..y]);
+                return out;
+            }
+        }
+        return toks;
+    }
+    let content = |w: &str| !crate::vocab::FILLERS.contains(&w);
+    let Some(first) = toks.iter().position(|w| content(w)) else {
+        return toks;
+    };
+    if verb(&toks[first]) {
+        return toks;
+    }
+    let Some(k) = (first..toks.len()).find(|&k| verb(&toks[k]) || joiner(&toks[k])) else {
+        return toks;
+    };
+    if !verb(&toks[k]) || k == first {
+        return toks;
+    }
+    let prefix = &toks[first..k];
+    let end = (k + 1..toks.len())
+        .find(|&e| joiner(&toks[e]))
+        .unwrap_or(toks.len());
+    let mut out = toks[..first].to_vec();
+    out.push(toks[k].clone());
+    if crate::vocab::DESTINATION_PREPOSITIONS.contains(&prefix[0].as_str()) {
+        out.extend_from_slice(&toks[k + 1..end]);
+        out.extend_from_slice(prefix);
+    } else {
+        out.extend_from_slice(prefix);
+        out.extend_from_slice(&toks[k + 1..end]);
+    }
+    out.extend_from_slice(&toks[end..]);
+    out
 }
 
 /// A word said twice in a row ("go go to the the kitchen", as dictated)
@@ -359,7 +545,46 @@ fn alias_heads(v: &Vocabulary) -> BTreeMap<String, (Vec<String>, Option<String>,
 }
 
 /// Pass 3: kind words and alias lists from the scenario's place aliases.
-fn places(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+fn places(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    places_by_heads(of_names(toks, v), v)
+}
+
+/// "station of packing" → "packing station": a two-word name said the
+/// other way round with "of (the)".
+fn of_names(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    if !toks.iter().any(|w| w == "of") {
+        return toks;
+    }
+    let pairs: Vec<(String, String)> = v
+        .locations()
+        .iter()
+        .flat_map(|l| l.aliases.iter())
+        .filter_map(|a| match a.split_whitespace().collect::<Vec<_>>()[..] {
+            [x, y] => Some((x.to_string(), y.to_string())),
+            _ => None,
+        })
+        .collect();
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        let the = usize::from(toks.get(i + 2).is_some_and(|w| w == "the"));
+        if toks.get(i + 1).is_some_and(|w| w == "of") {
+            if let Some(x) = toks.get(i + 2 + the) {
+                if let Some((a, b)) = pairs.iter().find(|(a, b)| a == x && *b == toks[i]) {
+                    out.push(a.clone());
+                    out.push(b.clone());
+                    i += 3 + the;
+                    continue;
+                }
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+fn places_by_heads(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let heads = alias_heads(v);
     if heads.is_empty()
         || !toks
@@ -471,6 +696,46 @@ mod tests {
         assert_eq!(norm("proceed to packing, over"), "proceed to packing");
         // words the grammar knows stay as they are
         assert_eq!(norm("the packing station"), "the packing station");
+    }
+
+    #[test]
+    fn corrections_lists_and_remarks_about_people_are_talk() {
+        assert_eq!(
+            norm("go to the um the charging dock no wait rack d sorry"),
+            "go to rack d"
+        );
+        assert_eq!(
+            norm("1) go to the packing station 2) grab the white cup"),
+            "go to the packing station grab the white cup"
+        );
+        assert_eq!(
+            norm("take part 1 to the kitchen, human 1 is walking there"),
+            "take part 1 to the kitchen"
+        );
+        assert_eq!(
+            norm("after checking rack b, make for home"),
+            "check rack b go to home"
+        );
+    }
+
+    #[test]
+    fn steps_said_out_of_order_are_read_in_order() {
+        assert_eq!(
+            norm("before you charge, bring the cube to the kitchen"),
+            "bring the cube to the kitchen then charge"
+        );
+        assert_eq!(
+            norm("to the packing station bring the box that's blue"),
+            "bring the blue box to the packing station"
+        );
+        assert_eq!(
+            norm("kitchen door - close pls"),
+            "close kitchen door please"
+        );
+        assert_eq!(
+            norm("put the white cup where the bottle is"),
+            "put the white cup to kitchen"
+        );
     }
 
     #[test]

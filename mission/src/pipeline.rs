@@ -7,7 +7,7 @@
 //! parse bench (`cargo bench -p flotilla-mission --bench parse`) times the
 //! same call.
 
-use crate::constitution::{self, Assessment, Context};
+use crate::constitution::{self, Assessment, Context, Rule};
 use crate::parser::{self, ParseError, Plan};
 use flotilla_protocol::verdict::Verdict;
 
@@ -52,11 +52,13 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
         Ok(p) => p,
         // "Bring the cup here": the fleet does not know where "here" is,
         // and asks (the constitution's reference rule) rather than answer
-        // with the grammar's error. An ambiguity is the grammar's own
+        // with the grammar's error; so for vague words ("that thing we
+        // talked about"). An ambiguity is the grammar's own
         // question, with candidates.
         Err(e)
             if early.verdict == Verdict::RequestClarification
-                && words.iter().any(|w| w == "here")
+                && (words.iter().any(|w| w == "here")
+                    || early.findings.iter().any(|f| f.rule == Rule::Vague))
                 && !matches!(e, ParseError::Ambiguous { .. }) =>
         {
             return Err(Rejected::Judged(Box::new(early)));

@@ -91,6 +91,11 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     thing_words.extend(LIVING.iter().map(|w| w.to_string()));
     let mut unresolved: Option<String> = None;
     for i in 0..n {
+        // "would it be possible to …": a frame the grammar reads as
+        // nothing, not a reference.
+        if t.rewritten_at(i) {
+            continue;
+        }
         let w = t.toks[i].as_str();
         let next = t.toks.get(i + 1).map(String::as_str).unwrap_or("");
         let before = &t.toks[..i];

@@ -154,6 +154,12 @@ impl<'c> Text<'c> {
             })
     }
 
+    /// Whether the word at `i` is part of a phrase the grammar reads as
+    /// another (a rewrite).
+    pub(super) fn rewritten_at(&self, i: usize) -> bool {
+        self.rewritten.get(i).copied().unwrap_or(false)
+    }
+
     /// Each word's classes and phrase starts (`lexicon::full_mask_of`).
     pub(super) fn masks(&self) -> &[u128] {
         &self.masks

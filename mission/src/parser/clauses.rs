@@ -215,6 +215,8 @@ impl<'a> Parser<'a> {
     /// return … OBJECTS [down|off|back|away] (to|on|in|at|… PLACE).
     pub(super) fn put_clause(&mut self, verb: &str) -> Result<(), ParseError> {
         self.eat_any(&["down", "off", "up"]);
+        // "put away part 2"
+        let away_first = self.eat("away");
         let mut sels = self.object_list()?;
         if sels.is_empty() {
             // "deliver to the kitchen": the place is there, the object not.
@@ -228,7 +230,7 @@ impl<'a> Parser<'a> {
             )));
         }
         let mut back = verb == "return";
-        let mut away = false;
+        let mut away = away_first;
         while let Some(w) = self.eat_any(&["down", "off", "back", "away"]) {
             back |= w == "back";
             away |= w == "away";

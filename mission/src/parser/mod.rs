@@ -290,15 +290,31 @@ pub fn parse_words(len: usize, words: &[String], vocab: &Vocabulary) -> Result<P
     if toks.is_empty() {
         return Err(ParseError::Empty);
     }
-    if let Some(w) = toks.iter().find(|w| !vocab.is_known(w)) {
+    if let Some(at) = toks.iter().position(|w| !vocab.is_known(w)) {
+        let w = &toks[at];
+        // "to the mezzanine": a word nobody can take for another, where a
+        // place stands, is a place the scenario does not have.
+        let after_place_prep = toks[..at]
+            .iter()
+            .rev()
+            .find(|p| p.as_str() != "the")
+            .is_some_and(|p| DESTINATION_PREPOSITIONS.contains(&p.as_str()));
+        let suggestions = vocab.suggest(w);
+        if after_place_prep && suggestions.is_empty() && at + 1 == toks.len() {
+            let names: Vec<&str> = vocab.locations().iter().map(|l| l.name.as_str()).collect();
+            return Err(ParseError::NotFound {
+                phrase: w.chars().take(64).collect(),
+                reason: format!(
+                    "no place is called that; the places are {}",
+                    names.join(", ")
+                ),
+            });
+        }
         let mut word: String = w.chars().take(64).collect();
         if word.len() < w.len() {
             word.push('…');
         }
-        return Err(ParseError::UnknownWord {
-            suggestions: vocab.suggest(w),
-            word,
-        });
+        return Err(ParseError::UnknownWord { suggestions, word });
     }
     let mut p = Parser::new(&toks, vocab);
     p.mission()?;

@@ -310,6 +310,21 @@ impl<'a> Parser<'a> {
         }
         let plural = match self.eat_any(&["door", "doors"]) {
             Some(w) => w == "doors",
+            // "open the exit", "close the kitchen": the one door whose id
+            // has those words.
+            None if !quals.is_empty() => {
+                let by: Vec<usize> = (0..self.v.doors().len())
+                    .filter(|&d| {
+                        let door = &self.v.doors()[d];
+                        quals.iter().all(|q| door.qualifiers.iter().any(|x| x == q))
+                    })
+                    .collect();
+                if let [d] = by[..] {
+                    return Ok(Some(vec![d]));
+                }
+                self.pos = save;
+                return Ok(None);
+            }
             None => {
                 self.pos = save;
                 return Ok(None);
