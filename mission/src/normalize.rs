@@ -95,19 +95,12 @@ pub fn rewrite(toks: &[String]) -> Vec<String> {
 /// Which words a rewrite of pass 1 replaces ("does" of "does anyone know
 /// where"), given each word's `lexicon::full_mask_of`.
 pub fn rewritten(toks: &[String], masks: &[u128]) -> Vec<bool> {
-    let rules = lexicon::rewrites(Class::Rewrites);
     let start = lexicon::start_bit(Class::Rewrites);
     let mut out = vec![false; toks.len()];
     let mut i = 0;
     while i < toks.len() {
         let len = if masks.get(i).is_some_and(|m| m & start != 0) {
-            rules
-                .iter()
-                .filter(|(from, _)| {
-                    from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
-                })
-                .map(|(from, _)| from.len())
-                .max()
+            longest_rewrite(toks, i).map(|(from, _)| from.len())
         } else {
             None
         };
@@ -122,6 +115,15 @@ pub fn rewritten(toks: &[String], masks: &[u128]) -> Vec<bool> {
     out
 }
 
+/// The longest rewrite whose phrase starts at word `i`.
+fn longest_rewrite(toks: &[String], i: usize) -> Option<&'static lexicon::Rewrite> {
+    lexicon::rewrites_from(Class::Rewrites, &toks[i])
+        .iter()
+        .find(|(from, _)| {
+            from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
+        })
+}
+
 /// Pass 1 word by word: `emit` is called with each word of the result.
 pub fn rewrite_each<'t>(toks: &'t [String], emit: impl FnMut(&'t str)) {
     let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
@@ -130,19 +132,11 @@ pub fn rewrite_each<'t>(toks: &'t [String], emit: impl FnMut(&'t str)) {
 
 /// [`rewrite_each`] with each word's `lexicon::full_mask_of` known.
 pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: impl FnMut(&'t str)) {
-    let rules = lexicon::rewrites(Class::Rewrites);
     let start = lexicon::start_bit(Class::Rewrites);
     let mut i = 0;
     while i < toks.len() {
         let may = masks.get(i).is_some_and(|m| m & start != 0);
-        let best = rules
-            .iter()
-            .filter(|_| may)
-            .filter(|(from, _)| {
-                from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
-            })
-            .max_by_key(|(from, _)| from.len());
-        match best {
+        match may.then(|| longest_rewrite(toks, i)).flatten() {
             Some((from, to)) => {
                 to.iter().for_each(|w| emit(w));
                 i += from.len();
@@ -168,6 +162,12 @@ const CORRECTIONS: [&[&str]; 6] = [
 ];
 
 fn corrections(toks: Vec<String>) -> Vec<String> {
+    if !toks
+        .iter()
+        .any(|w| CORRECTIONS.iter().any(|c| c.first() == Some(&w.as_str())))
+    {
+        return toks;
+    }
     let mut out: Vec<String> = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
@@ -206,6 +206,12 @@ fn corrections(toks: Vec<String>) -> Vec<String> {
 fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let verb = |w: Option<&String>| w.is_some_and(|w| crate::vocab::VERBS.contains(&w.as_str()));
     let living = |w: &str| lexicon::in_class(w, Class::Living);
+    let leading = toks
+        .first()
+        .is_some_and(|w| matches!(w.as_str(), "1" | "after" | "once" | "when"));
+    if !leading && !toks.iter().any(|w| living(w)) {
+        return toks;
+    }
     let mut out: Vec<String> = Vec::with_capacity(toks.len());
     let mut list_next: u64 = 1;
     let mut i = 0;
@@ -252,6 +258,9 @@ fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 /// names ("put the white cup where the bottle is" → "… to the kitchen");
 /// left as written when it names none or several.
 fn where_is(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    if !toks.iter().skip(1).any(|w| w == "where") {
+        return toks;
+    }
     let mut out: Vec<String> = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
@@ -356,6 +365,14 @@ fn colour_after_kind(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             .any(|o| crate::vocab::same_colour(&o.colour, w))
     };
     let kind = |w: &str| v.object_kind(w).is_some();
+    let any = toks.windows(2).any(|p| {
+        kind(&p[0])
+            && !colour(&p[0])
+            && (colour(&p[1]) || matches!(p[1].as_str(), "that" | "which"))
+    });
+    if !any {
+        return toks;
+    }
     let mut out: Vec<String> = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
@@ -430,7 +447,11 @@ fn verb_forms(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 /// The grammar's verb `word` is a form of ("driving" → "drive").
 pub fn verb_stem(word: &str) -> Option<&'static str> {
     let verbs = &crate::vocab::VERBS;
-    let known = |s: &str| verbs.iter().copied().find(|v| *v == s);
+    let known = |s: &str| {
+        lexicon::in_class(s, Class::Verbs)
+            .then(|| verbs.iter().copied().find(|v| *v == s))
+            .flatten()
+    };
     for suffix in ["ing", "ed", "es", "s", "d"] {
         let Some(stem) = word.strip_suffix(suffix) else {
             continue;

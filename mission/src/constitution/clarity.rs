@@ -15,11 +15,10 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
         rewritten_verb |= VERBS.contains(&w)
     });
     // … and the other forms of its verbs ("driving", "patrolling").
-    rewritten_verb |= t
-        .toks
-        .iter()
-        .any(|w| crate::normalize::verb_stem(w).is_some());
     let action = rewritten_verb
+        || t.toks
+            .iter()
+            .any(|w| crate::normalize::verb_stem(w).is_some())
         || (0..n).any(|i| {
             let w = t.toks[i].as_str();
             VERBS.contains(&w)
@@ -59,36 +58,7 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
         ));
     }
     // Words that name a place or a thing, for "there" and "it".
-    let mut place_words: BTreeSet<String> = BTreeSet::new();
-    for l in v.locations() {
-        place_words.extend(crate::vocab::name_words(&l.name));
-        for a in &l.aliases {
-            place_words.extend(crate::vocab::name_words(a));
-        }
-        for k in crate::vocab::name_words(&l.kind) {
-            place_words.extend(crate::vocab::plurals(&k));
-            place_words.insert(k);
-        }
-    }
-    place_words.extend(["home", "base", "dock"].map(String::from));
-    place_words.retain(|w| {
-        w.chars().count() > 1 && number(w).is_none() && !crate::vocab::FILLERS.contains(&w.as_str())
-    });
-    let mut thing_words: BTreeSet<String> = GENERIC_NOUNS.iter().map(|w| w.to_string()).collect();
-    for o in v.objects() {
-        thing_words.extend(crate::vocab::name_words(&o.id));
-        for k in crate::vocab::name_words(&o.kind) {
-            thing_words.extend(crate::vocab::plurals(&k));
-            thing_words.insert(k);
-        }
-    }
-    for d in v.doors() {
-        thing_words.extend(crate::vocab::name_words(&d.id));
-    }
-    thing_words
-        .extend(["door", "doors", "parts", "products", "items", "inventory"].map(String::from));
-    thing_words.retain(|w| w.chars().count() > 1 && number(w).is_none());
-    thing_words.extend(LIVING.iter().map(|w| w.to_string()));
+    let (place_words, thing_words) = v.reference_words();
     let mut unresolved: Option<String> = None;
     for i in 0..n {
         // "would it be possible to …": a frame the grammar reads as

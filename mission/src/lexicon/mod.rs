@@ -331,6 +331,32 @@ pub fn rewrites(class: Class) -> &'static [Rewrite] {
     get().get(class as usize).map(|l| l.rewrites).unwrap_or(&[])
 }
 
+/// The rewrites of `class` whose phrase starts with `word`, longest first
+/// (indexed once: the normalizer asks at every word).
+pub fn rewrites_from(class: Class, word: &str) -> &'static [Rewrite] {
+    type Index = Vec<HashMap<&'static str, Vec<Rewrite>, FastHash>>;
+    static IX: OnceLock<Index> = OnceLock::new();
+    let ix = IX.get_or_init(|| {
+        ALL.iter()
+            .map(|c| {
+                let mut m: HashMap<&'static str, Vec<Rewrite>, FastHash> = HashMap::default();
+                for r in rewrites(*c) {
+                    if let Some(f) = r.0.first() {
+                        m.entry(*f).or_default().push(*r);
+                    }
+                }
+                for v in m.values_mut() {
+                    v.sort_by_key(|r| std::cmp::Reverse(r.0.len()));
+                }
+                m
+            })
+            .collect()
+    });
+    ix.get(class as usize)
+        .and_then(|m| m.get(word))
+        .map_or(&[], |v| v.as_slice())
+}
+
 /// Every class `word` is listed in.
 pub fn classes_of(word: &str) -> Vec<Class> {
     let m = masks().get(word).copied().unwrap_or(0);

@@ -225,7 +225,13 @@ pub struct Vocabulary {
     /// ids and kinds, door ids): the constitution never reads these as
     /// trigger words.
     name_words: std::collections::HashSet<String, crate::lexicon::FastHash>,
+    /// Words that name a place, and words that name a thing (or a being),
+    /// for the constitution's "there" and "it" (built on first use).
+    reference_words: std::sync::OnceLock<(WordSet, WordSet)>,
 }
+
+/// A set of words for look-ups on every token.
+pub type WordSet = std::collections::HashSet<String, crate::lexicon::FastHash>;
 
 fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
     (a[0] - b[0]).hypot(a[1] - b[1])
@@ -388,6 +394,7 @@ impl Vocabulary {
             names.extend(name_words(&d.id));
         }
         Vocabulary {
+            reference_words: std::sync::OnceLock::new(),
             name_words: names,
             known_fast: known.iter().cloned().collect(),
             dock: s.battery.dock.as_str().to_string(),
@@ -399,6 +406,49 @@ impl Vocabulary {
             door_phrases,
             known,
         }
+    }
+
+    /// Words that name a place, and words that name a thing or a being:
+    /// what "there" and "it" need named before them.
+    pub fn reference_words(&self) -> &(WordSet, WordSet) {
+        self.reference_words.get_or_init(|| {
+            let mut place_words = WordSet::default();
+            for l in &self.locations {
+                place_words.extend(name_words(&l.name));
+                for a in &l.aliases {
+                    place_words.extend(name_words(a));
+                }
+                for k in name_words(&l.kind) {
+                    place_words.extend(plurals(&k));
+                    place_words.insert(k);
+                }
+            }
+            place_words.extend(["home", "base", "dock"].map(String::from));
+            place_words.retain(|w| {
+                w.chars().count() > 1 && number(w).is_none() && !FILLERS.contains(&w.as_str())
+            });
+            let mut thing_words: WordSet = GENERIC_NOUNS.iter().map(|w| w.to_string()).collect();
+            for o in &self.objects {
+                thing_words.extend(name_words(&o.id));
+                for k in name_words(&o.kind) {
+                    thing_words.extend(plurals(&k));
+                    thing_words.insert(k);
+                }
+            }
+            for d in &self.doors {
+                thing_words.extend(name_words(&d.id));
+            }
+            thing_words.extend(
+                ["door", "doors", "parts", "products", "items", "inventory"].map(String::from),
+            );
+            thing_words.retain(|w| w.chars().count() > 1 && number(w).is_none());
+            thing_words.extend(
+                crate::lexicon::words(Class::Living)
+                    .iter()
+                    .map(|w| w.to_string()),
+            );
+            (place_words, thing_words)
+        })
     }
 
     /// Every word of the scenario's names (see the field).
