@@ -209,7 +209,8 @@ fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let leading = toks
         .first()
         .is_some_and(|w| matches!(w.as_str(), "1" | "after" | "once" | "when"));
-    if !leading && !toks.iter().any(|w| living(w)) {
+    let talk_words = |w: &str| living(w) || matches!(w, "go" | "come" | "find" | "locate" | "spot");
+    if !leading && !toks.iter().any(|w| talk_words(w)) {
         return toks;
     }
     let mut out: Vec<String> = Vec::with_capacity(toks.len());
@@ -228,6 +229,34 @@ fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         }
         if i == 0 && matches!(w, "after" | "once" | "when") && verb(toks.get(i + 1)) {
             i += 1;
+            continue;
+        }
+        // "go fetch the cup", "come pick up the box": the second verb.
+        if matches!(w, "go" | "come") && verb(toks.get(i + 1)) {
+            i += 1;
+            continue;
+        }
+        // "locate and retrieve the green book": fetching finds it first.
+        if matches!(w, "find" | "locate" | "spot")
+            && toks.get(i + 1).is_some_and(|a| a == "and")
+            && toks.get(i + 2).is_some_and(|f| {
+                matches!(
+                    f.as_str(),
+                    "retrieve"
+                        | "fetch"
+                        | "grab"
+                        | "take"
+                        | "collect"
+                        | "get"
+                        | "bring"
+                        | "pick"
+                        | "carry"
+                        | "deliver"
+                        | "move"
+                )
+            })
+        {
+            i += 2;
             continue;
         }
         // "human 1 is walking there", "people are around"
@@ -737,6 +766,12 @@ mod tests {
             norm("after checking rack b, make for home"),
             "check rack b go to home"
         );
+    }
+
+    #[test]
+    fn a_verb_before_a_verb_is_talk() {
+        assert_eq!(norm("go fetch the cup"), "fetch the cup");
+        assert_eq!(norm("locate and retrieve the book"), "retrieve the book");
     }
 
     #[test]
