@@ -123,16 +123,7 @@ impl<'a> Parser<'a> {
             }
             return Err(ParseError::Ambiguous {
                 phrase: self.span(start, self.pos),
-                candidates: ls
-                    .iter()
-                    .map(|&l| {
-                        let loc = &self.v.locations()[l];
-                        Candidate {
-                            id: loc.name.clone(),
-                            description: self.v.describe_location(loc),
-                        }
-                    })
-                    .collect(),
+                candidates: self.location_candidates(&ls),
             });
         }
         self.pos = save;
@@ -140,6 +131,19 @@ impl<'a> Parser<'a> {
     }
 
     /// PLACE ((and)? PLACE)*.
+    /// The places `ls` as the candidates of an ambiguity reply.
+    pub(super) fn location_candidates(&self, ls: &[usize]) -> Vec<Candidate> {
+        ls.iter()
+            .map(|&l| {
+                let loc = &self.v.locations()[l];
+                Candidate {
+                    id: loc.name.clone(),
+                    description: self.v.describe_location(loc),
+                }
+            })
+            .collect()
+    }
+
     pub(super) fn location_list(&mut self) -> Result<Vec<usize>, ParseError> {
         let mut out = Vec::new();
         match self.location()? {
@@ -198,16 +202,7 @@ impl<'a> Parser<'a> {
             Some(ls) if ls.len() == 1 => Ok(Some(ls[0])),
             Some(ls) => Err(ParseError::Ambiguous {
                 phrase: self.span(phrase_start, self.pos),
-                candidates: ls
-                    .iter()
-                    .map(|&l| {
-                        let loc = &self.v.locations()[l];
-                        Candidate {
-                            id: loc.name.clone(),
-                            description: self.v.describe_location(loc),
-                        }
-                    })
-                    .collect(),
+                candidates: self.location_candidates(&ls),
             }),
             None => Err(self.expected(&format!("a place after {:?}", prep.unwrap_or("to")))),
         }
