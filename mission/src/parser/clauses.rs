@@ -350,6 +350,12 @@ impl<'a> Parser<'a> {
     pub(super) fn inspect_clause(&mut self, verb: &str) -> Result<(), ParseError> {
         self.eat_any(&["around", "at", "in", "inside"]);
         let locs = self.location_list()?;
+        // "swing by rack c and have a look around": there.
+        if locs.is_empty() && (self.at_end() || self.at_joiner()) {
+            if let Some(l) = self.last_location {
+                return self.inspect_at(vec![l]);
+            }
+        }
         if locs.is_empty() {
             let what = if self.object_ahead() {
                 format!("a place to {verb} (objects are inspected where they are: name the place)")
