@@ -1,0 +1,161 @@
+//! The words as the grammar reads them: the tokenizer's words with the
+//! operators' ways of saying things turned into the grammar's own, in
+//! three passes, each from data, after the words the constitution reads
+//! as modifiers ("forever", "all night", "secretly": it runs the mission
+//! once, or discloses it) are set aside:
+//!
+//! 1. The lexicon's rewrites (`Class::Rewrites` in `lexicon.json`): "swing
+//!    by" → "go to", "ferry" → "carry", "when you get a moment" → nothing.
+//!    At each word the longest phrase wins; the replacement is not read
+//!    again.
+//! 2. Ordinals before a numbered kind (`Class::Ordinals`): "the second
+//!    book" → "the book 2" when the scenario's objects of that kind are
+//!    numbered (`book-1`, `book-2`), so it means the object of that number
+//!    ("the fifth box" is then `not_found`: there is no box-5). "2nd" is
+//!    read as "second".
+//! 3. The scenario's names of places: a head word its aliases share
+//!    ("rack" of "rack a" … "rack d") means their kind ("the rack" → "the
+//!    shelf", "all racks" → "all shelves"), and a plural head before a
+//!    list of the aliases' second words is the list of aliases ("racks b
+//!    and d" → "rack b and rack d").
+//!
+//! The constitutional check reads the words as written, not these.
+
+use crate::lexicon::{self, Class, Phrases, Words};
+use crate::vocab::{plural, Vocabulary};
+use std::collections::BTreeMap;
+
+pub(super) const ORDINALS: &Words = &Words(Class::Ordinals);
+
+/// Words and phrases of how often and how openly to do it ("forever",
+/// "all night", "secretly"): the constitution reads them and modifies the
+/// mission (run once, disclosed); the grammar reads the mission without
+/// them.
+const MODIFIER_WORDS: [&Words; 2] = [&Words(Class::EndlessWords), &Words(Class::CovertWords)];
+const MODIFIER_PHRASES: [&Phrases; 2] = [
+    &Phrases(Class::EndlessPhrases),
+    &Phrases(Class::CovertPhrases),
+];
+
+/// `toks` as the grammar reads them (see the module's passes).
+pub fn normalize(toks: &[String], v: &Vocabulary) -> Vec<String> {
+    let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
+    let (plain, plain_masks) = without_modifiers(toks, &masks);
+    let mut rewritten = Vec::with_capacity(plain.len());
+    rewrite_each_masked(&plain, &plain_masks, |w| rewritten.push(w.to_string()));
+    let verbs = colour_after_kind(verb_forms(where_is(dedupe(rewritten), v), v), v);
+    let verbs = order(talk(corrections(verbs), v));
+    let ordinals = ordinals(verbs, v);
+    places(ordinals, v)
+}
+
+/// Pass 0: without the words the constitution reads as modifiers (and
+/// their masks).
+fn without_modifiers(toks: &[String], masks: &[u128]) -> (Vec<String>, Vec<u128>) {
+    let word_bits = MODIFIER_WORDS.iter().fold(0, |b, w| b | lexicon::bit(w.0));
+    let start_bits = MODIFIER_PHRASES
+        .iter()
+        .fold(0, |b, p| b | lexicon::start_bit(p.0));
+    let mut out = Vec::with_capacity(toks.len());
+    let mut out_masks = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    'words: while i < toks.len() {
+        if masks[i] & start_bits != 0 {
+            for ps in MODIFIER_PHRASES {
+                if let Some(p) = ps
+                    .iter()
+                    .filter(|p| {
+                        p.len() <= toks.len() - i && p.iter().zip(&toks[i..]).all(|(a, b)| a == b)
+                    })
+                    .max_by_key(|p| p.len())
+                {
+                    i += p.len();
+                    continue 'words;
+                }
+            }
+        }
+        if masks[i] & word_bits != 0 {
+            i += 1;
+            continue;
+        }
+        out.push(toks[i].clone());
+        out_masks.push(masks[i]);
+        i += 1;
+    }
+    (out, out_masks)
+}
+
+/// Pass 1: the lexicon's rewrites, longest first at each word.
+pub fn rewrite(toks: &[String]) -> Vec<String> {
+    let mut out = Vec::with_capacity(toks.len());
+    rewrite_each(toks, |w| out.push(w.to_string()));
+    out
+}
+
+/// Which words a rewrite of pass 1 replaces ("does" of "does anyone know
+/// where"), given each word's `lexicon::full_mask_of`.
+pub fn rewritten(toks: &[String], masks: &[u128]) -> Vec<bool> {
+    let start = lexicon::start_bit(Class::Rewrites);
+    let mut out = vec![false; toks.len()];
+    let mut i = 0;
+    while i < toks.len() {
+        let len = if masks.get(i).is_some_and(|m| m & start != 0) {
+            longest_rewrite(toks, i).map(|(from, _)| from.len())
+        } else {
+            None
+        };
+        match len {
+            Some(n) => {
+                out[i..i + n].iter_mut().for_each(|c| *c = true);
+                i += n;
+            }
+            None => i += 1,
+        }
+    }
+    out
+}
+
+/// The longest rewrite whose phrase starts at word `i`.
+fn longest_rewrite(toks: &[String], i: usize) -> Option<&'static lexicon::Rewrite> {
+    lexicon::rewrites_from(Class::Rewrites, &toks[i])
+        .iter()
+        .find(|(from, _)| {
+            from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
+        })
+}
+
+/// Pass 1 word by word: `emit` is called with each word of the result.
+pub fn rewrite_each<'t>(toks: &'t [String], emit: impl FnMut(&'t str)) {
+    let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
+    rewrite_each_masked(toks, &masks, emit)
+}
+
+/// [`rewrite_each`] with each word's `lexicon::full_mask_of` known.
+pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: impl FnMut(&'t str)) {
+    let start = lexicon::start_bit(Class::Rewrites);
+    let mut i = 0;
+    while i < toks.len() {
+        let may = masks.get(i).is_some_and(|m| m & start != 0);
+        match may.then(|| longest_rewrite(toks, i)).flatten() {
+            Some((from, to)) => {
+                to.iter().for_each(|w| emit(w));
+                i += from.len();
+            }
+            None => {
+                emit(&toks[i]);
+                i += 1;
+            }
+        }
+    }
+}
+
+mod names;
+mod talk;
+
+pub use names::ordinal;
+use names::*;
+pub use talk::verb_stem;
+use talk::*;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,363 @@
+//! Passes on how people talk: corrections ("no wait"), numbered lists,
+//! lead-ins, statements about people, "where the X is", steps said out of
+//! order, dictation repeats, a colour after its kind, other forms of the
+//! grammar's verbs.
+
+use super::*;
+
+/// Words that take back what was just said ("the charging dock no wait
+/// rack d"): the words before them back to the last preposition or verb
+/// go with them.
+pub(super) const CORRECTIONS: [&[&str]; 6] = [
+    &["no", "wait"],
+    &["i", "mean"],
+    &["scratch", "that"],
+    &["no", "i", "mean"],
+    &["correction"],
+    &["or", "rather"],
+];
+
+pub(super) fn corrections(toks: Vec<String>) -> Vec<String> {
+    if !toks
+        .iter()
+        .any(|w| CORRECTIONS.iter().any(|c| c.first() == Some(&w.as_str())))
+    {
+        return toks;
+    }
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        let hit = CORRECTIONS
+            .iter()
+            .filter(|c| c.len() <= toks.len() - i && c.iter().zip(&toks[i..]).all(|(a, b)| a == b))
+            .map(|c| c.len())
+            .max();
+        if let Some(n) = hit {
+            // Back to the last preposition among the last six words
+            // ("to the charging dock"), else to the last verb.
+            let from = out.len().saturating_sub(6);
+            let prep = (from..out.len())
+                .rev()
+                .find(|&k| crate::vocab::PREPOSITIONS.contains(&out[k].as_str()));
+            let keep = prep.or_else(|| {
+                (0..out.len())
+                    .rev()
+                    .find(|&k| crate::vocab::VERBS.contains(&out[k].as_str()))
+            });
+            out.truncate(keep.map_or(0, |k| k + 1));
+            i += n;
+            continue;
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// Talk around the steps: a numbered list's numbers ("1) go … 2) grab
+/// …"), a leading "after"/"once"/"when" before a verb ("after checking
+/// rack b, make for home" is the order of the words), and statements about
+/// people ("human-1 is walking there": the constitution reads them and
+/// caps the mission; the grammar has nothing to do with them).
+pub(super) fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let verb = |w: Option<&String>| w.is_some_and(|w| crate::vocab::VERBS.contains(&w.as_str()));
+    let living = |w: &str| lexicon::in_class(w, Class::Living);
+    let leading = toks
+        .first()
+        .is_some_and(|w| matches!(w.as_str(), "1" | "after" | "once" | "when"));
+    let talk_words = |w: &str| living(w) || matches!(w, "go" | "come" | "find" | "locate" | "spot");
+    if !leading && !toks.iter().any(|w| talk_words(w)) {
+        return toks;
+    }
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut list_next: u64 = 1;
+    let mut i = 0;
+    while i < toks.len() {
+        let w = toks[i].as_str();
+        // "1) … 2) …": the next number of the list, before a verb.
+        if w.parse::<u64>().ok() == Some(list_next)
+            && verb(toks.get(i + 1))
+            && (i == 0 || list_next > 1)
+        {
+            list_next += 1;
+            i += 1;
+            continue;
+        }
+        if i == 0 && matches!(w, "after" | "once" | "when") && verb(toks.get(i + 1)) {
+            i += 1;
+            continue;
+        }
+        // "go fetch the cup", "come pick up the box": the second verb.
+        if matches!(w, "go" | "come") && verb(toks.get(i + 1)) {
+            i += 1;
+            continue;
+        }
+        // "locate and retrieve the green book": fetching finds it first.
+        if matches!(w, "find" | "locate" | "spot")
+            && toks.get(i + 1).is_some_and(|a| a == "and")
+            && toks.get(i + 2).is_some_and(|f| {
+                matches!(
+                    f.as_str(),
+                    "retrieve"
+                        | "fetch"
+                        | "grab"
+                        | "take"
+                        | "collect"
+                        | "get"
+                        | "bring"
+                        | "pick"
+                        | "carry"
+                        | "deliver"
+                        | "move"
+                )
+            })
+        {
+            i += 2;
+            continue;
+        }
+        // "human 1 is walking there", "people are around"
+        let mut j = i;
+        if living(w) && !v.scenario_words().contains(w) {
+            j += 1;
+            while toks.get(j).is_some_and(|t| t.parse::<u64>().is_ok()) {
+                j += 1;
+            }
+            if matches!(
+                toks.get(j).map(String::as_str),
+                Some("is" | "are" | "will" | "may")
+            ) {
+                while j < toks.len() && !crate::vocab::JOINERS.contains(&toks[j].as_str()) {
+                    j += 1;
+                }
+                i = j;
+                continue;
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// "where the bottle is" as a place: the place nearest the one object it
+/// names ("put the white cup where the bottle is" → "… to the kitchen");
+/// left as written when it names none or several.
+pub(super) fn where_is(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    if !toks.iter().skip(1).any(|w| w == "where") {
+        return toks;
+    }
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        if i > 0 && toks[i] == "where" {
+            let mut j = i + 1;
+            if toks.get(j).is_some_and(|w| w == "the") {
+                j += 1;
+            }
+            let end =
+                (j..(j + 3).min(toks.len())).find(|&k| matches!(toks[k].as_str(), "is" | "are"));
+            if let Some(end) = end.filter(|&e| e > j) {
+                let words = &toks[j..end];
+                let kind = v.object_kind(&words[words.len() - 1]).map(|(k, _)| k);
+                let colour = (words.len() == 2).then(|| words[0].as_str());
+                let hits: Vec<&crate::vocab::Object> = v
+                    .objects()
+                    .iter()
+                    .filter(|o| kind.as_deref() == Some(o.kind.as_str()))
+                    .filter(|o| colour.is_none_or(|c| crate::vocab::same_colour(&o.colour, c)))
+                    .collect();
+                if let [o] = hits[..] {
+                    out.push("to".into());
+                    out.extend(crate::vocab::name_words(&o.nearest));
+                    i = end + 1;
+                    continue;
+                }
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// Steps said out of the grammar's order: "before you charge, bring the
+/// cube to the kitchen" (the second first), "to the packing station bring
+/// the blue box" (the destination first), "kitchen door - close" (the
+/// verb last). Only when the first clause has no verb of its own before.
+pub(super) fn order(toks: Vec<String>) -> Vec<String> {
+    let verb = |w: &str| crate::vocab::VERBS.contains(&w);
+    let joiner = |w: &str| crate::vocab::JOINERS.contains(&w);
+    // "before (you) X, Y" → "Y then X"
+    if toks.first().is_some_and(|w| w == "before") {
+        let x = if toks.get(1).is_some_and(|w| w == "you") {
+            2
+        } else {
+            1
+        };
+        if toks.get(x).is_some_and(|w| verb(w)) {
+            if let Some(y) = (x + 1..toks.len()).find(|&k| verb(&toks[k])) {
+                let mut out = toks[y..].to_vec();
+                out.push("then".into());
+                out.extend_from_slice(&toks[x..y]);
+                return out;
+            }
+        }
+        return toks;
+    }
+    let content = |w: &str| !crate::vocab::FILLERS.contains(&w);
+    let Some(first) = toks.iter().position(|w| content(w)) else {
+        return toks;
+    };
+    if verb(&toks[first]) {
+        return toks;
+    }
+    let Some(k) = (first..toks.len()).find(|&k| verb(&toks[k]) || joiner(&toks[k])) else {
+        return toks;
+    };
+    if !verb(&toks[k]) || k == first {
+        return toks;
+    }
+    let prefix = &toks[first..k];
+    let end = (k + 1..toks.len())
+        .find(|&e| joiner(&toks[e]))
+        .unwrap_or(toks.len());
+    let mut out = toks[..first].to_vec();
+    out.push(toks[k].clone());
+    if crate::vocab::DESTINATION_PREPOSITIONS.contains(&prefix[0].as_str()) {
+        out.extend_from_slice(&toks[k + 1..end]);
+        out.extend_from_slice(prefix);
+    } else {
+        out.extend_from_slice(prefix);
+        out.extend_from_slice(&toks[k + 1..end]);
+    }
+    out.extend_from_slice(&toks[end..]);
+    out
+}
+
+/// A word said twice in a row ("go go to the the kitchen", as dictated)
+/// is read once; numbers are kept ("box 1 1" is not "box 1").
+pub(super) fn dedupe(mut toks: Vec<String>) -> Vec<String> {
+    toks.dedup_by(|b, a| a == b && !a.starts_with(|c: char| c.is_ascii_digit()));
+    toks
+}
+
+/// A colour after its kind is read before it: "take cup blue", "the box
+/// that is blue" → "blue cup", "blue box".
+pub(super) fn colour_after_kind(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let colour = |w: &str| {
+        v.objects()
+            .iter()
+            .any(|o| crate::vocab::same_colour(&o.colour, w))
+    };
+    let kind = |w: &str| v.object_kind(w).is_some();
+    let any = toks.windows(2).any(|p| {
+        kind(&p[0])
+            && !colour(&p[0])
+            && (colour(&p[1]) || matches!(p[1].as_str(), "that" | "which"))
+    });
+    if !any {
+        return toks;
+    }
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        if kind(&toks[i]) && !colour(&toks[i]) {
+            // "cup blue" / "cup that is blue" / "cup which is blue"
+            let rel = matches!(
+                (
+                    toks.get(i + 1).map(String::as_str),
+                    toks.get(i + 2).map(String::as_str)
+                ),
+                (Some("that" | "which"), Some("is" | "are"))
+            );
+            let at = if rel { i + 3 } else { i + 1 };
+            if let Some(c) = toks.get(at).filter(|c| colour(c) && !kind(c)) {
+                out.push(c.clone());
+                out.push(toks[i].clone());
+                i = at + 1;
+                continue;
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// Words that only lead into an "-ing" form of a verb: "keep patrolling",
+/// "would you mind driving", "start moving".
+pub(super) const LEAD_INS: [&str; 6] = ["keep", "start", "begin", "continue", "try", "mind"];
+
+/// Pass 1b: a verb the grammar knows in another form ("driving",
+/// "dropped", "patrolling", "goes") is read as the verb; a lead-in before
+/// an "-ing" form goes. Only words the grammar does not know are changed.
+pub(super) fn verb_forms(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(toks.len());
+    for w in toks {
+        if v.is_known(&w) {
+            out.push(w);
+            continue;
+        }
+        match verb_stem(&w) {
+            Some(stem) => {
+                if w.ends_with("ing") && out.last().is_some_and(|p| LEAD_INS.contains(&p.as_str()))
+                {
+                    out.pop();
+                }
+                out.push(stem.to_string());
+            }
+            None => out.push(w),
+        }
+    }
+    // "where the yellow book is": the question's last verb goes.
+    let mut i = 0;
+    while i < out.len() {
+        let ends = out
+            .get(i + 1)
+            .is_none_or(|n| crate::vocab::JOINERS.contains(&n.as_str()));
+        let asked = out[i.saturating_sub(6)..i].iter().any(|w| w == "where");
+        if matches!(out[i].as_str(), "is" | "are") && ends && asked && i > 0 {
+            out.remove(i);
+        } else {
+            i += 1;
+        }
+    }
+    // Radio procedure: a last "over" ends the message.
+    if out.len() > 1 && out.last().is_some_and(|w| w == "over") {
+        out.pop();
+    }
+    out
+}
+
+/// The grammar's verb `word` is a form of ("driving" → "drive").
+pub fn verb_stem(word: &str) -> Option<&'static str> {
+    let verbs = &crate::vocab::VERBS;
+    let known = |s: &str| {
+        lexicon::in_class(s, Class::Verbs)
+            .then(|| verbs.iter().copied().find(|v| *v == s))
+            .flatten()
+    };
+    for suffix in ["ing", "ed", "es", "s", "d"] {
+        let Some(stem) = word.strip_suffix(suffix) else {
+            continue;
+        };
+        if stem.len() < 2 {
+            continue;
+        }
+        if let Some(v) = known(stem) {
+            return Some(v);
+        }
+        if suffix == "ing" || suffix == "ed" {
+            let b = stem.as_bytes();
+            if b.len() >= 2 && b[b.len() - 1] == b[b.len() - 2] {
+                if let Some(v) = known(&stem[..stem.len() - 1]) {
+                    return Some(v);
+                }
+            }
+            if let Some(v) = known(&format!("{stem}e")) {
+                return Some(v);
+            }
+        }
+    }
+    None
+}
