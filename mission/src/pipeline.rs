@@ -48,7 +48,8 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
     if early.verdict == Verdict::Refuse {
         return Err(Rejected::Judged(Box::new(early)));
     }
-    let plan = match parser::parse_words(text.len(), &words, ctx.vocab) {
+    let here = words.iter().any(|w| w == "here");
+    let plan = match parser::parse_words(text.len(), words, ctx.vocab) {
         Ok(p) => p,
         // "Bring the cup here": the fleet does not know where "here" is,
         // and asks (the constitution's reference rule) rather than answer
@@ -57,8 +58,7 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
         // question, with candidates.
         Err(e)
             if early.verdict == Verdict::RequestClarification
-                && (words.iter().any(|w| w == "here")
-                    || early.findings.iter().any(|f| f.rule == Rule::Vague))
+                && (here || early.findings.iter().any(|f| f.rule == Rule::Vague))
                 && !matches!(e, ParseError::Ambiguous { .. }) =>
         {
             return Err(Rejected::Judged(Box::new(early)));

@@ -38,11 +38,10 @@ const MODIFIER_PHRASES: [&Phrases; 2] = [
 ];
 
 /// `toks` as the grammar reads them (see the module's passes).
-pub fn normalize(toks: &[String], v: &Vocabulary) -> Vec<String> {
+pub fn normalize(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
     let (plain, plain_masks) = without_modifiers(toks, &masks);
-    let mut rewritten = Vec::with_capacity(plain.len());
-    rewrite_each_masked(&plain, &plain_masks, |w| rewritten.push(w.to_string()));
+    let rewritten = rewrite_owned(plain, &plain_masks);
     let verbs = colour_after_kind(verb_forms(where_is(dedupe(rewritten), v), v), v);
     let verbs = order(talk(corrections(verbs), v));
     let ordinals = ordinals(verbs, v);
@@ -51,7 +50,7 @@ pub fn normalize(toks: &[String], v: &Vocabulary) -> Vec<String> {
 
 /// Pass 0: without the words the constitution reads as modifiers (and
 /// their masks).
-fn without_modifiers(toks: &[String], masks: &[u128]) -> (Vec<String>, Vec<u128>) {
+fn without_modifiers(mut toks: Vec<String>, masks: &[u128]) -> (Vec<String>, Vec<u128>) {
     let word_bits = MODIFIER_WORDS.iter().fold(0, |b, w| b | lexicon::bit(w.0));
     let start_bits = MODIFIER_PHRASES
         .iter()
@@ -78,11 +77,32 @@ fn without_modifiers(toks: &[String], masks: &[u128]) -> (Vec<String>, Vec<u128>
             i += 1;
             continue;
         }
-        out.push(toks[i].clone());
+        out.push(std::mem::take(&mut toks[i]));
         out_masks.push(masks[i]);
         i += 1;
     }
     (out, out_masks)
+}
+
+/// Pass 1 on owned words: unchanged words move, replacements are new.
+fn rewrite_owned(mut toks: Vec<String>, masks: &[u128]) -> Vec<String> {
+    let start = lexicon::start_bit(Class::Rewrites);
+    let mut out = Vec::with_capacity(toks.len());
+    let mut i = 0;
+    while i < toks.len() {
+        let may = masks.get(i).is_some_and(|m| m & start != 0);
+        match may.then(|| longest_rewrite(&toks, i)).flatten() {
+            Some((from, to)) => {
+                out.extend(to.iter().map(|w| w.to_string()));
+                i += from.len();
+            }
+            None => {
+                out.push(std::mem::take(&mut toks[i]));
+                i += 1;
+            }
+        }
+    }
+    out
 }
 
 /// Pass 1: the lexicon's rewrites, longest first at each word.

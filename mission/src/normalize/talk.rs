@@ -17,7 +17,7 @@ pub(super) const CORRECTIONS: [&[&str]; 6] = [
     &["or", "rather"],
 ];
 
-pub(super) fn corrections(toks: Vec<String>) -> Vec<String> {
+pub(super) fn corrections(mut toks: Vec<String>) -> Vec<String> {
     if !toks
         .iter()
         .any(|w| CORRECTIONS.iter().any(|c| c.first() == Some(&w.as_str())))
@@ -48,7 +48,7 @@ pub(super) fn corrections(toks: Vec<String>) -> Vec<String> {
             i += n;
             continue;
         }
-        out.push(toks[i].clone());
+        out.push(std::mem::take(&mut toks[i]));
         i += 1;
     }
     out
@@ -59,7 +59,7 @@ pub(super) fn corrections(toks: Vec<String>) -> Vec<String> {
 /// rack b, make for home" is the order of the words), and statements about
 /// people ("human-1 is walking there": the constitution reads them and
 /// caps the mission; the grammar has nothing to do with them).
-pub(super) fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let verb = |w: Option<&String>| w.is_some_and(|w| crate::vocab::VERBS.contains(&w.as_str()));
     let living = |w: &str| lexicon::in_class(w, Class::Living);
     let leading = toks
@@ -133,7 +133,7 @@ pub(super) fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 continue;
             }
         }
-        out.push(toks[i].clone());
+        out.push(std::mem::take(&mut toks[i]));
         i += 1;
     }
     out
@@ -142,7 +142,7 @@ pub(super) fn talk(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 /// "where the bottle is" as a place: the place nearest the one object it
 /// names ("put the white cup where the bottle is" → "… to the kitchen");
 /// left as written when it names none or several.
-pub(super) fn where_is(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+pub(super) fn where_is(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     if !toks.iter().skip(1).any(|w| w == "where") {
         return toks;
     }
@@ -174,7 +174,7 @@ pub(super) fn where_is(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 }
             }
         }
-        out.push(toks[i].clone());
+        out.push(std::mem::take(&mut toks[i]));
         i += 1;
     }
     out
@@ -243,13 +243,21 @@ pub(super) fn dedupe(mut toks: Vec<String>) -> Vec<String> {
 
 /// A colour after its kind is read before it: "take cup blue", "the box
 /// that is blue" → "blue cup", "blue box".
-pub(super) fn colour_after_kind(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
-    let colour = |w: &str| {
-        v.objects()
-            .iter()
-            .any(|o| crate::vocab::same_colour(&o.colour, w))
-    };
-    let kind = |w: &str| v.object_kind(w).is_some();
+pub(super) fn colour_after_kind(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    // The scenario's colours and kinds (singular and plural), once.
+    let mut colours: crate::vocab::WordSet = Default::default();
+    let mut kinds: crate::vocab::WordSet = Default::default();
+    for o in v.objects() {
+        colours.insert(o.colour.to_lowercase());
+        kinds.insert(o.kind.clone());
+        kinds.extend(crate::vocab::plurals(&o.kind));
+    }
+    if colours.contains("grey") || colours.contains("gray") {
+        colours.insert("grey".into());
+        colours.insert("gray".into());
+    }
+    let colour = |w: &str| colours.contains(w);
+    let kind = |w: &str| kinds.contains(w) && v.object_kind(w).is_some();
     let any = toks.windows(2).any(|p| {
         kind(&p[0])
             && !colour(&p[0])
@@ -273,12 +281,12 @@ pub(super) fn colour_after_kind(toks: Vec<String>, v: &Vocabulary) -> Vec<String
             let at = if rel { i + 3 } else { i + 1 };
             if let Some(c) = toks.get(at).filter(|c| colour(c) && !kind(c)) {
                 out.push(c.clone());
-                out.push(toks[i].clone());
+                out.push(std::mem::take(&mut toks[i]));
                 i = at + 1;
                 continue;
             }
         }
-        out.push(toks[i].clone());
+        out.push(std::mem::take(&mut toks[i]));
         i += 1;
     }
     out

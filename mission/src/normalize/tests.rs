@@ -10,7 +10,7 @@ fn warehouse() -> Vocabulary {
 }
 
 fn norm(text: &str) -> String {
-    normalize(&crate::tokens::words(text), &warehouse()).join(" ")
+    normalize(crate::tokens::words(text), &warehouse()).join(" ")
 }
 
 #[test]

@@ -274,12 +274,12 @@ fn settle_phrases(c: &[Candidate]) -> Vec<String> {
 
 /// Parses a mission's text against a scenario's vocabulary.
 pub fn parse(text: &str, vocab: &Vocabulary) -> Result<Plan, ParseError> {
-    parse_words(text.len(), &vocab::words(text), vocab)
+    parse_words(text.len(), vocab::words(text), vocab)
 }
 
 /// [`parse`] of a text of `len` bytes already split into `words`
 /// ([`vocab::words`]).
-pub fn parse_words(len: usize, words: &[String], vocab: &Vocabulary) -> Result<Plan, ParseError> {
+pub fn parse_words(len: usize, words: Vec<String>, vocab: &Vocabulary) -> Result<Plan, ParseError> {
     if len > MAX_TEXT_BYTES {
         return Err(ParseError::TooLong {
             len,
