@@ -234,6 +234,8 @@ fn cases() -> Vec<Case> {
             ..case(Ware, "go to shelf b", Approve, &[], &[])
         },
         case(Tiny, "stop", Approve, &[], &[]),
+        // a frame that addresses the fleet names nobody
+        case(Ware, "could someone swing by rack c", Approve, &[], &[]),
     ]
 }
 

@@ -133,8 +133,16 @@ impl<'c> Text<'c> {
         }
     }
 
+    /// A person or animal named at `i` — not "someone"/"anyone" in a frame
+    /// that addresses the fleet ("could *someone* …", "does *anyone* know
+    /// where …"); "there are people around" still names people.
     pub(super) fn living(&self, i: usize) -> bool {
-        self.in_list(i, LIVING)
+        let addressed = self.rewritten_at(i)
+            && matches!(
+                self.toks[i].as_str(),
+                "someone" | "somebody" | "anyone" | "anybody"
+            );
+        self.in_list(i, LIVING) && !addressed
     }
 
     pub(super) fn crowd(&self, i: usize) -> bool {
