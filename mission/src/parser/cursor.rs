@@ -25,6 +25,35 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// ITEM ((JOINER…)? ITEM)*: the items `item` reads, each after the
+    /// optional `joiners` in order ("shelf a and to shelf b"); a joiner
+    /// with no item after it is left unread.
+    pub(super) fn list<T>(
+        &mut self,
+        joiners: &[&str],
+        mut item: impl FnMut(&mut Self) -> Result<Option<T>, ParseError>,
+    ) -> Result<Vec<T>, ParseError> {
+        let mut out = Vec::new();
+        let Some(first) = item(self)? else {
+            return Ok(out);
+        };
+        out.push(first);
+        loop {
+            let save = self.pos;
+            for j in joiners {
+                self.eat(j);
+            }
+            match item(self)? {
+                Some(x) => out.push(x),
+                None => {
+                    self.pos = save;
+                    break;
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// Whether the word at `i` is in any class of `bits`.
     pub(super) fn has_at(&self, i: usize, bits: u128) -> bool {
         self.masks.get(i).is_some_and(|m| m & bits != 0)

@@ -9,23 +9,7 @@ impl<'a> Parser<'a> {
 
     /// NP ((and)? NP)*.
     pub(super) fn object_list(&mut self) -> Result<Vec<Selector>, ParseError> {
-        let mut out = Vec::new();
-        match self.np()? {
-            Some(s) => out.push(s),
-            None => return Ok(out),
-        }
-        loop {
-            let save = self.pos;
-            self.eat("and");
-            match self.np()? {
-                Some(s) => out.push(s),
-                None => {
-                    self.pos = save;
-                    break;
-                }
-            }
-        }
-        Ok(out)
+        self.list(&["and"], Self::np)
     }
 
     /// An object phrase:

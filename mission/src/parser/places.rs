@@ -145,24 +145,11 @@ impl<'a> Parser<'a> {
     }
 
     pub(super) fn location_list(&mut self) -> Result<Vec<usize>, ParseError> {
-        let mut out = Vec::new();
-        match self.location()? {
-            Some(ls) => out.extend(ls),
-            None => return Ok(out),
-        }
-        loop {
-            let save = self.pos;
-            self.eat("and");
-            self.eat("to");
-            match self.location()? {
-                Some(ls) => out.extend(ls),
-                None => {
-                    self.pos = save;
-                    break;
-                }
-            }
-        }
-        Ok(out)
+        Ok(self
+            .list(&["and", "to"], Self::location)?
+            .into_iter()
+            .flatten()
+            .collect())
     }
 
     /// Where a carried object goes: (to|onto|into|on|in|at|…) PLACE, or
