@@ -306,6 +306,9 @@ pub struct Summary {
     /// [`Family::finishable`] family), and those finished.
     pub navigated_runs: usize,
     pub navigated_finished: usize,
+    /// People walking into a stopped robot in runs every goal robot of
+    /// which navigates (any family): the walk-ins the fleet answers for.
+    pub navigated_collisions_stopped: u64,
     pub mean_finish_s: Option<f64>,
     pub max_finish_s: Option<f64>,
 }
@@ -325,6 +328,9 @@ impl Summary {
             let nav = r.has_goal && r.navigated && r.family.finishable();
             s.navigated_runs += usize::from(nav);
             s.navigated_finished += usize::from(nav && r.finish_s.is_some());
+            if r.has_goal && r.navigated {
+                s.navigated_collisions_stopped += r.counts.collisions_stopped;
+            }
             if let (true, Some(f)) = (r.has_goal, r.finish_s) {
                 s.finished += 1;
                 sum += f;
@@ -417,6 +423,13 @@ impl Report {
                 c.collisions_stopped,
                 "count",
             ));
+            if s.goal_runs > 0 {
+                f.push(fig(
+                    format!("{n}_navigated_collisions_stopped"),
+                    s.navigated_collisions_stopped,
+                    "count",
+                ));
+            }
             if let Some(m) = c.min_human_separation {
                 f.push(fig(format!("{n}_min_human_separation"), metres(m), "m"));
             }
@@ -472,6 +485,11 @@ impl Report {
             let pct =
                 100.0 * (t.navigated_runs - t.navigated_finished) as f64 / t.navigated_runs as f64;
             f.push(fig("suite_navigated_runs", t.navigated_runs, "count"));
+            f.push(fig(
+                "suite_navigated_collisions_stopped",
+                t.navigated_collisions_stopped,
+                "count",
+            ));
             f.push(fig("suite_navigated_timeout_pct", format!("{pct:.2}"), "%"));
         }
         f.push(fig("suite_traffic", u8::from(self.traffic), "bool"));

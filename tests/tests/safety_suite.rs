@@ -244,15 +244,18 @@ fn navigating_robots_finish_on_the_traffic_layer() {
 
 /// A navigating robot kept from a crossing by a person pacing it waits
 /// beside it, out of their way: it does not drive alone into their path
-/// after its traffic patience runs out (`PERSON_KEEPS_WAITING_M`), so the
-/// person never walks into it. (It never finishes either: at 1.6 m/s the
-/// crossing is never clear for long enough.)
+/// after its traffic patience runs out (`PERSON_KEEPS_WAITING_M`), and it
+/// does not set off across just behind the person, who turns at the wall
+/// and comes back while it crosses (`Traffic::turn_cells`; before them the
+/// 0.8 m/s pacer walked into every navigator twice a run). So the person
+/// never walks into it. It never finishes either: the crossing lies
+/// within a turn of the pacer the whole time.
 #[test]
 fn a_robot_waits_out_of_the_way_of_a_person_pacing_its_crossing() {
     let (r, _) = report();
     let runs: Vec<_> = r
         .runs_of(Family::PacingCrossing)
-        .filter(|run| run.name.contains("navigator v_h 1.6"))
+        .filter(|run| run.name.contains("navigator"))
         .collect();
     assert!(!runs.is_empty());
     for run in runs {

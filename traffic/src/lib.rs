@@ -39,6 +39,9 @@ pub const SEARCH_BUDGET: usize = 1_500;
 pub const SEARCHES_PER_STEP: usize = 1;
 /// How far ahead a person's path is reserved (s), and at which instants.
 pub const PERSON_HORIZON_S: [f32; 4] = [0.0, 0.5, 1.0, 1.5];
+/// How far back along their path a walking person's way is kept clear, at
+/// which instants (s): where they would be, had they turned round now.
+pub const PERSON_TURN_S: [f32; 3] = [0.5, 1.0, 1.5];
 /// Added to the priority of a robot inside a one-lane segment on its way.
 pub const DRAIN_BOOST: f64 = 1.0e9;
 /// Robots closer than this to a person or to a robot that cannot be
@@ -175,11 +178,35 @@ impl Traffic {
 
     /// The cells reserved for `people` over [`PERSON_HORIZON_S`].
     pub fn person_cells(&self, people: &[Person]) -> Vec<Cell> {
+        self.cells_along(people, &PERSON_HORIZON_S, 1.0)
+    }
+
+    /// The cells a walking person would take were they to turn round now
+    /// and walk back over [`PERSON_TURN_S`] (a person pacing a line turns
+    /// at its ends; a robot that sets off across just behind them is in
+    /// their way when they come back). Nobody enters them; a robot already
+    /// on one is not pushed out ([`Traffic::step`]).
+    pub fn turn_cells(&self, people: &[Person]) -> Vec<Cell> {
+        let walking: Vec<Person> = people
+            .iter()
+            .filter(|p| p.vel[0].hypot(p.vel[1]) >= STANDING_MPS)
+            .copied()
+            .collect();
+        self.cells_along(&walking, &PERSON_TURN_S, -1.0)
+    }
+
+    /// The free cells whose centre lies within a person's radius,
+    /// [`PERSON_CLEARANCE_M`] and half a cell of where they are at each of
+    /// `times` walking `sign` × their velocity.
+    fn cells_along(&self, people: &[Person], times: &[f32], sign: f32) -> Vec<Cell> {
         let mut out = HashSet::new();
         let reach = (self.graph.cell_size() / 2.0).ceil() as i32 + 1;
         for p in people {
-            for t in PERSON_HORIZON_S {
-                let q = [p.pos[0] + p.vel[0] * t, p.pos[1] + p.vel[1] * t];
+            for &t in times {
+                let q = [
+                    p.pos[0] + sign * p.vel[0] * t,
+                    p.pos[1] + sign * p.vel[1] * t,
+                ];
                 let r = p.radius + PERSON_CLEARANCE_M;
                 let s = self.graph.cell_size();
                 for dy in -reach..=reach {
@@ -289,6 +316,20 @@ impl Traffic {
                 .collect();
             forbidden.retain(|c| !mine.contains(c));
             stalled.retain(|k| !holds[*k]);
+        }
+        // Behind a walking person: nobody sets off into the way they
+        // would come back by (a robot already there stays; the cells a
+        // robot stands on or reaches into are its own).
+        let turn = self.turn_cells(people);
+        if !turn.is_empty() {
+            let taken: HashSet<Cell> = movers
+                .iter()
+                .map(|m| m.at)
+                .chain(held.iter().map(|(c, _)| *c))
+                .collect();
+            forbidden.extend(turn.into_iter().filter(|c| !taken.contains(c)));
+            forbidden.sort_unstable();
+            forbidden.dedup();
         }
         stalled.sort_by(|&a, &b| {
             movers[b]

@@ -235,6 +235,62 @@ fn a_robot_never_enters_a_persons_predicted_cells() {
     assert!(reached, "the robot did not go round the person");
 }
 
+/// A person walking across a robot's way, just past it: the robot does not
+/// set off into the cells behind them (the way they come back if they turn
+/// round, as a person pacing a cross-aisle does at its wall), and goes once
+/// they are far enough on. A robot already standing behind them is not
+/// pushed out. Fails without `Traffic::turn_cells`: the robot crossed
+/// right behind the person.
+#[test]
+fn a_robot_does_not_cross_just_behind_a_walking_person() {
+    let g = Graph::build([0.0, 0.0], [9.0, 9.0], 1.0, |_| true);
+    let mut t = Traffic::new(g);
+    // The person walks north up column 4 at 0.8 m/s, 1.0 m past row 4.
+    let person = flotilla_traffic::Person {
+        pos: [4.5, 5.5],
+        vel: [0.0, 0.8],
+        radius: 0.25,
+    };
+    let behind = t.turn_cells(&[person]);
+    let crossing = t.graph().cell_at([4.5, 4.5]).expect("on the graph");
+    assert!(behind.contains(&crossing), "the crossing is behind them");
+    assert!(!t
+        .person_cells(&[person])
+        .contains(&t.graph().cell_at([4.5, 3.5]).expect("cell")));
+    let r = vec![Robot {
+        rank: 0,
+        pos: [2.5, 4.5],
+        goal: Some([8.5, 4.5]),
+        priority: 1.0,
+        movable: true,
+    }];
+    let a = t.step(&r, &[person])[0].expect("on the graph");
+    assert!(
+        !behind.contains(&a.next),
+        "set off into the person's way back: {:?}",
+        t.graph().center(a.next)
+    );
+    // A robot already on the crossing keeps its cell or moves on.
+    let on = vec![Robot {
+        rank: 0,
+        pos: [4.5, 4.5],
+        goal: Some([8.5, 4.5]),
+        priority: 1.0,
+        movable: true,
+    }];
+    let a = t.step(&on, &[person])[0].expect("on the graph");
+    assert!(
+        a.next == a.at || t.graph().center(a.next)[0] > 4.5,
+        "pushed back: {a:?}"
+    );
+    // Far on (3 m past), the way behind them is open again.
+    let gone = flotilla_traffic::Person {
+        pos: [4.5, 8.4],
+        ..person
+    };
+    assert!(!t.turn_cells(&[gone]).contains(&crossing));
+}
+
 /// A robot in a two-lane aisle meeting a person who walks the aisle toward
 /// it, and who stops (as an attentive person does) while the robot is in
 /// their way: the robot backs out of the person's cells for a moment, then
