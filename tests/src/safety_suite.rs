@@ -485,11 +485,6 @@ impl Report {
             let pct =
                 100.0 * (t.navigated_runs - t.navigated_finished) as f64 / t.navigated_runs as f64;
             f.push(fig("suite_navigated_runs", t.navigated_runs, "count"));
-            f.push(fig(
-                "suite_navigated_collisions_stopped",
-                t.navigated_collisions_stopped,
-                "count",
-            ));
             f.push(fig("suite_navigated_timeout_pct", format!("{pct:.2}"), "%"));
         }
         f.push(fig("suite_traffic", u8::from(self.traffic), "bool"));
