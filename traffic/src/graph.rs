@@ -5,7 +5,8 @@
 //! the caller's occupancy grid, inflated by the robot's radius, decides.
 //! Distances to a goal are breadth-first tables, cached per goal.
 
-use std::collections::{HashMap, VecDeque};
+use rustc_hash::FxHashMap as HashMap;
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 /// A vertex of the graph (index into the cell array).

@@ -27,7 +27,8 @@ pub use graph::{Cell, Distances, Graph, FAR};
 pub use lease::{Entries, Segment, Segments};
 pub use pibt::Mover;
 
-use std::collections::{HashMap, HashSet, VecDeque};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use std::collections::VecDeque;
 
 /// Steps without getting closer to its goal before a robot is stalled.
 pub const STALL_STEPS: u64 = 6;
@@ -139,10 +140,10 @@ impl Traffic {
             segments: Segments::of_graph(&graph),
             graph,
             cache: Distances::new(),
-            progress: HashMap::new(),
+            progress: HashMap::default(),
             steps: 0,
             footprint: FOOTPRINT_M,
-            holding: HashSet::new(),
+            holding: HashSet::default(),
         }
     }
 
@@ -199,7 +200,7 @@ impl Traffic {
     /// [`PERSON_CLEARANCE_M`] and half a cell of where they are at each of
     /// `times` walking `sign` × their velocity.
     fn cells_along(&self, people: &[Person], times: &[f32], sign: f32) -> Vec<Cell> {
-        let mut out = HashSet::new();
+        let mut out = HashSet::default();
         let reach = (self.graph.cell_size() / 2.0).ceil() as i32 + 1;
         for p in people {
             for &t in times {
@@ -401,7 +402,7 @@ impl Traffic {
                 avoid[c as usize] = true;
             }
         }
-        let mut around_tables: HashMap<Cell, std::sync::Arc<Vec<u32>>> = HashMap::new();
+        let mut around_tables: HashMap<Cell, std::sync::Arc<Vec<u32>>> = HashMap::default();
         let dist: Vec<std::sync::Arc<Vec<u32>>> = movers
             .iter()
             .zip(&index)
@@ -648,7 +649,7 @@ impl Traffic {
     /// [`SEARCH_ROBOTS`], `s` first.
     fn waiting_for(&mut self, s: usize, movers: &[Mover]) -> Vec<usize> {
         let on: HashMap<Cell, usize> = movers.iter().enumerate().map(|(k, m)| (m.at, k)).collect();
-        let mut wants: HashMap<usize, usize> = HashMap::new();
+        let mut wants: HashMap<usize, usize> = HashMap::default();
         for (k, m) in movers.iter().enumerate() {
             let d = self.cache.to(&self.graph, m.goal);
             let best = self
@@ -699,7 +700,7 @@ impl Traffic {
 
     fn hops_within(&self, a: Cell, b: Cell, hops: u32) -> bool {
         let mut frontier = vec![a];
-        let mut seen = HashSet::from([a]);
+        let mut seen: HashSet<_> = [a].into_iter().collect();
         for _ in 0..hops {
             let mut next = Vec::new();
             for c in frontier {
@@ -769,7 +770,8 @@ impl Traffic {
                 .collect()
         };
         let start_key = pack(&start);
-        let mut parent: HashMap<u64, u64> = HashMap::with_capacity(SEARCH_BUDGET * 2);
+        let mut parent: HashMap<u64, u64> =
+            HashMap::with_capacity_and_hasher(SEARCH_BUDGET * 2, Default::default());
         let mut queue = VecDeque::from([start_key]);
         parent.insert(start_key, start_key);
         let mut options: Vec<Vec<Cell>> = vec![Vec::with_capacity(5); n];
