@@ -763,11 +763,15 @@ impl Traffic {
         // A joint configuration packed into one word: 21 bits a robot.
         let n = start.len();
         let pack = |cells: &[Cell]| cells.iter().fold(0u64, |k, &c| (k << 21) | c as u64);
+        let unpack_into = |key: u64, out: &mut [Cell]| {
+            for (i, r) in (0..n).rev().enumerate() {
+                out[i] = ((key >> (21 * r)) & 0x1f_ffff) as Cell;
+            }
+        };
         let unpack = |key: u64| -> Vec<Cell> {
-            (0..n)
-                .rev()
-                .map(|r| ((key >> (21 * r)) & 0x1f_ffff) as Cell)
-                .collect()
+            let mut v = vec![0 as Cell; n];
+            unpack_into(key, &mut v);
+            v
         };
         let start_key = pack(&start);
         let mut parent: HashMap<u64, u64> =
@@ -776,8 +780,10 @@ impl Traffic {
         parent.insert(start_key, start_key);
         let mut options: Vec<Vec<Cell>> = vec![Vec::with_capacity(5); n];
         let mut cand = vec![0 as Cell; n];
+        let mut cur = vec![0 as Cell; n];
+        let mut pick = vec![0usize; n];
         while let Some(key) = queue.pop_front() {
-            let cur = unpack(key);
+            unpack_into(key, &mut cur);
             if ds[cur[0] as usize] < target {
                 // Walk back to the first move.
                 let mut c = key;
@@ -803,7 +809,7 @@ impl Traffic {
                         && (r == 0 || !entries.no_push(c, *x))
                 }));
             }
-            let mut pick = vec![0usize; n];
+            pick.iter_mut().for_each(|p| *p = 0);
             'joint: loop {
                 for r in 0..n {
                     cand[r] = options[r][pick[r]];
