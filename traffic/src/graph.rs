@@ -213,7 +213,7 @@ pub struct Distances {
     tables: HashMap<Cell, Arc<Vec<u32>>>,
 }
 
-/// Tables kept at most; the oldest goals are dropped beyond it.
+/// Tables kept at most; beyond it the cache starts again empty.
 const MAX_TABLES: usize = 512;
 
 impl Distances {
