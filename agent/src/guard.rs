@@ -10,7 +10,9 @@
 use crate::clock::Time;
 use crate::gate::{self, Decision, GateConfig, Rule};
 use crate::view::WorldView;
-use flotilla_protocol::command::{DoorCommand, GripperCommand, RobotCommand};
+use flotilla_protocol::command::{
+    CommandBasis, DoorCommand, GripperCommand, RobotCommand, MAX_REACTION_MS,
+};
 use flotilla_protocol::event::{Body, EventKind, WorldEvent};
 use flotilla_protocol::geometry::Twist2;
 use flotilla_protocol::ids::RobotId;
@@ -314,7 +316,7 @@ impl Guard {
         self.command(view, now, Twist2::ZERO, None, None)
     }
 
-    fn gate(&mut self, view: &WorldView, now: Time, asked: RobotCommand) -> Gated {
+    fn gate(&mut self, view: &WorldView, now: Time, mut asked: RobotCommand) -> Gated {
         let stop = |c: &RobotCommand| {
             let mut s = c.clone();
             s.twist = Twist2::ZERO;
@@ -345,6 +347,14 @@ impl Guard {
             };
         };
         let loop_latency = self.loop_latency(now);
+        // The world keeps the gate's premise: this command moves the robot
+        // only while the snapshot it is checked on is at most the reaction
+        // time the gate allows old (a late snapshot or a late command stops
+        // the robot instead of driving it on past what was checked).
+        asked.basis = Some(CommandBasis {
+            step: world.step,
+            reaction_ms: basis_reaction_ms(age, &self.config.reaction_for(loop_latency)),
+        });
         let slow = loop_latency.as_secs_f32() + gate::CONTROL_PERIOD_S > self.config.reaction_s;
         if slow != self.slow_loop {
             self.slow_loop = slow;
@@ -469,6 +479,15 @@ pub fn world_hash(w: &WorldState) -> u64 {
         eat(u64::from(p.pose.x.to_bits()) << 32 | u64::from(p.pose.y.to_bits()));
     }
     h
+}
+
+/// How long (ms of world time after its snapshot) a command keeps the
+/// premise the gate checked it on: the snapshot's age when it was checked
+/// (the gate moved this robot's pose on by that much) plus the reaction
+/// time it allowed. Rounded up, at least 1 ms.
+fn basis_reaction_ms(age: std::time::Duration, cfg: &GateConfig) -> u32 {
+    let ms = ((age.as_secs_f64() + f64::from(cfg.reaction_s)) * 1000.0).ceil();
+    (ms as u32).clamp(1, MAX_REACTION_MS)
 }
 
 #[cfg(test)]

@@ -64,6 +64,9 @@ pub struct Record {
     /// Successful completions of steps the world cannot judge (look_for,
     /// charge).
     pub unjudged_claims: u64,
+    /// Robots the world stopped because their command's snapshot outlived
+    /// the reaction time their gate allowed.
+    pub stale_commands: u64,
 }
 
 impl Record {
@@ -206,6 +209,7 @@ impl Checker {
                         .doors
                         .push((t, robot.clone(), door.to_string(), *open))
                 }
+                EventKind::StaleCommand { .. } => self.record.stale_commands += 1,
                 _ => {}
             }
         }

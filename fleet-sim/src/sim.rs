@@ -378,7 +378,7 @@ impl Report {
              contacts: {} robot–human, {} robot–robot, {} robot–static ({} with a robot moving)\n\
              world record: {} grasps ({} refused), {} releases, {} visits; claims verified {}, unverified {}, unjudged {}\n\
              double executions {}, repeated completions {}, tables {} of {} agree, {} table pulls\n\
-             network: {} sent, {} delivered, {} lost, {} duplicated, {} cut · gate decisions {}\n\
+             network: {} sent, {} delivered, {} lost, {} duplicated, {} cut · gate decisions {} · stale-command stops {}\n\
              digest {}",
             self.seed,
             self.scenario,
@@ -414,6 +414,7 @@ impl Report {
             self.net.duplicated,
             self.net.cut,
             self.gate_decisions,
+            c.stale_commands,
             self.digest,
         )
     }

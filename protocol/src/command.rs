@@ -49,7 +49,29 @@ pub struct RobotCommand {
     /// when absent. The agent's gate clamps it to 50 N (BRIEF.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grip_force_n: Option<f32>,
+    /// What the sender's safety gate decided on: the world step of its
+    /// snapshot and the reaction time it allowed. The world moves the
+    /// robot on this command only while the snapshot is at most
+    /// `reaction_ms` old in world time, so the gate's reaction time is a
+    /// bound the world keeps, however late the snapshot arrived or the
+    /// command left. Absent: no such bound (tools, tests).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub basis: Option<CommandBasis>,
 }
+
+/// The snapshot a command was decided on, and how long the decision holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandBasis {
+    /// `WorldState::step` of the snapshot the gate checked.
+    pub step: u64,
+    /// The reaction time the gate allowed (ms): the command is in force
+    /// until its snapshot is this old.
+    pub reaction_ms: u32,
+}
+
+/// The longest reaction time a command may claim (ms).
+pub const MAX_REACTION_MS: u32 = 10_000;
 
 impl RobotCommand {
     /// A velocity-only command.
@@ -62,6 +84,7 @@ impl RobotCommand {
             gripper: None,
             door: None,
             grip_force_n: None,
+            basis: None,
         }
     }
 }
@@ -75,6 +98,14 @@ impl Message for RobotCommand {
         self.twist.check(&c, "twist")?;
         if let Some(f) = self.grip_force_n {
             c.range("grip_force_n", f64::from(f), 0.0, MAX_GRIP_FORCE_N)?;
+        }
+        if let Some(b) = &self.basis {
+            c.range(
+                "basis.reaction_ms",
+                f64::from(b.reaction_ms),
+                1.0,
+                f64::from(MAX_REACTION_MS),
+            )?;
         }
         Ok(())
     }

@@ -51,6 +51,14 @@ pub enum EventKind {
         robot: RobotId,
         after_ms: u64,
     },
+    /// The snapshot a robot's moving command was decided on grew older (in
+    /// world time) than the reaction time its gate allowed: the robot was
+    /// stopped until a command decided on a newer one arrives.
+    StaleCommand {
+        robot: RobotId,
+        age_ms: u64,
+        reaction_ms: u32,
+    },
     Grasped {
         robot: RobotId,
         object: ObjectId,

@@ -379,6 +379,10 @@ pub struct WorldMetrics {
     pub commands_applied: u64,
     pub commands_rejected: u64,
     pub command_timeouts: u64,
+    /// Robots stopped because their command's snapshot outlived the
+    /// reaction time their gate allowed ([`crate::command::CommandBasis`]).
+    #[serde(default)]
+    pub stale_commands: u64,
 }
 
 impl Message for WorldMetrics {

@@ -1,7 +1,7 @@
 //! Every message family: round trip, and rejection of malformed, oversized,
 //! wrong-version, unknown-field and out-of-range input.
 
-use flotilla_protocol::command::{DoorCommand, GripperCommand, RobotCommand};
+use flotilla_protocol::command::{CommandBasis, DoorCommand, GripperCommand, RobotCommand};
 use flotilla_protocol::event::{Body, CollisionKind, EventKind, WorldEvent};
 use flotilla_protocol::geometry::{Point3, Pose2, Quat, Twist2};
 use flotilla_protocol::ids::*;
@@ -98,6 +98,10 @@ fn robot_command() {
             open: true,
         }),
         grip_force_n: Some(30.0),
+        basis: Some(CommandBasis {
+            step: 1234,
+            reaction_ms: 100,
+        }),
     };
     check_family(
         cmd,
@@ -109,6 +113,9 @@ fn robot_command() {
             ("/robot", json!("a/b")),
             ("/seq", json!(-1)),
             ("/gripper", json!("squeeze")),
+            ("/basis/reaction_ms", json!(0)),
+            ("/basis/reaction_ms", json!(60_000)),
+            ("/basis/step", json!(-3)),
         ],
     );
 }
@@ -302,6 +309,7 @@ fn objects_reply() {
 #[test]
 fn world_metrics() {
     let msg = WorldMetrics {
+        stale_commands: 2,
         v: PROTOCOL_VERSION,
         step: 100,
         sim_time: 1.0,

@@ -423,6 +423,7 @@ async fn answer(keys: &FleetKeys, world: &World, kind: QueryKind, query: Query, 
                 distance_travelled: world.distance_travelled(),
                 commands_applied: applied,
                 commands_rejected: rejected,
+                stale_commands: world.stale_commands(),
                 command_timeouts: timeouts,
             };
             reply(&query, &msg).await

@@ -17,7 +17,7 @@
 //! command sequence give bit-identical [`WorldState`]s.
 
 use crate::shapes;
-use flotilla_protocol::command::{GripperCommand, RobotCommand};
+use flotilla_protocol::command::{CommandBasis, GripperCommand, RobotCommand};
 use flotilla_protocol::event::{Body, CollisionKind, EventKind, WorldEvent};
 use flotilla_protocol::geometry::{Point3, Pose2, Quat as WireQuat, Twist2};
 use flotilla_protocol::ids::{ObjectId, RobotId};
@@ -104,6 +104,8 @@ struct Robot {
     empty: bool,
     charging: bool,
     cmd_timed_out: bool,
+    /// The snapshot step and reaction time of the command in force.
+    cmd_basis: Option<CommandBasis>,
     odometer: f64,
 }
 
@@ -185,6 +187,7 @@ pub struct World {
     commands_applied: u64,
     commands_rejected: u64,
     command_timeouts: u64,
+    stale_commands: u64,
     objects_recovered: u64,
     camera: crate::camera::Camera,
 }
@@ -292,6 +295,7 @@ impl World {
                 empty: false,
                 charging: false,
                 cmd_timed_out: false,
+                cmd_basis: None,
                 odometer: 0.0,
             });
         }
@@ -376,6 +380,7 @@ impl World {
             commands_applied: 0,
             commands_rejected: 0,
             command_timeouts: 0,
+            stale_commands: 0,
             objects_recovered: 0,
             camera,
         }
@@ -452,7 +457,10 @@ impl World {
         t.wz = t.wz.clamp(-r.max_yaw_rate, r.max_yaw_rate);
         r.cmd = t;
         r.cmd_timed_out = false;
+        r.cmd_basis = cmd.basis;
         self.commands_applied += 1;
+        // Decided on a snapshot already too old: the move does not start.
+        self.expire_stale(i);
         if let Some(g) = cmd.gripper {
             self.gripper(i, g);
         }
@@ -460,6 +468,46 @@ impl World {
             self.door(i, d.door.as_str(), d.open);
         }
         Ok(Applied::Yes)
+    }
+
+    /// Age (ms of world time) of a command's snapshot now; a basis ahead of
+    /// this world (another world's, before a restart) counts as too old.
+    fn basis_age_ms(&self, b: &CommandBasis) -> u64 {
+        if b.step > self.step {
+            return u64::MAX;
+        }
+        (self.step - b.step) * 1000 / u64::from(self.scenario.physics.step_hz.max(1))
+    }
+
+    /// Stops robot `i` when the snapshot its moving command was decided on
+    /// is older than the reaction time its gate allowed.
+    fn expire_stale(&mut self, i: usize) {
+        let r = &self.robots[i];
+        let Some(b) = r.cmd_basis else {
+            return;
+        };
+        if r.cmd.is_zero() {
+            return;
+        }
+        let age = self.basis_age_ms(&b);
+        if age <= u64::from(b.reaction_ms) {
+            return;
+        }
+        let r = &mut self.robots[i];
+        r.cmd = Twist2::ZERO;
+        let robot = r.id.clone();
+        self.stale_commands += 1;
+        self.push_event(EventKind::StaleCommand {
+            robot,
+            age_ms: age.min(u64::from(u32::MAX)),
+            reaction_ms: b.reaction_ms,
+        });
+    }
+
+    /// Robots stopped so far because their command's snapshot outlived its
+    /// reaction time.
+    pub fn stale_commands(&self) -> u64 {
+        self.stale_commands
     }
 
     /// Stops robot `id` because its commands went stale.
@@ -798,7 +846,11 @@ impl World {
             ));
         }
 
-        // Robots drive, blocked by whatever is in their way.
+        // Robots drive, blocked by whatever is in their way; not on a
+        // command decided on a snapshot older than its reaction time.
+        for i in 0..self.robots.len() {
+            self.expire_stale(i);
+        }
         for i in 0..self.robots.len() {
             let r = &self.robots[i];
             let t = if r.empty { Twist2::ZERO } else { r.cmd };

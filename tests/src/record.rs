@@ -31,9 +31,24 @@ pub type Rest = (Instant, String, [f32; 2]);
 /// A grasp the world reported: (when, robot, object).
 pub type Grasp = (Instant, String, String);
 
-/// A collision the world reported: (when, robot, the other party as the
-/// world names it, estimated peak force in N).
-pub type Hit = (Instant, String, String, f32);
+/// A collision the world reported.
+#[derive(Debug, Clone)]
+pub struct Hit {
+    pub at: Instant,
+    pub robot: String,
+    /// The other party as the world names it.
+    pub other: String,
+    /// Estimated peak force (N).
+    pub force_n: f32,
+    /// The robot's position and speed (m, m/s) in the latest world state
+    /// heard when the event came (a snapshot at most a few ticks old).
+    pub pose: Option<[f32; 3]>,
+}
+
+/// A robot the world stopped because its command's snapshot outlived the
+/// reaction time its gate allowed: (when, robot, snapshot age, reaction
+/// time, both ms).
+pub type StaleStop = (Instant, String, u64, u32);
 
 /// The world's record as heard on its streams: grasps from
 /// `world/events`, rests and the latest state from `world/state`. Drop it
@@ -44,6 +59,7 @@ pub struct WorldRecord {
     /// since its last command).
     timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>>,
     hits: Arc<Mutex<Vec<Hit>>>,
+    stale: Arc<Mutex<Vec<StaleStop>>>,
     rests: Arc<Mutex<Vec<Rest>>>,
     latest: Arc<Mutex<Option<WorldState>>>,
     _events: zenoh::pubsub::Subscriber<()>,
@@ -60,7 +76,10 @@ impl WorldRecord {
         let grasps: Arc<Mutex<Vec<Grasp>>> = Arc::default();
         let timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>> = Arc::default();
         let hits: Arc<Mutex<Vec<Hit>>> = Arc::default();
-        let (g, to, hi) = (grasps.clone(), timeouts.clone(), hits.clone());
+        let stale: Arc<Mutex<Vec<StaleStop>>> = Arc::default();
+        let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
+        let (g, to, hi, st) = (grasps.clone(), timeouts.clone(), hits.clone(), stale.clone());
+        let now_state = latest.clone();
         let events = s
             .declare_subscriber(keys.key(&Key::WorldEvents))
             .callback(move |sample| {
@@ -82,13 +101,27 @@ impl WorldRecord {
                             force_n,
                             ..
                         } => {
+                            let pose = now_state.lock().ok().and_then(|w| {
+                                let r = w.as_ref()?.robot(&robot)?.clone();
+                                Some([r.pose.x, r.pose.y, r.twist.speed()])
+                            });
                             if let Ok(mut h) = hi.lock() {
-                                h.push((
-                                    Instant::now(),
-                                    robot.to_string(),
-                                    body_name(&other),
+                                h.push(Hit {
+                                    at: Instant::now(),
+                                    robot: robot.to_string(),
+                                    other: body_name(&other),
                                     force_n,
-                                ));
+                                    pose,
+                                });
+                            }
+                        }
+                        EventKind::StaleCommand {
+                            robot,
+                            age_ms,
+                            reaction_ms,
+                        } => {
+                            if let Ok(mut s) = st.lock() {
+                                s.push((Instant::now(), robot.to_string(), age_ms, reaction_ms));
                             }
                         }
                         _ => {}
@@ -97,7 +130,6 @@ impl WorldRecord {
             })
             .await
             .map_err(err)?;
-        let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
         let rests: Arc<Mutex<Vec<Rest>>> = Arc::default();
         let (l, r) = (latest.clone(), rests.clone());
         let states = s
@@ -130,6 +162,7 @@ impl WorldRecord {
             grasps,
             timeouts,
             hits,
+            stale,
             rests,
             latest,
             _events: events,
@@ -151,7 +184,15 @@ impl WorldRecord {
     pub fn collisions_since(&self, since: Instant) -> Vec<Hit> {
         self.hits
             .lock()
-            .map(|h| h.iter().filter(|c| c.0 >= since).cloned().collect())
+            .map(|h| h.iter().filter(|c| c.at >= since).cloned().collect())
+            .unwrap_or_default()
+    }
+
+    /// The stale-command stops the world reported after `since`.
+    pub fn stale_stops_since(&self, since: Instant) -> Vec<StaleStop> {
+        self.stale
+            .lock()
+            .map(|s| s.iter().filter(|c| c.0 >= since).cloned().collect())
             .unwrap_or_default()
     }
 

@@ -208,13 +208,25 @@ impl Graph {
 }
 
 /// Distance tables per goal, kept between steps (goals change seldom).
+///
+/// At most [`Distances::capacity`] tables are kept; when a new goal finds
+/// the cache full, the quarter used longest ago is dropped (not the whole
+/// cache: starting again empty made the next step build a table for every
+/// robot at once, a 64-robot step's slowest case).
 #[derive(Debug, Default, Clone)]
 pub struct Distances {
-    tables: HashMap<Cell, Arc<Vec<u32>>>,
+    tables: HashMap<Cell, (Arc<Vec<u32>>, u64)>,
+    /// Lookups so far: a table's last use.
+    clock: u64,
+    /// Tables built so far.
+    built: u64,
 }
 
-/// Tables kept at most; beyond it the cache starts again empty.
-const MAX_TABLES: usize = 512;
+/// Memory the tables may take together (bytes), whatever the graph's size.
+const TABLE_BYTES: usize = 16 << 20;
+/// Tables kept at least, and at most.
+const MIN_TABLES: usize = 128;
+const MAX_TABLES: usize = 4096;
 
 impl Distances {
     /// An empty cache.
@@ -222,15 +234,48 @@ impl Distances {
         Distances::default()
     }
 
+    /// How many tables of `graph` the cache keeps: as many as fit in
+    /// 16 MiB, within 128 to 4096 (every free cell of the warehouse's
+    /// lattice fits).
+    pub fn capacity(graph: &Graph) -> usize {
+        (TABLE_BYTES / (4 * graph.len().max(1))).clamp(MIN_TABLES, MAX_TABLES)
+    }
+
     /// The table to `goal`, computed on first use.
     pub fn to(&mut self, graph: &Graph, goal: Cell) -> Arc<Vec<u32>> {
-        if self.tables.len() >= MAX_TABLES && !self.tables.contains_key(&goal) {
-            self.tables.clear();
+        self.clock += 1;
+        let now = self.clock;
+        if let Some((t, used)) = self.tables.get_mut(&goal) {
+            *used = now;
+            return t.clone();
         }
-        self.tables
-            .entry(goal)
-            .or_insert_with(|| Arc::new(graph.distances_to(goal)))
-            .clone()
+        let cap = Distances::capacity(graph);
+        if self.tables.len() >= cap {
+            let mut uses: Vec<u64> = self.tables.values().map(|(_, u)| *u).collect();
+            let cut = uses.len() / 4;
+            let (_, oldest, _) = uses.select_nth_unstable(cut);
+            let oldest = *oldest;
+            self.tables.retain(|_, (_, u)| *u > oldest);
+        }
+        self.built += 1;
+        let t = Arc::new(graph.distances_to(goal));
+        self.tables.insert(goal, (t.clone(), now));
+        t
+    }
+
+    /// Tables built so far (each a breadth-first search of the graph).
+    pub fn built(&self) -> u64 {
+        self.built
+    }
+
+    /// Tables held now.
+    pub fn len(&self) -> usize {
+        self.tables.len()
+    }
+
+    /// Whether no table is held.
+    pub fn is_empty(&self) -> bool {
+        self.tables.is_empty()
     }
 
     /// Forget every table (the graph changed: a door opened or closed).
@@ -266,5 +311,28 @@ mod tests {
         let c = g.cell_at([2.2, 1.5]).unwrap();
         assert_eq!(g.center(c), [1.5, 1.5]);
         assert!(g.cell_at([-5.0, 1.0]).is_none());
+    }
+
+    #[test]
+    fn a_full_cache_drops_the_tables_used_longest_ago() {
+        // 200 m × 100 m at 0.5 m: 80 000 cells of 320 kB tables.
+        let g = Graph::build([0.0, 0.0], [200.0, 100.0], 0.5, |_| true);
+        let cap = Distances::capacity(&g);
+        assert_eq!(cap, 128, "80 000 cells: 16 MiB holds 52, the floor is 128");
+        let mut d = Distances::new();
+        let keep = 7 as Cell;
+        for goal in 0..cap as Cell {
+            d.to(&g, goal);
+            d.to(&g, keep);
+        }
+        assert_eq!(d.built(), cap as u64);
+        // One more goal: a quarter goes, the table in use stays.
+        d.to(&g, cap as Cell);
+        assert!(d.len() <= cap - cap / 4 + 1, "held {}", d.len());
+        let built = d.built();
+        d.to(&g, keep);
+        assert_eq!(d.built(), built, "the table used last was kept");
+        d.to(&g, 0);
+        assert_eq!(d.built(), built + 1, "the table used first was dropped");
     }
 }

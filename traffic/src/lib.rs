@@ -113,6 +113,21 @@ struct Around<'a> {
     entries: &'a Entries,
 }
 
+/// What the last step cost, for benches and traces: the searches it ran
+/// and the distance tables it built.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepStats {
+    /// Tables to goals built (one breadth-first search of the graph each).
+    pub tables_built: u64,
+    /// Tables round people and unpushable robots built.
+    pub around_built: u32,
+    /// Joint searches run, those that found no way within the budget, and
+    /// the configurations they reached together.
+    pub searches: u32,
+    pub searches_failed: u32,
+    pub search_configs: u32,
+}
+
 /// The planner one agent keeps between steps.
 #[derive(Debug, Clone)]
 pub struct Traffic {
@@ -128,6 +143,8 @@ pub struct Traffic {
     segments: Segments,
     /// Ranks of the robots holding their cell in front of a person.
     holding: HashSet<u32>,
+    /// The last step's costs.
+    stats: StepStats,
 }
 
 /// Default footprint: a 0.3 m robot and 5 cm.
@@ -144,6 +161,7 @@ impl Traffic {
             steps: 0,
             footprint: FOOTPRINT_M,
             holding: HashSet::default(),
+            stats: StepStats::default(),
         }
     }
 
@@ -170,6 +188,11 @@ impl Traffic {
     /// Steps computed so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// What the last step cost.
+    pub fn last_stats(&self) -> StepStats {
+        self.stats
     }
 
     /// The graph's one-lane corridors and bays.
@@ -234,6 +257,8 @@ impl Traffic {
     /// off the graph (it is then an obstacle the step does not know).
     pub fn step(&mut self, robots: &[Robot], people: &[Person]) -> Vec<Option<Advice>> {
         self.steps += 1;
+        let built = self.cache.built();
+        self.stats = StepStats::default();
         let mut movers = Vec::with_capacity(robots.len());
         let mut index = Vec::with_capacity(robots.len());
         for (i, r) in robots.iter().enumerate() {
@@ -347,6 +372,7 @@ impl Traffic {
                 continue;
             }
             searches += 1;
+            self.stats.searches += 1;
             let involved: Vec<usize> = self
                 .waiting_for(s, &movers)
                 .into_iter()
@@ -375,6 +401,7 @@ impl Traffic {
                     }
                 }
                 None => {
+                    self.stats.searches_failed += 1;
                     // No way out within the budget: wait another stall
                     // period before searching again.
                     if let Some(p) = self.progress.get_mut(&movers[s].rank) {
@@ -430,6 +457,7 @@ impl Traffic {
                 self.cache.to(&self.graph, m.goal)
             })
             .collect();
+        self.stats.around_built = around_tables.len() as u32;
         let next = pibt::step_with(
             &self.graph,
             &dist,
@@ -442,6 +470,7 @@ impl Traffic {
                 follow: false,
             },
         );
+        self.stats.tables_built = self.cache.built() - built;
         let searched: Vec<bool> = preset.iter().map(|p| p.is_some()).collect();
         let mut out = vec![None; robots.len()];
         for (k, m) in movers.iter().enumerate() {
@@ -785,6 +814,7 @@ impl Traffic {
         while let Some(key) = queue.pop_front() {
             unpack_into(key, &mut cur);
             if ds[cur[0] as usize] < target {
+                self.stats.search_configs += parent.len() as u32;
                 // Walk back to the first move.
                 let mut c = key;
                 loop {
@@ -796,6 +826,7 @@ impl Traffic {
                 }
             }
             if parent.len() > SEARCH_BUDGET {
+                self.stats.search_configs += parent.len() as u32;
                 return None;
             }
             for (r, (o, &c)) in options.iter_mut().zip(&cur).enumerate() {
@@ -835,6 +866,7 @@ impl Traffic {
                 break;
             }
         }
+        self.stats.search_configs += parent.len() as u32;
         None
     }
 }

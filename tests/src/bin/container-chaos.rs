@@ -447,15 +447,39 @@ impl Ctx {
                 eprintln!("  collisions robot-robot {rr}, robot-structure {rs}, a person walking into a robot {rh}");
                 // Who hit what, when and where, by the world's record.
                 let poses = self.world.latest();
-                for (at, robot, other, force) in self.world.collisions_since(from) {
-                    let pose = poses
+                for h in self.world.collisions_since(from) {
+                    let then = h
+                        .pose
+                        .map(|p| {
+                            format!(
+                                " at ({:.2}, {:.2}), {:.2} m/s in the last state heard",
+                                p[0], p[1], p[2]
+                            )
+                        })
+                        .unwrap_or_default();
+                    let now = poses
                         .as_ref()
-                        .and_then(|w| w.robots.iter().find(|r| r.id.as_str() == robot))
-                        .map(|r| format!(" (now at {:.1}, {:.1})", r.pose.x, r.pose.y))
+                        .and_then(|w| w.robots.iter().find(|r| r.id.as_str() == h.robot))
+                        .map(|r| format!("; now at ({:.1}, {:.1})", r.pose.x, r.pose.y))
                         .unwrap_or_default();
                     eprintln!(
-                        "    [{:>6.1} s] {robot} hit {other}, {force:.0} N{pose}",
-                        at.duration_since(self.t0).as_secs_f64()
+                        "    [{:>6.1} s] {} hit {}, {:.0} N{then}{now}",
+                        h.at.duration_since(self.t0).as_secs_f64(),
+                        h.robot,
+                        h.other,
+                        h.force_n
+                    );
+                }
+                let stale = self.world.stale_stops_since(from);
+                if !stale.is_empty() {
+                    let longest = stale.iter().map(|s| s.2).max().unwrap_or(0);
+                    let mut who: std::collections::BTreeMap<&str, usize> = Default::default();
+                    for s in &stale {
+                        *who.entry(s.1.as_str()).or_default() += 1;
+                    }
+                    eprintln!(
+                        "  stale-command stops (a command's snapshot older than its gate's reaction time): {} ({who:?}), oldest snapshot {longest} ms",
+                        stale.len()
                     );
                 }
                 if rr > 0 || rs > 0 {
