@@ -486,7 +486,8 @@ pub fn world_hash(w: &WorldState) -> u64 {
 /// (the gate moved this robot's pose on by that much) plus the reaction
 /// time it allowed. Rounded up, at least 1 ms.
 fn basis_reaction_ms(age: std::time::Duration, cfg: &GateConfig) -> u32 {
-    let ms = ((age.as_secs_f64() + f64::from(cfg.reaction_s)) * 1000.0).ceil();
+    // Up to the next millisecond, past float noise (0.1_f32 is 0.1000000015).
+    let ms = ((age.as_secs_f64() + f64::from(cfg.reaction_s)) * 1000.0 - 1e-3).ceil();
     (ms as u32).clamp(1, MAX_REACTION_MS)
 }
 
@@ -567,5 +568,53 @@ mod tests {
         // The window passes with no new sample.
         let _ = g.command(&view, ms(4_500), Twist2::ZERO, None, None);
         assert_eq!(g.loop_latency(ms(4_500)), Duration::ZERO);
+    }
+
+    /// Every command carries the snapshot step the gate checked it on and
+    /// the time the check holds for: the snapshot's age then plus the
+    /// reaction time (a slow loop's, when measured slower).
+    #[test]
+    fn a_command_carries_the_snapshot_and_the_reaction_time_it_was_checked_for() {
+        let sc = tiny();
+        let id = RobotId::new("worker-1".to_string()).unwrap();
+        let mut g = Guard::new(id, GateConfig::default(), 0);
+        let mut w = world(&sc, [2.0, 2.0], &[]);
+        w.step = 4_321;
+        let mut view = WorldView::new();
+        view.set_scenario(sc.clone());
+        view.set_world(std::sync::Arc::new(w.clone()), Time::from_millis(1_000));
+        g.on_scenario(&sc, Some(&w));
+        g.on_world(&w, Time::from_millis(1_000));
+        let sent = g
+            .command(&view, Time::from_millis(1_030), Twist2::new(0.2, 0.0, 0.0), None, None)
+            .sent;
+        assert_eq!(
+            sent.basis,
+            Some(CommandBasis {
+                step: 4_321,
+                reaction_ms: 130
+            }),
+            "30 ms old plus the default 100 ms"
+        );
+        assert!(sent.twist.vx > 0.0, "{sent:?}");
+        // A loop measured at 180 ms: 200 ms of reaction, and the age.
+        g.sent.push_back((77, Time::from_millis(1_000)));
+        let mut w2 = w.clone();
+        w2.step += 1;
+        if let Some(r) = w2.robots.iter_mut().find(|r| r.id.as_str() == "worker-1") {
+            r.cmd_seq = 77;
+        }
+        g.on_world(&w2, Time::from_millis(1_180));
+        view.set_world(std::sync::Arc::new(w2), Time::from_millis(1_180));
+        let sent = g
+            .command(&view, Time::from_millis(1_190), Twist2::ZERO, None, None)
+            .sent;
+        assert_eq!(sent.basis.map(|b| (b.step, b.reaction_ms)), Some((4_322, 210)));
+        // Without a world there is nothing to base a move on: a stop
+        // without a basis.
+        let sent = g
+            .command(&WorldView::new(), Time::from_millis(1_200), Twist2::new(0.2, 0.0, 0.0), None, None)
+            .sent;
+        assert!(sent.twist.is_zero() && sent.basis.is_none(), "{sent:?}");
     }
 }

@@ -188,6 +188,16 @@ impl WorldRecord {
             .unwrap_or_default()
     }
 
+    /// The first stale-command stop of `robot` after `since`: (when, age of
+    /// its command's snapshot in ms).
+    pub fn stale_stop(&self, robot: &str, since: Instant) -> Option<(Instant, u64)> {
+        self.stale.lock().ok().and_then(|s| {
+            s.iter()
+                .find(|(at, r, _, _)| *at >= since && r == robot)
+                .map(|(at, _, age, _)| (*at, *age))
+        })
+    }
+
     /// The stale-command stops the world reported after `since`.
     pub fn stale_stops_since(&self, since: Instant) -> Vec<StaleStop> {
         self.stale

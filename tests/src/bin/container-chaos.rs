@@ -677,6 +677,7 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                 // The world's own record of the stop: its command watchdog
                 // fired, so many ms after the last command that arrived.
                 let watchdog = ctx.world.command_timeout(w, at);
+                let stale = ctx.world.stale_stop(w, at);
                 let l = match (was, stop, watchdog) {
                     (false, _, _) => format!("{w} was standing when cut"),
                     (true, Some(d), Some((_, after))) => {
@@ -690,10 +691,18 @@ async fn run_scenario(ctx: &mut Ctx, name: &str, deadline: Duration) -> Result<V
                             ms(d)
                         )
                     }
-                    (true, Some(d), None) => format!(
-                        "PROBLEM: {w}'s robot stopped {:.0} ms after the cut, but the world recorded no command timeout",
-                        ms(d)
-                    ),
+                    (true, Some(d), None) => match stale {
+                        // Its last command's snapshot outlived the reaction
+                        // time before the watchdog was due.
+                        Some((_, age)) => format!(
+                            "{w}'s robot stopped by the world {:.0} ms after the cut: its last command's snapshot was {age} ms old",
+                            ms(d)
+                        ),
+                        None => format!(
+                            "PROBLEM: {w}'s robot stopped {:.0} ms after the cut, but the world recorded neither a command timeout nor a stale command",
+                            ms(d)
+                        ),
+                    },
                     (true, None, _) => format!("PROBLEM: {w}'s robot still moving 3 s after the cut"),
                 };
                 lines.push(l);
