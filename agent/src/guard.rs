@@ -586,7 +586,13 @@ mod tests {
         g.on_scenario(&sc, Some(&w));
         g.on_world(&w, Time::from_millis(1_000));
         let sent = g
-            .command(&view, Time::from_millis(1_030), Twist2::new(0.2, 0.0, 0.0), None, None)
+            .command(
+                &view,
+                Time::from_millis(1_030),
+                Twist2::new(0.2, 0.0, 0.0),
+                None,
+                None,
+            )
             .sent;
         assert_eq!(
             sent.basis,
@@ -609,11 +615,20 @@ mod tests {
         let sent = g
             .command(&view, Time::from_millis(1_190), Twist2::ZERO, None, None)
             .sent;
-        assert_eq!(sent.basis.map(|b| (b.step, b.reaction_ms)), Some((4_322, 210)));
+        assert_eq!(
+            sent.basis.map(|b| (b.step, b.reaction_ms)),
+            Some((4_322, 210))
+        );
         // Without a world there is nothing to base a move on: a stop
         // without a basis.
         let sent = g
-            .command(&WorldView::new(), Time::from_millis(1_200), Twist2::new(0.2, 0.0, 0.0), None, None)
+            .command(
+                &WorldView::new(),
+                Time::from_millis(1_200),
+                Twist2::new(0.2, 0.0, 0.0),
+                None,
+                None,
+            )
             .sent;
         assert!(sent.twist.is_zero() && sent.basis.is_none(), "{sent:?}");
     }

@@ -463,34 +463,68 @@ fn a_command_moves_the_robot_only_while_its_snapshot_is_younger_than_its_reactio
     // Decided on the current snapshot, good for 100 ms: the robot drives
     // for 100 ms of world time, then stops and the world says why.
     let basis = w.state().step;
-    w.apply_command(&based("worker-1", 1, Twist2::new(0.5, 0.0, 0.0), basis, 100))
-        .unwrap();
+    w.apply_command(&based(
+        "worker-1",
+        1,
+        Twist2::new(0.5, 0.0, 0.0),
+        basis,
+        100,
+    ))
+    .unwrap();
     let x0 = w.state().robot(&id).unwrap().pose.x;
     steps(&mut w, (hz / 10) as usize);
     let x1 = w.state().robot(&id).unwrap().pose.x;
     assert!(x1 > x0 + 0.03, "it drove on a fresh command: {x0} -> {x1}");
     steps(&mut w, 50);
     let x2 = w.state().robot(&id).unwrap().pose.x;
-    assert!(x2 - x1 < 0.011, "it stopped once the snapshot was 100 ms old: {x1} -> {x2}");
+    assert!(
+        x2 - x1 < 0.011,
+        "it stopped once the snapshot was 100 ms old: {x1} -> {x2}"
+    );
     let ev = events(&mut w);
     assert!(
-        ev.iter().any(|e| matches!(e, EventKind::StaleCommand { reaction_ms: 100, .. })),
+        ev.iter().any(|e| matches!(
+            e,
+            EventKind::StaleCommand {
+                reaction_ms: 100,
+                ..
+            }
+        )),
         "{ev:?}"
     );
     assert_eq!(w.stale_commands(), 1);
     // A command that arrives already too old does not start the robot; a
     // fresh one does, and one from a world ahead of this one does not.
     let now = w.state().step;
-    w.apply_command(&based("worker-1", 2, Twist2::new(0.5, 0.0, 0.0), now - hz / 5, 100))
-        .unwrap();
+    w.apply_command(&based(
+        "worker-1",
+        2,
+        Twist2::new(0.5, 0.0, 0.0),
+        now - hz / 5,
+        100,
+    ))
+    .unwrap();
     steps(&mut w, 5);
-    assert_eq!(w.state().robot(&id).unwrap().pose.x, x2, "an old command did not start it");
+    assert_eq!(
+        w.state().robot(&id).unwrap().pose.x,
+        x2,
+        "an old command did not start it"
+    );
     let now = w.state().step;
-    w.apply_command(&based("worker-1", 3, Twist2::new(0.5, 0.0, 0.0), now + 5, 100))
-        .unwrap();
+    w.apply_command(&based(
+        "worker-1",
+        3,
+        Twist2::new(0.5, 0.0, 0.0),
+        now + 5,
+        100,
+    ))
+    .unwrap();
     steps(&mut w, 5);
     let x3 = w.state().robot(&id).unwrap().pose.x;
-    assert!((x3 - x2).abs() < 1e-6, "a basis from the future counts as stale: {x2} -> {x3}");
+    assert!(
+        (x3 - x2).abs() < 1e-6,
+        "a basis from the future counts as stale: {x2} -> {x3}"
+    );
     let now = w.state().step;
     w.apply_command(&based("worker-1", 4, Twist2::new(0.5, 0.0, 0.0), now, 100))
         .unwrap();

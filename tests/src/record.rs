@@ -78,7 +78,12 @@ impl WorldRecord {
         let hits: Arc<Mutex<Vec<Hit>>> = Arc::default();
         let stale: Arc<Mutex<Vec<StaleStop>>> = Arc::default();
         let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
-        let (g, to, hi, st) = (grasps.clone(), timeouts.clone(), hits.clone(), stale.clone());
+        let (g, to, hi, st) = (
+            grasps.clone(),
+            timeouts.clone(),
+            hits.clone(),
+            stale.clone(),
+        );
         let now_state = latest.clone();
         let events = s
             .declare_subscriber(keys.key(&Key::WorldEvents))
