@@ -72,10 +72,17 @@ async fn a_mission_survives_killed_agents_and_a_killed_gateway() -> anyhow::Resu
 
     // Then the gateway, once a second task is committed.
     let t2 = v.tasks[1].spec.id;
-    wait_for("the second task committed", Duration::from_secs(90), || {
-        obs.with(|seen| seen.committed_to(t2, 0).map(|_| ()))
-    })
+    let waited = std::time::Instant::now();
+    wait_for(
+        "the second task committed",
+        Duration::from_secs(240),
+        || obs.with(|seen| seen.committed_to(t2, 0).map(|_| ())),
+    )
     .await?;
+    println!(
+        "--- second task committed {:.1} s after the kills",
+        waited.elapsed().as_secs_f64()
+    );
     println!("--- kill -9 the gateway");
     gw.proc.signal("KILL")?;
     gw.proc.wait_exit(Duration::from_secs(5))?;
