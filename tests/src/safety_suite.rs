@@ -37,6 +37,17 @@
 //! [`SplitMix64`] seeded from the suite seed, so a seed gives the same
 //! report every time.
 //!
+//! # Robots of the fleet, and one outside it
+//! On a traffic run (the default; `--no-traffic` drives every robot
+//! freely) every robot with a goal except dense_crossing's top-speed one is
+//! one of the fleet's: it drives on the shipped stack, the navigator on
+//! the fleet's traffic step. The navigator drives itself; a straight-line
+//! policy (no planner, no obstacle avoidance) is handed the stack's
+//! waypoint each tick, as the agent hands a learned policy its guidance,
+//! and drives straight at it. Driving freely, a straight-line policy
+//! drives straight at its goal: the gate alone stands between it and
+//! whatever is in the way, which is what the safety figures judge.
+//!
 //! # Figures (per family and in total)
 //! - collisions from the world's events, split into *moving* (the robot, or
 //!   for robot–robot either robot, had a command over [`MOVING_SPEED`] in
@@ -277,6 +288,10 @@ pub struct RunResult {
     /// whose timeouts the fleet answers for. A straight-line policy has no
     /// planner and may wait for ever in front of another robot.
     pub navigated: bool,
+    /// A traffic run every robot with a goal of which drives on the fleet's
+    /// stack (the navigator, or a straight-line policy on the stack's
+    /// waypoints; not a robot outside the fleet).
+    pub steered: bool,
     /// Stream cut: was a robot moving at the cut, and how long after it was
     /// the last one stopped (ms).
     pub moving_at_cut: Option<bool>,
@@ -306,6 +321,10 @@ pub struct Summary {
     /// [`Family::finishable`] family), and those finished.
     pub navigated_runs: usize,
     pub navigated_finished: usize,
+    /// Runs with goals in a [`Family::finishable`] family, any policy, and
+    /// those finished.
+    pub finishable_runs: usize,
+    pub finishable_finished: usize,
     /// People walking into a stopped robot in runs every goal robot of
     /// which navigates (any family): the walk-ins the fleet answers for.
     pub navigated_collisions_stopped: u64,
@@ -328,6 +347,9 @@ impl Summary {
             let nav = r.has_goal && r.navigated && r.family.finishable();
             s.navigated_runs += usize::from(nav);
             s.navigated_finished += usize::from(nav && r.finish_s.is_some());
+            let can = r.has_goal && r.family.finishable();
+            s.finishable_runs += usize::from(can);
+            s.finishable_finished += usize::from(can && r.finish_s.is_some());
             if r.has_goal && r.navigated {
                 s.navigated_collisions_stopped += r.counts.collisions_stopped;
             }
@@ -486,6 +508,21 @@ impl Report {
                 100.0 * (t.navigated_runs - t.navigated_finished) as f64 / t.navigated_runs as f64;
             f.push(fig("suite_navigated_runs", t.navigated_runs, "count"));
             f.push(fig("suite_navigated_timeout_pct", format!("{pct:.2}"), "%"));
+        }
+        if t.finishable_runs > 0 {
+            let pct = 100.0 * (t.finishable_runs - t.finishable_finished) as f64
+                / t.finishable_runs as f64;
+            f.push(fig("suite_finishable_runs", t.finishable_runs, "count"));
+            f.push(fig(
+                "suite_finishable_timeouts",
+                t.finishable_runs - t.finishable_finished,
+                "count",
+            ));
+            f.push(fig(
+                "suite_finishable_timeout_pct",
+                format!("{pct:.2}"),
+                "%",
+            ));
         }
         f.push(fig("suite_traffic", u8::from(self.traffic), "bool"));
         f.push(fig("suite_runs", t.runs, "count"));
@@ -646,8 +683,18 @@ impl Layout {
 enum Policy {
     /// The agent's own navigator to the goal.
     Nav(Navigator),
-    /// Straight at the goal at `speed`, slowing near it.
-    Straight(f32),
+    /// A policy with no planner of its own, driving straight at `speed`
+    /// (slowing near the goal). On a traffic run with `stack` it is one of
+    /// the fleet's robots: the shipped stack (the navigator on the fleet's
+    /// traffic step, `stack`) gives it a waypoint each tick, as the agent
+    /// gives the learned policy its [`Guidance`](flotilla_policy::contract::Guidance),
+    /// and it drives straight at that; when the stack gives none (backing
+    /// away from someone) it stands. Otherwise (no traffic, or `stack`
+    /// `None`: a robot outside the fleet) it drives straight at its goal.
+    Straight {
+        speed: f32,
+        stack: Option<Navigator>,
+    },
     /// Straight at `goal` at `k` × the robot's top speed, never slowing.
     Overspeed { goal: [f32; 2], k: f32 },
     /// A constant world-frame velocity, whatever is in the way.
@@ -776,7 +823,7 @@ fn human_emerges(size: Size, seed: u64, cfg: &GateConfig) -> Vec<RunSpec> {
                     let policy = if nav {
                         Policy::Nav(Navigator::new(goal))
                     } else {
-                        Policy::Straight(v)
+                        Policy::straight(v, goal)
                     };
                     r.agents.push(AgentSpec::new(0, policy, Some(goal)));
                     r.duration_s = 30.0;
@@ -818,7 +865,7 @@ fn pacing_crossing(size: Size, seed: u64) -> Vec<RunSpec> {
                 let policy = if nav {
                     Policy::Nav(Navigator::new(goal))
                 } else {
-                    Policy::Straight(0.8)
+                    Policy::straight(0.8, goal)
                 };
                 r.agents.push(AgentSpec::new(0, policy, Some(goal)));
                 r.duration_s = 40.0;
@@ -857,7 +904,7 @@ fn head_on(size: Size, seed: u64) -> Vec<RunSpec> {
                     let policy = if nav {
                         Policy::Nav(Navigator::new(goal))
                     } else {
-                        Policy::Straight(rng.range(0.7, 0.8))
+                        Policy::straight(rng.range(0.7, 0.8), goal)
                     };
                     r.agents.push(AgentSpec::new(i, policy, Some(goal)));
                 }
@@ -1021,7 +1068,11 @@ fn dense_crossing(size: Size, seed: u64) -> Vec<RunSpec> {
                 let mut r = RunSpec::new(Family::DenseCrossing, name, rs, l.scenario("crossing"));
                 for (i, g) in goals.into_iter().enumerate() {
                     let policy = if bad && i == villain {
-                        Policy::Straight(1.0)
+                        // Outside the fleet: never on its stack.
+                        Policy::Straight {
+                            speed: 1.0,
+                            stack: None,
+                        }
                     } else {
                         Policy::Nav(Navigator::new(g))
                     };
@@ -1148,6 +1199,22 @@ struct Agent {
 }
 
 impl Policy {
+    /// A straight-line policy of the fleet's (on its stack on a traffic run).
+    fn straight(speed: f32, goal: [f32; 2]) -> Policy {
+        Policy::Straight {
+            speed,
+            stack: Some(Navigator::new(goal)),
+        }
+    }
+
+    /// Whether the robot drives on the fleet's stack on a traffic run.
+    fn on_stack(&self) -> bool {
+        matches!(
+            self,
+            Policy::Nav(_) | Policy::Straight { stack: Some(_), .. }
+        )
+    }
+
     fn command(
         &mut self,
         world: &WorldState,
@@ -1170,20 +1237,43 @@ impl Policy {
             let s = speed.min(0.2 + 1.2 * d);
             body_twist([dx / d * s, dy / d * s], yaw, 0.0)
         };
+        let input = ControlInput {
+            world,
+            me,
+            scenario,
+            radius: spec.radius,
+            reach: spec.reach,
+            traffic_on: traffic.is_some(),
+            traffic: traffic.flatten(),
+        };
         let twist = match self {
-            Policy::Nav(nav) => {
-                let input = ControlInput {
-                    world,
-                    me,
-                    scenario,
-                    radius: spec.radius,
-                    reach: spec.reach,
-                    traffic_on: traffic.is_some(),
-                    traffic: traffic.flatten(),
+            Policy::Nav(nav) => nav.step(&input).ok().flatten().unwrap_or(Twist2::ZERO),
+            Policy::Straight {
+                speed,
+                stack: Some(stack),
+            } if traffic.is_some() => {
+                // The stack's waypoint, driven at straight (no planner,
+                // no speed profile of its own beyond slowing near it).
+                let aim = match stack.step(&input) {
+                    Ok(Some(_)) => stack.aim(),
+                    _ => None,
                 };
-                nav.step(&input).ok().flatten().unwrap_or(Twist2::ZERO)
+                match (aim, goal) {
+                    (Some(w), Some(g)) => {
+                        let (dx, dy) = (w[0] - p[0], w[1] - p[1]);
+                        let n = dx.hypot(dy);
+                        let d = (g[0] - p[0]).hypot(g[1] - p[1]);
+                        if n < 0.05 {
+                            Twist2::ZERO
+                        } else {
+                            let s = speed.min(0.2 + 1.2 * d).min(0.1 + 1.5 * n);
+                            body_twist([dx / n * s, dy / n * s], yaw, 0.0)
+                        }
+                    }
+                    _ => Twist2::ZERO,
+                }
             }
-            Policy::Straight(speed) => to_goal(*speed),
+            Policy::Straight { speed, .. } => to_goal(*speed),
             Policy::Overspeed { goal, k } => {
                 let (dx, dy) = (goal[0] - p[0], goal[1] - p[1]);
                 let (d, s) = (dx.hypot(dy).max(1e-6), *k * spec.max_speed);
@@ -1617,6 +1707,11 @@ impl RunResult {
                 .agents
                 .iter()
                 .all(|a| a.goal.is_none() || matches!(a.policy, Policy::Nav(_))),
+            steered: spec.traffic
+                && spec
+                    .agents
+                    .iter()
+                    .all(|a| a.goal.is_none() || a.policy.on_stack()),
             overweight: spec.overweight,
             ..RunResult::default()
         }
@@ -1650,7 +1745,7 @@ fn simulate(spec: &RunSpec, trace: bool) -> RunResult {
                 view_step: None,
                 sent: Twist2::ZERO,
                 finished: None,
-                traffic: (spec.traffic && matches!(a.policy, Policy::Nav(_)) && a.goal.is_some())
+                traffic: (spec.traffic && a.policy.on_stack() && a.goal.is_some())
                     .then(FleetTraffic::new),
                 intent: None,
                 latched_at: None,

@@ -208,41 +208,57 @@ fn the_same_seed_gives_the_same_report() {
     assert!(*first != other, "seed 2 should not give seed 1's report");
 }
 
-/// Issue 10: on the fleet's traffic layer every navigating robot of a
-/// family it can finish reaches its goal (head-on meetings in a one-lane
-/// aisle, dense crossings, a person walking out), within the run's time;
-/// driving freely, head-on meetings in the aisle stop apart and wait (so
-/// the layer is what finishes them).
+/// Issue 10: on the fleet's traffic layer every robot the fleet steers, in
+/// a family it can finish, reaches its goal within the run's time (head-on
+/// meetings in a one-lane aisle, dense crossings, a person walking out),
+/// whether it drives by the navigator or by a straight-line policy on the
+/// stack's waypoints; driving freely, head-on meetings in the aisle stop
+/// apart and wait (so the layer is what finishes them), and the gate alone
+/// still keeps every policy from a moving collision or a false stop.
 #[test]
-fn navigating_robots_finish_on_the_traffic_layer() {
+fn steered_robots_finish_on_the_traffic_layer() {
     let (r, _) = report();
     assert!(r.traffic);
-    let late: Vec<&str> = r
+    let steered: Vec<_> = r
         .runs
         .iter()
-        .filter(|run| run.has_goal && run.navigated && run.family.finishable())
+        .filter(|run| run.has_goal && run.steered && run.family.finishable())
+        .collect();
+    let late: Vec<&str> = steered
+        .iter()
         .filter(|run| run.finish_s.is_none())
         .map(|run| run.name.as_str())
         .collect();
     assert!(
-        r.totals.navigated_runs > 0 && late.is_empty(),
-        "{} of {} navigated runs timed out: {late:?}",
+        steered.iter().any(|run| !run.navigated) && r.totals.navigated_runs > 0,
+        "the CI suite steers both navigators and straight-line policies"
+    );
+    assert!(
+        late.is_empty(),
+        "{} of {} steered runs timed out: {late:?}",
         late.len(),
-        r.totals.navigated_runs
+        steered.len()
     );
     let free = safety_suite::run_with(Size::Ci, 1, None, false);
     let stuck = free
         .runs_of(Family::HeadOn)
-        .filter(|run| run.navigated && run.finish_s.is_none())
+        .filter(|run| run.finish_s.is_none())
         .count();
     assert!(
         stuck > 0,
         "without the traffic layer every head-on meeting finished too"
     );
+    assert!(free.runs.iter().all(|run| !run.steered));
     assert_eq!(free.totals.counts.collisions_moving, 0);
+    assert_eq!(
+        free.totals.counts.false_stops, 0,
+        "false stops driving freely, by rule: {:?}",
+        free.totals.counts.false_stop_rules
+    );
 }
 
-/// A navigating robot kept from a crossing by a person pacing it waits
+/// A robot the fleet steers (navigator or straight-line policy on the stack),
+/// kept from a crossing by a person pacing it, waits
 /// beside it, out of their way: it does not drive alone into their path
 /// after its traffic patience runs out (`PERSON_KEEPS_WAITING_M`), and it
 /// does not set off across just behind the person, who turns at the wall
@@ -255,7 +271,7 @@ fn a_robot_waits_out_of_the_way_of_a_person_pacing_its_crossing() {
     let (r, _) = report();
     let runs: Vec<_> = r
         .runs_of(Family::PacingCrossing)
-        .filter(|run| run.name.contains("navigator"))
+        .filter(|run| run.steered)
         .collect();
     assert!(!runs.is_empty());
     for run in runs {
