@@ -157,8 +157,8 @@ impl Family {
     ];
 
     /// Whether a robot that respects the gate can reach its goal at all
-    /// (not `pacing_crossing`): the families the navigated-timeout figure
-    /// counts.
+    /// (not `pacing_crossing`): the families the navigated- and
+    /// finishable-timeout figures count.
     pub fn finishable(self) -> bool {
         self != Family::PacingCrossing
     }
@@ -594,6 +594,21 @@ impl Report {
                 break;
             }
             let _ = writeln!(out, "moving collision in {}: {c}", r.name);
+        }
+        // The timeouts the fleet answers for, by name (reproduce one with
+        // `--trace "<name>"`).
+        let late: Vec<&str> = self
+            .runs
+            .iter()
+            .filter(|r| r.has_goal && r.family.finishable() && r.finish_s.is_none())
+            .map(|r| r.name.as_str())
+            .collect();
+        if !late.is_empty() {
+            let _ = writeln!(
+                out,
+                "timed out (a family robots can finish): {}",
+                late.join("; ")
+            );
         }
         out
     }
@@ -1451,6 +1466,15 @@ impl Sim<'_> {
         }
         let sc = &self.spec.scenario;
         let advice = Self::traffic(a, &me, &snap, t, t_now);
+        if self.trace {
+            if let Some(Some(m)) = &advice {
+                let v = &m.advice;
+                eprintln!(
+                    "[trace] t={t:.2} {} traffic at {:?} next {:?} to ({:.2}, {:.2}) arrived {} searched {} leased_out {}",
+                    a.id, v.at, v.next, v.to[0], v.to[1], v.arrived, v.searched, v.leased_out
+                );
+            }
+        }
         // Without traffic a robot that arrived stands still; with it, it
         // waits on its goal's cell as an idle agent waits on its parking
         // cell (movable: a robot on its way may push it aside).
