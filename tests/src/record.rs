@@ -50,6 +50,10 @@ pub struct Hit {
 /// time, both ms).
 pub type StaleStop = (Instant, String, u64, u32);
 
+/// A close the world did not turn into a grasp, with its reason: (when,
+/// robot, reason).
+pub type GraspRefusal = (Instant, String, String);
+
 /// The world's record as heard on its streams: grasps from
 /// `world/events`, rests and the latest state from `world/state`. Drop it
 /// to stop listening.
@@ -60,6 +64,7 @@ pub struct WorldRecord {
     timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>>,
     hits: Arc<Mutex<Vec<Hit>>>,
     stale: Arc<Mutex<Vec<StaleStop>>>,
+    refusals: Arc<Mutex<Vec<GraspRefusal>>>,
     rests: Arc<Mutex<Vec<Rest>>>,
     latest: Arc<Mutex<Option<WorldState>>>,
     _events: zenoh::pubsub::Subscriber<()>,
@@ -77,12 +82,14 @@ impl WorldRecord {
         let timeouts: Arc<Mutex<Vec<(Instant, String, u64)>>> = Arc::default();
         let hits: Arc<Mutex<Vec<Hit>>> = Arc::default();
         let stale: Arc<Mutex<Vec<StaleStop>>> = Arc::default();
+        let refusals: Arc<Mutex<Vec<GraspRefusal>>> = Arc::default();
         let latest: Arc<Mutex<Option<WorldState>>> = Arc::default();
-        let (g, to, hi, st) = (
+        let (g, to, hi, st, rf) = (
             grasps.clone(),
             timeouts.clone(),
             hits.clone(),
             stale.clone(),
+            refusals.clone(),
         );
         let now_state = latest.clone();
         let events = s
@@ -129,6 +136,11 @@ impl WorldRecord {
                                 s.push((Instant::now(), robot.to_string(), age_ms, reaction_ms));
                             }
                         }
+                        EventKind::GraspFailed { robot, reason } => {
+                            if let Ok(mut f) = rf.lock() {
+                                f.push((Instant::now(), robot.to_string(), reason));
+                            }
+                        }
                         _ => {}
                     }
                 }
@@ -168,6 +180,7 @@ impl WorldRecord {
             timeouts,
             hits,
             stale,
+            refusals,
             rests,
             latest,
             _events: events,
@@ -208,6 +221,15 @@ impl WorldRecord {
         self.stale
             .lock()
             .map(|s| s.iter().filter(|c| c.0 >= since).cloned().collect())
+            .unwrap_or_default()
+    }
+
+    /// The closes the world refused to turn into a grasp since `since`,
+    /// with its reasons.
+    pub fn grasp_refusals_since(&self, since: Instant) -> Vec<GraspRefusal> {
+        self.refusals
+            .lock()
+            .map(|f| f.iter().filter(|c| c.0 >= since).cloned().collect())
             .unwrap_or_default()
     }
 

@@ -303,6 +303,16 @@ async fn main() -> Result<()> {
                 t0.elapsed().as_secs_f64(),
                 tr.ends.len()
             );
+            // A failed mission: what the world said of every close refused
+            // while it was open (the agents' own words are in `end`).
+            if matches!(end, End::Failed(_)) {
+                let since = Instant::now()
+                    .checked_sub(Duration::from_secs_f64(took))
+                    .unwrap_or(t0);
+                for (_, robot, reason) in world.grasp_refusals_since(since) {
+                    eprintln!("             the world refused {robot}'s grasp: {reason}");
+                }
+            }
         }
         // A poll every 500 ms; the fault injector every 100 ms.
         for _ in 0..5 {
