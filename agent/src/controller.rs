@@ -856,6 +856,19 @@ impl Scripted {
             }
             return ControlOutput::drive(Twist2::ZERO);
         }
+        // Holding another object (a close took the one nearest the gripper
+        // as the world saw it): set it down again before anything else, so
+        // that it is not carried off with another mission's object.
+        if let Some(other) = input.me.held.as_ref().filter(|h| h.as_str() != id) {
+            tracing::warn!(robot = %input.me.id, holding = %other, target = %id,
+                "holding another object than the one to pick up: setting it down");
+            self.closing_since = None;
+            return ControlOutput::Drive {
+                twist: Twist2::ZERO,
+                gripper: Some(GripperCommand::Open),
+                door: None,
+            };
+        }
         let Some(obj) = input.world.objects.iter().find(|o| o.id.as_str() == id) else {
             return ControlOutput::Failed(format!("unknown object {id}"));
         };
@@ -882,19 +895,27 @@ impl Scripted {
                 .iter()
                 .any(|s| &s.id == oid && s.graspable)
         };
-        let candidates = input
+        let candidates: Vec<(&str, [f32; 3])> = input
             .world
             .objects
             .iter()
             .filter(|x| (x.held_by.is_none() || x.id.as_str() == id) && graspable(&x.id))
-            .map(|x| (x.id.as_str(), [x.position.x, x.position.y, x.position.z]));
-        let in_range = grasp_choice(
-            [p.x, p.y],
-            p.yaw,
-            input.radius,
-            input.reach - GRASP_MARGIN,
-            candidates,
-        ) == Some(id.as_str());
+            .map(|x| (x.id.as_str(), [x.position.x, x.position.y, x.position.z]))
+            .collect();
+        let choice = |reach: f32| {
+            grasp_choice(
+                [p.x, p.y],
+                p.yaw,
+                input.radius,
+                reach,
+                candidates.iter().copied(),
+            )
+        };
+        // The target within the margin, and the object the world's full
+        // reach takes too: one lying just beyond the margin but nearer the
+        // gripper would be taken instead of it.
+        let in_range = choice(input.reach - GRASP_MARGIN) == Some(id.as_str())
+            && choice(input.reach) == Some(id.as_str());
         if !in_range && self.closing_since.is_none() {
             if waited < CREEP_S {
                 let v = CREEP_SPEED.min(d - range + GRASP_MARGIN * 2.0).max(0.05);

@@ -51,6 +51,10 @@ pub struct PolicyStats {
     pub approach_ticks: AtomicU64,
     /// Gripper closes the policy commanded.
     pub policy_closes: AtomicU64,
+    /// Of those, closes the stack withheld: the gripper would not have
+    /// taken the step's object (out of reach, or another object nearer
+    /// the gripper).
+    pub closes_withheld: AtomicU64,
     /// Ticks the stack's own command was driven (recovery manoeuvres,
     /// working on the spot, steps the policy does not cover).
     pub stack_ticks: AtomicU64,
@@ -181,6 +185,36 @@ impl VlaController {
         dx.hypot(dy) < input.radius + input.reach && bearing.abs() < FOUND_BEARING
     }
 
+    /// Whether a close now would take the step's object by the world's
+    /// rule ([`flotilla_protocol::reach::grasp_choice`]: in reach, and the
+    /// free object nearest the gripper), judged from the world as a
+    /// robot's grasp check would.
+    fn grasp_takes_target(&self, input: &ControlInput<'_>) -> bool {
+        let Some(id) = self.target.as_deref() else {
+            return false;
+        };
+        let graspable = |oid: &flotilla_protocol::ids::ObjectId| {
+            input
+                .scenario
+                .objects
+                .iter()
+                .any(|s| &s.id == oid && s.graspable)
+        };
+        let p = input.me.pose;
+        flotilla_protocol::reach::grasp_choice(
+            [p.x, p.y],
+            p.yaw,
+            input.radius,
+            input.reach,
+            input
+                .world
+                .objects
+                .iter()
+                .filter(|o| o.held_by.is_none() && graspable(&o.id))
+                .map(|o| (o.id.as_str(), [o.position.x, o.position.y, o.position.z])),
+        ) == Some(id)
+    }
+
     /// Whether the policy has stopped making progress (world time `now`).
     fn stalled(&mut self, g: &Guidance, input: &ControlInput<'_>) -> bool {
         let now = input.world.sim_time;
@@ -262,7 +296,16 @@ impl Controller for VlaController {
                 self.target.as_deref().unwrap_or("")
             ));
         }
-        if g.waypoint.is_none() && !g.final_approach {
+        // Holding another object than the step's (a close took the one
+        // nearest the gripper): the stack sets it down first.
+        let holds_other = input
+            .me
+            .held
+            .as_ref()
+            .is_some_and(|h| Some(h.as_str()) != self.target.as_deref());
+        if (g.waypoint.is_none() && !g.final_approach)
+            || (self.action == Action::PickUp && holds_other)
+        {
             stats.stack_ticks.fetch_add(1, Ordering::Relaxed);
             return expert;
         }
@@ -329,8 +372,15 @@ impl Controller for VlaController {
         if g.final_approach {
             stats.approach_ticks.fetch_add(1, Ordering::Relaxed);
         }
+        let mut gripper = gripper;
         if gripper == Some(GripperCommand::Close) {
             stats.policy_closes.fetch_add(1, Ordering::Relaxed);
+            // A close that would take another object, or nothing, is
+            // withheld: the policy drives on toward its object.
+            if self.action == Action::PickUp && !self.grasp_takes_target(input) {
+                stats.closes_withheld.fetch_add(1, Ordering::Relaxed);
+                gripper = None;
+            }
         }
         ControlOutput::Drive {
             twist: Twist2::new(vx, vy, wz),

@@ -96,12 +96,14 @@ pub struct Outcome {
     pub fallback_ticks: u64,
     /// Of the policy's ticks, those in the final approach (no waypoint).
     pub approach_ticks: u64,
-    /// Gripper closes the policy commanded.
+    /// Gripper closes the policy commanded, and those the stack withheld
+    /// (the gripper would not have taken the step's object).
     pub policy_closes: u64,
+    pub closes_withheld: u64,
 }
 
-fn counters(s: &Option<Arc<VlaSetup>>) -> [u64; 6] {
-    s.as_ref().map_or([0; 6], |s| {
+fn counters(s: &Option<Arc<VlaSetup>>) -> [u64; 7] {
+    s.as_ref().map_or([0; 7], |s| {
         let st = &s.stats;
         [
             st.fell_back(),
@@ -110,6 +112,7 @@ fn counters(s: &Option<Arc<VlaSetup>>) -> [u64; 6] {
             st.fallback_ticks.load(Ordering::Relaxed),
             st.approach_ticks.load(Ordering::Relaxed),
             st.policy_closes.load(Ordering::Relaxed),
+            st.closes_withheld.load(Ordering::Relaxed),
         ]
     })
 }
@@ -164,6 +167,7 @@ pub fn run(
         fallback_ticks: after[3] - before[3],
         approach_ticks: after[4] - before[4],
         policy_closes: after[5] - before[5],
+        closes_withheld: after[6] - before[6],
     })
 }
 

@@ -736,6 +736,16 @@ fn eval_policy(cli: &Cli, sidecar: &std::path::Path) -> anyhow::Result<bool> {
                 ));
             }
             figures.push(format!("figure: eval_{name}_{ctl}_collisions {coll} count"));
+            if ctl == "vla" && name == "pick_up" {
+                figures.push(format!(
+                    "figure: eval_pick_up_vla_closes {} count",
+                    t(|o| o.policy_closes)
+                ));
+                figures.push(format!(
+                    "figure: eval_pick_up_vla_closes_withheld {} count",
+                    t(|o| o.closes_withheld)
+                ));
+            }
             ok &= coll == 0;
         }
         if let [e, v] = rates[..] {

@@ -233,6 +233,14 @@ impl WorldRecord {
             .unwrap_or_default()
     }
 
+    /// The grasps the world reported since `since`.
+    pub fn grasps_since(&self, since: Instant) -> Vec<Grasp> {
+        self.grasps
+            .lock()
+            .map(|g| g.iter().filter(|c| c.0 >= since).cloned().collect())
+            .unwrap_or_default()
+    }
+
     /// The latest world state heard.
     pub fn latest(&self) -> Option<WorldState> {
         self.latest.lock().ok().and_then(|l| l.clone())

@@ -304,13 +304,29 @@ async fn main() -> Result<()> {
                 tr.ends.len()
             );
             // A failed mission: what the world said of every close refused
-            // while it was open (the agents' own words are in `end`).
+            // while it was open, the grasps it saw meanwhile and who holds
+            // what now (the agents' own words are in `end`).
             if matches!(end, End::Failed(_)) {
                 let since = Instant::now()
                     .checked_sub(Duration::from_secs_f64(took))
                     .unwrap_or(t0);
                 for (_, robot, reason) in world.grasp_refusals_since(since) {
                     eprintln!("             the world refused {robot}'s grasp: {reason}");
+                }
+                for (at, robot, object) in world.grasps_since(since) {
+                    eprintln!(
+                        "             the world saw {robot} grasp {object} ({:.0} s)",
+                        at.duration_since(t0).as_secs_f64()
+                    );
+                }
+                if let Some(w) = world.latest() {
+                    for r in w.robots.iter().filter(|r| r.held.is_some()) {
+                        eprintln!(
+                            "             {} holds {} now",
+                            r.id,
+                            r.held.as_ref().map(|o| o.as_str()).unwrap_or("")
+                        );
+                    }
                 }
             }
         }
