@@ -1212,6 +1212,117 @@ mod tests {
         assert!(closed_at.is_some(), "it never closed the gripper");
     }
 
+    /// `w` with `book-1` lying at `at` (held by worker-1 when `held`).
+    fn with_book(mut w: WorldState, at: [f32; 2], held: bool) -> WorldState {
+        use flotilla_protocol::ids::ObjectId;
+        use flotilla_protocol::world::GripperState;
+        let mut book = w.objects[0].clone();
+        book.id = ObjectId::new("book-1").unwrap();
+        book.position.x = at[0];
+        book.position.y = at[1];
+        let me = RobotId::new("worker-1").unwrap();
+        book.held_by = held.then(|| me.clone());
+        w.objects.push(book);
+        if held {
+            for r in w.robots.iter_mut().filter(|r| r.id == me) {
+                r.held = Some(ObjectId::new("book-1").unwrap());
+                r.gripper = GripperState::Closed;
+            }
+        }
+        w
+    }
+
+    /// A pick-up closes only when the world's rule, with the gripper's
+    /// full reach, would take its object: another object lying just beyond
+    /// the controller's margin but nearer the gripper (here straight ahead
+    /// of a robot turned 35° from its cup, still in view) would be taken
+    /// instead, and the robot, left holding it, closed on it again and
+    /// again (three tries, "did not hold it", over real Zenoh). And a robot
+    /// holding another object sets it down before anything else.
+    #[test]
+    fn a_pick_up_closes_only_when_the_gripper_would_take_its_object() {
+        use flotilla_protocol::reach::grasp_choice;
+        let sc = crate::gate::testkit::tiny();
+        let cup_at = [4.55_f32, 3.5_f32];
+        let spec = pick_cup();
+        let mut probe = scripted(&spec);
+        tick_on(
+            &mut probe,
+            &sc,
+            &cup_world(&sc, cup_at, false, 9.0, Pose2::new(2.0, 3.5, 0.0)),
+        );
+        let Some(Heading::To(g)) = probe.heading() else {
+            panic!("the pick-up heads for its approach point first");
+        };
+        let facing = (cup_at[1] - g[1]).atan2(cup_at[0] - g[0]);
+        let mut me = Pose2::new(g[0], g[1], facing + 35f32.to_radians());
+        let book_at = [g[0] + 0.77 * me.yaw.cos(), g[1] + 0.77 * me.yaw.sin()];
+        let world =
+            |me: Pose2, t: f64| with_book(cup_world(&sc, cup_at, false, t, me), book_at, false);
+        let taken = |w: &WorldState, me: Pose2| {
+            grasp_choice(
+                [me.x, me.y],
+                me.yaw,
+                0.3,
+                0.5,
+                w.objects.iter().map(|o| {
+                    (
+                        o.id.as_str().to_string(),
+                        [o.position.x, o.position.y, o.position.z],
+                    )
+                }),
+            )
+        };
+        assert_eq!(
+            taken(&world(me, 10.0), me).as_deref(),
+            Some("book-1"),
+            "the set-up: the world would take the book here"
+        );
+        let mut c = scripted(&spec);
+        let mut closed = false;
+        for k in 0..400 {
+            let t = 10.0 + k as f64 * 0.02;
+            let w = world(me, t);
+            match tick_on(&mut c, &sc, &w) {
+                ControlOutput::Drive {
+                    gripper: Some(GripperCommand::Close),
+                    ..
+                } => {
+                    assert_eq!(
+                        taken(&w, me).as_deref(),
+                        Some("cup-1"),
+                        "closed at {t:.2} s where the world takes another object"
+                    );
+                    closed = true;
+                    break;
+                }
+                ControlOutput::Drive { twist, .. } => {
+                    me.x += (twist.vx * me.yaw.cos() - twist.vy * me.yaw.sin()) * 0.02;
+                    me.y += (twist.vx * me.yaw.sin() + twist.vy * me.yaw.cos()) * 0.02;
+                    me.yaw += twist.wz * 0.02;
+                }
+                other => panic!("{other:?} at {t:.2} s"),
+            }
+        }
+        assert!(closed, "it never closed the gripper on the cup");
+        // Holding the book: it sets it down first.
+        let mut c = scripted(&spec);
+        let me = Pose2::new(g[0], g[1], facing);
+        let w = with_book(cup_world(&sc, cup_at, false, 10.0, me), book_at, true);
+        tick_on(&mut c, &sc, &cup_world(&sc, cup_at, false, 9.9, me));
+        let out = tick_on(&mut c, &sc, &w);
+        assert!(
+            matches!(
+                out,
+                ControlOutput::Drive {
+                    gripper: Some(GripperCommand::Open),
+                    ..
+                }
+            ),
+            "holding the book, a pick-up of the cup: {out:?}"
+        );
+    }
+
     /// A pick-up that starts on a snapshot still showing the object in the
     /// gripper (a place let go of it an instant before) does not report
     /// "holding" at once: over real Zenoh that finished a pick-up of an
