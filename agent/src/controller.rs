@@ -888,13 +888,7 @@ impl Scripted {
         // In range, and the one the gripper would take (the graspable
         // object nearest the gripper, in front of the robot: the world's
         // rule); else it creeps at the target, turning to face it.
-        let graspable = |oid: &flotilla_protocol::ids::ObjectId| {
-            input
-                .scenario
-                .objects
-                .iter()
-                .any(|s| &s.id == oid && s.graspable)
-        };
+        let graspable = |oid: &flotilla_protocol::ids::ObjectId| graspable(input.scenario, oid);
         let candidates: Vec<(&str, [f32; 3])> = input
             .world
             .objects
@@ -967,6 +961,11 @@ impl Scripted {
             door: None,
         }
     }
+}
+
+/// Whether the scenario lets object `id` be grasped at all.
+pub fn graspable(scenario: &Scenario, id: &flotilla_protocol::ids::ObjectId) -> bool {
+    scenario.objects.iter().any(|s| &s.id == id && s.graspable)
 }
 
 /// A step kind's name, as logs and a policy's `covered` list spell it.
@@ -1125,6 +1124,22 @@ mod tests {
         w
     }
 
+    /// Where a pick-up of the cup at `cup_at` ends its approach, and the
+    /// heading that faces the cup from there (asked of a controller of its
+    /// own, starting at (2, 3.5)).
+    fn cup_approach(sc: &Scenario, spec: &TaskSpec, cup_at: [f32; 2]) -> ([f32; 2], f32) {
+        let mut probe = scripted(spec);
+        tick_on(
+            &mut probe,
+            sc,
+            &cup_world(sc, cup_at, false, 9.0, Pose2::new(2.0, 3.5, 0.0)),
+        );
+        let Some(Heading::To(g)) = probe.heading() else {
+            panic!("the pick-up heads for its approach point first");
+        };
+        (g, (cup_at[1] - g[1]).atan2(cup_at[0] - g[0]))
+    }
+
     fn pick_cup() -> TaskSpec {
         TaskSpec {
             id: flotilla_protocol::ids::TaskId::new_random(),
@@ -1165,16 +1180,7 @@ mod tests {
         let spec = pick_cup();
         // Standing on the approach point the controller picks, turned 60°
         // to the left of the cup.
-        let mut probe = scripted(&spec);
-        tick_on(
-            &mut probe,
-            &sc,
-            &cup_world(&sc, cup_at, false, 9.0, Pose2::new(2.0, 3.5, 0.0)),
-        );
-        let Some(Heading::To(g)) = probe.heading() else {
-            panic!("the pick-up heads for its approach point first");
-        };
-        let facing = (cup_at[1] - g[1]).atan2(cup_at[0] - g[0]);
+        let (g, facing) = cup_approach(&sc, &spec, cup_at);
         let mut me = Pose2::new(g[0], g[1], facing + 60f32.to_radians());
         let mut c = scripted(&spec);
         let mut closed_at = None;
@@ -1245,16 +1251,7 @@ mod tests {
         let sc = crate::gate::testkit::tiny();
         let cup_at = [4.55_f32, 3.5_f32];
         let spec = pick_cup();
-        let mut probe = scripted(&spec);
-        tick_on(
-            &mut probe,
-            &sc,
-            &cup_world(&sc, cup_at, false, 9.0, Pose2::new(2.0, 3.5, 0.0)),
-        );
-        let Some(Heading::To(g)) = probe.heading() else {
-            panic!("the pick-up heads for its approach point first");
-        };
-        let facing = (cup_at[1] - g[1]).atan2(cup_at[0] - g[0]);
+        let (g, facing) = cup_approach(&sc, &spec, cup_at);
         let mut me = Pose2::new(g[0], g[1], facing + 35f32.to_radians());
         let book_at = [g[0] + 0.77 * me.yaw.cos(), g[1] + 0.77 * me.yaw.sin()];
         let world =

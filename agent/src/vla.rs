@@ -193,13 +193,6 @@ impl VlaController {
         let Some(id) = self.target.as_deref() else {
             return false;
         };
-        let graspable = |oid: &flotilla_protocol::ids::ObjectId| {
-            input
-                .scenario
-                .objects
-                .iter()
-                .any(|s| &s.id == oid && s.graspable)
-        };
         let p = input.me.pose;
         flotilla_protocol::reach::grasp_choice(
             [p.x, p.y],
@@ -210,7 +203,9 @@ impl VlaController {
                 .world
                 .objects
                 .iter()
-                .filter(|o| o.held_by.is_none() && graspable(&o.id))
+                .filter(|o| {
+                    o.held_by.is_none() && crate::controller::graspable(input.scenario, &o.id)
+                })
                 .map(|o| (o.id.as_str(), [o.position.x, o.position.y, o.position.z])),
         ) == Some(id)
     }
