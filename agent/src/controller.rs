@@ -844,7 +844,7 @@ impl Scripted {
     /// straight at the object, then approach again from another side, at
     /// most [`MAX_APPROACHES`] times; the failure says what was tried.
     fn pick_up(&mut self, input: &ControlInput<'_>, waited: f64) -> ControlOutput {
-        use flotilla_protocol::reach::{grasp_choice, grasp_range, MAX_GRASP_HEIGHT};
+        use flotilla_protocol::reach::{grasp_range, MAX_GRASP_HEIGHT};
         let id = self.object_id().to_string();
         if input.me.held.as_ref().map(|h| h.as_str()) == Some(id.as_str()) {
             // Believed once the world has run HOLD_CONFIRM_S since this
@@ -887,29 +887,11 @@ impl Scripted {
         let range = grasp_range(input.radius, input.reach);
         // In range, and the one the gripper would take (the graspable
         // object nearest the gripper, in front of the robot: the world's
-        // rule); else it creeps at the target, turning to face it.
-        let graspable = |oid: &flotilla_protocol::ids::ObjectId| graspable(input.scenario, oid);
-        let candidates: Vec<(&str, [f32; 3])> = input
-            .world
-            .objects
-            .iter()
-            .filter(|x| (x.held_by.is_none() || x.id.as_str() == id) && graspable(&x.id))
-            .map(|x| (x.id.as_str(), [x.position.x, x.position.y, x.position.z]))
-            .collect();
-        let choice = |reach: f32| {
-            grasp_choice(
-                [p.x, p.y],
-                p.yaw,
-                input.radius,
-                reach,
-                candidates.iter().copied(),
-            )
-        };
-        // The target within the margin, and the object the world's full
-        // reach takes too: one lying just beyond the margin but nearer the
-        // gripper would be taken instead of it.
-        let in_range = choice(input.reach - GRASP_MARGIN) == Some(id.as_str())
-            && choice(input.reach) == Some(id.as_str());
+        // rule) both within the margin and with the world's full reach (an
+        // object just beyond the margin but nearer the gripper would be
+        // taken instead); else it creeps at the target, turning to face it.
+        let in_range = gripper_takes(input, input.reach - GRASP_MARGIN, &id)
+            && gripper_takes(input, input.reach, &id);
         if !in_range && self.closing_since.is_none() {
             if waited < CREEP_S {
                 let v = CREEP_SPEED.min(d - range + GRASP_MARGIN * 2.0).max(0.05);
@@ -963,9 +945,32 @@ impl Scripted {
     }
 }
 
-/// Whether the scenario lets object `id` be grasped at all.
-pub fn graspable(scenario: &Scenario, id: &flotilla_protocol::ids::ObjectId) -> bool {
-    scenario.objects.iter().any(|s| &s.id == id && s.graspable)
+/// Whether a gripper closing now, with `reach`, would take `target` by the
+/// world's rule ([`flotilla_protocol::reach::grasp_choice`]: of the objects
+/// the scenario lets be grasped that nobody else holds, the one in reach
+/// nearest the gripper), judged from the robot's snapshot. The pick-up
+/// closes by it, and the stack checks a learned policy's close by it.
+pub fn gripper_takes(input: &ControlInput<'_>, reach: f32, target: &str) -> bool {
+    let graspable = |id: &flotilla_protocol::ids::ObjectId| {
+        input
+            .scenario
+            .objects
+            .iter()
+            .any(|s| &s.id == id && s.graspable)
+    };
+    let p = input.me.pose;
+    flotilla_protocol::reach::grasp_choice(
+        [p.x, p.y],
+        p.yaw,
+        input.radius,
+        reach,
+        input
+            .world
+            .objects
+            .iter()
+            .filter(|o| (o.held_by.is_none() || o.id.as_str() == target) && graspable(&o.id))
+            .map(|o| (o.id.as_str(), [o.position.x, o.position.y, o.position.z])),
+    ) == Some(target)
 }
 
 /// A step kind's name, as logs and a policy's `covered` list spell it.

@@ -185,31 +185,6 @@ impl VlaController {
         dx.hypot(dy) < input.radius + input.reach && bearing.abs() < FOUND_BEARING
     }
 
-    /// Whether a close now would take the step's object by the world's
-    /// rule ([`flotilla_protocol::reach::grasp_choice`]: in reach, and the
-    /// free object nearest the gripper), judged from the world as a
-    /// robot's grasp check would.
-    fn grasp_takes_target(&self, input: &ControlInput<'_>) -> bool {
-        let Some(id) = self.target.as_deref() else {
-            return false;
-        };
-        let p = input.me.pose;
-        flotilla_protocol::reach::grasp_choice(
-            [p.x, p.y],
-            p.yaw,
-            input.radius,
-            input.reach,
-            input
-                .world
-                .objects
-                .iter()
-                .filter(|o| {
-                    o.held_by.is_none() && crate::controller::graspable(input.scenario, &o.id)
-                })
-                .map(|o| (o.id.as_str(), [o.position.x, o.position.y, o.position.z])),
-        ) == Some(id)
-    }
-
     /// Whether the policy has stopped making progress (world time `now`).
     fn stalled(&mut self, g: &Guidance, input: &ControlInput<'_>) -> bool {
         let now = input.world.sim_time;
@@ -372,7 +347,10 @@ impl Controller for VlaController {
             stats.policy_closes.fetch_add(1, Ordering::Relaxed);
             // A close that would take another object, or nothing, is
             // withheld: the policy drives on toward its object.
-            if self.action == Action::PickUp && !self.grasp_takes_target(input) {
+            let target = self.target.as_deref().unwrap_or("");
+            if self.action == Action::PickUp
+                && !crate::controller::gripper_takes(input, input.reach, target)
+            {
                 stats.closes_withheld.fetch_add(1, Ordering::Relaxed);
                 gripper = None;
             }
