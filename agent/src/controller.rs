@@ -559,6 +559,33 @@ pub fn goal_point_avoiding(
     })
 }
 
+/// The heading of location `name` when a work surface lies ahead of it:
+/// a fixed obstacle no higher than a gripper reaches
+/// ([`flotilla_protocol::reach::MAX_GRASP_HEIGHT`]) under the point where
+/// the gripper works for a robot of `radius` and `reach` standing at the
+/// location's pose (a table's or a bench's top). `None` elsewhere.
+pub fn work_surface_heading(
+    scenario: &Scenario,
+    name: &str,
+    radius: f32,
+    reach: f32,
+) -> Option<f32> {
+    use flotilla_protocol::reach::{gripper_point, MAX_GRASP_HEIGHT};
+    let l = scenario.location(name)?;
+    let [px, py] = gripper_point([l.pose[0], l.pose[1]], l.pose[2], radius, reach);
+    scenario
+        .obstacles
+        .iter()
+        .filter(|o| o.height <= MAX_GRASP_HEIGHT)
+        .any(|o| {
+            let (s, c) = o.yaw.sin_cos();
+            let (dx, dy) = (px - o.center[0], py - o.center[1]);
+            let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+            lx.abs() <= o.size[0] / 2.0 && ly.abs() <= o.size[1] / 2.0
+        })
+        .then_some(l.pose[2])
+}
+
 /// Where a task happens (for bids and navigation).
 pub fn task_site(
     spec: &TaskSpec,
@@ -782,19 +809,7 @@ impl Controller for Scripted {
                 }
             }
             Action::PickUp => self.pick_up(input, waited),
-            Action::Place => {
-                if input.me.held.is_none() {
-                    ControlOutput::Done("placed".into())
-                } else if waited > 1.0 {
-                    ControlOutput::Failed("could not release".into())
-                } else {
-                    ControlOutput::Drive {
-                        twist: Twist2::ZERO,
-                        gripper: Some(GripperCommand::Open),
-                        door: None,
-                    }
-                }
-            }
+            Action::Place => self.place(input, waited),
             Action::Open | Action::Close => {
                 let want_open = self.spec.action == Action::Open;
                 let id = self.object_id();
@@ -836,6 +851,45 @@ impl Scripted {
             return ControlOutput::Done(format!("found {id}"));
         }
         ControlOutput::drive(Twist2::new(0.0, 0.0, (2.0 * bearing).clamp(-1.0, 1.0)))
+    }
+
+    /// The place once at the location: turned to the location's heading
+    /// first when a work surface lies ahead of it ([`work_surface_heading`]:
+    /// the world sets the object down on it only if the arm is over it),
+    /// at most [`FACE_S`]; then the gripper opens.
+    fn place(&mut self, input: &ControlInput<'_>, waited: f64) -> ControlOutput {
+        if input.me.held.is_none() {
+            return ControlOutput::Done("placed".into());
+        }
+        if self.phase == 1 {
+            let heading = self
+                .spec
+                .destination
+                .as_deref()
+                .or(self.spec.target.as_deref());
+            let bearing = heading
+                .and_then(|l| work_surface_heading(input.scenario, l, input.radius, input.reach))
+                .map(|yaw| wrap(yaw - input.me.pose.yaw));
+            match bearing {
+                Some(b) if b.abs() >= FACED_RAD && waited <= FACE_S => {
+                    return ControlOutput::drive(Twist2::new(0.0, 0.0, (2.0 * b).clamp(-1.0, 1.0)));
+                }
+                _ => {
+                    self.phase = 2;
+                    self.since = input.world.sim_time;
+                    return self.place(input, 0.0);
+                }
+            }
+        }
+        if waited > 1.0 {
+            ControlOutput::Failed("could not release".into())
+        } else {
+            ControlOutput::Drive {
+                twist: Twist2::ZERO,
+                gripper: Some(GripperCommand::Open),
+                door: None,
+            }
+        }
     }
 
     /// The pick-up once the approach ended: in the world's grasp range
@@ -1221,6 +1275,76 @@ mod tests {
             }
         }
         assert!(closed_at.is_some(), "it never closed the gripper");
+    }
+
+    fn place_cup(at: &str) -> TaskSpec {
+        TaskSpec {
+            action: Action::Place,
+            destination: Some(at.into()),
+            ..pick_cup()
+        }
+    }
+
+    /// A place at a table's location, the robot arrived facing along the
+    /// table's edge, turns to face the table before the gripper opens: the
+    /// world sets the object down on the table's top only with the arm
+    /// over it (else on the floor in front, in the way of every robot that
+    /// comes for an object on the table). At a room (no surface ahead) it
+    /// opens at once.
+    #[test]
+    fn a_place_at_a_table_faces_the_table_before_opening() {
+        let sc = crate::gate::testkit::tiny();
+        let north = std::f32::consts::FRAC_PI_2;
+        for (at, turns) in [("table", true), ("kitchen", false)] {
+            let l = sc.location(at).unwrap().pose;
+            let mut me = Pose2::new(l[0], l[1], 0.0);
+            let mut c = scripted(&place_cup(at));
+            let mut opened = None;
+            for k in 0..300 {
+                let t = 10.0 + k as f64 * 0.02;
+                let w = cup_world(&sc, [l[0] + 0.5, l[1]], true, t, me);
+                match tick_on(&mut c, &sc, &w) {
+                    ControlOutput::Drive {
+                        gripper: Some(GripperCommand::Open),
+                        ..
+                    } => {
+                        opened = Some(me.yaw);
+                        break;
+                    }
+                    ControlOutput::Drive { twist, .. } => {
+                        assert!(twist.vx == 0.0 && twist.vy == 0.0, "{at}: drove {twist:?}");
+                        me.yaw += twist.wz * 0.02;
+                    }
+                    other => panic!("{at}: {other:?} at {t:.2} s"),
+                }
+            }
+            let yaw = opened.unwrap_or_else(|| panic!("{at}: never opened"));
+            if turns {
+                assert!(
+                    (yaw - north).abs() < FACED_RAD,
+                    "{at}: opened at {yaw:.2} rad"
+                );
+            } else {
+                assert_eq!(yaw, 0.0, "{at}: turned before opening");
+            }
+        }
+    }
+
+    /// A work surface lies ahead of the warehouse's table and packing
+    /// station, not of a room, nor of a rack (taller than a gripper reaches).
+    #[test]
+    fn work_surfaces_lie_ahead_of_the_table_and_the_bench_only() {
+        let sc =
+            Scenario::from_json(include_str!("../../sim-world/scenarios/warehouse.json")).unwrap();
+        for (at, surface) in [
+            ("table", true),
+            ("packing-station", true),
+            ("kitchen", false),
+            ("shelf-a", false),
+        ] {
+            let h = work_surface_heading(&sc, at, 0.3, 0.5);
+            assert_eq!(h.is_some(), surface, "{at}: {h:?}");
+        }
     }
 
     /// `w` with `book-1` lying at `at` (held by worker-1 when `held`).

@@ -42,6 +42,14 @@ pub const BUMPER_STIFFNESS_N_PER_M: f32 = 10_000.0;
 pub const CONTACT_SKIN: f32 = 0.002;
 /// Height at which a held object is carried (m).
 pub const CARRY_HEIGHT: f32 = 0.7;
+/// An object set down on a raised surface lies at least this far inside
+/// its edges, and this far from the objects already there (m).
+pub const SET_DOWN_INSET_M: f32 = 0.03;
+/// Distances beyond a robot's front where it may set an object down on a
+/// raised surface: from the first, in steps of the second, up to its reach.
+const SET_DOWN_STEPS_M: [f32; 2] = [0.15, 0.05];
+/// Offsets to the side of the robot's heading tried at each distance (m).
+const SET_DOWN_SIDES_M: [f32; 5] = [0.0, 0.15, -0.15, 0.3, -0.3];
 pub use flotilla_protocol::reach::{DOOR_REACH, MAX_GRASP_HEIGHT};
 /// An attentive person stops while a robot's hull is within this gap
 /// ahead of them, across their width plus [`YIELD_SIDE_M`] (m).
@@ -616,21 +624,7 @@ impl World {
                 let Some(o) = self.robots[i].held.take() else {
                     return;
                 };
-                // Set down in front of the gripper, on the surface there;
-                // a surface higher than any gripper reaches (a rack's top)
-                // is not one it could be over: the object comes down
-                // nearer, in front of the obstacle's face.
-                let (x, y, surface) = [0.15, 0.1, 0.05, 0.0, -0.05, -0.1]
-                    .into_iter()
-                    .map(|extra| {
-                        let (x, y) = self.front_point(i, extra);
-                        (x, y, self.surface_height(x, y))
-                    })
-                    .find(|(_, _, h)| *h <= MAX_GRASP_HEIGHT)
-                    .unwrap_or_else(|| {
-                        let (x, y) = self.front_point(i, 0.15);
-                        (x, y, self.surface_height(x, y))
-                    });
+                let (x, y, surface) = self.set_down_point(i, o);
                 let ob = &mut self.objects[o];
                 ob.held_by = None;
                 let (body, collider, half_z) = (ob.body, ob.collider, ob.half_z);
@@ -650,6 +644,72 @@ impl World {
                 self.push_event(EventKind::Released { robot: id, object });
             }
         }
+    }
+
+    /// Where robot `i` sets object `o` down as its gripper opens. On a
+    /// raised surface the arm reaches (a table's or a bench's top, at most
+    /// [`MAX_GRASP_HEIGHT`]) when there is one in front of it: the nearest
+    /// spot, then the nearest beside it, where the object's whole footprint
+    /// lies on that surface clear of the objects already there, and from
+    /// where the robot could take it again. Else in front of the gripper,
+    /// on the floor: a surface higher than any gripper reaches (a rack's
+    /// top) is not one it could be over, so the object comes down nearer,
+    /// in front of the obstacle's face.
+    fn set_down_point(&self, i: usize, o: usize) -> (f32, f32, f32) {
+        let r = &self.robots[i];
+        let half = self.scenario.objects[o].size;
+        let (hx, hy) = (
+            half[0] / 2.0 + SET_DOWN_INSET_M,
+            half[1] / 2.0 + SET_DOWN_INSET_M,
+        );
+        let (s, c) = r.pose.yaw.sin_cos();
+        let range = flotilla_protocol::reach::grasp_range(r.radius, r.reach);
+        let mut extra = SET_DOWN_STEPS_M[0];
+        while extra <= r.reach + 1e-4 {
+            for side in SET_DOWN_SIDES_M {
+                let d = r.radius + extra;
+                if d.hypot(side) > range - SET_DOWN_INSET_M {
+                    continue;
+                }
+                let (x, y) = (r.pose.x + d * c - side * s, r.pose.y + d * s + side * c);
+                let h = self.surface_height(x, y);
+                if h <= 0.0 || h > MAX_GRASP_HEIGHT {
+                    continue;
+                }
+                let level = [(-hx, -hy), (hx, -hy), (-hx, hy), (hx, hy)]
+                    .into_iter()
+                    .all(|(dx, dy)| (self.surface_height(x + dx, y + dy) - h).abs() < 0.01);
+                if level && !self.footprint_taken(o, x, y) {
+                    return (x, y, h);
+                }
+            }
+            extra += SET_DOWN_STEPS_M[1];
+        }
+        [0.15, 0.1, 0.05, 0.0, -0.05, -0.1]
+            .into_iter()
+            .map(|extra| {
+                let (x, y) = self.front_point(i, extra);
+                (x, y, self.surface_height(x, y))
+            })
+            .find(|(_, _, h)| *h <= MAX_GRASP_HEIGHT)
+            .unwrap_or_else(|| {
+                let (x, y) = self.front_point(i, 0.15);
+                (x, y, self.surface_height(x, y))
+            })
+    }
+
+    /// Whether object `o`'s footprint centred at `(x, y)` would overlap a
+    /// free object lying there (axis-aligned footprints, with a gap).
+    fn footprint_taken(&self, o: usize, x: f32, y: f32) -> bool {
+        let me = self.scenario.objects[o].size;
+        self.scenario.objects.iter().enumerate().any(|(k, spec)| {
+            if k == o || self.objects[k].held_by.is_some() {
+                return false;
+            }
+            let p = self.object_xy(k);
+            (p.x - x).abs() < (me[0] + spec.size[0]) / 2.0 + SET_DOWN_INSET_M
+                && (p.y - y).abs() < (me[1] + spec.size[1]) / 2.0 + SET_DOWN_INSET_M
+        })
     }
 
     /// Height of the highest static surface under `(x, y)` (0 = floor).

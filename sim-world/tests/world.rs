@@ -703,6 +703,92 @@ fn rebuilding_the_physics_keeps_the_state() {
     );
 }
 
+/// Turns `id` on the spot to `yaw`.
+fn face(w: &mut World, d: &mut Driver, id: &str, yaw: f32) {
+    for _ in 0..2000 {
+        let r = w.state().robot(&rid(id)).unwrap().clone();
+        let e = (yaw - r.pose.yaw + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+            - std::f32::consts::PI;
+        if e.abs() < 0.01 {
+            break;
+        }
+        d.cmd(w, id, Twist2::new(0.0, 0.0, (3.0 * e).clamp(-1.0, 1.0)));
+        w.step();
+    }
+    d.cmd(w, id, Twist2::ZERO);
+}
+
+fn object(w: &World, id: &str) -> flotilla_protocol::world::ObjectState {
+    w.state()
+        .objects
+        .iter()
+        .find(|o| o.id.as_str() == id)
+        .unwrap()
+        .clone()
+}
+
+/// A robot that opens its gripper at the table's location, facing the
+/// table, sets the object down on the table's top (not on the floor in
+/// front of it, where it would stand between the table and every robot
+/// that comes for an object on it), within its reach; a second object
+/// set down there lies beside the first, not on it. Table-1: x 8.4-9.6,
+/// y 6.7-7.3, 0.75 m high; the location is (9, 6.2) facing north.
+#[test]
+fn an_object_set_down_at_a_table_lies_on_its_top_within_reach() {
+    let mut w = World::new(tiny());
+    let mut d = Driver::new();
+    let spec = tiny().robot(&rid("worker-2")).unwrap().clone();
+    let north = std::f32::consts::FRAC_PI_2;
+    let mut placed = Vec::new();
+    for (id, at, yaw) in [
+        ("cup-1", [4.7, 2.35], north),
+        ("book-1", [7.6, 4.55], -north),
+    ] {
+        d.drive_to(&mut w, "worker-2", at[0], at[1]);
+        face(&mut w, &mut d, "worker-2", yaw);
+        d.action(&mut w, "worker-2", Some(GripperCommand::Close), None);
+        steps(&mut w, 5);
+        let held = w.state().robot(&rid("worker-2")).unwrap().held.clone();
+        assert_eq!(held.as_ref().map(|h| h.as_str()), Some(id));
+        d.drive_to(&mut w, "worker-2", 9.0, 6.2);
+        face(&mut w, &mut d, "worker-2", north);
+        d.action(&mut w, "worker-2", Some(GripperCommand::Open), None);
+        steps(&mut w, 200);
+        let o = object(&w, id);
+        let r = w.state().robot(&rid("worker-2")).unwrap().clone();
+        assert!(o.held_by.is_none());
+        assert!(
+            (o.position.z - 0.75).abs() < 0.1
+                && (8.4..9.6).contains(&o.position.x)
+                && (6.7..7.3).contains(&o.position.y),
+            "{id} is not on the table: {o:?}"
+        );
+        assert!(
+            flotilla_protocol::reach::can_grasp(
+                [r.pose.x, r.pose.y],
+                spec.radius,
+                spec.reach,
+                [o.position.x, o.position.y, o.position.z]
+            ),
+            "{id} out of reach: {o:?} from {:?}",
+            r.pose
+        );
+        placed.push(o);
+        d.drive_to(&mut w, "worker-2", 7.6, 5.0);
+    }
+    let (cup, book) = (object(&w, "cup-1"), object(&w, "book-1"));
+    assert!(
+        (cup.position.x - placed[0].position.x).abs() < 0.02
+            && (cup.position.y - placed[0].position.y).abs() < 0.02,
+        "the cup was moved by the book: {cup:?}"
+    );
+    assert!(
+        (cup.position.x - book.position.x).abs() > 0.14
+            || (cup.position.y - book.position.y).abs() > 0.115,
+        "the book lies on the cup: {book:?} {cup:?}"
+    );
+}
+
 /// A robot that opens its gripper facing a rack taller than any gripper
 /// reaches (rack-a, 2 m) does not put the object on the rack's top, out
 /// of every robot's reach for good (the mission soak, seed 5: a cup
