@@ -1,6 +1,7 @@
 //! Tests of `intake`.
 
 use super::*;
+use flotilla_mission::constitution::Verdict;
 use flotilla_protocol::alloc::{Assignment, Ballot};
 use flotilla_protocol::ids::RobotId;
 use flotilla_protocol::mission::{MissionEventKind, MissionPriority};

@@ -2,6 +2,7 @@
 
 use super::*;
 use flotilla_protocol::alloc::{Assignment, Ballot, Capability, Unassignable};
+use flotilla_protocol::scenario::Scenario;
 
 fn spec(action: Action, target: &str, deps: Vec<TaskId>) -> TaskSpec {
     TaskSpec {
