@@ -718,6 +718,18 @@ fn face(w: &mut World, d: &mut Driver, id: &str, yaw: f32) {
     d.cmd(w, id, Twist2::ZERO);
 }
 
+/// Whether robot `id` could grasp object `o` from where it stands.
+fn within_reach(w: &World, id: &str, o: &flotilla_protocol::world::ObjectState) -> bool {
+    let r = w.state().robot(&rid(id)).unwrap().clone();
+    let spec = tiny().robot(&rid(id)).unwrap().clone();
+    flotilla_protocol::reach::can_grasp(
+        [r.pose.x, r.pose.y],
+        spec.radius,
+        spec.reach,
+        [o.position.x, o.position.y, o.position.z],
+    )
+}
+
 fn object(w: &World, id: &str) -> flotilla_protocol::world::ObjectState {
     w.state()
         .objects
@@ -737,7 +749,6 @@ fn object(w: &World, id: &str) -> flotilla_protocol::world::ObjectState {
 fn an_object_set_down_at_a_table_lies_on_its_top_within_reach() {
     let mut w = World::new(tiny());
     let mut d = Driver::new();
-    let spec = tiny().robot(&rid("worker-2")).unwrap().clone();
     let north = std::f32::consts::FRAC_PI_2;
     let mut placed = Vec::new();
     for (id, at, yaw) in [
@@ -764,12 +775,7 @@ fn an_object_set_down_at_a_table_lies_on_its_top_within_reach() {
             "{id} is not on the table: {o:?}"
         );
         assert!(
-            flotilla_protocol::reach::can_grasp(
-                [r.pose.x, r.pose.y],
-                spec.radius,
-                spec.reach,
-                [o.position.x, o.position.y, o.position.z]
-            ),
+            within_reach(&w, "worker-2", &o),
             "{id} out of reach: {o:?} from {:?}",
             r.pose
         );
@@ -820,14 +826,8 @@ fn an_object_released_against_a_tall_rack_stays_within_reach() {
         cup.held_by.is_none() && cup.position.z < flotilla_protocol::reach::MAX_GRASP_HEIGHT,
         "out of reach: {cup:?}"
     );
-    let spec = tiny().robot(&rid("worker-2")).unwrap().clone();
     assert!(
-        flotilla_protocol::reach::can_grasp(
-            [r.pose.x, r.pose.y],
-            spec.radius,
-            spec.reach,
-            [cup.position.x, cup.position.y, cup.position.z]
-        ),
+        within_reach(&w, "worker-2", cup),
         "{cup:?} from {:?}",
         r.pose
     );
