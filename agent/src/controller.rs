@@ -576,13 +576,7 @@ pub fn work_surface_heading(
     scenario
         .obstacles
         .iter()
-        .filter(|o| o.height <= MAX_GRASP_HEIGHT)
-        .any(|o| {
-            let (s, c) = o.yaw.sin_cos();
-            let (dx, dy) = (px - o.center[0], py - o.center[1]);
-            let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
-            lx.abs() <= o.size[0] / 2.0 && ly.abs() <= o.size[1] / 2.0
-        })
+        .any(|o| o.height <= MAX_GRASP_HEIGHT && o.contains(px, py))
         .then_some(l.pose[2])
 }
 
@@ -861,25 +855,23 @@ impl Scripted {
         if input.me.held.is_none() {
             return ControlOutput::Done("placed".into());
         }
+        let mut waited = waited;
         if self.phase == 1 {
-            let heading = self
+            let at = self
                 .spec
                 .destination
                 .as_deref()
                 .or(self.spec.target.as_deref());
-            let bearing = heading
+            let bearing = at
                 .and_then(|l| work_surface_heading(input.scenario, l, input.radius, input.reach))
                 .map(|yaw| wrap(yaw - input.me.pose.yaw));
-            match bearing {
-                Some(b) if b.abs() >= FACED_RAD && waited <= FACE_S => {
-                    return ControlOutput::drive(Twist2::new(0.0, 0.0, (2.0 * b).clamp(-1.0, 1.0)));
-                }
-                _ => {
-                    self.phase = 2;
-                    self.since = input.world.sim_time;
-                    return self.place(input, 0.0);
-                }
+            if let Some(b) = bearing.filter(|b| b.abs() >= FACED_RAD && waited <= FACE_S) {
+                return ControlOutput::drive(Twist2::new(0.0, 0.0, (2.0 * b).clamp(-1.0, 1.0)));
             }
+            // Faced (or nothing to face): the release's timer starts now.
+            self.phase = 2;
+            self.since = input.world.sim_time;
+            waited = 0.0;
         }
         if waited > 1.0 {
             ControlOutput::Failed("could not release".into())

@@ -210,6 +210,16 @@ pub struct Obstacle {
     pub yaw: f32,
 }
 
+impl Obstacle {
+    /// True when `(x, y)` lies on its footprint (inclusive, `yaw` applied).
+    pub fn contains(&self, x: f32, y: f32) -> bool {
+        let (s, c) = self.yaw.sin_cos();
+        let (dx, dy) = (x - self.center[0], y - self.center[1]);
+        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+        lx.abs() <= self.size[0] / 2.0 && ly.abs() <= self.size[1] / 2.0
+    }
+}
+
 /// A door: a static box that blocks while closed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -657,10 +657,10 @@ impl World {
     /// in front of the obstacle's face.
     fn set_down_point(&self, i: usize, o: usize) -> (f32, f32, f32) {
         let r = &self.robots[i];
-        let half = self.scenario.objects[o].size;
+        let size = self.scenario.objects[o].size;
         let (hx, hy) = (
-            half[0] / 2.0 + SET_DOWN_INSET_M,
-            half[1] / 2.0 + SET_DOWN_INSET_M,
+            size[0] / 2.0 + SET_DOWN_INSET_M,
+            size[1] / 2.0 + SET_DOWN_INSET_M,
         );
         let (s, c) = r.pose.yaw.sin_cos();
         let range = flotilla_protocol::reach::grasp_range(r.radius, r.reach);
