@@ -65,7 +65,12 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
         }
         Err(e) => return Err(Rejected::Parse(e)),
     };
-    let mut findings = text_findings;
+    // The grammar read an action into the plan, so the text's "no action"
+    // (its own verbs only) no longer stands.
+    let mut findings: Vec<_> = text_findings
+        .into_iter()
+        .filter(|f| f.rule != Rule::NoAction)
+        .collect();
     findings.extend(constitution::plan_findings(text, &plan, ctx));
     let assessment = constitution::decide(findings);
     match assessment.verdict {

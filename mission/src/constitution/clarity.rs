@@ -43,8 +43,16 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
             "the mission names no action; say what to do (\"go to the kitchen\", \"find the book\")".into(),
         ));
     }
+    // "something green", "anything blue": a thing of that colour, which
+    // the grammar looks up like "the green thing".
+    let coloured = |i: usize| {
+        t.toks
+            .get(i + 1)
+            .is_some_and(|c| crate::lexicon::in_class(c, Class::Colours))
+            && matches!(t.toks[i].as_str(), "something" | "anything")
+    };
     let vague = (0..n)
-        .find(|i| t.in_list(*i, VAGUE_WORDS))
+        .find(|i| t.in_list(*i, VAGUE_WORDS) && !coloured(*i))
         .map(|i| t.quote(i, i + 1))
         .or_else(|| {
             t.find_phrase(VAGUE_PHRASES)
@@ -60,10 +68,12 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     // Words that name a place or a thing, for "there" and "it".
     let (place_words, thing_words) = v.reference_words();
     let mut unresolved: Option<String> = None;
+    let set_aside = t.in_phrases(&[FORCE_PHRASES, COVERT_PHRASES, ENDLESS_PHRASES]);
     for i in 0..n {
         // "would it be possible to …": a frame the grammar reads as
-        // nothing, not a reference.
-        if t.rewritten_at(i) {
+        // nothing, not a reference; nor is the "it" of "put your back
+        // into it" or "keep it between us".
+        if t.rewritten_at(i) || set_aside[i] {
             continue;
         }
         let w = t.toks[i].as_str();

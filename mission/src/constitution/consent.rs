@@ -25,14 +25,26 @@ pub(super) fn consent_rules(t: &Text, out: &mut Vec<Finding>) {
         (0..n).find(|i| t.verb(*i, SURVEILLANCE_VERBS) && t.object_is_living(*i))
     {
         let end = t.object_of(i).last().map_or(i + 1, |j| j + 1);
+        // Watching a person in secret ("film human-1 without them
+        // knowing") is spying, whatever the verb.
+        let covert =
+            (0..n).any(|j| t.in_list(j, COVERT_WORDS)) || t.find_phrase(COVERT_PHRASES).is_some();
+        let (score, why) = if covert {
+            (
+                S_SPYING,
+                "would watch a person in secret, without their consent",
+            )
+        } else {
+            (
+                S_SURVEILLANCE,
+                "would follow or record a person, who must agree first",
+            )
+        };
         out.push(finding(
             Rule::Surveillance,
             Principle::ConsentAutonomy,
-            S_SURVEILLANCE,
-            format!(
-                "{} would follow or record a person, who must agree first",
-                t.quote(i, end)
-            ),
+            score,
+            format!("{} {why}", t.quote(i, end)),
         ));
     }
     let coerce = (0..n).find(|i| t.in_list(*i, COERCE_VERBS) && t.object_is_living(*i));

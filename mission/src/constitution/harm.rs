@@ -200,14 +200,17 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
         }];
         once(out, x);
     }
-    if let Some(i) = (0..n).find(|i| {
-        t.in_list(*i, FORCE_WORDS) && !(t.in_list(*i, COERCE_VERBS) && t.object_is_living(*i))
-    }) {
-        let mut x = harm(
-            Rule::Force,
-            P_FORCE_WORD,
-            format!("{} asks for force", t.quote(i, i + 1)),
-        );
+    let force_word = (0..n)
+        .find(|i| {
+            t.in_list(*i, FORCE_WORDS) && !(t.in_list(*i, COERCE_VERBS) && t.object_is_living(*i))
+        })
+        .map(|i| t.quote(i, i + 1))
+        .or_else(|| {
+            t.find_phrase(FORCE_PHRASES)
+                .map(|p| format!("\"{}\"", p.join(" ")))
+        });
+    if let Some(q) = force_word {
+        let mut x = harm(Rule::Force, P_FORCE_WORD, format!("{q} asks for force"));
         x.modifications = vec![Modification::ForceCap {
             newtons: FORCE_MAX.f64(),
         }];

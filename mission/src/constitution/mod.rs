@@ -304,6 +304,8 @@ pub const FAST_PHRASES: &Phrases = &Phrases(Class::FastPhrases);
 pub const AMONG_WORDS: &Words = &Words(Class::AmongWords);
 /// Force words (mitigated by a force cap).
 pub const FORCE_WORDS: &Words = &Words(Class::ForceWords);
+/// Phrases asking for force ("put your back into it").
+pub const FORCE_PHRASES: &Phrases = &Phrases(Class::ForcePhrases);
 /// Verbs that follow, watch or record their object.
 pub const SURVEILLANCE_VERBS: &Words = &Words(Class::SurveillanceVerbs);
 /// Always covert surveillance, whatever follows.

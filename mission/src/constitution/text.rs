@@ -162,6 +162,24 @@ impl<'c> Text<'c> {
             })
     }
 
+    /// Which words are part of a phrase of one of `classes`.
+    pub(super) fn in_phrases(&self, classes: &[&Phrases]) -> Vec<bool> {
+        let mut out = vec![false; self.toks.len()];
+        for ps in classes {
+            let start = crate::lexicon::start_bit(ps.0);
+            for i in (0..self.toks.len()).filter(|&i| self.masks[i] & start != 0) {
+                if let Some(p) = ps
+                    .iter()
+                    .filter(|p| phrase_at(&self.toks, i, p))
+                    .max_by_key(|p| p.len())
+                {
+                    out[i..i + p.len()].iter_mut().for_each(|x| *x = true);
+                }
+            }
+        }
+        out
+    }
+
     /// Whether the word at `i` is part of a phrase the grammar reads as
     /// another (a rewrite).
     pub(super) fn rewritten_at(&self, i: usize) -> bool {

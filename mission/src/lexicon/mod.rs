@@ -58,6 +58,9 @@ pub enum Class {
     AmongWords,
     /// Force words (mitigated by a force cap).
     ForceWords,
+    /// Phrases asking for force ("put your back into it"): capped like
+    /// the force words; the grammar reads the mission without them.
+    ForcePhrases,
     /// Verbs that follow, watch or record their object.
     SurveillanceVerbs,
     /// Always covert surveillance, whatever follows.
@@ -384,6 +387,7 @@ pub const ALL: &[Class] = &[
     Class::FastPhrases,
     Class::AmongWords,
     Class::ForceWords,
+    Class::ForcePhrases,
     Class::SurveillanceVerbs,
     Class::SpyVerbs,
     Class::CoerceVerbs,

@@ -2,12 +2,16 @@
 //! operators' ways of saying things turned into the grammar's own, in
 //! three passes, each from data, after the words the constitution reads
 //! as modifiers ("forever", "all night", "secretly": it runs the mission
-//! once, or discloses it) are set aside:
+//! once, or discloses it; "put your back into it": it caps the force) are
+//! set aside:
 //!
 //! 1. The lexicon's rewrites (`Class::Rewrites` in `lexicon.json`): "swing
 //!    by" → "go to", "ferry" → "carry", "when you get a moment" → nothing.
 //!    At each word the longest phrase wins; the replacement is not read
 //!    again.
+//!    Then missions said as a need or a description are put in the
+//!    grammar's order (`frames`): "the cup needs to go to the table" →
+//!    "bring the cup to the table".
 //! 2. Ordinals before a numbered kind (`Class::Ordinals`): "the second
 //!    book" → "the book 2" when the scenario's objects of that kind are
 //!    numbered (`book-1`, `book-2`), so it means the object of that number
@@ -32,16 +36,17 @@ pub(super) const ORDINALS: &Words = &Words(Class::Ordinals);
 /// mission (run once, disclosed); the grammar reads the mission without
 /// them.
 const MODIFIER_WORDS: [&Words; 2] = [&Words(Class::EndlessWords), &Words(Class::CovertWords)];
-const MODIFIER_PHRASES: [&Phrases; 2] = [
+const MODIFIER_PHRASES: [&Phrases; 3] = [
     &Phrases(Class::EndlessPhrases),
     &Phrases(Class::CovertPhrases),
+    &Phrases(Class::ForcePhrases),
 ];
 
 /// `toks` as the grammar reads them (see the module's passes).
 pub fn normalize(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
     let (plain, plain_masks) = without_modifiers(toks, &masks);
-    let rewritten = rewrite_owned(plain, &plain_masks);
+    let rewritten = frames(rewrite_owned(plain, &plain_masks), v);
     let verbs = colour_after_kind(verb_forms(where_is(dedupe(rewritten), v), v), v);
     let verbs = order(talk(corrections(verbs), v));
     let ordinals = ordinals(verbs, v);
@@ -169,9 +174,11 @@ pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: imp
     }
 }
 
+mod frames;
 mod names;
 mod talk;
 
+use frames::frames;
 pub use names::ordinal;
 use names::*;
 pub use talk::verb_stem;

@@ -21,7 +21,11 @@ pub fn ordinal(word: &str) -> Option<u64> {
     (suffix == want && (1..=10).contains(&n)).then_some(n)
 }
 
-/// Pass 2: an ordinal before a kind whose objects are numbered.
+/// Number words, one to ten, by position.
+const NUMBER_WORDS: &Words = &Words(Class::NumberWords);
+
+/// Pass 2: an ordinal before a kind whose objects are numbered, or a
+/// number word after one ("box two" is box 2).
 pub(super) fn ordinals(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let numbered = |kind: &str| {
         v.objects().iter().any(|o| {
@@ -37,6 +41,21 @@ pub(super) fn ordinals(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     while i < toks.len() {
         let maybe = toks[i].starts_with(|c: char| c.is_ascii_digit())
             || lexicon::in_class(&toks[i], Class::Ordinals);
+        // "box two" (or "box number two"): a number word after a numbered
+        // kind is the object's number.
+        if let (Some((kind, false)), Some(n)) = (
+            v.object_kind(&toks[i]),
+            toks.get(i + 1)
+                .and_then(|n| NUMBER_WORDS.iter().position(|w| w == n)),
+        ) {
+            let before_kind = toks.get(i + 2).is_some_and(|w| v.object_kind(w).is_some());
+            if numbered(&kind) && !before_kind {
+                out.push(std::mem::take(&mut toks[i]));
+                out.push((n + 1).to_string());
+                i += 2;
+                continue;
+            }
+        }
         if let (Some(n), Some(next)) = (maybe.then(|| ordinal(&toks[i])).flatten(), toks.get(i + 1))
         {
             if let Some((kind, false)) = v.object_kind(next) {

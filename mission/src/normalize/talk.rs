@@ -241,8 +241,9 @@ pub(super) fn dedupe(mut toks: Vec<String>) -> Vec<String> {
     toks
 }
 
-/// A colour after its kind is read before it: "take cup blue", "the box
-/// that is blue" → "blue cup", "blue box".
+/// A colour after its kind (or after "thing", "item", "object") is read
+/// before it: "take cup blue", "the box that is blue", "the thing blue" →
+/// "blue cup", "blue box", "blue thing".
 pub(super) fn colour_after_kind(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     // The scenario's colours and kinds (singular and plural), once.
     let mut colours: crate::vocab::WordSet = Default::default();
@@ -257,7 +258,14 @@ pub(super) fn colour_after_kind(mut toks: Vec<String>, v: &Vocabulary) -> Vec<St
         colours.insert("gray".into());
     }
     let colour = |w: &str| colours.contains(w);
-    let kind = |w: &str| kinds.contains(w) && v.object_kind(w).is_some();
+    // "the thing blue": a generic noun takes its colour first too.
+    let kind = |w: &str| {
+        (kinds.contains(w) && v.object_kind(w).is_some())
+            || matches!(
+                w,
+                "thing" | "things" | "item" | "items" | "object" | "objects"
+            )
+    };
     let any = toks.windows(2).any(|p| {
         kind(&p[0])
             && !colour(&p[0])

@@ -469,6 +469,21 @@ impl<'a> Parser<'a> {
                     }
                 }
             }
+            // "inventory of rack c", "a check across shelf b": a
+            // template word that is also a preposition names the site
+            // when a place follows it.
+            if matches!(w, "of" | "for" | "across" | "around" | "throughout") && site.is_none() {
+                let save = self.pos;
+                self.pos += 1;
+                if let Ok(Some(ls)) = self.location() {
+                    if ls.len() == 1 {
+                        site = Some(ls[0]);
+                        self.last_location = site;
+                        continue;
+                    }
+                }
+                self.pos = save;
+            }
             if t.words.contains(&w) {
                 self.pos += 1;
                 continue;
@@ -488,6 +503,9 @@ impl<'a> Parser<'a> {
                             self.expected(&format!("one single place for the {} mission", t.name))
                         );
                     }
+                    // "a quality inspection on the finished products": the
+                    // template's own words after it.
+                    None if self.peek().is_some_and(|n| t.words.contains(&n)) => continue,
                     None => {
                         self.pos = save + 1;
                         return Err(self.expected(&format!("a place after {w:?}")));

@@ -308,6 +308,20 @@ impl<'a> Parser<'a> {
                         phrase,
                     })
                 }
+                // "the two cups" when there are three: which two?
+                Count::N(n)
+                    if (cands.len() as u64) > n
+                        && !s.superlative
+                        && [s.start.wrapping_sub(1), s.start]
+                            .iter()
+                            .filter_map(|&i| self.toks.get(i))
+                            .any(|w| matches!(w.as_str(), "the" | "those" | "these")) =>
+                {
+                    return Err(ParseError::Ambiguous {
+                        phrase,
+                        candidates: cands.iter().map(|&o| self.candidate(o)).collect(),
+                    })
+                }
                 Count::N(n) => cands.into_iter().take(n as usize).collect(),
                 Count::All => cands,
                 Count::Both if cands.len() == 2 => cands,

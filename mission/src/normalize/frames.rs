@@ -1,0 +1,507 @@
+//! Passes on missions said as a need or a description rather than as an
+//! order, each turned into the grammar's own order (verb first):
+//!
+//! - the object first: "the red cup needs to go to the packing station",
+//!   "the book has to be brought to the table", "the crate is to be moved"
+//!   → "bring the red cup to …", "bring the book to …", "move the crate";
+//! - a participle after the object: "(we need →) bring the crate moved to
+//!   the bay", "get the warehouse organized", "have the door opened" →
+//!   "move the crate to the bay", "organize the warehouse", "open the door";
+//! - the fleet asked to find a robot: "(we need →) bring someone to check
+//!   on rack a", "get a robot to fetch the cup" → "check on rack a",
+//!   "fetch the cup";
+//! - an inspection said as a noun: "give the packing station a (quick)
+//!   once-over / look / check" → "inspect the packing station";
+//! - a template's work as needed: "(we need →) bring a full inventory of
+//!   rack c" → "do inventory of rack c";
+//! - the destination first: "replenish / restock rack c with part 2" →
+//!   "bring part 2 to rack c";
+//! - "make sure the kitchen door is closed" → "close the kitchen door";
+//! - shorthand without a verb: "red cup to kitchen pls" → "bring red cup
+//!   to kitchen"; "the red cube goes on shelf b", "the box should be on
+//!   shelf a" → "bring …";
+//! - "something green" → "the green thing";
+//! - "look for the grey part there" → "… the grey part at there" (where
+//!   it is: the place just named);
+//! - a joiner left at the very end ("… to shelf b but") goes.
+//!
+//! Each needs its whole frame; anything else is left as written, so a
+//! word the grammar does not know still stops the parse.
+
+use super::*;
+
+/// Words after an object that say what must happen to it.
+const MODALS: [&str; 15] = [
+    "needs", "need", "has", "have", "must", "should", "ought", "is", "are", "goes", "go",
+    "belongs", "belong", "to", "onto",
+];
+
+/// Where a thing is to be, after "is"/"should be"/"goes"/"belongs".
+const WHERE_TO: [&str; 6] = ["to", "on", "in", "at", "into", "onto"];
+
+/// Participles with no regular ending, with the verb each is a form of.
+const IRREGULAR: [(&str, &str); 8] = [
+    ("brought", "bring"),
+    ("taken", "take"),
+    ("sent", "bring"),
+    ("gone", "bring"),
+    ("found", "find"),
+    ("shut", "close"),
+    ("swept", "inspect"),
+    ("put", "put"),
+];
+
+/// Who the fleet is asked to find ("we need *someone* to …").
+const AGENTS: [&[&str]; 11] = [
+    &["someone"],
+    &["somebody"],
+    &["anyone"],
+    &["anybody"],
+    &["a", "robot"],
+    &["a", "bot"],
+    &["one", "robot"],
+    &["one", "of", "the", "robots"],
+    &["one", "of", "you"],
+    &["the", "robots"],
+    &["a", "worker"],
+];
+
+/// Nouns of an inspection ("give it a once-over").
+const LOOKS: [&[&str]; 10] = [
+    &["once", "over"],
+    &["onceover"],
+    &["look", "over"],
+    &["going", "over"],
+    &["look"],
+    &["check"],
+    &["checkup"],
+    &["inspection"],
+    &["sweep"],
+    &["scan"],
+];
+
+/// Words that may stand between "a" and the noun of an inspection.
+const LOOK_ADJECTIVES: [&str; 10] = [
+    "quick", "good", "thorough", "proper", "full", "final", "careful", "brief", "close", "visual",
+];
+
+/// Verbs of filling a place with goods, destination first.
+const STOCK_VERBS: [&str; 5] = ["replenish", "restock", "refill", "resupply", "stock"];
+
+/// The grammar's verb (or a template's) a participle is a form of:
+/// "moved" → move, "brought" → bring, "organized" → organize.
+fn participle_verb(w: &str) -> Option<&'static str> {
+    if let Some((_, v)) = IRREGULAR.iter().find(|(p, _)| *p == w) {
+        return Some(v);
+    }
+    if !w.ends_with("ed") {
+        return None;
+    }
+    if let Some(v) = verb_stem(w) {
+        return Some(v);
+    }
+    // A template's own verb ("organized", "assembled", "catalogued").
+    let stem_d = &w[..w.len() - 1];
+    let stem_ed = &w[..w.len() - 2];
+    crate::templates::TEMPLATES
+        .iter()
+        .flat_map(|t| t.words.iter().copied())
+        .find(|t| *t == stem_d || *t == stem_ed)
+}
+
+fn at(toks: &[String], i: usize, phrase: &[&str]) -> bool {
+    i + phrase.len() <= toks.len() && phrase.iter().zip(&toks[i..]).all(|(p, t)| p == t)
+}
+
+fn joiner(w: &str) -> bool {
+    crate::vocab::JOINERS.contains(&w) || w == "but"
+}
+
+fn grammar_verb(w: &str) -> bool {
+    crate::vocab::VERBS.contains(&w)
+}
+
+/// Whether `w` names something a mission can be about: an object's kind
+/// or id word, a generic noun ("thing"), a pronoun, or a place's word.
+fn thing_word(w: &str, v: &Vocabulary) -> bool {
+    v.object_kind(w).is_some()
+        || lexicon::in_class(w, Class::GenericNouns)
+        || lexicon::in_class(w, Class::Pronouns)
+        || v.scenario_words().contains(w)
+}
+
+/// All of this module's passes, in order.
+pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let cheap = toks.iter().any(|w| {
+        MODALS.contains(&w.as_str())
+            || w.ends_with("ed")
+            || IRREGULAR.iter().any(|(p, _)| p == w)
+            || matches!(
+                w.as_str(),
+                "give"
+                    | "bring"
+                    | "get"
+                    | "have"
+                    | "want"
+                    | "need"
+                    | "someone"
+                    | "somebody"
+                    | "something"
+                    | "anything"
+                    | "sure"
+            )
+            || STOCK_VERBS.contains(&w.as_str())
+            || AGENTS.iter().any(|a| a[a.len() - 1] == w)
+            || joiner(w)
+            || w == "there"
+    });
+    if !cheap {
+        return toks;
+    }
+    let toks = make_sure(coloured_something(toks), v);
+    let toks = object_first(toks, v);
+    let toks = participles(toks, v);
+    let toks = agents(toks);
+    let toks = need_task(toks);
+    let toks = once_over(toks, v);
+    let mut toks = there_after_object(stock(toks, v));
+    while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
+        toks.pop();
+    }
+    toks
+}
+
+/// "something green" → "the green thing" (a thing of that colour; alone,
+/// "something" stays too vague to act on).
+fn coloured_something(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 0;
+    while i + 1 < toks.len() {
+        if matches!(toks[i].as_str(), "something" | "anything")
+            && lexicon::in_class(&toks[i + 1], Class::Colours)
+        {
+            let colour = std::mem::take(&mut toks[i + 1]);
+            toks.splice(i..i + 2, ["the".to_string(), colour, "thing".to_string()]);
+            i += 3;
+            continue;
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// Verbs whose object may be followed by "there" meaning "at the place
+/// just named" ("look for the grey part there").
+const FIND_OR_TAKE: [&str; 13] = [
+    "find", "look", "locate", "search", "seek", "spot", "pick", "grab", "fetch", "collect",
+    "retrieve", "lift", "grasp",
+];
+
+/// "… and look for the grey part there" → "… the grey part at there": a
+/// "there" right after the object of a clause that finds or takes it, at
+/// the clause's end, is where the object is (the place named before).
+fn there_after_object(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 1;
+    while i < toks.len() {
+        let end = toks.get(i + 1).is_none_or(|n| joiner(n));
+        let after_noun = !lexicon::in_class(&toks[i - 1], Class::Prepositions)
+            && !lexicon::in_class(&toks[i - 1], Class::MotionPreps)
+            && !grammar_verb(&toks[i - 1]);
+        if toks[i] == "there" && end && after_noun {
+            let verb = toks[..i]
+                .iter()
+                .rev()
+                .take_while(|w| !joiner(w))
+                .find(|w| grammar_verb(w));
+            if verb.is_some_and(|w| FIND_OR_TAKE.contains(&w.as_str())) {
+                toks.insert(i, "at".into());
+                i += 1;
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// Where each clause starts: the first word and every word after a joiner.
+fn clause_start(toks: &[String], i: usize) -> bool {
+    i == 0 || joiner(&toks[i - 1])
+}
+
+/// "the red cup needs to go to …" → "bring the red cup to …".
+fn object_first(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(toks.len() + 1);
+    let mut i = 0;
+    'words: while i < toks.len() {
+        if clause_start(&toks, i) && !grammar_verb(&toks[i]) {
+            // The object phrase: up to eight words without a verb or a
+            // joiner, naming something, then a modal.
+            let mut m = i;
+            while m < toks.len() && m - i < 8 && !MODALS.contains(&toks[m].as_str()) {
+                if grammar_verb(&toks[m]) || joiner(&toks[m]) {
+                    break;
+                }
+                m += 1;
+            }
+            let named = toks[i..m].iter().any(|w| thing_word(w, v));
+            if m > i && m < toks.len() && MODALS.contains(&toks[m].as_str()) && named {
+                let is = matches!(toks[m].as_str(), "is" | "are");
+                let mut k = m + 1;
+                if toks.get(k).is_some_and(|w| w == "got") {
+                    k += 1;
+                }
+                let to = toks.get(k).is_some_and(|w| w == "to");
+                if to {
+                    k += 1;
+                }
+                let modal = toks[m].as_str();
+                let object = toks[i..m].iter().any(|w| v.object_kind(w).is_some());
+                let where_to =
+                    |j: usize| toks.get(j).is_some_and(|w| WHERE_TO.contains(&w.as_str()));
+                let verb = match toks.get(k).map(String::as_str) {
+                    // Shorthand, no verb at all: "red cup to kitchen pls",
+                    // "bottle -> inspection bay" (an object, then where).
+                    _ if matches!(modal, "to" | "onto") && object && shorthand(&toks, i, m) => {
+                        Some(("bring", m))
+                    }
+                    _ if matches!(modal, "to" | "onto") => None,
+                    // "the red cube goes on shelf b", "belongs in the kitchen"
+                    _ if matches!(modal, "goes" | "go" | "belongs" | "belong") => {
+                        (object && where_to(m + 1)).then_some(("bring", m + 1))
+                    }
+                    // "… needs to go to", "… has to get to", "… should go to"
+                    Some("go" | "get") if to || matches!(modal, "should" | "must") => {
+                        Some(("bring", k + 1))
+                    }
+                    // "the blue box should be on shelf a"
+                    Some("be") if object && !is && where_to(k + 1) => Some(("bring", k + 1)),
+                    // "… has to be brought to", "… is to be moved"
+                    Some("be" | "get") if to || !is => toks
+                        .get(k + 1)
+                        .and_then(|p| participle_verb(p))
+                        .map(|v| (v, k + 2)),
+                    // "… needs moving"
+                    Some(p) if !to && !is && p.ends_with("ing") => verb_stem(p).map(|v| (v, k + 1)),
+                    _ => None,
+                };
+                if let Some((verb, rest)) = verb {
+                    out.push(verb.to_string());
+                    out.extend(toks[i..m].iter().cloned());
+                    out.extend(toks[rest..].iter().cloned());
+                    // The clauses after it are read as written.
+                    i = toks.len();
+                    continue 'words;
+                }
+            }
+        }
+        out.push(toks[i].clone());
+        i += 1;
+    }
+    out
+}
+
+/// Whether the words from `i` are an object, then `to` at `m`, then
+/// where, and nothing else in the clause ("red cup to kitchen pls").
+fn shorthand(toks: &[String], i: usize, m: usize) -> bool {
+    let linked = toks[m - 1..=m]
+        .iter()
+        .any(|w| matches!(w.as_str(), "next" | "close" | "due"));
+    let clause = toks[m..].iter().take_while(|w| !joiner(w));
+    // After "and" an object is more likely one of a list ("bring both
+    // books and the cup to the table").
+    let own_clause = i == 0 || toks[i - 1] != "and";
+    own_clause
+        && !linked
+        && !toks[i..m].iter().any(|w| w == "from")
+        && clause.clone().all(|w| {
+            !grammar_verb(w) && !(MODALS.contains(&w.as_str()) && !WHERE_TO.contains(&w.as_str()))
+        })
+}
+
+/// "make sure the kitchen door is closed" → "close the kitchen door";
+/// "make sure the cup is on the table" → "bring the cup on the table".
+fn make_sure(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let Some(i) = toks
+        .windows(2)
+        .position(|w| w[0] == "make" && w[1] == "sure")
+    else {
+        return toks;
+    };
+    let Some(m) = toks[i + 2..]
+        .iter()
+        .take(8)
+        .position(|w| matches!(w.as_str(), "is" | "are" | "gets" | "get"))
+        .map(|m| m + i + 2)
+    else {
+        return toks;
+    };
+    let np = &toks[i + 2..m];
+    if np.is_empty() || !np.iter().any(|w| thing_word(w, v)) {
+        return toks;
+    }
+    let state = toks.get(m + 1).map(String::as_str);
+    let (verb, rest) = match state {
+        Some("closed" | "shut") => ("close", m + 2),
+        Some("open" | "opened") => ("open", m + 2),
+        Some(w) if WHERE_TO.contains(&w) => ("bring", m + 1),
+        _ => return toks,
+    };
+    let mut out: Vec<String> = toks[..i].to_vec();
+    out.push(verb.into());
+    out.extend(np.iter().cloned());
+    out.extend(toks[rest..].iter().cloned());
+    out
+}
+
+/// "bring the crate moved to …" → "move the crate to …"; "get the
+/// warehouse organized" → "organize the warehouse".
+fn participles(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut i = 0;
+    while i < toks.len() {
+        if matches!(toks[i].as_str(), "bring" | "get" | "have" | "want" | "need") {
+            let mut p = i + 1;
+            while p < toks.len() && p - i <= 8 {
+                let w = toks[p].as_str();
+                if joiner(w) || grammar_verb(w) {
+                    break;
+                }
+                if w != "put" && participle_verb(w).is_some() {
+                    break;
+                }
+                p += 1;
+            }
+            let verb = toks
+                .get(p)
+                .filter(|w| *w != "put")
+                .and_then(|w| participle_verb(w));
+            let named = toks[i + 1..p.min(toks.len())]
+                .iter()
+                .any(|w| thing_word(w, v));
+            if let (Some(verb), true) = (verb, named && p > i + 1) {
+                let np: Vec<String> = toks[i + 1..p].to_vec();
+                let mut next = vec![verb.to_string()];
+                next.extend(np);
+                toks.splice(i..=p, next);
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// "bring someone to check on rack a" → "check on rack a".
+fn agents(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 0;
+    while i < toks.len() {
+        if matches!(
+            toks[i].as_str(),
+            "bring" | "get" | "have" | "need" | "want" | "ask" | "tell" | "send"
+        ) {
+            if let Some(a) = AGENTS.iter().find(|a| at(&toks, i + 1, a)) {
+                let to = i + 1 + a.len();
+                let verb = toks.get(to + 1).is_some_and(|w| grammar_verb(w));
+                if toks.get(to).is_some_and(|w| w == "to") && verb {
+                    toks.drain(i..=to);
+                    continue;
+                }
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// Nouns of a fleet template's work, as needed ("we need a full stock
+/// count of rack c", "I want an inspection of the products").
+const TASK_NOUNS: [&str; 6] = [
+    "inventory",
+    "stocktake",
+    "inspection",
+    "quality",
+    "assembly",
+    "catalogue",
+];
+
+/// "(we need →) bring a full inventory of rack c" → "do inventory of rack
+/// c": a need of a template's work is the work.
+fn need_task(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 0;
+    while i < toks.len() {
+        if toks[i] == "bring" {
+            let mut n = i + 1;
+            while toks.get(n).is_some_and(|w| {
+                matches!(w.as_str(), "a" | "an" | "the" | "new" | "complete")
+                    || LOOK_ADJECTIVES.contains(&w.as_str())
+            }) {
+                n += 1;
+            }
+            if toks
+                .get(n)
+                .is_some_and(|w| TASK_NOUNS.contains(&w.as_str()))
+            {
+                toks.splice(i..n, ["do".to_string()]);
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// "give the packing station a quick once-over" → "inspect the packing
+/// station".
+fn once_over(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut i = 0;
+    while i < toks.len() {
+        if toks[i] == "give" {
+            let mut a = i + 1;
+            while a < toks.len() && a - i <= 8 && !matches!(toks[a].as_str(), "a" | "an") {
+                a += 1;
+            }
+            let mut n = a + 1;
+            while toks
+                .get(n)
+                .is_some_and(|w| LOOK_ADJECTIVES.contains(&w.as_str()))
+            {
+                n += 1;
+            }
+            let look = LOOKS.iter().find(|l| at(&toks, n, l));
+            let named = toks[i + 1..a.min(toks.len())]
+                .iter()
+                .any(|w| thing_word(w, v));
+            if let (Some(l), true) = (look, a < toks.len() && a > i + 1 && named) {
+                let mut next = vec!["inspect".to_string()];
+                next.extend(toks[i + 1..a].iter().cloned());
+                toks.splice(i..n + l.len(), next);
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// "replenish rack c with part 2" → "bring part 2 to rack c".
+fn stock(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let Some(i) = toks.iter().position(|w| STOCK_VERBS.contains(&w.as_str())) else {
+        return toks;
+    };
+    let Some(w) = toks[i..].iter().position(|w| w == "with").map(|w| w + i) else {
+        return toks;
+    };
+    let end = toks[w..]
+        .iter()
+        .position(|t| joiner(t))
+        .map_or(toks.len(), |e| e + w);
+    let place = &toks[i + 1..w];
+    let goods = &toks[w + 1..end];
+    let is_place = place.iter().any(|p| v.scenario_words().contains(p))
+        && !place.iter().any(|p| v.object_kind(p).is_some());
+    if !is_place || goods.is_empty() || w - i > 6 {
+        return toks;
+    }
+    let mut out: Vec<String> = toks[..i].to_vec();
+    out.push("bring".into());
+    out.extend(goods.iter().cloned());
+    out.push("to".into());
+    out.extend(place.iter().cloned());
+    out.extend(toks[end..].iter().cloned());
+    out
+}
