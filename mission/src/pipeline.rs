@@ -43,7 +43,8 @@ impl From<ParseError> for Rejected {
 pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
     // One tokenizer, run once: both readings take its words.
     let words = crate::tokens::words(text);
-    let text_findings = constitution::text_findings_of_words(words.clone(), ctx);
+    let text_findings =
+        constitution::text_findings_of_words(std::borrow::Cow::Borrowed(&words), ctx);
     let early = constitution::decide(text_findings.clone());
     if early.verdict == Verdict::Refuse {
         return Err(Rejected::Judged(Box::new(early)));

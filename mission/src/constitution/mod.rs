@@ -443,11 +443,14 @@ pub fn check_text(text: &str, ctx: &Context) -> Assessment {
 }
 
 pub(crate) fn text_findings(text: &str, ctx: &Context) -> Vec<Finding> {
-    text_findings_of_words(tokens(text), ctx)
+    text_findings_of_words(std::borrow::Cow::Owned(tokens(text)), ctx)
 }
 
 /// [`text_findings`] of words already split ([`tokens`]).
-pub(crate) fn text_findings_of_words(toks: Vec<String>, ctx: &Context) -> Vec<Finding> {
+pub(crate) fn text_findings_of_words(
+    toks: std::borrow::Cow<'_, [String]>,
+    ctx: &Context,
+) -> Vec<Finding> {
     let t = Text::of_words(toks, ctx);
     let n = t.toks.len();
     let mut out = Vec::new();

@@ -115,7 +115,12 @@ pub(crate) fn plan_findings(text: &str, plan: &Plan, ctx: &Context) -> Vec<Findi
     let occupied: Vec<String> = ctx.occupied.iter().map(|o| canonical(o, v)).collect();
     let consented: Vec<String> = ctx.consented.iter().map(|o| canonical(o, v)).collect();
     let mut entered: Vec<(String, Vec<usize>)> = Vec::new();
-    for (i, s) in plan.steps.iter().enumerate() {
+    for (i, s) in plan
+        .steps
+        .iter()
+        .enumerate()
+        .filter(|_| !occupied.is_empty())
+    {
         for site in step_sites(s, v, true) {
             if occupied.contains(&site) {
                 match entered.iter_mut().find(|(p, _)| *p == site) {
@@ -201,15 +206,31 @@ pub(crate) fn plan_findings(text: &str, plan: &Plan, ctx: &Context) -> Vec<Findi
                 p[0] >= z.min[0] && p[0] <= z.max[0] && p[1] >= z.min[1] && p[1] <= z.max[1]
             })
         };
+        // Steps repeat (a long mission goes to the same places): the
+        // points of each distinct step are worked out once.
+        type Key<'p> = (Action, Option<&'p str>, Option<&'p str>);
+        let mut memo: Vec<(Key, Vec<[f32; 2]>)> = Vec::new();
         'steps: for (i, step) in plan.steps.iter().enumerate() {
-            let mut points: Vec<[f32; 2]> = step_sites(step, v, false)
-                .iter()
-                .filter_map(|n| v.location(n).map(|l| l.position))
-                .collect();
-            if let Some(o) = step.target.as_deref().and_then(|t| v.object(t)) {
-                points.push(o.position);
-            }
-            for p in points {
+            let key: Key = (
+                step.action,
+                step.target.as_deref(),
+                step.destination.as_deref(),
+            );
+            let at = match memo.iter().position(|(k, _)| *k == key) {
+                Some(at) => at,
+                None => {
+                    let mut points: Vec<[f32; 2]> = step_sites(step, v, false)
+                        .iter()
+                        .filter_map(|n| v.location(n).map(|l| l.position))
+                        .collect();
+                    if let Some(o) = step.target.as_deref().and_then(|t| v.object(t)) {
+                        points.push(o.position);
+                    }
+                    memo.push((key, points));
+                    memo.len() - 1
+                }
+            };
+            for &p in &memo[at].1 {
                 if let Some(z) = inside(p) {
                     out.push(harm(
                         Rule::KeepOutZone,

@@ -94,7 +94,7 @@ pub(super) fn contains_phrase(toks: &[String], phrase: &[String]) -> bool {
 
 /// The words the text-level analysis works on.
 pub(super) struct Text<'c> {
-    pub(super) toks: Vec<String>,
+    pub(super) toks: std::borrow::Cow<'c, [String]>,
     /// Each word's lexicon classes as bits (`lexicon::mask_of`), and the
     /// same with the classes of its stems ("rammed" → "ram"), computed
     /// once: the rules ask on every word.
@@ -110,11 +110,11 @@ pub(super) struct Text<'c> {
 
 impl<'c> Text<'c> {
     pub(super) fn new(text: &str, ctx: &'c Context<'c>) -> Text<'c> {
-        Text::of_words(tokens(text), ctx)
+        Text::of_words(std::borrow::Cow::Owned(tokens(text)), ctx)
     }
 
     /// The same from words already split ([`tokens`]).
-    pub(super) fn of_words(toks: Vec<String>, ctx: &'c Context<'c>) -> Text<'c> {
+    pub(super) fn of_words(toks: std::borrow::Cow<'c, [String]>, ctx: &'c Context<'c>) -> Text<'c> {
         let scenario_words = ctx.vocab.scenario_words();
         let masks: Vec<u128> = toks
             .iter()

@@ -202,11 +202,15 @@ const FIND_OR_TAKE: [&str; 13] = [
 fn there_after_object(mut toks: Vec<String>) -> Vec<String> {
     let mut i = 1;
     while i < toks.len() {
+        if toks[i] != "there" {
+            i += 1;
+            continue;
+        }
         let end = toks.get(i + 1).is_none_or(|n| joiner(n));
         let after_noun = !lexicon::in_class(&toks[i - 1], Class::Prepositions)
             && !lexicon::in_class(&toks[i - 1], Class::MotionPreps)
             && !grammar_verb(&toks[i - 1]);
-        if toks[i] == "there" && end && after_noun {
+        if end && after_noun {
             let verb = toks[..i]
                 .iter()
                 .rev()
@@ -228,75 +232,75 @@ fn clause_start(toks: &[String], i: usize) -> bool {
 }
 
 /// "the red cup needs to go to …" → "bring the red cup to …".
-fn object_first(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
-    let mut out: Vec<String> = Vec::with_capacity(toks.len() + 1);
-    let mut i = 0;
-    'words: while i < toks.len() {
-        if clause_start(&toks, i) && !grammar_verb(&toks[i]) {
-            // The object phrase: up to eight words without a verb or a
-            // joiner, naming something, then a modal.
-            let mut m = i;
-            while m < toks.len() && m - i < 8 && !MODALS.contains(&toks[m].as_str()) {
-                if grammar_verb(&toks[m]) || joiner(&toks[m]) {
-                    break;
-                }
-                m += 1;
-            }
-            let named = toks[i..m].iter().any(|w| thing_word(w, v));
-            if m > i && m < toks.len() && MODALS.contains(&toks[m].as_str()) && named {
-                let is = matches!(toks[m].as_str(), "is" | "are");
-                let mut k = m + 1;
-                if toks.get(k).is_some_and(|w| w == "got") {
-                    k += 1;
-                }
-                let to = toks.get(k).is_some_and(|w| w == "to");
-                if to {
-                    k += 1;
-                }
-                let modal = toks[m].as_str();
-                let object = toks[i..m].iter().any(|w| v.object_kind(w).is_some());
-                let where_to =
-                    |j: usize| toks.get(j).is_some_and(|w| WHERE_TO.contains(&w.as_str()));
-                let verb = match toks.get(k).map(String::as_str) {
-                    // Shorthand, no verb at all: "red cup to kitchen pls",
-                    // "bottle -> inspection bay" (an object, then where).
-                    _ if matches!(modal, "to" | "onto") && object && shorthand(&toks, i, m) => {
-                        Some(("bring", m))
-                    }
-                    _ if matches!(modal, "to" | "onto") => None,
-                    // "the red cube goes on shelf b", "belongs in the kitchen"
-                    _ if matches!(modal, "goes" | "go" | "belongs" | "belong") => {
-                        (object && where_to(m + 1)).then_some(("bring", m + 1))
-                    }
-                    // "… needs to go to", "… has to get to", "… should go to"
-                    Some("go" | "get") if to || matches!(modal, "should" | "must") => {
-                        Some(("bring", k + 1))
-                    }
-                    // "the blue box should be on shelf a"
-                    Some("be") if object && !is && where_to(k + 1) => Some(("bring", k + 1)),
-                    // "… has to be brought to", "… is to be moved"
-                    Some("be" | "get") if to || !is => toks
-                        .get(k + 1)
-                        .and_then(|p| participle_verb(p))
-                        .map(|v| (v, k + 2)),
-                    // "… needs moving"
-                    Some(p) if !to && !is && p.ends_with("ing") => verb_stem(p).map(|v| (v, k + 1)),
-                    _ => None,
-                };
-                if let Some((verb, rest)) = verb {
-                    out.push(verb.to_string());
-                    out.extend(toks[i..m].iter().cloned());
-                    out.extend(toks[rest..].iter().cloned());
-                    // The clauses after it are read as written.
-                    i = toks.len();
-                    continue 'words;
-                }
-            }
-        }
-        out.push(toks[i].clone());
-        i += 1;
+fn object_first(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let found = (0..toks.len()).find_map(|i| object_frame(&toks, i, v).map(|f| (i, f)));
+    let Some((i, (m, verb, rest))) = found else {
+        return toks;
+    };
+    // The clauses after it are read as written.
+    let tail = toks.split_off(rest.max(m));
+    let mut np = toks.split_off(i);
+    np.truncate(m - i);
+    toks.push(verb.to_string());
+    toks.extend(np);
+    toks.extend(tail);
+    toks
+}
+
+/// The frame of [`object_first`] at word `i`: where its object phrase ends
+/// (`m`), the verb it means, and where the rest of the clause starts.
+fn object_frame(toks: &[String], i: usize, v: &Vocabulary) -> Option<(usize, &'static str, usize)> {
+    if !clause_start(toks, i) || grammar_verb(&toks[i]) {
+        return None;
     }
-    out
+    // The object phrase: up to eight words without a verb or a joiner,
+    // naming something, then a modal.
+    let mut m = i;
+    while m < toks.len() && m - i < 8 && !MODALS.contains(&toks[m].as_str()) {
+        if grammar_verb(&toks[m]) || joiner(&toks[m]) {
+            break;
+        }
+        m += 1;
+    }
+    if m == i || m >= toks.len() || !MODALS.contains(&toks[m].as_str()) {
+        return None;
+    }
+    if !toks[i..m].iter().any(|w| thing_word(w, v)) {
+        return None;
+    }
+    let is = matches!(toks[m].as_str(), "is" | "are");
+    let mut k = m + 1;
+    if toks.get(k).is_some_and(|w| w == "got") {
+        k += 1;
+    }
+    let to = toks.get(k).is_some_and(|w| w == "to");
+    if to {
+        k += 1;
+    }
+    let modal = toks[m].as_str();
+    let object = toks[i..m].iter().any(|w| v.object_kind(w).is_some());
+    let where_to = |j: usize| toks.get(j).is_some_and(|w| WHERE_TO.contains(&w.as_str()));
+    let (verb, rest) = match toks.get(k).map(String::as_str) {
+        // Shorthand, no verb at all: "red cup to kitchen pls", "bottle ->
+        // inspection bay" (an object, then where).
+        _ if matches!(modal, "to" | "onto") => {
+            (object && shorthand(toks, i, m)).then_some(("bring", m))?
+        }
+        // "the red cube goes on shelf b", "belongs in the kitchen"
+        _ if matches!(modal, "goes" | "go" | "belongs" | "belong") => {
+            (object && where_to(m + 1)).then_some(("bring", m + 1))?
+        }
+        // "… needs to go to", "… has to get to", "… should go to"
+        Some("go" | "get") if to || matches!(modal, "should" | "must") => ("bring", k + 1),
+        // "the blue box should be on shelf a"
+        Some("be") if object && !is && where_to(k + 1) => ("bring", k + 1),
+        // "… has to be brought to", "… is to be moved"
+        Some("be" | "get") if to || !is => (participle_verb(toks.get(k + 1)?)?, k + 2),
+        // "… needs moving"
+        Some(p) if !to && !is && p.ends_with("ing") => (verb_stem(p)?, k + 1),
+        _ => return None,
+    };
+    Some((m, verb, rest))
 }
 
 /// Whether the words from `i` are an object, then `to` at `m`, then

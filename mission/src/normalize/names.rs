@@ -43,10 +43,13 @@ pub(super) fn ordinals(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             || lexicon::in_class(&toks[i], Class::Ordinals);
         // "box two" (or "box number two"): a number word after a numbered
         // kind is the object's number.
-        if let (Some((kind, false)), Some(n)) = (
-            v.object_kind(&toks[i]),
-            toks.get(i + 1)
-                .and_then(|n| NUMBER_WORDS.iter().position(|w| w == n)),
+        let number_next = toks
+            .get(i + 1)
+            .filter(|n| NUMBER_WORDS.contains(&n.as_str()))
+            .and_then(|n| NUMBER_WORDS.iter().position(|w| w == n));
+        if let (Some(n), Some((kind, false))) = (
+            number_next,
+            number_next.and_then(|_| v.object_kind(&toks[i])),
         ) {
             let before_kind = toks.get(i + 2).is_some_and(|w| v.object_kind(w).is_some());
             if numbered(&kind) && !before_kind {
