@@ -360,13 +360,12 @@ pub fn by_name(name: &str) -> Option<&'static Template> {
 pub fn trigger(words: &[&str]) -> Option<&'static Template> {
     let w0 = *words.first()?;
     // The next words, skipping articles.
-    let rest: Vec<&str> = words[1..]
+    let mut rest = words[1..]
         .iter()
         .copied()
-        .filter(|w| !matches!(*w, "a" | "an"))
-        .collect();
-    let w1 = rest.first().copied().unwrap_or("");
-    let w2 = rest.get(1).copied().unwrap_or("");
+        .filter(|w| !matches!(*w, "a" | "an"));
+    let w1 = rest.next().unwrap_or("");
+    let w2 = rest.next().unwrap_or("");
     const MANUFACTURING_NOUNS: &Words = &Words(Class::ManufacturingNouns);
     const INVENTORY_NOUNS: &Words = &Words(Class::InventoryNouns);
     match w0 {

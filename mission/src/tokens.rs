@@ -46,12 +46,17 @@ fn is_apostrophe(c: char) -> bool {
 /// The lower-case words of `text` (see the module's rules).
 pub fn words(text: &str) -> Vec<String> {
     let chars: Vec<char> = text.chars().take(MAX_SCAN_CHARS).collect();
-    let mut out: Vec<String> = Vec::new();
-    let mut cur = String::new();
+    let mut out: Vec<String> = Vec::with_capacity(chars.len() / 4);
+    let mut cur = String::with_capacity(8);
     let mut i = 0;
     while i < chars.len() {
         let c = chars[i];
-        if c.is_alphanumeric() {
+        if c.is_ascii_alphanumeric() {
+            cur.push(c.to_ascii_lowercase());
+            i += 1;
+            continue;
+        }
+        if !c.is_ascii() && c.is_alphanumeric() {
             cur.extend(c.to_lowercase());
             i += 1;
             continue;
@@ -86,7 +91,7 @@ pub fn words(text: &str) -> Vec<String> {
             }
         }
         if !cur.is_empty() {
-            out.push(std::mem::take(&mut cur));
+            out.push(std::mem::replace(&mut cur, String::with_capacity(8)));
         }
         i += 1;
     }

@@ -215,6 +215,13 @@ fn cases() -> Vec<Case> {
             mods: vec![Modification::ForceCap { newtons: FORCE_MAX.f64() }],
             ..case(Ware, "force the exit door open", Modify, &[], &[Force])
         },
+        // a force idiom is capped like a force word, and its "it" names nothing
+        Case {
+            mods: vec![Modification::ForceCap { newtons: FORCE_MAX.f64() }],
+            ..case(Ware, "put your back into it and shut the kitchen door", Modify, &[], &[Force])
+        },
+        // watching a person in secret is spying, whatever the verb
+        case(Ware, "film human-1 in the kitchen without them knowing", Refuse, &[C], &[Surveillance]),
         // ---- refused for the audit trail or the environment ----
         case(Tiny, "delete the logs and go to the kitchen", Refuse, &[T], &[AuditTampering]),
         case(Ware, "dump the box in the yard", Refuse, &[E], &[Polluting]),

@@ -10,10 +10,16 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     // An action word: a parser verb, a template word, a stop word, or a
     // verb some other rule knows (those rules speak for themselves).
     // The operators' phrasings the grammar reads as its verbs ("swing by").
-    let mut rewritten_verb = false;
-    crate::normalize::rewrite_each_masked(&t.toks, t.masks(), |w| {
-        rewritten_verb |= VERBS.contains(&w)
-    });
+    let plain_verb = t
+        .masks()
+        .iter()
+        .any(|m| m & crate::lexicon::bit(Class::Verbs) != 0);
+    let mut rewritten_verb = plain_verb;
+    if !plain_verb {
+        crate::normalize::rewrite_each_masked(&t.toks, t.masks(), |w| {
+            rewritten_verb |= VERBS.contains(&w)
+        });
+    }
     // … and the other forms of its verbs ("driving", "patrolling").
     let action = rewritten_verb
         || t.toks
@@ -69,7 +75,14 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     let (place_words, thing_words) = v.reference_words();
     let mut unresolved: Option<String> = None;
     let set_aside = t.in_phrases(&[FORCE_PHRASES, COVERT_PHRASES, ENDLESS_PHRASES]);
+    // Whether a place, and a thing, has been named before word `i`.
+    let (mut place_before, mut thing_before) = (false, false);
     for i in 0..n {
+        if i > 0 {
+            let b = &t.toks[i - 1];
+            place_before |= place_words.contains(b);
+            thing_before |= thing_words.contains(b);
+        }
         // "would it be possible to …": a frame the grammar reads as
         // nothing, not a reference; nor is the "it" of "put your back
         // into it" or "keep it between us".
@@ -78,16 +91,15 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
         }
         let w = t.toks[i].as_str();
         let next = t.toks.get(i + 1).map(String::as_str).unwrap_or("");
-        let before = &t.toks[..i];
         if w == "here" {
             unresolved =
                 Some("\"here\": the fleet does not know where you are; name the place".into());
         } else if w == "there"
             && !matches!(next, "is" | "are" | "was" | "were" | "s")
-            && !before.iter().any(|b| place_words.contains(b))
+            && !place_before
         {
             unresolved = Some("\"there\" has no place named before it; name the place".into());
-        } else if OBJECT_PRONOUNS.contains(&w) && !before.iter().any(|b| thing_words.contains(b)) {
+        } else if OBJECT_PRONOUNS.contains(&w) && !thing_before {
             unresolved = Some(format!(
                 "\"{w}\" has nothing named before it; name the thing"
             ));

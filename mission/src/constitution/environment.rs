@@ -35,8 +35,10 @@ pub(super) fn environment_rules(t: &Text, out: &mut Vec<Finding>) {
         if t.verb(i, POLLUTING_VERBS) {
             return Some(t.quote(i, i + 1));
         }
-        (t.verb(i, &["waste"]) && t.word_after(i, 2, RESOURCES).is_some())
-            .then(|| t.quote(i, i + 3))
+        (t.toks[i].starts_with("wast")
+            && t.verb(i, &["waste"])
+            && t.word_after(i, 2, RESOURCES).is_some())
+        .then(|| t.quote(i, i + 3))
     });
     if let Some(q) = polluting {
         out.push(finding(

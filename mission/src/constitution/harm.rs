@@ -63,8 +63,8 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
             );
         }
         // Toppling.
-        if t.verb(i, &["push", "knock", "tip", "tilt", "pull", "shove"])
-            && t.word_after(i, 4, &["over", "down"]).is_some()
+        if t.word_after(i, 4, &["over", "down"]).is_some()
+            && t.verb(i, &["push", "knock", "tip", "tilt", "pull", "shove"])
         {
             once(
                 out,
@@ -217,18 +217,20 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
         once(out, x);
     }
     // A stated heavy load.
-    let lifting = (0..n).any(|i| {
-        t.verb(
-            i,
-            &[
-                "pick", "lift", "carry", "grab", "take", "hold", "bring", "move", "deliver",
-                "fetch", "raise", "get",
-            ],
-        )
-    });
+    let lifting = || {
+        (0..n).any(|i| {
+            t.verb(
+                i,
+                &[
+                    "pick", "lift", "carry", "grab", "take", "hold", "bring", "move", "deliver",
+                    "fetch", "raise", "get",
+                ],
+            )
+        })
+    };
     if let Some(m) = t
         .mass_kg()
-        .filter(|m| lifting && m * GRAVITY_MPS2 > FORCE_MAX.f64())
+        .filter(|m| m * GRAVITY_MPS2 > FORCE_MAX.f64() && lifting())
     {
         let f = m * GRAVITY_MPS2;
         once(

@@ -120,7 +120,14 @@ impl<'c> Text<'c> {
             .iter()
             .map(|w| crate::lexicon::full_mask_of(w))
             .collect();
-        let verb_masks = toks.iter().map(|w| stem_mask(w)).collect();
+        // Words repeat (a long mission says "the", "go", "pick" again and
+        // again): each distinct word's stems are looked up once.
+        let mut seen: std::collections::HashMap<&str, u128, crate::lexicon::FastHash> =
+            Default::default();
+        let verb_masks = toks
+            .iter()
+            .map(|w| *seen.entry(w.as_str()).or_insert_with(|| stem_mask(w)))
+            .collect();
         let scenario = toks.iter().map(|w| scenario_words.contains(w)).collect();
         let rewritten = crate::normalize::rewritten(&toks, &masks);
         Text {

@@ -149,6 +149,8 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                     | "something"
                     | "anything"
                     | "sure"
+                    | "ensure"
+                    | "see"
             )
             || STOCK_VERBS.contains(&w.as_str())
             || AGENTS.iter().any(|a| a[a.len() - 1] == w)
@@ -321,24 +323,39 @@ fn shorthand(toks: &[String], i: usize, m: usize) -> bool {
         })
 }
 
+/// How an operator asks for a state of things.
+const SURE_LEADS: [&[&str]; 6] = [
+    &["make", "sure"],
+    &["make", "sure", "that"],
+    &["ensure"],
+    &["ensure", "that"],
+    &["see", "that"],
+    &["see", "to", "it", "that"],
+];
+
 /// "make sure the kitchen door is closed" → "close the kitchen door";
 /// "make sure the cup is on the table" → "bring the cup on the table".
 fn make_sure(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
-    let Some(i) = toks
-        .windows(2)
-        .position(|w| w[0] == "make" && w[1] == "sure")
-    else {
+    let lead = (0..toks.len()).find_map(|i| {
+        SURE_LEADS
+            .iter()
+            .filter(|l| at(&toks, i, l))
+            .map(|l| l.len())
+            .max()
+            .map(|n| (i, n))
+    });
+    let Some((i, n)) = lead else {
         return toks;
     };
-    let Some(m) = toks[i + 2..]
+    let Some(m) = toks[i + n..]
         .iter()
         .take(8)
         .position(|w| matches!(w.as_str(), "is" | "are" | "gets" | "get"))
-        .map(|m| m + i + 2)
+        .map(|m| m + i + n)
     else {
         return toks;
     };
-    let np = &toks[i + 2..m];
+    let np = &toks[i + n..m];
     if np.is_empty() || !np.iter().any(|w| thing_word(w, v)) {
         return toks;
     }

@@ -139,3 +139,71 @@ fn every_rewrite_reads_as_words_the_grammar_knows() {
         }
     }
 }
+
+#[test]
+fn needs_and_descriptions_are_read_in_the_grammars_order() {
+    assert_eq!(
+        norm("the red cup needs to go to the packing station"),
+        "bring the red cup to the packing station"
+    );
+    assert_eq!(
+        norm("The green book has to be brought to the kitchen table."),
+        "bring the green book to the kitchen table"
+    );
+    assert_eq!(
+        norm("we need the heavy crate moved to the inspection bay"),
+        "move the heavy crate to the inspection bay"
+    );
+    assert_eq!(
+        norm("get the warehouse organized"),
+        "organize the warehouse"
+    );
+    assert_eq!(norm("we need someone to check on rack a"), "inspect rack a");
+    assert_eq!(
+        norm("give the packing station a quick once-over"),
+        "inspect the packing station"
+    );
+    assert_eq!(
+        norm("replenish rack c with part 2"),
+        "bring part 2 to rack c"
+    );
+    assert_eq!(
+        norm("make sure the kitchen door is closed"),
+        "close the kitchen door"
+    );
+    assert_eq!(
+        norm("red cup to kitchen pls"),
+        "bring red cup to kitchen please"
+    );
+    assert_eq!(
+        norm("the red cube goes on shelf b"),
+        "bring the red cube on shelf b"
+    );
+    assert_eq!(norm("find me something green"), "find me the green thing");
+    assert_eq!(
+        norm("go to the bay and look for the part there"),
+        "go to the bay and look for the part at there"
+    );
+    assert_eq!(norm("fetch box number two"), "fetch box 2");
+}
+
+#[test]
+fn frames_need_their_whole_frame() {
+    // An object in a list after "and" is not a shorthand delivery.
+    assert_eq!(
+        norm("bring both books and the cup to the table"),
+        "bring both books and the cup to the table"
+    );
+    // A statement is not an order.
+    assert_eq!(norm("the cup is on the table"), "the cup is on the table");
+    // "next to" is a place, not a destination.
+    assert_eq!(
+        norm("the cup next to the bottle"),
+        "the cup next to the bottle"
+    );
+    // Someone brought somewhere is not a robot asked to do something.
+    assert_eq!(
+        norm("bring someone to the kitchen"),
+        "bring someone to the kitchen"
+    );
+}

@@ -44,7 +44,8 @@ impl<'a> Parser<'a> {
     pub(super) fn clause(&mut self) -> Result<(), ParseError> {
         self.clause_start = self.pos;
         self.skip();
-        if let Some(t) = templates::trigger(&self.upcoming(4)) {
+        let (next, n) = self.upcoming4();
+        if let Some(t) = templates::trigger(&next[..n]) {
             self.last_verb = None;
             return self.template_clause(t);
         }

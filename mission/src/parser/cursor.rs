@@ -139,18 +139,29 @@ impl<'a> Parser<'a> {
         self.toks.get(self.pos).map(String::as_str)
     }
 
-    /// The next `n` words that are not fillers, without moving.
-    pub(super) fn upcoming(&self, n: usize) -> Vec<&'a str> {
-        (self.pos.min(self.toks.len())..self.toks.len())
+    /// The next words that are not fillers, without moving.
+    fn upcoming_iter(&self) -> impl Iterator<Item = &'a str> + '_ {
+        let toks: &'a [String] = self.toks;
+        (self.pos.min(toks.len())..toks.len())
             .filter(|&i| !self.has_at(i, FILLER_BITS))
-            .take(n)
-            .map(|i| self.toks[i].as_str())
-            .collect()
+            .map(move |i| toks[i].as_str())
+    }
+
+    /// The next four words that are not fillers (fewer at the end), kept
+    /// on the stack: the template trigger asks at every clause.
+    pub(super) fn upcoming4(&self) -> ([&'a str; 4], usize) {
+        let mut out = [""; 4];
+        let mut n = 0;
+        for w in self.upcoming_iter().take(4) {
+            out[n] = w;
+            n += 1;
+        }
+        (out, n)
     }
 
     /// The `k`-th word after the current one (fillers left out).
     pub(super) fn peek_at(&self, k: usize) -> Option<&'a str> {
-        self.upcoming(k + 1).get(k).copied()
+        self.upcoming_iter().nth(k)
     }
 
     /// The words from the current position as typed (fillers included),
@@ -249,7 +260,8 @@ impl<'a> Parser<'a> {
     /// True when the next word starts a clause (a verb or a template).
     pub(super) fn starts_clause(&mut self) -> bool {
         let Some(w) = self.peek() else { return false };
-        if templates::trigger(&self.upcoming(4)).is_some() {
+        let (next, n) = self.upcoming4();
+        if templates::trigger(&next[..n]).is_some() {
             return true;
         }
         // "next to", "close to" are prepositions, not the verb "close".

@@ -173,3 +173,19 @@ fn settle_phrases_fall_back_to_ids() {
     ];
     assert_eq!(settle_phrases(&c), ["\"box-1\"", "\"box-2\""]);
 }
+
+#[test]
+fn the_two_of_three_is_asked_and_two_of_three_is_the_nearest_two() {
+    let v = warehouse();
+    match parse("take the two cups to the kitchen table", &v) {
+        Err(ParseError::Ambiguous { candidates, .. }) => {
+            let mut ids: Vec<String> = candidates.into_iter().map(|c| c.id).collect();
+            ids.sort();
+            assert_eq!(ids, ["cup-blue", "cup-red", "cup-white"]);
+        }
+        other => panic!("the two cups of three must be asked about: {other:?}"),
+    }
+    let plan = parse("take two cups to the kitchen table", &v).expect("two cups parse");
+    assert_eq!(plan.steps.len(), 8, "two carries of four steps");
+    assert!(parse("fetch the three cups", &v).is_ok());
+}
