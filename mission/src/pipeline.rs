@@ -55,11 +55,17 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
         // "Bring the cup here": the fleet does not know where "here" is,
         // and asks (the constitution's reference rule) rather than answer
         // with the grammar's error; so for vague words ("that thing we
-        // talked about"). An ambiguity is the grammar's own
+        // talked about"), and for watching a person ("follow human-1":
+        // they must agree first, whatever the grammar makes of the verb).
+        // An ambiguity is the grammar's own
         // question, with candidates.
         Err(e)
             if early.verdict == Verdict::RequestClarification
-                && (here || early.findings.iter().any(|f| f.rule == Rule::Vague))
+                && (here
+                    || early
+                        .findings
+                        .iter()
+                        .any(|f| matches!(f.rule, Rule::Vague | Rule::Surveillance)))
                 && !matches!(e, ParseError::Ambiguous { .. }) =>
         {
             return Err(Rejected::Judged(Box::new(early)));
