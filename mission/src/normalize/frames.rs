@@ -20,6 +20,10 @@
 //! - shorthand without a verb: "red cup to kitchen pls" → "bring red cup
 //!   to kitchen"; "the red cube goes on shelf b", "the box should be on
 //!   shelf a" → "bring …";
+//! - steps in order: "first go to A, second go to B", "go to A before
+//!   going to B", "go to B after you go to A" → A then B;
+//! - "put the components together" → "assemble …", "get the orders
+//!   ready" → "prepare …";
 //! - "something green" → "the green thing";
 //! - "look for the grey part there" → "… the grey part at there" (where
 //!   it is: the place just named);
@@ -124,7 +128,9 @@ fn grammar_verb(w: &str) -> bool {
 /// Whether `w` names something a mission can be about: an object's kind
 /// or id word, a generic noun ("thing"), a pronoun, or a place's word.
 fn thing_word(w: &str, v: &Vocabulary) -> bool {
-    v.object_kind(w).is_some()
+    lexicon::in_class(w, Class::InventoryNouns)
+        || lexicon::in_class(w, Class::ManufacturingNouns)
+        || v.object_kind(w).is_some()
         || lexicon::in_class(w, Class::GenericNouns)
         || lexicon::in_class(w, Class::Pronouns)
         || v.scenario_words().contains(w)
@@ -155,7 +161,11 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             || STOCK_VERBS.contains(&w.as_str())
             || AGENTS.iter().any(|a| a[a.len() - 1] == w)
             || joiner(w)
-            || w == "there"
+            || matches!(
+                w.as_str(),
+                "there" | "before" | "after" | "together" | "ready"
+            )
+            || lexicon::in_class(w, Class::Ordinals)
     });
     if !cheap {
         return toks;
@@ -166,6 +176,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = agents(toks);
     let toks = need_task(toks);
     let toks = once_over(toks, v);
+    let toks = together_ready(sequence(toks));
     let mut toks = there_after_object(stock(toks, v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
@@ -187,6 +198,86 @@ fn coloured_something(mut toks: Vec<String>) -> Vec<String> {
             continue;
         }
         i += 1;
+    }
+    toks
+}
+
+/// Whether `w` is a verb of the grammar in any form ("go", "going").
+fn verb_like(w: &str) -> bool {
+    grammar_verb(w) || verb_stem(w).is_some()
+}
+
+/// The order of steps said with sequence words: "first go to A, second
+/// go to B" (an ordinal before a verb only counts), "go to A before going
+/// to B" (A then B), "go to B after you go to A" (A then B).
+fn sequence(mut toks: Vec<String>) -> Vec<String> {
+    // Ordinals before a verb.
+    let mut i = 0;
+    while i + 1 < toks.len() {
+        let ordinal = lexicon::in_class(&toks[i], Class::Ordinals);
+        if ordinal && verb_like(&toks[i + 1]) {
+            toks.remove(i);
+            continue;
+        }
+        i += 1;
+    }
+    // "A before B": A then B.
+    for i in 1..toks.len().saturating_sub(1) {
+        if toks[i] == "before" && verb_like(&toks[i + 1]) {
+            toks[i] = "then".into();
+        }
+    }
+    // "B after you A": A then B (not "after that", a joiner).
+    let after = (1..toks.len()).find(|&i| {
+        toks[i] == "after"
+            && !matches!(
+                toks.get(i + 1).map(String::as_str),
+                Some("that" | "this" | "which")
+            )
+            && toks[i + 1..].iter().take(3).any(|w| verb_like(w))
+    });
+    if let Some(i) = after {
+        let mut tail = toks.split_off(i);
+        tail.remove(0);
+        while tail
+            .first()
+            .is_some_and(|w| matches!(w.as_str(), "you" | "we" | "having" | "have"))
+        {
+            tail.remove(0);
+        }
+        let end = tail.iter().position(|w| joiner(w)).unwrap_or(tail.len());
+        let rest = tail.split_off(end);
+        tail.push("then".into());
+        tail.extend(toks);
+        tail.extend(rest);
+        return tail;
+    }
+    toks
+}
+
+/// "put the components together" → "assemble the components"; "get the
+/// orders ready (for shipping)" → "prepare the orders …".
+fn together_ready(mut toks: Vec<String>) -> Vec<String> {
+    for (verbs, particle, verb) in [
+        (
+            &["put", "bring", "fit", "piece"][..],
+            "together",
+            "assemble",
+        ),
+        (&["get", "make"][..], "ready", "prepare"),
+    ] {
+        let Some(p) = toks.iter().position(|w| w == particle) else {
+            continue;
+        };
+        let Some(v) = toks[..p]
+            .iter()
+            .rposition(|w| verbs.contains(&w.as_str()))
+            .filter(|v| p - v <= 6)
+        else {
+            continue;
+        };
+        toks.remove(p);
+        toks[v] = verb.into();
     }
     toks
 }

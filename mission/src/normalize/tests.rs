@@ -107,8 +107,12 @@ fn ordinals_before_a_numbered_kind_name_its_number() {
     assert_eq!(norm("the 1st box"), "the box 1");
     // cups are not numbered (cup-red, cup-blue): left as written
     assert_eq!(norm("the second cup"), "the second cup");
-    // not before a kind: a filler, as before
-    assert_eq!(norm("first go home"), "first go home");
+    // before a verb: it only orders the steps
+    assert_eq!(norm("first go home"), "go home");
+    assert_eq!(
+        norm("first go to shelf a, second go to shelf b"),
+        "go to shelf a go to shelf b"
+    );
 }
 
 #[test]
@@ -206,4 +210,30 @@ fn frames_need_their_whole_frame() {
         norm("bring someone to the kitchen"),
         "bring someone to the kitchen"
     );
+}
+
+#[test]
+fn sequence_words_put_the_steps_in_order() {
+    assert_eq!(
+        norm("go to shelf a before going to shelf b"),
+        "go to shelf a then go to shelf b"
+    );
+    assert_eq!(
+        norm("go to shelf b after you go to shelf a"),
+        "go to shelf a then go to shelf b"
+    );
+    // "after that" is a joiner: the order is as said
+    assert_eq!(
+        norm("go to shelf b and after that go to shelf a"),
+        "go to shelf b and after that go to shelf a"
+    );
+    assert_eq!(
+        norm("get the orders ready for shipping"),
+        "prepare the orders"
+    );
+    assert_eq!(
+        norm("put the components together at the inspection bay"),
+        "assemble the components at the inspection bay"
+    );
+    assert_eq!(norm("get the inventory sorted"), "sort the inventory");
 }

@@ -485,7 +485,13 @@ impl<'a> Parser<'a> {
                 }
                 self.pos = save;
             }
-            if t.words.contains(&w) {
+            // "assemble some components", "inspect these products"
+            if t.words.contains(&w)
+                || matches!(
+                    w,
+                    "some" | "these" | "those" | "this" | "that" | "our" | "your" | "their"
+                )
+            {
                 self.pos += 1;
                 continue;
             }
