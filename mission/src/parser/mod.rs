@@ -375,6 +375,8 @@ struct Selector {
     id: Option<usize>,
     /// `(preposition, locations, index of the preposition's word)`.
     filters: Vec<(String, Vec<usize>, usize)>,
+    /// "the other one": not the objects named last, and of their kind.
+    other: bool,
 }
 
 struct Parser<'a> {

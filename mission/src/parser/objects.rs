@@ -33,6 +33,7 @@ impl<'a> Parser<'a> {
             kind: None,
             id: None,
             filters: Vec::new(),
+            other: false,
         };
         // Pronouns: it, them, all/both/each of them.
         let noun_next = self.peek_at(1).is_some_and(|x| {
@@ -81,6 +82,8 @@ impl<'a> Parser<'a> {
                 self.eat("of");
                 quantified = true;
                 continue;
+            } else if matches!(w, "other" | "others") && !self.last_objects.is_empty() {
+                sel.other = true;
             } else if SUPERLATIVES.contains(&w) && self.peek_at(1) != Some("to") {
                 sel.superlative = true;
                 sel.farthest = matches!(w, "farthest" | "furthest");
@@ -251,10 +254,22 @@ impl<'a> Parser<'a> {
                         .and_then(|(_, ls, _)| (ls.len() == 1).then(|| ls[0]))
                 })
                 .or_else(|| self.reference());
+            // "the other one": of the kind of the objects named last, not
+            // one of them.
+            let last = &self.last_objects;
+            let other_kind = |o: usize| {
+                !s.other
+                    || (!last.contains(&o)
+                        && (s.kind.is_some()
+                            || last
+                                .iter()
+                                .any(|&l| v.objects()[l].kind == v.objects()[o].kind)))
+            };
             let mut cands: Vec<usize> = (0..v.objects().len())
                 .filter(|&o| {
                     let obj = &v.objects()[o];
-                    s.id.is_none_or(|i| i == o)
+                    other_kind(o)
+                        && s.id.is_none_or(|i| i == o)
                         && s.kind.as_ref().is_none_or(|k| &obj.kind == k)
                         && s.adjs.iter().all(|a| {
                             vocab::same_colour(&obj.colour, a) || obj.qualifiers.contains(a)

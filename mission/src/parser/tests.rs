@@ -189,3 +189,29 @@ fn the_two_of_three_is_asked_and_two_of_three_is_the_nearest_two() {
     assert_eq!(plan.steps.len(), 8, "two carries of four steps");
     assert!(parse("fetch the three cups", &v).is_ok());
 }
+
+#[test]
+fn the_other_one_is_of_the_kind_named_last_and_not_it() {
+    let v = warehouse();
+    let plan = parse(
+        "bring the yellow book to the kitchen and the other one to shelf a",
+        &v,
+    )
+    .expect("parses");
+    let picked: Vec<&str> = plan
+        .steps
+        .iter()
+        .filter(|s| s.action == Action::PickUp)
+        .filter_map(|s| s.target.as_deref())
+        .collect();
+    assert_eq!(picked, ["book-2", "book-1"]);
+    // Two cups are left after the blue one: which?
+    match parse("pick up the blue cup, then the other one", &v) {
+        Err(ParseError::Ambiguous { candidates, .. }) => {
+            let mut ids: Vec<String> = candidates.into_iter().map(|c| c.id).collect();
+            ids.sort();
+            assert_eq!(ids, ["cup-red", "cup-white"]);
+        }
+        other => panic!("the other cup of two must be asked about: {other:?}"),
+    }
+}
