@@ -16,6 +16,8 @@
 //!   rack c" → "do inventory of rack c";
 //! - the destination first: "replenish / restock rack c with part 2" →
 //!   "bring part 2 to rack c";
+//! - a statement before the order: "the exit door is stuck, open it" →
+//!   "open the exit door";
 //! - "make sure the kitchen door is closed" → "close the kitchen door";
 //! - shorthand without a verb: "red cup to kitchen pls" → "bring red cup
 //!   to kitchen"; "the red cube goes on shelf b", "the box should be on
@@ -163,7 +165,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             || joiner(w)
             || matches!(
                 w.as_str(),
-                "there" | "before" | "after" | "together" | "ready"
+                "there" | "before" | "after" | "together" | "ready" | "seems" | "looks"
             )
             || lexicon::in_class(w, Class::Ordinals)
     });
@@ -171,7 +173,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         return toks;
     }
     let toks = make_sure(coloured_something(toks), v);
-    let toks = object_first(toks, v);
+    let toks = statement(object_first(toks, v), v);
     let toks = participles(toks, v);
     let toks = agents(toks);
     let toks = need_task(toks);
@@ -394,6 +396,53 @@ fn object_frame(toks: &[String], i: usize, v: &Vocabulary) -> Option<(usize, &'s
         _ => return None,
     };
     Some((m, verb, rest))
+}
+
+/// A statement before the order, about what the order is about: "the
+/// exit door is stuck, open it" → "open the exit door"; "the cup is on
+/// the table, bring it here" → "bring the cup on the table here". The
+/// first "it"/"them" of the order is the thing stated about; with none,
+/// the statement goes. Statements about people are `talk`'s.
+fn statement(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let Some(m) = toks
+        .iter()
+        .take(8)
+        .position(|w| matches!(w.as_str(), "is" | "are" | "seems" | "looks"))
+    else {
+        return toks;
+    };
+    let np = &toks[..m];
+    let about = np.iter().any(|w| thing_word(w, v) || w == "door");
+    let living = np.iter().any(|w| lexicon::in_class(w, Class::Living));
+    if m == 0 || !about || living || np.iter().any(|w| verb_like(w) || joiner(w)) {
+        return toks;
+    }
+    // The order starts at the first verb after the statement.
+    // ("the door is open, close it": the word after "is" is what is said.)
+    let order_verb = |w: &str| grammar_verb(w) || (w.ends_with("ing") && verb_stem(w).is_some());
+    let Some(j) = (m + 2..toks.len().min(m + 12)).find(|&j| order_verb(&toks[j])) else {
+        return toks;
+    };
+    let said = &toks[m + 1..j];
+    if said.iter().any(|w| matches!(w.as_str(), "to" | "not")) {
+        return toks;
+    }
+    // "… is on the table": where it is, as the object phrase's filter.
+    let mut thing: Vec<String> = np.to_vec();
+    if said
+        .first()
+        .is_some_and(|w| lexicon::in_class(w, Class::FilterPrepositions))
+    {
+        thing.extend(said.iter().filter(|w| !joiner(w)).cloned());
+    }
+    let mut order = toks.split_off(j);
+    if let Some(p) = order
+        .iter()
+        .position(|w| matches!(w.as_str(), "it" | "them"))
+    {
+        order.splice(p..=p, thing);
+    }
+    order
 }
 
 /// Whether the words from `i` are an object, then `to` at `m`, then

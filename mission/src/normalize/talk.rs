@@ -126,7 +126,13 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 toks.get(j).map(String::as_str),
                 Some("is" | "are" | "will" | "may")
             ) {
-                while j < toks.len() && !crate::vocab::JOINERS.contains(&toks[j].as_str()) {
+                // To the next joiner, or to the order after it ("human-1
+                // is in the kitchen, go to shelf a").
+                let from = j;
+                while j < toks.len()
+                    && !crate::vocab::JOINERS.contains(&toks[j].as_str())
+                    && !(j > from + 1 && verb(toks.get(j)))
+                {
                     j += 1;
                 }
                 i = j;

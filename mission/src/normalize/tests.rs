@@ -237,3 +237,29 @@ fn sequence_words_put_the_steps_in_order() {
     );
     assert_eq!(norm("get the inventory sorted"), "sort the inventory");
 }
+
+#[test]
+fn a_statement_before_the_order_names_what_it_is_about() {
+    assert_eq!(
+        norm("the exit door is stuck, put some muscle into opening it"),
+        "open the exit door"
+    );
+    assert_eq!(
+        norm("the kitchen door is open, close it"),
+        "close the kitchen door"
+    );
+    assert_eq!(
+        norm("the cup is on the table, bring it to the kitchen"),
+        "bring the cup on the table to the kitchen"
+    );
+    // A statement about people ends where the order starts.
+    assert_eq!(
+        norm("human-1 is in the kitchen, go to shelf a"),
+        "go to shelf a"
+    );
+    // A statement alone is left as written.
+    assert_eq!(
+        norm("the red cup is in the kitchen"),
+        "the red cup is in the kitchen"
+    );
+}
