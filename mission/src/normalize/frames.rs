@@ -26,6 +26,7 @@
 //!   going to B", "go to B after you go to A" → A then B;
 //! - "put the components together" → "assemble …", "get the orders
 //!   ready" → "prepare …";
+//! - "the cube, the red one" → "the red cube";
 //! - "something green" → "the green thing";
 //! - "look for the grey part there" → "… the grey part at there" (where
 //!   it is: the place just named);
@@ -165,7 +166,15 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             || joiner(w)
             || matches!(
                 w.as_str(),
-                "there" | "before" | "after" | "together" | "ready" | "seems" | "looks"
+                "there"
+                    | "before"
+                    | "after"
+                    | "together"
+                    | "ready"
+                    | "seems"
+                    | "looks"
+                    | "all"
+                    | "one"
             )
             || lexicon::in_class(w, Class::Ordinals)
     });
@@ -178,7 +187,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = agents(toks);
     let toks = need_task(toks);
     let toks = once_over(toks, v);
-    let toks = together_ready(sequence(toks));
+    let toks = apposition(all_n(together_ready(sequence(toks))), v);
     let mut toks = there_after_object(stock(toks, v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
@@ -253,6 +262,46 @@ fn sequence(mut toks: Vec<String>) -> Vec<String> {
         tail.extend(toks);
         tail.extend(rest);
         return tail;
+    }
+    toks
+}
+
+/// "the cube, the red one" → "the red cube": a second phrase that only
+/// says which one, after the kind.
+fn apposition(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut i = 0;
+    while i + 3 < toks.len() {
+        let kind = matches!(v.object_kind(&toks[i]), Some((_, false)));
+        if kind && toks[i + 1] == "the" {
+            let mut k = i + 2;
+            while k < toks.len() && k - i < 6 && v.is_object_adjective(&toks[k]) {
+                k += 1;
+            }
+            if k > i + 2 && toks.get(k).is_some_and(|w| w == "one") {
+                let adjs: Vec<String> = toks[i + 2..k].to_vec();
+                toks.drain(i + 1..=k);
+                let n = adjs.len();
+                toks.splice(i..i, adjs);
+                i += n + 1;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// "all four shelves" → "all shelves": the count after "all" says nothing
+/// more.
+fn all_n(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 0;
+    while i + 1 < toks.len() {
+        let count = lexicon::in_class(&toks[i + 1], Class::NumberWords)
+            || toks[i + 1].bytes().all(|b| b.is_ascii_digit());
+        if toks[i] == "all" && count {
+            toks.remove(i + 1);
+        }
+        i += 1;
     }
     toks
 }
@@ -549,10 +598,19 @@ fn participles(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     toks
 }
 
-/// "bring someone to check on rack a" → "check on rack a".
+/// "bring someone to check on rack a" → "check on rack a"; "someone grab
+/// the bottle" → "grab the bottle".
 fn agents(mut toks: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < toks.len() {
+        if clause_start(&toks, i) {
+            if let Some(a) = AGENTS.iter().find(|a| at(&toks, i, a)) {
+                if toks.get(i + a.len()).is_some_and(|w| grammar_verb(w)) {
+                    toks.drain(i..i + a.len());
+                    continue;
+                }
+            }
+        }
         if matches!(
             toks[i].as_str(),
             "bring" | "get" | "have" | "need" | "want" | "ask" | "tell" | "send"

@@ -175,8 +175,21 @@ pub(super) fn places_by_heads(mut toks: Vec<String>, v: &Vocabulary) -> Vec<Stri
             continue;
         };
         let is_plural = w != head;
-        let tail_at = |j: usize| toks.get(j).is_some_and(|t| tails.contains(t));
-        if is_plural && tail_at(i + 1) {
+        // A tail, not the article of an object after it ("shelf b and a
+        // cup").
+        let tail_at = |j: usize| {
+            toks.get(j).is_some_and(|t| tails.contains(t))
+                && !toks.get(j + 1).is_some_and(|n| {
+                    v.object_kind(n).is_some() || lexicon::in_class(n, Class::GenericNouns)
+                })
+        };
+        // "shelf a, b and c": a singular head before a list of tails too.
+        let listed = tail_at(i + 1)
+            && (tail_at(i + 2)
+                || (matches!(toks.get(i + 2).map(String::as_str), Some("and" | "or"))
+                    && tail_at(i + 3)
+                    && !matches!(toks.get(i + 4).map(String::as_str), Some(h) if h == head.as_str())));
+        if (is_plural || listed) && tail_at(i + 1) {
             // "racks b and d" → "rack b and rack d"
             out.push(head.clone());
             out.push(toks[i + 1].clone());
@@ -203,11 +216,21 @@ pub(super) fn places_by_heads(mut toks: Vec<String>, v: &Vocabulary) -> Vec<Stri
                     }
                 }
             }
-            while matches!(toks.get(j).map(String::as_str), Some("and" | "or")) && tail_at(j + 1) {
-                out.push(toks[j].clone());
-                out.push(head.clone());
-                out.push(toks[j + 1].clone());
-                j += 2;
+            loop {
+                if matches!(toks.get(j).map(String::as_str), Some("and" | "or")) && tail_at(j + 1) {
+                    out.push(toks[j].clone());
+                    out.push(head.clone());
+                    out.push(toks[j + 1].clone());
+                    j += 2;
+                } else if tail_at(j) {
+                    // "racks a, b and c": the comma left no joiner.
+                    out.push("and".to_string());
+                    out.push(head.clone());
+                    out.push(toks[j].clone());
+                    j += 1;
+                } else {
+                    break;
+                }
             }
             i = j;
             continue;

@@ -263,3 +263,22 @@ fn a_statement_before_the_order_names_what_it_is_about() {
         "the red cup is in the kitchen"
     );
 }
+
+#[test]
+fn lists_appositions_and_counts_read_as_the_grammar_reads_them() {
+    assert_eq!(
+        norm("inspect shelf a, b and c"),
+        "inspect shelf a and shelf b and shelf c"
+    );
+    assert_eq!(norm("go to shelf b and a cup"), "go to shelf b and a cup");
+    assert_eq!(
+        norm("fetch the cube, the red one, and bring it to the table"),
+        "fetch the red cube and bring it to the table"
+    );
+    assert_eq!(norm("check all four shelves"), "check all shelves");
+    assert_eq!(norm("someone grab the bottle"), "grab the bottle");
+    assert_eq!(
+        norm("can I get the red cup at the table?"),
+        "bring the red cup at the table"
+    );
+}
