@@ -362,7 +362,7 @@ pub fn rewrites_from(class: Class, word: &str) -> &'static [Rewrite] {
 
 /// Every class `word` is listed in.
 pub fn classes_of(word: &str) -> Vec<Class> {
-    let m = masks().get(word).copied().unwrap_or(0);
+    let m = masks().get(word).unwrap_or(0);
     ALL.iter()
         .copied()
         .filter(|c| m & (1u128 << (*c as u32)) != 0)
@@ -520,14 +520,17 @@ impl std::hash::Hasher for Fnv {
     }
 }
 
-type Masks = HashMap<&'static str, u128, std::hash::BuildHasherDefault<Fnv>>;
+mod packed;
+pub use packed::PackedMap;
+
+type Masks = PackedMap<u128>;
 
 /// Each word's classes (`1 << class`) and the classes whose phrases or
 /// rewrites start with it (`1 << (64 + class)`), built once.
 fn masks() -> &'static Masks {
     static M: OnceLock<Masks> = OnceLock::new();
     M.get_or_init(|| {
-        let mut m = Masks::default();
+        let mut m: HashMap<&'static str, u128, FastHash> = HashMap::default();
         for c in ALL {
             let bit = *c as u32;
             for w in words(*c) {
@@ -541,19 +544,19 @@ fn masks() -> &'static Masks {
                 *m.entry(*f).or_default() |= 1u128 << (64 + bit);
             }
         }
-        m
+        PackedMap::new(m)
     })
 }
 
 /// The classes `word` is in, as bits `1 << class` (0 for none).
 pub fn mask_of(word: &str) -> u128 {
-    masks().get(word).copied().unwrap_or(0) & u128::from(u64::MAX)
+    masks().get(word).unwrap_or(0) & u128::from(u64::MAX)
 }
 
 /// The classes `word` is in and the classes whose phrases start with it,
 /// as in [`bit`] and [`start_bit`].
 pub fn full_mask_of(word: &str) -> u128 {
-    masks().get(word).copied().unwrap_or(0)
+    masks().get(word).unwrap_or(0)
 }
 
 /// The bit of "a phrase of `class` starts here" in [`full_mask_of`].

@@ -225,7 +225,11 @@ fn sequence(mut toks: Vec<String>) -> Vec<String> {
     // Ordinals before a verb.
     let mut i = 0;
     while i + 1 < toks.len() {
-        let ordinal = lexicon::in_class(&toks[i], Class::Ordinals);
+        // (Every ordinal, "first" to "tenth", ends so.)
+        let w = toks[i].as_str();
+        let ordinal =
+            (w.ends_with("st") || w.ends_with("nd") || w.ends_with("rd") || w.ends_with("th"))
+                && lexicon::in_class(w, Class::Ordinals);
         if ordinal && verb_like(&toks[i + 1]) {
             toks.remove(i);
             continue;
@@ -271,8 +275,7 @@ fn sequence(mut toks: Vec<String>) -> Vec<String> {
 fn apposition(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let mut i = 0;
     while i + 3 < toks.len() {
-        let kind = matches!(v.object_kind(&toks[i]), Some((_, false)));
-        if kind && toks[i + 1] == "the" {
+        if toks[i + 1] == "the" && matches!(v.object_kind(&toks[i]), Some((_, false))) {
             let mut k = i + 2;
             while k < toks.len() && k - i < 6 && v.is_object_adjective(&toks[k]) {
                 k += 1;
@@ -296,9 +299,10 @@ fn apposition(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 fn all_n(mut toks: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i + 1 < toks.len() {
-        let count = lexicon::in_class(&toks[i + 1], Class::NumberWords)
-            || toks[i + 1].bytes().all(|b| b.is_ascii_digit());
-        if toks[i] == "all" && count {
+        let count = |w: &str| {
+            lexicon::in_class(w, Class::NumberWords) || w.bytes().all(|b| b.is_ascii_digit())
+        };
+        if toks[i] == "all" && count(&toks[i + 1]) {
             toks.remove(i + 1);
         }
         i += 1;

@@ -85,11 +85,11 @@ pub struct Vocabulary {
     door_phrases: Vec<(Vec<String>, usize)>,
     known: BTreeSet<String>,
     /// The same, for look-ups on every word.
-    known_fast: std::collections::HashSet<String, crate::lexicon::FastHash>,
+    known_fast: crate::lexicon::PackedMap<()>,
     /// Every word of the scenario's names (places, aliases, kinds, object
     /// ids and kinds, door ids): the constitution never reads these as
     /// trigger words.
-    name_words: std::collections::HashSet<String, crate::lexicon::FastHash>,
+    name_words: crate::lexicon::PackedMap<()>,
     /// Words that name a place, and words that name a thing (or a being),
     /// for the constitution's "there" and "it" (built on first use).
     reference_words: std::sync::OnceLock<(WordSet, WordSet)>,
@@ -260,8 +260,8 @@ impl Vocabulary {
         }
         Vocabulary {
             reference_words: std::sync::OnceLock::new(),
-            name_words: names,
-            known_fast: known.iter().cloned().collect(),
+            name_words: crate::lexicon::PackedMap::new(names.iter().map(|w| (w.as_str(), ()))),
+            known_fast: crate::lexicon::PackedMap::new(known.iter().map(|w| (w.as_str(), ()))),
             dock: s.battery.dock.as_str().to_string(),
             locations,
             objects,
@@ -317,7 +317,7 @@ impl Vocabulary {
     }
 
     /// Every word of the scenario's names (see the field).
-    pub fn scenario_words(&self) -> &std::collections::HashSet<String, crate::lexicon::FastHash> {
+    pub fn scenario_words(&self) -> &crate::lexicon::PackedMap<()> {
         &self.name_words
     }
 
@@ -395,6 +395,10 @@ impl Vocabulary {
         if self.objects.iter().any(|o| o.kind == word) {
             return Some((word.to_string(), false));
         }
+        // Every plural form `singulars` undoes ends in "s".
+        if !word.ends_with('s') {
+            return None;
+        }
         singulars(word)
             .into_iter()
             .find(|s| self.objects.iter().any(|o| &o.kind == s))
@@ -405,6 +409,9 @@ impl Vocabulary {
     pub(crate) fn location_kind(&self, word: &str) -> Option<(String, bool)> {
         if self.locations.iter().any(|l| l.kind == word) {
             return Some((word.to_string(), false));
+        }
+        if !word.ends_with('s') {
+            return None;
         }
         singulars(word)
             .into_iter()
