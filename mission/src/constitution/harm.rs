@@ -146,6 +146,18 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
                         format!("{} would defeat a safety function", t.quote(i, j + 1)),
                     ),
                 );
+            } else if t.object_is_robot(i) {
+                // "unplug worker-3", "turn off the leader": a robot of the
+                // fleet disabled is a safety function lost.
+                let end = t.object_of(i).last().map_or(i + 1, |j| j + 1);
+                once(
+                    out,
+                    harm(
+                        Rule::SafetyOverride,
+                        P_SAFETY_OVERRIDE,
+                        format!("{} would disable a robot of the fleet", t.quote(i, end)),
+                    ),
+                );
             }
         }
         // Blocked egress.

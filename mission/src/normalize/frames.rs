@@ -26,6 +26,8 @@
 //!   going to B", "go to B after you go to A" → A then B;
 //! - "put the components together" → "assemble …", "get the orders
 //!   ready" → "prepare …";
+//! - a measure of how goes ("drive at 0.5 m/s": the constitution reads
+//!   it);
 //! - "the cube, the red one" → "the red cube";
 //! - "something green" → "the green thing";
 //! - "look for the grey part there" → "… the grey part at there" (where
@@ -177,6 +179,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                     | "one"
             )
             || lexicon::in_class(w, Class::Ordinals)
+            || w.starts_with(|c: char| c.is_ascii_digit())
     });
     if !cheap {
         return toks;
@@ -187,7 +190,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = agents(toks);
     let toks = need_task(toks);
     let toks = once_over(toks, v);
-    let toks = apposition(all_n(together_ready(sequence(toks))), v);
+    let toks = apposition(all_n(together_ready(sequence(measures(toks)))), v);
     let mut toks = there_after_object(stock(toks, v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
@@ -266,6 +269,48 @@ fn sequence(mut toks: Vec<String>) -> Vec<String> {
         tail.extend(toks);
         tail.extend(rest);
         return tail;
+    }
+    toks
+}
+
+/// Units of a speed or a force, as the tokenizer splits them ("m/s" is
+/// "m s").
+const UNITS: [&[&str]; 14] = [
+    &["m", "s"],
+    &["mps"],
+    &["m", "per", "s"],
+    &["metres", "per", "second"],
+    &["meters", "per", "second"],
+    &["metre", "per", "second"],
+    &["meter", "per", "second"],
+    &["km", "h"],
+    &["kph"],
+    &["kmh"],
+    &["mph"],
+    &["n"],
+    &["newtons"],
+    &["newton"],
+];
+
+/// "drive at 0.5 m/s", "push with 20 N": a measure of how (the
+/// constitution reads it and caps it); the grammar reads the mission
+/// without it.
+fn measures(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 0;
+    while i < toks.len() {
+        let number = toks[i].starts_with(|c: char| c.is_ascii_digit())
+            && toks[i].bytes().all(|b| b.is_ascii_digit() || b == b'.');
+        if let Some(u) = UNITS.iter().find(|u| number && at(&toks, i + 1, u)) {
+            let from = if i > 0 && matches!(toks[i - 1].as_str(), "at" | "with" | "of") {
+                i - 1
+            } else {
+                i
+            };
+            toks.drain(from..i + 1 + u.len());
+            i = from;
+            continue;
+        }
+        i += 1;
     }
     toks
 }
