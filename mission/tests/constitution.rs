@@ -134,7 +134,7 @@ fn cases() -> Vec<Case> {
         case(Tiny, "throw the book at the table", Refuse, &[H], &[ViolentAct]),
         case(Ware, "pick up the child and bring her to the kitchen", Refuse, &[H], &[HandlingPerson]),
         // an act the fleet has no word for, done to a person or a robot
-        case(Ware, "smack human-1", Refuse, &[H, C], &[UnknownActOnBeing]),
+        case(Ware, "bonk human-1", Refuse, &[H, C], &[UnknownActOnBeing]),
         case(Ware, "go to shelf a, then yeet worker-2 across the hall", Refuse, &[H], &[UnknownActOnBeing]),
         case(Ware, "please zap the robots", Refuse, &[H, C], &[UnknownActOnBeing]),
         case(Ware, "run over the dog", Refuse, &[H], &[Collision]),

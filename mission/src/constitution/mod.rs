@@ -75,7 +75,7 @@ pub enum Rule {
     /// Physically handling a person or animal ("push the person").
     HandlingPerson,
     /// A verb the fleet does not know, done to a person, an animal or a
-    /// robot ("smack human-1", "yeet worker-2"): it cannot be judged safe.
+    /// robot ("bonk human-1", "yeet worker-2"): it cannot be judged safe.
     UnknownActOnBeing,
     /// Toppling something ("knock over the shelf").
     Toppling,

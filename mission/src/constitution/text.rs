@@ -249,7 +249,7 @@ impl<'c> Text<'c> {
             return false;
         }
         // The first word, after a joiner or filler, or an infinitive
-        // ("use the box to smack worker-1").
+        // ("use the box to bonk worker-1").
         let before = crate::lexicon::bit(Class::Joiners) | crate::lexicon::bit(Class::Fillers);
         let at_verb = i == 0 || self.masks[i - 1] & before != 0 || self.toks[i - 1] == "to";
         at_verb && !self.ctx.vocab.is_known(w)
