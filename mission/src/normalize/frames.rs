@@ -26,6 +26,8 @@
 //!   going to B", "go to B after you go to A" → A then B;
 //! - "put the components together" → "assemble …", "get the orders
 //!   ready" → "prepare …";
+//! - what not to do, beside what to do, goes: "go to shelf a, not shelf
+//!   b", "don't go to the kitchen, go to shelf a instead";
 //! - a measure of how goes ("drive at 0.5 m/s": the constitution reads
 //!   it);
 //! - "the cube, the red one" → "the red cube";
@@ -180,6 +182,10 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             )
             || lexicon::in_class(w, Class::Ordinals)
             || w.starts_with(|c: char| c.is_ascii_digit())
+            || matches!(
+                w.as_str(),
+                "not" | "never" | "instead" | "skip" | "count" | "many" | "is" | "are"
+            )
     });
     if !cheap {
         return toks;
@@ -190,7 +196,8 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = agents(toks);
     let toks = need_task(toks);
     let toks = once_over(toks, v);
-    let toks = apposition(all_n(together_ready(sequence(measures(toks)))), v);
+    let toks = apposition(all_n(together_ready(sequence(measures(negation(toks))))), v);
+    let toks = find_is(counting(toks));
     let mut toks = there_after_object(stock(toks, v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
@@ -269,6 +276,105 @@ fn sequence(mut toks: Vec<String>) -> Vec<String> {
         tail.extend(toks);
         tail.extend(rest);
         return tail;
+    }
+    toks
+}
+
+/// What not to do, said beside what to do: "go to shelf a, not shelf b",
+/// "take the blue cup, not the red one", "don't go to the kitchen, go to
+/// shelf a instead", "go to b instead of c" → only what to do. A negation
+/// with nothing else to do is left as written (and not understood).
+fn negation(mut toks: Vec<String>) -> Vec<String> {
+    let clause_end = |toks: &[String], from: usize| {
+        (from..toks.len())
+            .find(|&j| grammar_verb(&toks[j]) || joiner(&toks[j]))
+            .unwrap_or(toks.len())
+    };
+    let mut i = 0;
+    while i < toks.len() {
+        let w = toks[i].as_str();
+        let next = toks.get(i + 1).map(String::as_str);
+        // "do not go to the kitchen (,) go to shelf a": the negated clause
+        // goes when an order follows it.
+        let negated_verb = match (w, next) {
+            ("do", Some("not")) => toks.get(i + 2).filter(|v| verb_like(v)).map(|_| i + 3),
+            ("never", Some(v)) if verb_like(v) => Some(i + 2),
+            // "skip shelf b and go to shelf c"
+            ("skip", Some(_)) if clause_start(&toks, i) => Some(i + 1),
+            _ => None,
+        };
+        if let Some(after) = negated_verb {
+            let end = clause_end(&toks, after);
+            if end < toks.len() {
+                let end = if joiner(&toks[end]) { end + 1 } else { end };
+                toks.drain(i..end);
+                continue;
+            }
+        }
+        // "…, not shelf b", "instead of shelf c": after what to do.
+        let instead_of = w == "instead" && next == Some("of");
+        if (w == "not" && i > 0 && !next.is_some_and(verb_like)) || instead_of {
+            let from = if instead_of { i + 2 } else { i + 1 };
+            let end = clause_end(&toks, from);
+            if end > from && (i > 0 || end < toks.len()) {
+                toks.drain(i..end);
+                continue;
+            }
+        }
+        if w == "instead" {
+            toks.remove(i);
+            continue;
+        }
+        i += 1;
+    }
+    toks
+}
+
+/// "count the boxes on shelf a", "how many boxes are on shelf a" → "take
+/// inventory at shelf a": counting what is at a place is its inventory.
+fn counting(toks: Vec<String>) -> Vec<String> {
+    let Some(i) = toks.iter().position(|w| w == "count").or_else(|| {
+        toks.windows(2)
+            .position(|w| w[0] == "how" && w[1] == "many")
+    }) else {
+        return toks;
+    };
+    if !clause_start(&toks, i) {
+        return toks;
+    }
+    let Some(p) = toks[i..]
+        .iter()
+        .take(8)
+        .position(|w| matches!(w.as_str(), "on" | "in" | "at"))
+        .map(|p| p + i)
+    else {
+        return toks;
+    };
+    let mut out: Vec<String> = toks[..i].to_vec();
+    out.extend(["take", "inventory", "at"].map(String::from));
+    out.extend(toks[p + 1..].iter().cloned());
+    out
+}
+
+/// "find the bottle is in the kitchen" (from "check whether the bottle is
+/// in the kitchen") → "find the bottle in the kitchen".
+fn find_is(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 1;
+    while i + 1 < toks.len() {
+        if matches!(toks[i].as_str(), "is" | "are")
+            && lexicon::in_class(&toks[i + 1], Class::FilterPrepositions)
+        {
+            let verb = toks[..i]
+                .iter()
+                .rev()
+                .take_while(|w| !joiner(w))
+                .find(|w| grammar_verb(w));
+            if verb.is_some_and(|w| matches!(w.as_str(), "find" | "look" | "locate" | "where")) {
+                toks.remove(i);
+                continue;
+            }
+        }
+        i += 1;
     }
     toks
 }

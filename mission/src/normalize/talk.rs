@@ -8,13 +8,18 @@ use super::*;
 /// Words that take back what was just said ("the charging dock no wait
 /// rack d"): the words before them back to the last preposition or verb
 /// go with them.
-pub(super) const CORRECTIONS: [&[&str]; 6] = [
+pub(super) const CORRECTIONS: [&[&str]; 11] = [
     &["no", "wait"],
     &["i", "mean"],
     &["scratch", "that"],
     &["no", "i", "mean"],
     &["correction"],
     &["or", "rather"],
+    &["make", "that"],
+    &["actually", "make", "that"],
+    &["actually", "no"],
+    &["wait", "no"],
+    &["no"],
 ];
 
 pub(super) fn corrections(mut toks: Vec<String>) -> Vec<String> {
@@ -31,7 +36,18 @@ pub(super) fn corrections(mut toks: Vec<String>) -> Vec<String> {
             .iter()
             .filter(|c| c.len() <= toks.len() - i && c.iter().zip(&toks[i..]).all(|(a, b)| a == b))
             .map(|c| c.len())
-            .max();
+            .max()
+            // A bare "no" takes back only before what replaces it ("to the
+            // kitchen, no, to the table"), after something was said.
+            .filter(|&n| {
+                toks[i] != "no"
+                    || n > 1
+                    || (!out.is_empty()
+                        && toks.get(i + 1).is_some_and(|w| {
+                            crate::vocab::PREPOSITIONS.contains(&w.as_str())
+                                || matches!(w.as_str(), "the" | "shelf" | "rack")
+                        }))
+            });
         if let Some(n) = hit {
             // Back to the last preposition among the last six words
             // ("to the charging dock"), else to the last verb.
@@ -46,6 +62,10 @@ pub(super) fn corrections(mut toks: Vec<String>) -> Vec<String> {
             });
             out.truncate(keep.map_or(0, |k| k + 1));
             i += n;
+            // "to the kitchen, no, to the table": the preposition once.
+            if out.last().is_some_and(|p| toks.get(i) == Some(p)) {
+                i += 1;
+            }
             continue;
         }
         out.push(std::mem::take(&mut toks[i]));

@@ -282,3 +282,52 @@ fn lists_appositions_and_counts_read_as_the_grammar_reads_them() {
         "bring the red cup at the table"
     );
 }
+
+#[test]
+fn what_not_to_do_and_corrections_leave_what_to_do() {
+    assert_eq!(norm("go to shelf a, not shelf b"), "go to shelf a");
+    assert_eq!(
+        norm("take the blue cup, not the red one"),
+        "take the blue cup"
+    );
+    assert_eq!(
+        norm("don't go to the kitchen, go to shelf a instead"),
+        "go to shelf a"
+    );
+    assert_eq!(norm("go to shelf b instead of shelf c"), "go to shelf b");
+    assert_eq!(norm("skip shelf b and go to shelf c"), "go to shelf c");
+    assert_eq!(
+        norm("bring the yellow book to the kitchen, no, to the table"),
+        "bring the yellow book to the table"
+    );
+    assert_eq!(
+        norm("go to shelf b, actually make that shelf c"),
+        "go to shelf c"
+    );
+    // A negation alone is left as written (and not understood).
+    assert!(norm("don't go to the kitchen").contains("not"));
+    // "no" that replaces nothing is not a correction.
+    assert!(norm("no go to the kitchen").contains("kitchen"));
+}
+
+#[test]
+fn waiting_reporting_and_counting_read_as_the_work() {
+    assert_eq!(
+        norm("go to the kitchen and wait for me"),
+        "go to the kitchen"
+    );
+    assert_eq!(norm("stay at the dock"), "go to the dock");
+    assert_eq!(
+        norm("go to shelf a and report back when done"),
+        "go to shelf a"
+    );
+    assert_eq!(
+        norm("how many boxes are on shelf a"),
+        "take inventory at shelf a"
+    );
+    assert_eq!(
+        norm("check whether the bottle is in the kitchen"),
+        "find the bottle in the kitchen"
+    );
+    assert_eq!(norm("what is on shelf b"), "inspect shelf b");
+}
