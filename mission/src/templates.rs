@@ -127,6 +127,14 @@ pub const ORGANIZE: Template = Template {
         ),
     ],
     words: &[
+        "shelves",
+        "racks",
+        "everything",
+        "stuff",
+        "things",
+        "out",
+        "up",
+        "prep",
         "organize",
         "organise",
         "reorganize",
@@ -189,6 +197,11 @@ pub const INVENTORY: Template = Template {
         ),
     ],
     words: &[
+        "everything",
+        "stuff",
+        "things",
+        "list",
+        "audit",
         "inventory",
         "stocktake",
         "catalog",
@@ -253,6 +266,7 @@ pub const ASSEMBLE: Template = Template {
         ),
     ],
     words: &[
+        "do",
         "assemble",
         "build",
         "manufacture",
@@ -369,7 +383,7 @@ pub fn trigger(words: &[&str]) -> Option<&'static Template> {
     let mut rest = words[1..]
         .iter()
         .copied()
-        .filter(|w| !matches!(*w, "a" | "an"));
+        .filter(|w| !matches!(*w, "a" | "an" | "all" | "every" | "each" | "some"));
     let w1 = rest.next().unwrap_or("");
     let w2 = rest.next().unwrap_or("");
     const MANUFACTURING_NOUNS: &Words = &Words(Class::ManufacturingNouns);
@@ -383,8 +397,12 @@ pub fn trigger(words: &[&str]) -> Option<&'static Template> {
         "take" | "do" | "make" | "count" | "audit" if INVENTORY_NOUNS.contains(&w1) => {
             Some(&TEMPLATES[1])
         }
+        "measure" => Some(&TEMPLATES[3]),
         "run" | "perform" | "conduct" | "start" | "do" => match w1 {
-            "inventory" | "stocktake" => Some(&TEMPLATES[1]),
+            "inventory" | "stocktake" | "audit" | "count" | "catalogue" | "catalog" => {
+                Some(&TEMPLATES[1])
+            }
+            "assembly" => Some(&TEMPLATES[2]),
             "visual" | "inspection" | "quality" | "measurement" => Some(&TEMPLATES[3]),
             _ => None,
         },
@@ -536,5 +554,24 @@ mod tests {
             assert_eq!(by_name(t.name), Some(t));
         }
         assert_eq!(by_name("warehouse/dance"), None);
+    }
+
+    #[test]
+    fn operators_words_for_the_templates_call_them_up() {
+        let name = |w: &[&str]| trigger(w).map(|t| t.name);
+        assert_eq!(
+            name(&["measure", "the", "parts"]),
+            Some("manufacturing/inspect")
+        );
+        assert_eq!(name(&["do", "an", "audit"]), Some("warehouse/inventory"));
+        assert_eq!(
+            name(&["do", "the", "assembly"]),
+            Some("manufacturing/assemble")
+        );
+        assert_eq!(
+            name(&["check", "all", "products"]),
+            Some("manufacturing/inspect")
+        );
+        assert_eq!(name(&["check", "all", "shelves"]), None);
     }
 }

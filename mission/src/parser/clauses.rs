@@ -522,6 +522,18 @@ impl<'a> Parser<'a> {
             if self.starts_clause() {
                 break;
             }
+            // "inventory shelf c": the site named without a preposition.
+            if site.is_none() {
+                let save = self.pos;
+                if let Ok(Some(ls)) = self.location() {
+                    if ls.len() == 1 {
+                        site = Some(ls[0]);
+                        self.last_location = site;
+                        continue;
+                    }
+                }
+                self.pos = save;
+            }
             let examples: Vec<&str> = t.words.iter().take(8).copied().collect();
             return Err(self.expected(&format!(
                 "a word of the {} mission (such as {}), or a place after at/in/on",
