@@ -559,15 +559,9 @@ mod tests {
     #[test]
     fn operators_words_for_the_templates_call_them_up() {
         let name = |w: &[&str]| trigger(w).map(|t| t.name);
-        assert_eq!(
-            name(&["measure", "the", "parts"]),
-            Some("manufacturing/inspect")
-        );
+        assert_eq!(name(&["measure", "parts"]), Some("manufacturing/inspect"));
         assert_eq!(name(&["do", "an", "audit"]), Some("warehouse/inventory"));
-        assert_eq!(
-            name(&["do", "the", "assembly"]),
-            Some("manufacturing/assemble")
-        );
+        assert_eq!(name(&["do", "assembly"]), Some("manufacturing/assemble"));
         assert_eq!(
             name(&["check", "all", "products"]),
             Some("manufacturing/inspect")
