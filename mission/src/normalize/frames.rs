@@ -7,6 +7,8 @@
 //! - a participle after the object: "(we need →) bring the crate moved to
 //!   the bay", "get the warehouse organized", "have the door opened" →
 //!   "move the crate to the bay", "organize the warehouse", "open the door";
+//! - a mission addressed to a robot: "worker-1, go to shelf a", "have
+//!   worker-3 bring the bottle" → the order alone (the fleet decides who);
 //! - the fleet asked to find a robot: "(we need →) bring someone to check
 //!   on rack a", "get a robot to fetch the cup" → "check on rack a",
 //!   "fetch the cup";
@@ -186,10 +188,13 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 w.as_str(),
                 "not" | "never" | "instead" | "skip" | "count" | "many" | "is" | "are"
             )
+            || matches!(w.as_str(), "tell" | "ask" | "let" | "hey" | "another")
+            || v.robot_ref(std::slice::from_ref(w), 0).is_some()
     });
     if !cheap {
         return toks;
     }
+    let toks = address(toks, v);
     let toks = make_sure(coloured_something(toks), v);
     let toks = statement(object_first(toks, v), v);
     let toks = participles(toks, v);
@@ -201,6 +206,69 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let mut toks = there_after_object(stock(toks, v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
+    }
+    toks
+}
+
+/// A mission addressed to a robot: "worker-1, go to shelf a", "hey
+/// scout, find the bottle", "all robots return to base", "have worker-3
+/// bring the bottle", "tell scout-1 to find the book", "send worker-2 to
+/// the kitchen" → the order alone. The fleet's consensus decides which
+/// robot does each task; the robot named is not a target of the order.
+fn address(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let mut i = 0;
+    while i < toks.len() {
+        if clause_start(&toks, i) {
+            let mut j = i;
+            while toks.get(j).is_some_and(|w| {
+                matches!(
+                    w.as_str(),
+                    "hey" | "ok" | "okay" | "yo" | "attention" | "can" | "could" | "would" | "will"
+                )
+            }) {
+                j += 1;
+            }
+            // "one robot go to a and another go to b"
+            let another = toks.get(j).is_some_and(|w| w == "another").then(|| {
+                1 + usize::from(
+                    toks.get(j + 1)
+                        .is_some_and(|w| matches!(w.as_str(), "robot" | "one")),
+                )
+            });
+            if let Some(n) = v.robot_ref(&toks, j).or(another) {
+                let mut k = j + n;
+                while toks.get(k).is_some_and(|w| w == "please") {
+                    k += 1;
+                }
+                let order = |w: &String| {
+                    grammar_verb(w) || crate::templates::trigger(&[w.as_str()]).is_some()
+                };
+                if toks.get(k).is_some_and(order) {
+                    toks.drain(j..j + n);
+                    i = j + 1;
+                    continue;
+                }
+            }
+        }
+        if matches!(
+            toks[i].as_str(),
+            "have" | "get" | "tell" | "ask" | "send" | "let"
+        ) {
+            if let Some(n) = v.robot_ref(&toks, i + 1) {
+                let k = i + 1 + n;
+                let to = toks.get(k).is_some_and(|w| w == "to");
+                let k2 = k + usize::from(to);
+                if toks.get(k2).is_some_and(|w| grammar_verb(w)) {
+                    toks.drain(i..k2);
+                    continue;
+                }
+                if toks[i] == "send" && to {
+                    toks.splice(i..k, ["go".to_string()]);
+                    continue;
+                }
+            }
+        }
+        i += 1;
     }
     toks
 }

@@ -331,3 +331,25 @@ fn waiting_reporting_and_counting_read_as_the_work() {
     );
     assert_eq!(norm("what is on shelf b"), "inspect shelf b");
 }
+
+#[test]
+fn a_mission_addressed_to_a_robot_is_the_order_alone() {
+    assert_eq!(norm("worker-1, go to shelf a"), "go to shelf a");
+    assert_eq!(norm("hey scout, find the bottle"), "find the bottle");
+    assert_eq!(norm("all robots return to base"), "return to base");
+    assert_eq!(
+        norm("have worker-3 bring the bottle to the table"),
+        "bring the bottle to the table"
+    );
+    assert_eq!(norm("tell scout-1 to find the book"), "find the book");
+    assert_eq!(norm("send worker-2 to the kitchen"), "go to the kitchen");
+    assert_eq!(
+        norm("leader: organize the warehouse"),
+        "organize the warehouse"
+    );
+    // A robot that is the object of the order stays.
+    assert_eq!(
+        norm("push worker-2 into the shelf"),
+        "push worker 2 into the shelf"
+    );
+}

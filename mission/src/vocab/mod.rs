@@ -86,6 +86,11 @@ pub struct Vocabulary {
     known: BTreeSet<String>,
     /// The same, for look-ups on every word.
     known_fast: crate::lexicon::PackedMap<()>,
+    /// The words of each robot's id ("worker", "1"), and the roles the
+    /// ids begin with ("worker", "scout"), for missions addressed to a
+    /// robot.
+    robot_ids: Vec<Vec<String>>,
+    robot_roles: Vec<String>,
     /// Every word of the scenario's names (places, aliases, kinds, object
     /// ids and kinds, door ids): the constitution never reads these as
     /// trigger words.
@@ -258,7 +263,17 @@ impl Vocabulary {
         for d in &doors {
             names.extend(name_words(&d.id));
         }
+        let robot_ids: Vec<Vec<String>> =
+            s.robots.iter().map(|r| name_words(r.id.as_str())).collect();
+        let mut robot_roles: Vec<String> = robot_ids
+            .iter()
+            .filter_map(|w| w.first().cloned())
+            .collect();
+        robot_roles.sort();
+        robot_roles.dedup();
         Vocabulary {
+            robot_ids,
+            robot_roles,
             reference_words: std::sync::OnceLock::new(),
             name_words: crate::lexicon::PackedMap::new(names.iter().map(|w| (w.as_str(), ()))),
             known_fast: crate::lexicon::PackedMap::new(known.iter().map(|w| (w.as_str(), ()))),
@@ -271,6 +286,43 @@ impl Vocabulary {
             door_phrases,
             known,
         }
+    }
+
+    /// The length of a reference to robots at word `i`, if there is one:
+    /// a robot's id ("worker 1"), a role with or without "the" ("the
+    /// scout", "workers"), "robot 2", or the whole fleet ("all robots",
+    /// "everyone", "team").
+    pub fn robot_ref(&self, toks: &[String], i: usize) -> Option<usize> {
+        let at = |j: usize| toks.get(j).map(String::as_str);
+        let the = usize::from(matches!(at(i), Some("the" | "all")));
+        let j = i + the;
+        if let Some(id) = self.robot_ids.iter().find(|id| {
+            id.iter()
+                .enumerate()
+                .all(|(k, w)| at(j + k) == Some(w.as_str()))
+        }) {
+            return Some(the + id.len());
+        }
+        let w = at(j)?;
+        let role = self
+            .robot_roles
+            .iter()
+            .any(|r| r == w || plurals(r).iter().any(|p| p == w));
+        let robot = matches!(w, "robot" | "robots" | "bot" | "bots");
+        let number = at(j + 1).is_some_and(|n| n.bytes().all(|b| b.is_ascii_digit()));
+        if robot && number {
+            return Some(the + 2);
+        }
+        if role || (robot && the == 1) {
+            return Some(the + 1);
+        }
+        if the == 0 && matches!(w, "everyone" | "everybody" | "team" | "robots" | "fleet") {
+            return Some(1);
+        }
+        if w == "all" && matches!(at(j + 1), Some("robots" | "of")) {
+            return Some(if at(j + 1) == Some("of") { 3 } else { 2 });
+        }
+        None
     }
 
     /// Words that name a place, and words that name a thing or a being:
