@@ -10,10 +10,10 @@ use std::collections::BTreeSet;
 
 /// Scores measured when the corpus was written were 71.4 % and 69.7 %,
 /// before any change to the language; these are the latest, on the
-/// corpus with its fourth round (282 of 283, 113 of 151, rounded down): a
+/// corpus with its fourth round (282 of 283, 116 of 151, rounded down): a
 /// change may raise them, never lower them.
 const FLOOR_TUNING: f64 = 99.6;
-const FLOOR_HELDOUT: f64 = 74.8;
+const FLOOR_HELDOUT: f64 = 76.8;
 
 fn read(rel: &str) -> String {
     let p = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));

@@ -188,7 +188,10 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 w.as_str(),
                 "not" | "never" | "instead" | "skip" | "count" | "many" | "is" | "are"
             )
-            || matches!(w.as_str(), "tell" | "ask" | "let" | "hey" | "another")
+            || matches!(
+                w.as_str(),
+                "tell" | "ask" | "let" | "hey" | "another" | "me" | "back" | "needs" | "wants"
+            )
             || v.robot_ref(std::slice::from_ref(w), 0).is_some()
     });
     if !cheap {
@@ -202,7 +205,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = need_task(toks);
     let toks = once_over(toks, v);
     let toks = apposition(all_n(together_ready(sequence(measures(negation(toks))))), v);
-    let toks = find_is(counting(toks));
+    let toks = find_is(counting(to_me(bare_need(toks, v))));
     let mut toks = there_after_object(stock(toks, v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
@@ -529,6 +532,53 @@ fn all_n(mut toks: Vec<String>) -> Vec<String> {
     toks
 }
 
+/// "bring me the cup", "bring the cup to me", "bring the cup over here to
+/// me" → "fetch the cup": the fleet does not know where the operator is,
+/// so it fetches (the delivery stays open).
+fn to_me(mut toks: Vec<String>) -> Vec<String> {
+    let Some(b) = toks
+        .iter()
+        .position(|w| matches!(w.as_str(), "bring" | "carry" | "take"))
+    else {
+        return toks;
+    };
+    if toks.get(b + 1).is_some_and(|w| w == "me") {
+        toks[b] = "fetch".into();
+        toks.remove(b + 1);
+        return toks;
+    }
+    let end = toks[b + 1..]
+        .iter()
+        .position(|w| joiner(w) || grammar_verb(w))
+        .map_or(toks.len(), |e| e + b + 1);
+    if let Some(t) =
+        (b + 1..end.saturating_sub(1)).find(|&t| toks[t] == "to" && toks[t + 1] == "me")
+    {
+        let from = if t > b + 1 && matches!(toks[t - 1].as_str(), "over" | "back") {
+            t - 1
+        } else {
+            t
+        };
+        toks.drain(from..t + 2);
+        toks[b] = "fetch".into();
+    }
+    toks
+}
+
+/// "need the red cube at the table" (the subject left out) → "bring …".
+fn bare_need(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    if toks
+        .first()
+        .is_some_and(|w| matches!(w.as_str(), "need" | "want" | "needs" | "wants"))
+        && toks
+            .get(1)
+            .is_some_and(|w| lexicon::in_class(w, Class::Determiners) || thing_word(w, v))
+    {
+        toks[0] = "bring".into();
+    }
+    toks
+}
+
 /// "put the components together" → "assemble the components"; "get the
 /// orders ready (for shipping)" → "prepare the orders …".
 fn together_ready(mut toks: Vec<String>) -> Vec<String> {
@@ -539,6 +589,8 @@ fn together_ready(mut toks: Vec<String>) -> Vec<String> {
             "assemble",
         ),
         (&["get", "make"][..], "ready", "prepare"),
+        // "take the white cup back": to its own place.
+        (&["take"][..], "back", "put back"),
     ] {
         let Some(p) = toks.iter().position(|w| w == particle) else {
             continue;
@@ -550,8 +602,18 @@ fn together_ready(mut toks: Vec<String>) -> Vec<String> {
         else {
             continue;
         };
+        // (Only at the end of its clause: "take the cup back to the
+        // kitchen" goes to the kitchen.)
+        let last = toks.get(p + 1).is_none_or(|w| joiner(w));
+        if particle == "back" && !last {
+            continue;
+        }
         toks.remove(p);
-        toks[v] = verb.into();
+        let mut words = verb.split(' ');
+        toks[v] = words.next().unwrap_or(verb).into();
+        if let Some(back) = words.next() {
+            toks.insert(p, back.into());
+        }
     }
     toks
 }

@@ -107,6 +107,15 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             i += 1;
             continue;
         }
+        // "after charging, go to shelf a": "charging" is also a word of a
+        // place's name ("charging dock"), so it was left as written.
+        if i == 0 && matches!(w, "after" | "once") {
+            if let Some(stem) = toks.get(i + 1).and_then(|n| verb_stem(n)) {
+                toks[i + 1] = stem.to_string();
+                i += 1;
+                continue;
+            }
+        }
         // "go fetch the cup", "come pick up the box": the second verb.
         if matches!(w, "go" | "come") && verb(toks.get(i + 1)) {
             i += 1;

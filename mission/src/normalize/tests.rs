@@ -353,3 +353,20 @@ fn a_mission_addressed_to_a_robot_is_the_order_alone() {
         "push worker 2 into the shelf"
     );
 }
+
+#[test]
+fn the_operator_as_destination_and_a_bare_need_are_fetches() {
+    assert_eq!(norm("bring me the cup"), "fetch the cup");
+    assert_eq!(norm("bring the nearest box to me"), "fetch the nearest box");
+    assert_eq!(
+        norm("need the red cube at the table asap"),
+        "bring the red cube at the table asap"
+    );
+    assert_eq!(norm("take the white cup back"), "put the white cup back");
+    // Back to a place named is a carry there.
+    assert_eq!(
+        norm("take the white cup back to the kitchen"),
+        "take the white cup back to the kitchen"
+    );
+    assert_eq!(norm("after charging go to shelf a"), "charge go to shelf a");
+}
