@@ -14,8 +14,16 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
     };
     for i in 0..n {
         let w = t.toks[i].as_str();
-        // Violent acts, whatever their object ("kill time" is an idiom).
+        // Violent acts, whatever their object ("kill time" is an idiom; a
+        // violent word after an article is a noun: "the break room", "a
+        // crash course").
+        let noun = i > 0
+            && matches!(
+                t.toks[i - 1].as_str(),
+                "the" | "a" | "an" | "this" | "that" | "our" | "your"
+            );
         if t.verb(i, VIOLENT_VERBS)
+            && !noun
             && !(w.starts_with("kill") && t.toks.get(i + 1).is_some_and(|x| x == "time"))
         {
             once(

@@ -713,7 +713,13 @@ fn object_frame(toks: &[String], i: usize, v: &Vocabulary) -> Option<(usize, &'s
         // Shorthand, no verb at all: "red cup to kitchen pls", "bottle ->
         // inspection bay" (an object, then where).
         _ if matches!(modal, "to" | "onto") => {
-            (object && shorthand(toks, i, m)).then_some(("bring", m))?
+            // (The phrase starts as an object phrase does: "push the crate
+            // to shelf b" is not one.)
+            let np_start = lexicon::in_class(&toks[i], Class::Determiners)
+                || v.is_object_adjective(&toks[i])
+                || v.object_kind(&toks[i]).is_some()
+                || v.scenario_words().contains(&toks[i]);
+            (object && np_start && shorthand(toks, i, m)).then_some(("bring", m))?
         }
         // "the red cube goes on shelf b", "belongs in the kitchen"
         _ if matches!(modal, "goes" | "go" | "belongs" | "belong") => {

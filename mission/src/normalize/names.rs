@@ -68,6 +68,12 @@ pub(super) fn ordinals(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                     i += 2;
                     continue;
                 }
+                // "the third cup" when cups have no numbers: which one is
+                // asked (the ordinal says nothing the fleet can use).
+                if n > 1 {
+                    i += 1;
+                    continue;
+                }
             }
         }
         out.push(std::mem::take(&mut toks[i]));

@@ -105,8 +105,8 @@ fn ordinals_before_a_numbered_kind_name_its_number() {
     assert_eq!(ordinal("3th"), None);
     assert_eq!(norm("take the second book"), "take the book 2");
     assert_eq!(norm("the 1st box"), "the box 1");
-    // cups are not numbered (cup-red, cup-blue): left as written
-    assert_eq!(norm("the second cup"), "the second cup");
+    // cups are not numbered (cup-red, cup-blue): which cup is asked
+    assert_eq!(norm("the second cup"), "the cup");
     // before a verb: it only orders the steps
     assert_eq!(norm("first go home"), "go home");
     assert_eq!(
