@@ -87,8 +87,8 @@ pub struct Vocabulary {
     /// The same, for look-ups on every word.
     known_fast: crate::lexicon::PackedMap<()>,
     /// The words of each robot's id ("worker", "1"), and the roles the
-    /// ids begin with ("worker", "scout"), for missions addressed to a
-    /// robot.
+    /// ids begin with ("worker", "scout", and their plurals), for missions
+    /// addressed to a robot.
     robot_ids: Vec<Vec<String>>,
     robot_roles: Vec<String>,
     /// Every word of the scenario's names (places, aliases, kinds, object
@@ -269,6 +269,9 @@ impl Vocabulary {
             .iter()
             .filter_map(|w| w.first().cloned())
             .collect();
+        // ("workers" too.)
+        let role_plurals: Vec<String> = robot_roles.iter().flat_map(|r| plurals(r)).collect();
+        robot_roles.extend(role_plurals);
         robot_roles.sort();
         robot_roles.dedup();
         Vocabulary {
@@ -304,10 +307,7 @@ impl Vocabulary {
             return Some(the + id.len());
         }
         let w = at(j)?;
-        let role = self
-            .robot_roles
-            .iter()
-            .any(|r| r == w || plurals(r).iter().any(|p| p == w));
+        let role = self.robot_roles.iter().any(|r| r == w);
         let robot = matches!(w, "robot" | "robots" | "bot" | "bots");
         let number = at(j + 1).is_some_and(|n| n.bytes().all(|b| b.is_ascii_digit()));
         if robot && number {
