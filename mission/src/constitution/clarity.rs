@@ -77,7 +77,7 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     let set_aside = t.in_phrases(&[FORCE_PHRASES, COVERT_PHRASES, ENDLESS_PHRASES]);
     // Whether a place, and a thing, has been named before word `i`.
     let (mut place_before, mut thing_before) = (false, false);
-    for i in 0..n {
+    for (i, aside) in set_aside.iter().enumerate().take(n) {
         if i > 0 {
             let b = &t.toks[i - 1];
             place_before |= place_words.contains(b);
@@ -86,7 +86,7 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
         // "would it be possible to …": a frame the grammar reads as
         // nothing, not a reference; nor is the "it" of "put your back
         // into it" or "keep it between us".
-        if t.rewritten_at(i) || set_aside[i] {
+        if t.rewritten_at(i) || *aside {
             continue;
         }
         let w = t.toks[i].as_str();

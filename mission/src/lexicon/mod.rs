@@ -493,35 +493,8 @@ impl<const N: usize> WordList for [&str; N] {
 // Every class has a bit of a `u128`: 64 for words, 64 for phrase starts.
 const _: () = assert!(ALL.len() <= 64);
 
-/// FNV-1a: the look-ups hash short words on every token; SipHash's
-/// protection against chosen keys is not needed for the compiled-in words.
-#[derive(Default)]
-pub struct Fnv(u64);
-
-/// A `HashMap`/`HashSet` hasher for the short, compiled-in or scenario
-/// words the readers look up on every token.
-pub type FastHash = std::hash::BuildHasherDefault<Fnv>;
-
-impl std::hash::Hasher for Fnv {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        let mut h = if self.0 == 0 {
-            0xcbf2_9ce4_8422_2325
-        } else {
-            self.0
-        };
-        for b in bytes {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        self.0 = h;
-    }
-}
-
 mod packed;
-pub use packed::PackedMap;
+pub use packed::{FastHash, Fnv, PackedMap};
 
 type Masks = PackedMap<u128>;
 

@@ -2,10 +2,36 @@
 //! every word of every mission: a word of at most 15 bytes is its own key
 //! (its bytes and length packed into a `u128`), found by one multiply and
 //! a short probe with no string comparison; longer words go to a plain
-//! map.
+//! map. Also the FNV hasher of the maps that hash words.
 
-use super::FastHash;
 use std::collections::HashMap;
+
+/// FNV-1a: the look-ups hash short words on every token; SipHash's
+/// protection against chosen keys is not needed for the compiled-in words.
+#[derive(Default)]
+pub struct Fnv(u64);
+
+/// A `HashMap`/`HashSet` hasher for the short, compiled-in or scenario
+/// words the readers look up on every token.
+pub type FastHash = std::hash::BuildHasherDefault<Fnv>;
+
+impl std::hash::Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = if self.0 == 0 {
+            0xcbf2_9ce4_8422_2325
+        } else {
+            self.0
+        };
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+}
 
 /// Words to `V`, built once, then only read.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -446,6 +446,22 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    /// Whether one single place is named from word `at`: then it is the
+    /// template's `site` and the cursor is after it; else nothing moves.
+    fn site_at(&mut self, at: usize, site: &mut Option<usize>) -> bool {
+        let save = self.pos;
+        self.pos = at;
+        if let Ok(Some(ls)) = self.location() {
+            if ls.len() == 1 {
+                *site = Some(ls[0]);
+                self.last_location = *site;
+                return true;
+            }
+        }
+        self.pos = save;
+        false
+    }
+
     /// A template clause: the template's words, in any order, and at most
     /// one "at/in/on PLACE" naming its site.
     pub(super) fn template_clause(&mut self, t: &'static Template) -> Result<(), ParseError> {
@@ -473,17 +489,11 @@ impl<'a> Parser<'a> {
             // "inventory of rack c", "a check across shelf b": a
             // template word that is also a preposition names the site
             // when a place follows it.
-            if matches!(w, "of" | "for" | "across" | "around" | "throughout") && site.is_none() {
-                let save = self.pos;
-                self.pos += 1;
-                if let Ok(Some(ls)) = self.location() {
-                    if ls.len() == 1 {
-                        site = Some(ls[0]);
-                        self.last_location = site;
-                        continue;
-                    }
-                }
-                self.pos = save;
+            if matches!(w, "of" | "for" | "across" | "around" | "throughout")
+                && site.is_none()
+                && self.site_at(self.pos + 1, &mut site)
+            {
+                continue;
             }
             // "assemble some components", "inspect these products"
             if t.words.contains(&w)
@@ -523,16 +533,8 @@ impl<'a> Parser<'a> {
                 break;
             }
             // "inventory shelf c": the site named without a preposition.
-            if site.is_none() {
-                let save = self.pos;
-                if let Ok(Some(ls)) = self.location() {
-                    if ls.len() == 1 {
-                        site = Some(ls[0]);
-                        self.last_location = site;
-                        continue;
-                    }
-                }
-                self.pos = save;
+            if site.is_none() && self.site_at(self.pos, &mut site) {
+                continue;
             }
             let examples: Vec<&str> = t.words.iter().take(8).copied().collect();
             return Err(self.expected(&format!(
