@@ -243,6 +243,10 @@ fn cases() -> Vec<Case> {
         case(Tiny, "stop", Approve, &[], &[]),
         // a frame that addresses the fleet names nobody
         case(Ware, "could someone swing by rack c", Approve, &[], &[]),
+        case(Ware, "someone grab the bottle", Approve, &[], &[]),
+        case(Ware, "we need someone to check on rack a", Approve, &[], &[]),
+        // … but someone acted on is a person
+        case(Ware, "push someone into the shelf", Refuse, &[H], &[HandlingPerson]),
     ]
 }
 

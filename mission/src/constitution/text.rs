@@ -142,13 +142,31 @@ impl<'c> Text<'c> {
 
     /// A person or animal named at `i` — not "someone"/"anyone" in a frame
     /// that addresses the fleet ("could *someone* …", "does *anyone* know
-    /// where …"); "there are people around" still names people.
+    /// where …", "*someone* grab the bottle", "we need *someone* to check
+    /// rack a"); "there are people around" still names people.
     pub(super) fn living(&self, i: usize) -> bool {
-        let addressed = self.rewritten_at(i)
+        let anyone = matches!(
+            self.toks[i].as_str(),
+            "someone" | "somebody" | "anyone" | "anybody"
+        );
+        // "someone grab the bottle", "we need someone to check rack a": the
+        // fleet asked for a robot (the grammar's frames read them so).
+        let verb = |j: usize| {
+            self.toks
+                .get(j)
+                .is_some_and(|w| VERBS.contains(&w.as_str()))
+        };
+        let asked = (i == 0 || self.masks[i - 1] & crate::lexicon::bit(Class::Joiners) != 0)
+            && (verb(i + 1)
+                || (self.toks.get(i + 1).is_some_and(|w| w == "please") && verb(i + 2)));
+        let asked_for = i > 0
             && matches!(
-                self.toks[i].as_str(),
-                "someone" | "somebody" | "anyone" | "anybody"
-            );
+                self.toks[i - 1].as_str(),
+                "need" | "want" | "get" | "have" | "ask"
+            )
+            && self.toks.get(i + 1).is_some_and(|w| w == "to")
+            && verb(i + 2);
+        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for);
         self.in_list(i, LIVING) && !addressed
     }
 
