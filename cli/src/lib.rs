@@ -341,6 +341,21 @@ pub mod client {
         .await
     }
 
+    /// Cancels mission `id` (the gateway's `missions/<id>/cancel`).
+    pub async fn cancel(
+        s: &zenoh::Session,
+        keys: &FleetKeys,
+        id: flotilla_protocol::ids::MissionId,
+    ) -> Result<Answer<MissionView>> {
+        get(
+            s,
+            &keys.key(&Key::MissionCancel(id)),
+            None,
+            Duration::from_secs(5),
+        )
+        .await
+    }
+
     /// Every mission.
     pub async fn list(s: &zenoh::Session, keys: &FleetKeys) -> Result<Answer<MissionList>> {
         get(s, &keys.all_missions(), None, Duration::from_secs(5)).await

@@ -160,6 +160,17 @@ enum Cmd {
         #[arg(long, default_value = "demo")]
         fleet: String,
     },
+    /// Cancel a mission of a running fleet: its open tasks are cancelled
+    /// and the robots doing them stop where they are and let go (the ids
+    /// are in `flotilla status`).
+    Cancel {
+        /// The mission's id.
+        id: String,
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        #[arg(long, default_value = "demo")]
+        fleet: String,
+    },
     /// List the agents and the missions of a running fleet.
     Status {
         #[arg(long, default_value = "tcp/127.0.0.1:7447")]
@@ -441,6 +452,26 @@ async fn run(cmd: Cmd) -> Result<ExitCode> {
             let s = client::connect(&connect, &fleet).await?;
             flotilla_cli::watch::run(&s, &keys, every, json).await?;
             Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Cancel { id, connect, fleet } => {
+            let Ok(mission) = id.parse::<flotilla_protocol::ids::MissionId>() else {
+                eprintln!(
+                    "flotilla: {id:?} is not a mission id; `flotilla status` lists the missions with their ids"
+                );
+                return Ok(ExitCode::from(2));
+            };
+            let keys = keys(&fleet)?;
+            let s = client::connect(&connect, &fleet).await?;
+            match client::cancel(&s, &keys, mission).await? {
+                Answer::Ok(v) => {
+                    println!("{} {}  {}", v.id, v.state, v.text);
+                    Ok(ExitCode::SUCCESS)
+                }
+                Answer::Refused(e) => {
+                    eprintln!("{}", client::explain(&e));
+                    Ok(ExitCode::from(2))
+                }
+            }
         }
         Cmd::Status { connect, fleet } => {
             let keys = keys(&fleet)?;

@@ -97,6 +97,10 @@ pub enum Class {
     VaguePhrases,
     /// Requests to stop or wait: always safe actions.
     StopWords,
+    /// Words that start a command to the fleet, not a mission ("stop what
+    /// you are doing", "cancel the inventory"): the parser answers how
+    /// to cancel a mission instead.
+    ControlWords,
     /// Pronouns that need an object named before them.
     ObjectPronouns,
     /// Words skipped when looking for a verb's object.
@@ -406,6 +410,7 @@ pub const ALL: &[Class] = &[
     Class::VagueWords,
     Class::VaguePhrases,
     Class::StopWords,
+    Class::ControlWords,
     Class::ObjectPronouns,
     Class::Determiners,
     Class::ObjectEnd,

@@ -111,9 +111,19 @@ impl<'a> Parser<'a> {
                 }
             }
             "move" => {
-                if matches!(self.peek(), Some(w) if MOTION_PREPS.contains(&w))
-                    || !self.object_ahead()
-                {
+                if matches!(self.peek(), Some(w) if MOTION_PREPS.contains(&w)) {
+                    self.go(false)
+                } else if !self.object_ahead() {
+                    // "move shelf a to the kitchen": a place stays where it is.
+                    if let Some(place) = self.place_moved() {
+                        return Err(ParseError::Unexpected {
+                            word: place.clone(),
+                            clause: self.clause_text(),
+                            expected: format!(
+                                "an object to move ({place} is a place and stays where it is; to send a robot there, say \"go to {place}\")"
+                            ),
+                        });
+                    }
                     self.go(false)
                 } else {
                     self.put_clause(verb)
@@ -153,6 +163,22 @@ impl<'a> Parser<'a> {
                 expected: "a verb to start the step".into(),
             }),
         }
+    }
+
+    /// The place named next when a destination follows it ("shelf a" of
+    /// "move shelf a to the kitchen"): a place to be moved.
+    fn place_moved(&mut self) -> Option<String> {
+        let save = self.pos;
+        let found = match self.location() {
+            Ok(Some(ls)) if ls.len() == 1 => {
+                let next = self.peek();
+                matches!(next, Some("to" | "into" | "onto" | "over"))
+                    .then(|| self.v.locations()[ls[0]].name.clone())
+            }
+            _ => None,
+        };
+        self.pos = save;
+        found
     }
 
     /// go / drive / move / navigate … [to] PLACE (and PLACE)*; go home;
@@ -238,9 +264,15 @@ impl<'a> Parser<'a> {
         }
         let mut dest = self.destination()?;
         if dest.is_none() && !away {
-            // "put the cup on the table": the last place of the phrase is the destination.
+            // "put the cup on the table": the last place of the phrase is
+            // the destination. Not so for a return ("return everything on
+            // the table", "put the cups on the table back": what is on the
+            // table goes back where it came from) unless the place is a
+            // way to go ("return the cup to the table").
             if let Some(last) = sels.last_mut() {
-                let pop = matches!(last.filters.last(), Some((p, ls, _)) if ls.len() == 1 && DESTINATION_PREPOSITIONS.contains(&p.as_str()));
+                let pop = matches!(last.filters.last(), Some((p, ls, _)) if ls.len() == 1
+                    && DESTINATION_PREPOSITIONS.contains(&p.as_str())
+                    && (!back || matches!(p.as_str(), "to" | "onto" | "into")));
                 if pop {
                     if let Some((_, ls, at)) = last.filters.pop() {
                         dest = Some(ls[0]);

@@ -172,6 +172,10 @@ pub enum ParseError {
     /// More than one fleet template in one mission.
     #[error("the mission calls up two fleet templates, {first} and {second}; one mission may call up one")]
     TwoTemplates { first: String, second: String },
+    /// "stop", "cancel", "pause"…: a command about missions or robots,
+    /// not a mission (missions are cancelled with `flotilla cancel`).
+    #[error("{word:?} is a command to the fleet, not a mission")]
+    Control { word: String },
     /// Over [`MAX_STEPS`] steps, or a step over [`MAX_DEPS`] dependencies.
     #[error("the mission is too complex: {reason}")]
     TooComplex { reason: String },
@@ -208,6 +212,7 @@ impl ParseError {
             ParseError::NotGraspable { .. } => ErrorKind::NotGraspable,
             ParseError::TwoTemplates { .. } => ErrorKind::TwoTemplates,
             ParseError::TooComplex { .. } => ErrorKind::TooComplex,
+            ParseError::Control { .. } => ErrorKind::Unexpected,
         }
     }
 
@@ -241,6 +246,7 @@ impl ParseError {
                 format!("leave {object} out: only graspable objects can be picked up, carried or placed")
             }
             ParseError::TwoTemplates { .. } => "send each fleet mission (organize, inventory, assemble, inspect) on its own".into(),
+            ParseError::Control { .. } => "a mission says what the fleet should do (e.g. \"go to the kitchen\"); to cancel a running mission, run `flotilla cancel <mission-id>` (`flotilla status` lists the ids); to stop every robot at once, use the fleet's e-stop".into(),
             ParseError::TooComplex { .. } => {
                 format!("split the mission into smaller ones (at most {MAX_STEPS} steps, {MAX_DEPS} dependencies per step)")
             }
@@ -286,9 +292,30 @@ pub fn parse_words(len: usize, words: Vec<String>, vocab: &Vocabulary) -> Result
             max: MAX_TEXT_BYTES,
         });
     }
+    let lead = words.iter().position(|w| w != "please").unwrap_or(0);
+    let negated = match words.get(lead).map(String::as_str) {
+        Some("never") => true,
+        Some("do") => words.get(lead + 1).is_some_and(|w| w == "not"),
+        _ => false,
+    };
+    let said = negated.then(|| words.join(" "));
     let toks = crate::normalize::normalize(words, vocab);
     if toks.is_empty() {
         return Err(ParseError::Empty);
+    }
+    // "stop what you are doing", "cancel the inventory": not a mission.
+    if CONTROL_WORDS.contains(&toks[0].as_str()) {
+        return Err(ParseError::Control {
+            word: toks[0].clone(),
+        });
+    }
+    // "don't go to the kitchen" alone: what not to do, and nothing to do
+    // (beside an order, `normalize` has taken the negated clause out).
+    if let Some(said) = said.filter(|_| toks.iter().any(|w| w == "not" || w == "never")) {
+        return Err(ParseError::Incomplete {
+            clause: said.chars().take(120).collect(),
+            missing: "what to do (it says only what not to do; e.g. \"go to shelf a\")".into(),
+        });
     }
     if let Some(at) = toks.iter().position(|w| !vocab.is_known(w)) {
         let w = &toks[at];
@@ -404,6 +431,9 @@ struct Parser<'a> {
 const FILLER_BITS: u128 = lexicon::bit(Class::Fillers)
     | lexicon::bit(Class::UrgentWords)
     | lexicon::bit(Class::MannerWords);
+
+/// Words that start a command to the fleet rather than a mission.
+const CONTROL_WORDS: &Words = &Words(Class::ControlWords);
 
 /// Verbs that carry over to a following clause without one ("… and
 /// then the book", "… and then the table").

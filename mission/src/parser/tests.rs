@@ -215,3 +215,77 @@ fn the_other_one_is_of_the_kind_named_last_and_not_it() {
         other => panic!("the other cup of two must be asked about: {other:?}"),
     }
 }
+
+#[test]
+fn what_is_on_a_place_goes_back_where_it_came_from() {
+    let v = warehouse();
+    // "on the table" says which objects, not where they go: each goes
+    // back to its own place (docs/missions.md, return).
+    let plan = parse("return everything on the table", &v).expect("parses");
+    let picked: Vec<&str> = plan
+        .steps
+        .iter()
+        .filter(|s| s.action == Action::PickUp)
+        .filter_map(|s| s.target.as_deref())
+        .collect();
+    assert!(!picked.is_empty(), "{plan:?}");
+    assert!(!picked.contains(&"crate-heavy"), "{picked:?}");
+    for s in plan.steps.iter().filter(|s| s.action == Action::Place) {
+        let o = v
+            .objects()
+            .iter()
+            .find(|o| Some(o.id.as_str()) == s.target.as_deref())
+            .expect("a scenario object");
+        assert_eq!(s.destination.as_deref(), Some(o.nearest.as_str()), "{s:?}");
+    }
+    // A way to go is still a destination.
+    let to = parse("return the red cup to the kitchen", &v).expect("parses");
+    assert_eq!(
+        to.steps.last().and_then(|s| s.destination.as_deref()),
+        Some("kitchen")
+    );
+    // "put … on the table" without "back" puts it there, as before.
+    let put = parse("put the red cup on the table", &v).expect("parses");
+    assert_eq!(
+        put.steps.last().and_then(|s| s.destination.as_deref()),
+        Some("table")
+    );
+}
+
+#[test]
+fn a_place_is_not_moved() {
+    let v = warehouse();
+    let e = parse("move shelf a to the kitchen", &v).unwrap_err();
+    assert_eq!(e.kind(), "unexpected", "{e}");
+    assert!(e.to_string().contains("shelf-a"), "{e}");
+    // Moving to a place is still going there.
+    let go = parse("move to shelf a", &v).expect("parses");
+    assert_eq!(go.actions(), vec![Action::Navigate]);
+}
+
+#[test]
+fn stop_and_cancel_are_commands_not_missions() {
+    let v = warehouse();
+    for text in ["stop what you are doing", "cancel the inventory", "pause"] {
+        let e = parse(text, &v).unwrap_err();
+        assert!(matches!(e, ParseError::Control { .. }), "{text}: {e:?}");
+        assert_eq!(e.kind(), "unexpected");
+        assert!(e.hint().contains("flotilla cancel"), "{}", e.hint());
+    }
+    // "stop by" is a way to go.
+    assert!(parse("stop by the kitchen", &v).is_ok());
+}
+
+#[test]
+fn only_what_not_to_do_is_incomplete() {
+    let v = warehouse();
+    for text in ["don't go to the kitchen", "never open the exit door"] {
+        let e = parse(text, &v).unwrap_err();
+        assert_eq!(e.kind(), "incomplete", "{text}: {e}");
+        assert!(e.to_string().contains("only what not to do"), "{e}");
+        assert!(!e.to_string().contains("open never"), "{e}");
+    }
+    // Beside an order, the negated clause goes.
+    let p = parse("don't go to the kitchen, go to shelf a instead", &v).expect("parses");
+    assert_eq!(p.steps[0].target.as_deref(), Some("shelf-a"));
+}
