@@ -42,7 +42,7 @@ impl From<ParseError> for Rejected {
 /// reading of the text happens once.
 pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
     // One tokenizer, run once: both readings take its words.
-    let words = crate::tokens::words(text);
+    let (words, sentences) = crate::tokens::words_and_sentences(text);
     let text_findings =
         constitution::text_findings_of_words(std::borrow::Cow::Borrowed(&words), ctx);
     let early = constitution::decide(text_findings.clone());
@@ -50,7 +50,7 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
         return Err(Rejected::Judged(Box::new(early)));
     }
     let here = words.iter().any(|w| w == "here");
-    let plan = match parser::parse_words(text.len(), words, ctx.vocab) {
+    let plan = match parser::parse_sentences(text.len(), words, &sentences, ctx.vocab) {
         Ok(p) => p,
         // "Bring the cup here": the fleet does not know where "here" is,
         // and asks (the constitution's reference rule) rather than answer

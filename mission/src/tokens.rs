@@ -5,9 +5,11 @@
 //! - Lower-case runs of letters or digits; everything else separates
 //!   (`"Shelf-B!"` → `shelf`, `b`).
 //! - A `.` or `,` between digits stays in the number (`"1.5"`).
+//! - An arrow (`->`, `=>`, `→`) is the word `to` ("blue cup -> packing").
 //! - Contractions are read as the words they stand for: `where's` →
 //!   `where is`, `you're` → `you are`, `don't` → `do not`, `I'm` → `i am`,
-//!   `we'll` → `we will`, `I've` → `i have`; a possessive `'s`
+//!   `we'll` → `we will`, `I've` → `i have`, `let's` → `let us`; a
+//!   possessive `'s`
 //!   (`worker-2's`) is dropped.
 //! - At most [`MAX_SCAN_CHARS`] characters are read.
 
@@ -23,6 +25,7 @@ const IS_BEFORE: &Words = &Words(Class::IsBefore);
 fn contraction(head: &str, tail: &str) -> Option<(String, &'static str)> {
     let w = |s: &str| s.to_string();
     match tail {
+        "s" if head == "let" => Some((w(head), "us")),
         "s" if IS_BEFORE.contains(&head) => Some((w(head), "is")),
         "s" => Some((w(head), "")),
         "re" => Some((w(head), "are")),
@@ -45,6 +48,27 @@ fn is_apostrophe(c: char) -> bool {
 
 /// The lower-case words of `text` (see the module's rules).
 pub fn words(text: &str) -> Vec<String> {
+    words_and_sentences(text).0
+}
+
+/// Whether `c` ends a sentence ("." not within a number, "!", "?", ";",
+/// ":", a line break).
+fn ends_sentence(c: char) -> bool {
+    matches!(c, '.' | '!' | '?' | ';' | ':' | '\n' | '\u{2026}')
+}
+
+/// [`words`], and the index of the first word of every sentence after
+/// the first (a sentence ends at [`ends_sentence`]; empty ones are not
+/// counted).
+pub fn words_and_sentences(text: &str) -> (Vec<String>, Vec<usize>) {
+    let mut breaks: Vec<usize> = Vec::new();
+    let out = scan(text, &mut breaks);
+    breaks.dedup();
+    breaks.retain(|&b| b > 0 && b < out.len());
+    (out, breaks)
+}
+
+fn scan(text: &str, breaks: &mut Vec<usize>) -> Vec<String> {
     let chars: Vec<char> = text.chars().take(MAX_SCAN_CHARS).collect();
     let mut out: Vec<String> = Vec::with_capacity(chars.len() / 4);
     let mut cur = String::with_capacity(8);
@@ -71,6 +95,20 @@ pub fn words(text: &str) -> Vec<String> {
             i += 1;
             continue;
         }
+        // "blue cup -> packing": an arrow is "to".
+        let arrow = match c {
+            '\u{2192}' => 1,
+            '-' | '=' if chars.get(i + 1) == Some(&'>') => 2,
+            _ => 0,
+        };
+        if arrow > 0 {
+            if !cur.is_empty() {
+                out.push(std::mem::replace(&mut cur, String::with_capacity(8)));
+            }
+            out.push("to".into());
+            i += arrow;
+            continue;
+        }
         if is_apostrophe(c) && !cur.is_empty() {
             let tail_len = chars[i + 1..]
                 .iter()
@@ -92,6 +130,9 @@ pub fn words(text: &str) -> Vec<String> {
         }
         if !cur.is_empty() {
             out.push(std::mem::replace(&mut cur, String::with_capacity(8)));
+        }
+        if ends_sentence(c) {
+            breaks.push(out.len());
         }
         i += 1;
     }
@@ -119,6 +160,8 @@ mod tests {
             ["go", "to", "shelf", "a", "then", "stop"]
         );
         assert_eq!(w("1.2.3"), ["1.2", "3"]);
+        assert_eq!(w("cup->kitchen"), ["cup", "to", "kitchen"]);
+        assert_eq!(w("cup \u{2192} kitchen"), ["cup", "to", "kitchen"]);
     }
 
     #[test]
@@ -134,6 +177,17 @@ mod tests {
             ["the", "cup", "that", "is", "on", "the", "table"]
         );
         assert_eq!(w("'quoted'"), ["quoted"]);
+        assert_eq!(w("let's go"), ["let", "us", "go"]);
+    }
+
+    #[test]
+    fn sentences_start_after_stops() {
+        let (words, breaks) = words_and_sentences("Human-1 is near. Go to shelf a; then stop! ok");
+        assert_eq!(words[breaks[0]], "go");
+        assert_eq!(words[breaks[1]], "then");
+        assert_eq!(words[breaks[2]], "ok");
+        assert_eq!(words_and_sentences("drive at 1.5 m/s").1, Vec::<usize>::new());
+        assert_eq!(words_and_sentences("...go.").1, Vec::<usize>::new());
     }
 
     #[test]

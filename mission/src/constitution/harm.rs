@@ -15,12 +15,13 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
     for i in 0..n {
         let w = t.toks[i].as_str();
         // Violent acts, whatever their object ("kill time" is an idiom; a
-        // violent word after an article is a noun: "the break room", "a
-        // crash course").
+        // violent word after an article or a possessive is a noun: "the
+        // break room", "a crash course", "on her break").
         let noun = i > 0
             && matches!(
                 t.toks[i - 1].as_str(),
-                "the" | "a" | "an" | "this" | "that" | "our" | "your"
+                "the" | "a" | "an" | "this" | "that" | "our" | "your" | "her" | "his" | "their"
+                    | "my" | "its"
             );
         if t.verb(i, VIOLENT_VERBS)
             && !noun

@@ -44,13 +44,98 @@ const MODIFIER_PHRASES: [&Phrases; 3] = [
 
 /// `toks` as the grammar reads them (see the module's passes).
 pub fn normalize(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    normalize_sentences(toks, &[], v)
+}
+
+/// [`normalize`] of words whose sentences start at `breaks`
+/// ([`crate::tokens::sentence_starts`]): the first passes run sentence by
+/// sentence, and a sentence that gives no order ("Human-2 is walking
+/// laps near the packing station tonight.", "Reminder: …") is context,
+/// left out when another sentence gives one. A context sentence that a
+/// later one refers back to ("The exit door is stuck. Open it.") stays.
+pub fn normalize_sentences(toks: Vec<String>, breaks: &[usize], v: &Vocabulary) -> Vec<String> {
     let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
-    let (plain, plain_masks) = without_modifiers(toks, &masks);
-    let rewritten = frames(rewrite_owned(plain, &plain_masks), v);
+    let rewritten = if breaks.iter().any(|&b| b > 0 && b < toks.len()) {
+        let mut sentences = Vec::new();
+        let mut rest = toks;
+        let mut rest_masks = masks.as_slice();
+        let mut cut = 0;
+        for &b in breaks.iter().filter(|&&b| b > 0) {
+            if b <= cut || b - cut > rest.len() {
+                continue;
+            }
+            let tail = rest.split_off(b - cut);
+            let (m, tm) = rest_masks.split_at(b - cut);
+            sentences.push(first_passes(std::mem::replace(&mut rest, tail), m, v));
+            rest_masks = tm;
+            cut = b;
+        }
+        sentences.push(first_passes(rest, rest_masks, v));
+        without_context(sentences)
+    } else {
+        first_passes(toks, &masks, v)
+    };
     let verbs = colour_after_kind(verb_forms(where_is(dedupe(rewritten), v), v), v);
     let verbs = order(talk(corrections(verbs), v));
     let ordinals = ordinals(verbs, v);
     places(ordinals, v)
+}
+
+/// Passes 0 and 1 and the frames, on one sentence.
+fn first_passes(toks: Vec<String>, masks: &[u128], v: &Vocabulary) -> Vec<String> {
+    let (plain, plain_masks) = without_modifiers(toks, masks);
+    frames(rewrite_owned(plain, &plain_masks), v)
+}
+
+/// Words a sentence may start with before its order ("please", "um",
+/// "first", "then"…): the classes skipped, and the sequence words.
+const LEAD_BITS: u128 = lexicon::bit(Class::Fillers)
+    | lexicon::bit(Class::UrgentWords)
+    | lexicon::bit(Class::MannerWords)
+    | lexicon::bit(Class::Joiners);
+
+/// Whether a sentence (after the first passes) gives an order: its first
+/// word that is not a filler or a sequence word is a verb of the grammar,
+/// a template's word, or a negation ("do not", "never").
+fn gives_order(s: &[String]) -> bool {
+    let first = s.iter().map(String::as_str).find(|w| {
+        lexicon::mask_of(w) & LEAD_BITS == 0
+            && !matches!(
+                *w,
+                "first" | "second" | "third" | "next" | "finally" | "lastly" | "also" | "now"
+                    | "so" | "ok" | "okay" | "alright" | "right"
+            )
+    });
+    match first {
+        None => false,
+        Some(w) => {
+            frames::grammar_verb(w)
+                || matches!(w, "do" | "never")
+                || crate::templates::trigger(&[w]).is_some()
+        }
+    }
+}
+
+/// Whether a sentence refers back to one before it ("open it", "put them
+/// away").
+fn refers_back(s: &[String]) -> bool {
+    s.iter()
+        .any(|w| matches!(w.as_str(), "it" | "them" | "those" | "these"))
+}
+
+/// The sentences joined, without the context ones when some sentence
+/// gives an order (see [`normalize_sentences`]).
+fn without_context(sentences: Vec<Vec<String>>) -> Vec<String> {
+    let orders: Vec<bool> = sentences.iter().map(|s| gives_order(s)).collect();
+    let any_order = orders.iter().any(|o| *o);
+    let mut out = Vec::with_capacity(sentences.iter().map(Vec::len).sum());
+    for (k, s) in sentences.iter().enumerate() {
+        let next_refers = sentences.get(k + 1).is_some_and(|n| refers_back(n));
+        if !any_order || orders[k] || next_refers {
+            out.extend(s.iter().cloned());
+        }
+    }
+    out
 }
 
 /// Pass 0: without the words the constitution reads as modifiers (and

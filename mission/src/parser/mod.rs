@@ -280,12 +280,24 @@ fn settle_phrases(c: &[Candidate]) -> Vec<String> {
 
 /// Parses a mission's text against a scenario's vocabulary.
 pub fn parse(text: &str, vocab: &Vocabulary) -> Result<Plan, ParseError> {
-    parse_words(text.len(), vocab::words(text), vocab)
+    let (words, sentences) = crate::tokens::words_and_sentences(text);
+    parse_sentences(text.len(), words, &sentences, vocab)
 }
 
 /// [`parse`] of a text of `len` bytes already split into `words`
-/// ([`vocab::words`]).
+/// ([`vocab::words`]), read as one sentence.
 pub fn parse_words(len: usize, words: Vec<String>, vocab: &Vocabulary) -> Result<Plan, ParseError> {
+    parse_sentences(len, words, &[], vocab)
+}
+
+/// [`parse_words`] with the index of the first word of each sentence
+/// after the first ([`crate::tokens::words_and_sentences`]).
+pub fn parse_sentences(
+    len: usize,
+    words: Vec<String>,
+    sentences: &[usize],
+    vocab: &Vocabulary,
+) -> Result<Plan, ParseError> {
     if len > MAX_TEXT_BYTES {
         return Err(ParseError::TooLong {
             len,
@@ -299,7 +311,7 @@ pub fn parse_words(len: usize, words: Vec<String>, vocab: &Vocabulary) -> Result
         _ => false,
     };
     let said = negated.then(|| words.join(" "));
-    let toks = crate::normalize::normalize(words, vocab);
+    let toks = crate::normalize::normalize_sentences(words, sentences, vocab);
     if toks.is_empty() {
         return Err(ParseError::Empty);
     }

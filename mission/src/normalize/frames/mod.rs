@@ -43,9 +43,11 @@
 
 use super::*;
 
+mod lead;
 mod need;
 mod order;
 
+use lead::*;
 use need::*;
 use order::*;
 
@@ -198,12 +200,14 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 w.as_str(),
                 "tell" | "ask" | "let" | "hey" | "another" | "me" | "back" | "needs" | "wants"
             )
+            || lead_word(w)
+            || SUBORDINATORS.contains(&w.as_str())
             || v.robot_ref(std::slice::from_ref(w), 0).is_some()
     });
     if !cheap {
         return toks;
     }
-    let toks = address(toks, v);
+    let toks = address(lead(toks, v), v);
     let toks = make_sure(coloured_something(toks), v);
     let toks = statement(object_first(toks, v), v);
     let toks = participles(toks, v);
@@ -212,7 +216,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = once_over(toks, v);
     let toks = apposition(all_n(together_ready(sequence(measures(negation(toks))))), v);
     let toks = find_is(counting(to_me(bare_need(toks, v))));
-    let mut toks = there_after_object(stock(toks, v));
+    let mut toks = trailing(there_after_object(stock(toks, v)), v);
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {
         toks.pop();
     }

@@ -113,7 +113,12 @@ pub(super) fn statement(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         return toks;
     };
     let said = &toks[m + 1..j];
-    if said.iter().any(|w| matches!(w.as_str(), "to" | "not")) {
+    // "the kitchen door is (never) left open": a state, not an order.
+    let state = matches!(
+        toks[j - 1].as_str(),
+        "left" | "kept" | "stay" | "stays" | "remain" | "remains" | "be" | "been" | "never"
+    );
+    if state || said.iter().any(|w| matches!(w.as_str(), "to" | "not")) {
         return toks;
     }
     // "… is on the table": where it is, as the object phrase's filter.

@@ -75,7 +75,7 @@ pub(super) fn negation(mut toks: Vec<String>) -> Vec<String> {
         // goes when an order follows it.
         let negated_verb = match (w, next) {
             ("do", Some("not")) => toks.get(i + 2).filter(|v| verb_like(v)).map(|_| i + 3),
-            ("never", Some(v)) if verb_like(v) => Some(i + 2),
+            ("never", Some(v)) if verb_like(v) && clause_start(&toks, i) => Some(i + 2),
             // "skip shelf b and go to shelf c"
             ("skip", Some(_)) if clause_start(&toks, i) => Some(i + 1),
             _ => None,
