@@ -27,6 +27,13 @@ pub(super) fn lead_word(w: &str) -> bool {
 /// Whether the lead word `w` names something a mission is about (an
 /// object, a place): then it is no lead.
 fn names_a_thing(w: &str, v: &Vocabulary) -> bool {
+    // ("a" of "shelf a" is a scenario word, and "robot" a filler.)
+    let plain = lexicon::mask_of(w)
+        & (lexicon::bit(Class::Determiners) | lexicon::bit(Class::Fillers))
+        != 0;
+    if plain || w.len() < 2 {
+        return false;
+    }
     v.object_kind(w).is_some()
         || v.location_kind(w).is_some()
         || lexicon::in_class(w, Class::InventoryNouns)
@@ -56,6 +63,18 @@ fn after_modal(toks: &[String], j: usize) -> Option<usize> {
     toks.get(k).is_some_and(|w| order_word(w)).then_some(k)
 }
 
+/// [`after_modal`], or where a word nobody knows follows the modal: the
+/// lead still goes, so that the reply names that word ("could you
+/// yeet the cup": unknown word "yeet", not "could").
+fn after_modal_or_unknown(toks: &[String], j: usize, v: &Vocabulary) -> Option<usize> {
+    after_modal(toks, j).or_else(|| {
+        let k = j + 1;
+        toks.get(k)
+            .filter(|w| !v.is_known(w) && !SOFTENERS.contains(&w.as_str()))
+            .map(|_| k)
+    })
+}
+
 /// Where the order starts after "for (someone | one of the robots …) to"
 /// at `j`.
 fn after_for(toks: &[String], j: usize) -> Option<usize> {
@@ -78,7 +97,7 @@ pub(super) fn lead(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             break;
         }
         let start = if LEAD_MODALS.contains(&w) {
-            after_modal(&toks, j)
+            after_modal_or_unknown(&toks, j, v)
         } else if w == "for" {
             after_for(&toks, j)
         } else if j > 0 && matches!(w, "please" | "kindly" | "but") {
@@ -114,9 +133,11 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let aside = !rest.is_empty()
         && rest.len() <= MAX_ASIDE
         && (0..i).any(|k| order_word(&toks[k]))
-        && rest
-            .iter()
-            .all(|w| !grammar_verb(w) && !names_a_thing(w, v) && !joiner(w));
+        && rest.iter().enumerate().all(|(k, w)| {
+            // ("before the morning shift": a verb after an article is a noun.)
+            let noun = k > 0 && matches!(rest[k - 1].as_str(), "the" | "a" | "an" | "this" | "that" | "morning" | "night" | "day" | "evening" | "afternoon");
+            (noun || !grammar_verb(w)) && !names_a_thing(w, v) && !joiner(w)
+        });
     if aside {
         toks.truncate(i);
     }

@@ -35,7 +35,13 @@ pub(super) fn object_frame(
     // naming something, then a modal.
     let mut m = i;
     while m < toks.len() && m - i < 8 && !MODALS.contains(&toks[m].as_str()) {
-        if grammar_verb(&toks[m]) || joiner(&toks[m]) {
+        // ("the bottle and the red cup to rack d": a list, not a clause.)
+        let list = toks[m] == "and"
+            && m > i
+            && toks
+                .get(m + 1)
+                .is_some_and(|n| !grammar_verb(n) && !joiner(n));
+        if grammar_verb(&toks[m]) || (joiner(&toks[m]) && !list) {
             break;
         }
         m += 1;
@@ -64,7 +70,13 @@ pub(super) fn object_frame(
         _ if matches!(modal, "to" | "onto") => {
             // (The phrase starts as an object phrase does: "push the crate
             // to shelf b" is not one.)
+            let first = toks[i].as_str();
+            let ordinal = lexicon::in_class(first, Class::Ordinals)
+                || (first.starts_with(|c: char| c.is_ascii_digit())
+                    && ["st", "nd", "rd", "th"].iter().any(|s| first.ends_with(s)));
             let np_start = lexicon::in_class(&toks[i], Class::Determiners)
+                || ordinal
+                || crate::vocab::number(first).is_some()
                 || v.is_object_adjective(&toks[i])
                 || v.object_kind(&toks[i]).is_some()
                 || v.scenario_words().contains(&toks[i]);
