@@ -370,3 +370,73 @@ fn the_operator_as_destination_and_a_bare_need_are_fetches() {
     );
     assert_eq!(norm("after charging go to shelf a"), "charge go to shelf a");
 }
+
+fn norm_sentences(text: &str) -> String {
+    let (w, b) = crate::tokens::words_and_sentences(text);
+    normalize_sentences(w, &b, &warehouse()).join(" ")
+}
+
+#[test]
+fn context_sentences_go_when_another_gives_the_order() {
+    assert_eq!(
+        norm_sentences("Human-2 is walking laps tonight. Bring the white cup to shelf b."),
+        "bring the white cup to shelf b"
+    );
+    assert_eq!(
+        norm_sentences("Fire safety rule: the kitchen door is never left open. Shut the kitchen door."),
+        "shut the kitchen door"
+    );
+    // A sentence the order refers back to stays.
+    assert!(norm_sentences("The exit door is stuck. Open it.").contains("exit door"));
+    // With no order anywhere, nothing is left out (the grammar answers).
+    assert_eq!(
+        norm_sentences("The cup is red. The box is brown."),
+        "the cup is red the box is brown"
+    );
+    // One sentence is read as before.
+    assert_eq!(norm_sentences("go to shelf a"), norm("go to shelf a"));
+}
+
+#[test]
+fn polite_leads_around_a_modal_go() {
+    assert_eq!(
+        norm("I was wondering if someone could kindly open the exit door"),
+        "open the exit door"
+    );
+    assert_eq!(
+        norm("would it be possible for one of the robots to put the red cup away"),
+        "put the red cup away"
+    );
+    assert_eq!(
+        norm("sorry to bother you but could someone please take the cup to the table"),
+        "take the cup to the table"
+    );
+    assert_eq!(
+        norm("when one of you has a free moment, could you please take box 1 to shelf b"),
+        "take box 1 to shelf b"
+    );
+    // A lead that names what the mission is about stays ("if the door is
+    // open, could you close it" is a condition).
+    assert!(norm("if the door is open could you close it").contains("door"));
+    // The word after the modal is named when nobody knows it.
+    assert_eq!(norm("I wonder if a robot could yeet the cup"), "yeet the cup");
+}
+
+#[test]
+fn asides_after_the_order_go() {
+    assert_eq!(
+        norm("tidy up the kitchen table before the morning shift"),
+        "tidy up the kitchen table"
+    );
+    assert_eq!(
+        norm("go slowly to rack c, there is human-1 walking"),
+        norm("go slowly to rack c")
+    );
+    // A time that names a place stays.
+    assert!(norm("go to shelf a before the kitchen").contains("kitchen"));
+    assert_eq!(
+        norm("take the box 3 and put on shelf d"),
+        "take the box 3 and put it on shelf d"
+    );
+    assert_eq!(norm("bottle and red cup to rack d pls"), "bring bottle and red cup to rack d please");
+}

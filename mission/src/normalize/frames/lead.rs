@@ -126,6 +126,19 @@ const MAX_ASIDE: usize = 8;
 /// A time or condition at the end, after the order, that names nothing
 /// the mission is about and has no verb of the grammar, dropped.
 pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    // "…, there is human-1 walking": a remark about people after the
+    // order (the constitution reads it; the grammar needs nothing of it).
+    if let Some(i) = (1..toks.len().saturating_sub(2)).find(|&i| {
+        toks[i] == "there" && matches!(toks[i + 1].as_str(), "is" | "are" | "will" | "might")
+    }) {
+        let rest = &toks[i + 2..];
+        let people = rest.iter().any(|w| lexicon::in_class(w, Class::Living));
+        let ordered = (0..i).any(|k| order_word(&toks[k]));
+        if people && ordered && rest.len() <= MAX_ASIDE && !rest.iter().any(|w| joiner(w)) {
+            toks.truncate(i);
+            return toks;
+        }
+    }
     let Some(i) = (1..toks.len()).find(|&i| SUBORDINATORS.contains(&toks[i].as_str())) else {
         return toks;
     };

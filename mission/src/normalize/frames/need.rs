@@ -246,7 +246,11 @@ pub(super) fn participles(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> 
                 .iter()
                 .any(|w| thing_word(w, v));
             if let (Some(verb), true) = (verb, named && p > i + 1) {
-                let np: Vec<String> = toks[i + 1..p].to_vec();
+                // ("the parts to be assembled": the object without "to be".)
+                let mut np: Vec<String> = toks[i + 1..p].to_vec();
+                if np.ends_with(&["to".to_string(), "be".to_string()]) {
+                    np.truncate(np.len() - 2);
+                }
                 let mut next = vec![verb.to_string()];
                 next.extend(np);
                 toks.splice(i..=p, next);

@@ -313,3 +313,23 @@ pub(super) fn there_after_object(mut toks: Vec<String>) -> Vec<String> {
     }
     toks
 }
+
+/// "take the box and put on shelf d": the object of a put said once, in
+/// the clause before, is "it".
+pub(super) fn elided_it(mut toks: Vec<String>) -> Vec<String> {
+    let mut i = 1;
+    while i + 1 < toks.len() {
+        let put = matches!(toks[i].as_str(), "put" | "place" | "set" | "leave" | "drop");
+        if put
+            && matches!(toks[i - 1].as_str(), "and" | "then")
+            && matches!(
+                toks[i + 1].as_str(),
+                "on" | "in" | "at" | "onto" | "into" | "inside" | "down"
+            )
+        {
+            toks.insert(i + 1, "it".into());
+        }
+        i += 1;
+    }
+    toks
+}
