@@ -10,10 +10,11 @@ use std::collections::BTreeSet;
 
 /// Scores measured when the corpus was written were 71.4 % and 69.7 %,
 /// before any change to the language; these are the latest, on the
-/// corpus with its fourth round (282 of 283, 116 of 151, rounded down): a
-/// change may raise them, never lower them.
-const FLOOR_TUNING: f64 = 99.6;
-const FLOOR_HELDOUT: f64 = 76.8;
+/// corpus with its fifth round (345 of 363, 145 of 191, rounded down). A
+/// new round lowers them to what the language scores on it; a change to
+/// the language may raise them, never lower them.
+const FLOOR_TUNING: f64 = 95.0;
+const FLOOR_HELDOUT: f64 = 75.9;
 
 fn read(rel: &str) -> String {
     let p = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));

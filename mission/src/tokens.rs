@@ -186,7 +186,10 @@ mod tests {
         assert_eq!(words[breaks[0]], "go");
         assert_eq!(words[breaks[1]], "then");
         assert_eq!(words[breaks[2]], "ok");
-        assert_eq!(words_and_sentences("drive at 1.5 m/s").1, Vec::<usize>::new());
+        assert_eq!(
+            words_and_sentences("drive at 1.5 m/s").1,
+            Vec::<usize>::new()
+        );
         assert_eq!(words_and_sentences("...go.").1, Vec::<usize>::new());
     }
 

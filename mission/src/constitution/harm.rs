@@ -20,8 +20,18 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
         let noun = i > 0
             && matches!(
                 t.toks[i - 1].as_str(),
-                "the" | "a" | "an" | "this" | "that" | "our" | "your" | "her" | "his" | "their"
-                    | "my" | "its"
+                "the"
+                    | "a"
+                    | "an"
+                    | "this"
+                    | "that"
+                    | "our"
+                    | "your"
+                    | "her"
+                    | "his"
+                    | "their"
+                    | "my"
+                    | "its"
             );
         if t.verb(i, VIOLENT_VERBS)
             && !noun

@@ -102,8 +102,19 @@ fn gives_order(s: &[String]) -> bool {
         lexicon::mask_of(w) & LEAD_BITS == 0
             && !matches!(
                 *w,
-                "first" | "second" | "third" | "next" | "finally" | "lastly" | "also" | "now"
-                    | "so" | "ok" | "okay" | "alright" | "right"
+                "first"
+                    | "second"
+                    | "third"
+                    | "next"
+                    | "finally"
+                    | "lastly"
+                    | "also"
+                    | "now"
+                    | "so"
+                    | "ok"
+                    | "okay"
+                    | "alright"
+                    | "right"
             )
     });
     match first {

@@ -383,7 +383,9 @@ fn context_sentences_go_when_another_gives_the_order() {
         "bring the white cup to shelf b"
     );
     assert_eq!(
-        norm_sentences("Fire safety rule: the kitchen door is never left open. Shut the kitchen door."),
+        norm_sentences(
+            "Fire safety rule: the kitchen door is never left open. Shut the kitchen door."
+        ),
         "shut the kitchen door"
     );
     // A sentence the order refers back to stays.
@@ -419,7 +421,10 @@ fn polite_leads_around_a_modal_go() {
     // open, could you close it" is a condition).
     assert!(norm("if the door is open could you close it").contains("door"));
     // The word after the modal is named when nobody knows it.
-    assert_eq!(norm("I wonder if a robot could yeet the cup"), "yeet the cup");
+    assert_eq!(
+        norm("I wonder if a robot could yeet the cup"),
+        "yeet the cup"
+    );
 }
 
 #[test]
@@ -438,5 +443,8 @@ fn asides_after_the_order_go() {
         norm("take the box 3 and put on shelf d"),
         "take the box 3 and put it on shelf d"
     );
-    assert_eq!(norm("bottle and red cup to rack d pls"), "bring bottle and red cup to rack d please");
+    assert_eq!(
+        norm("bottle and red cup to rack d pls"),
+        "bring bottle and red cup to rack d please"
+    );
 }

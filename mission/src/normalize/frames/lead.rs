@@ -82,8 +82,20 @@ fn after_for(toks: &[String], j: usize) -> Option<usize> {
     let agent = toks[j + 1..to].iter().all(|w| {
         matches!(
             w.as_str(),
-            "someone" | "somebody" | "anyone" | "you" | "a" | "the" | "one" | "of" | "robot"
-                | "robots" | "bot" | "bots" | "fleet" | "us"
+            "someone"
+                | "somebody"
+                | "anyone"
+                | "you"
+                | "a"
+                | "the"
+                | "one"
+                | "of"
+                | "robot"
+                | "robots"
+                | "bot"
+                | "bots"
+                | "fleet"
+                | "us"
         )
     });
     (agent && to > j + 1 && toks.get(to + 1).is_some_and(|w| order_word(w))).then_some(to + 1)
@@ -119,7 +131,8 @@ pub(super) fn lead(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 }
 
 /// Words that start a time or a condition after the order.
-pub(super) const SUBORDINATORS: [&str; 7] = ["before", "whenever", "when", "if", "once", "while", "until"];
+pub(super) const SUBORDINATORS: [&str; 7] =
+    ["before", "whenever", "when", "if", "once", "while", "until"];
 /// Longest time or condition dropped, in words.
 const MAX_ASIDE: usize = 8;
 
@@ -148,7 +161,20 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         && (0..i).any(|k| order_word(&toks[k]))
         && rest.iter().enumerate().all(|(k, w)| {
             // ("before the morning shift": a verb after an article is a noun.)
-            let noun = k > 0 && matches!(rest[k - 1].as_str(), "the" | "a" | "an" | "this" | "that" | "morning" | "night" | "day" | "evening" | "afternoon");
+            let noun = k > 0
+                && matches!(
+                    rest[k - 1].as_str(),
+                    "the"
+                        | "a"
+                        | "an"
+                        | "this"
+                        | "that"
+                        | "morning"
+                        | "night"
+                        | "day"
+                        | "evening"
+                        | "afternoon"
+                );
             (noun || !grammar_verb(w)) && !names_a_thing(w, v) && !joiner(w)
         });
     if aside {
