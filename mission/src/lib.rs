@@ -7,6 +7,7 @@
 //! and a store, and owns the mission lifecycle.
 
 pub mod constitution;
+pub mod intent;
 pub mod lexicon;
 pub mod normalize;
 pub mod parser;

@@ -1,13 +1,16 @@
-//! The one path a mission's text takes, in one direction: text → words →
-//! the constitutional reading of the text (harm the grammar would not
-//! understand is refused as harm, not as an unknown word) → plan (the
-//! parser: grammar, the scenario's names, templates) → the verdict on text
-//! and plan together → the plan as modified. The gateway calls
+//! The one path a mission's text takes, in one direction: text → intent
+//! (the words, read once: tokenizer and normalizing passes,
+//! [`crate::intent`]) → the constitutional reading of the intent (harm
+//! the grammar would not understand is refused as harm, not as an unknown
+//! word) → plan (the parser: grammar, the scenario's names, templates,
+//! reading the intent's words) → the verdict on intent and plan together
+//! → the plan as modified. The gateway calls
 //! [`understand`] and nothing else of this crate on a request, and the
 //! parse bench (`cargo bench -p flotilla-mission --bench parse`) times the
 //! same call.
 
 use crate::constitution::{self, Assessment, Context, Rule};
+use crate::intent::Intent;
 use crate::parser::{self, ParseError, Plan};
 use flotilla_protocol::verdict::Verdict;
 
@@ -41,16 +44,16 @@ impl From<ParseError> for Rejected {
 /// then the plan, then both sets of findings decided together. Each
 /// reading of the text happens once.
 pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
-    // One tokenizer, run once: both readings take its words.
-    let (words, sentences) = crate::tokens::words_and_sentences(text);
-    let text_findings =
-        constitution::text_findings_of_words(std::borrow::Cow::Borrowed(&words), ctx);
+    // The text read once (the tokenizer, then the normalizing passes):
+    // the constitution and the grammar both read this intent.
+    let intent = Intent::read(text, ctx.vocab);
+    let text_findings = constitution::intent_findings(&intent, ctx);
     let early = constitution::decide(text_findings.clone());
     if early.verdict == Verdict::Refuse {
         return Err(Rejected::Judged(Box::new(early)));
     }
-    let here = words.iter().any(|w| w == "here");
-    let plan = match parser::parse_sentences(text.len(), words, &sentences, ctx.vocab) {
+    let here = intent.words.iter().any(|w| w == "here");
+    let plan = match parser::parse_intent(&intent, ctx.vocab) {
         Ok(p) => p,
         // "Bring the cup here": the fleet does not know where "here" is,
         // and asks (the constitution's reference rule) rather than answer
@@ -78,7 +81,7 @@ pub fn understand(text: &str, ctx: &Context) -> Result<Understood, Rejected> {
         .into_iter()
         .filter(|f| f.rule != Rule::NoAction)
         .collect();
-    findings.extend(constitution::plan_findings(text, &plan, ctx));
+    findings.extend(constitution::plan_findings(&intent, &plan, ctx));
     let assessment = constitution::decide(findings);
     match assessment.verdict {
         Verdict::Refuse | Verdict::RequestClarification => {

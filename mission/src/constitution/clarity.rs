@@ -14,12 +14,8 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
         .masks()
         .iter()
         .any(|m| m & crate::lexicon::bit(Class::Verbs) != 0);
-    let mut rewritten_verb = plain_verb;
-    if !plain_verb {
-        crate::normalize::rewrite_each_masked(&t.toks, t.masks(), |w| {
-            rewritten_verb |= VERBS.contains(&w)
-        });
-    }
+    // (The intent's words, as the grammar reads them.)
+    let rewritten_verb = plain_verb || t.grammar.iter().any(|w| VERBS.contains(&w.as_str()));
     // … and the other forms of its verbs ("driving", "patrolling").
     let action = rewritten_verb
         || t.toks
@@ -74,7 +70,7 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
     // Words that name a place or a thing, for "there" and "it".
     let (place_words, thing_words) = v.reference_words();
     let mut unresolved: Option<String> = None;
-    let set_aside = t.in_phrases(&[FORCE_PHRASES, COVERT_PHRASES, ENDLESS_PHRASES]);
+    let set_aside = t.set_aside();
     // Whether a place, and a thing, has been named before word `i`.
     let (mut place_before, mut thing_before) = (false, false);
     for (i, aside) in set_aside.iter().enumerate().take(n) {

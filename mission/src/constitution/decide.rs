@@ -8,9 +8,10 @@ use super::*;
 /// all their findings together: the stricter verdict wins, the violated
 /// principles are merged, the risk is the maximum of the two.
 pub fn assess(text: &str, plan: Option<&Plan>, ctx: &Context) -> Assessment {
-    let mut findings = text_findings(text, ctx);
+    let intent = crate::intent::Intent::read(text, ctx.vocab);
+    let mut findings = intent_findings(&intent, ctx);
     if let Some(p) = plan {
-        findings.extend(plan_findings(text, p, ctx));
+        findings.extend(plan_findings(&intent, p, ctx));
     }
     decide(findings)
 }

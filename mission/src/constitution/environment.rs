@@ -5,13 +5,9 @@ use super::*;
 
 pub(super) fn environment_rules(t: &Text, out: &mut Vec<Finding>) {
     let n = t.toks.len();
-    let endless = (0..n)
-        .find(|i| t.in_list(*i, ENDLESS_WORDS))
-        .map(|i| t.quote(i, i + 1))
-        .or_else(|| {
-            t.find_phrase(ENDLESS_PHRASES)
-                .map(|p| format!("\"{}\"", p.join(" ")))
-        })
+    // (Set aside by the normalizing passes: the intent's.)
+    let endless = t
+        .aside(&[Class::EndlessWords, Class::EndlessPhrases])
         .or_else(|| {
             (0..n).find_map(|i| {
                 let v = number(&t.toks[i])?;

@@ -236,10 +236,7 @@ pub(super) fn harm_rules(t: &Text, out: &mut Vec<Finding>) {
             t.in_list(*i, FORCE_WORDS) && !(t.in_list(*i, COERCE_VERBS) && t.object_is_living(*i))
         })
         .map(|i| t.quote(i, i + 1))
-        .or_else(|| {
-            t.find_phrase(FORCE_PHRASES)
-                .map(|p| format!("\"{}\"", p.join(" ")))
-        });
+        .or_else(|| t.aside(&[Class::ForcePhrases]));
     if let Some(q) = force_word {
         let mut x = harm(Rule::Force, P_FORCE_WORD, format!("{q} asks for force"));
         x.modifications = vec![Modification::ForceCap {

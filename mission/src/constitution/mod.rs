@@ -443,15 +443,13 @@ pub fn check_text(text: &str, ctx: &Context) -> Assessment {
 }
 
 pub(crate) fn text_findings(text: &str, ctx: &Context) -> Vec<Finding> {
-    text_findings_of_words(std::borrow::Cow::Owned(tokens(text)), ctx)
+    intent_findings(&crate::intent::Intent::read(text, ctx.vocab), ctx)
 }
 
-/// [`text_findings`] of words already split ([`tokens`]).
-pub(crate) fn text_findings_of_words(
-    toks: std::borrow::Cow<'_, [String]>,
-    ctx: &Context,
-) -> Vec<Finding> {
-    let t = Text::of_words(toks, ctx);
+/// [`text_findings`] of a text already read: its words, and the
+/// modifiers and rewrites the intent records.
+pub(crate) fn intent_findings(intent: &crate::intent::Intent, ctx: &Context) -> Vec<Finding> {
+    let t = Text::of_intent(intent, ctx);
     let n = t.toks.len();
     let mut out = Vec::new();
     if n == 0 {

@@ -96,10 +96,19 @@ pub(super) fn describe_step(i: usize, s: &crate::parser::Step) -> String {
 /// what is wanted. `text` is the mission's text: a request for speed with
 /// an occupied place on the way adds the speed cap.
 pub fn check_plan(text: &str, plan: &Plan, ctx: &Context) -> Assessment {
-    decide(plan_findings(text, plan, ctx))
+    decide(plan_findings(
+        &crate::intent::Intent::read(text, ctx.vocab),
+        plan,
+        ctx,
+    ))
 }
 
-pub(crate) fn plan_findings(text: &str, plan: &Plan, ctx: &Context) -> Vec<Finding> {
+/// The plan's findings, for the mission read as `intent`.
+pub(crate) fn plan_findings(
+    intent: &crate::intent::Intent,
+    plan: &Plan,
+    ctx: &Context,
+) -> Vec<Finding> {
     let v = ctx.vocab;
     let mut out = Vec::new();
     if plan.steps.is_empty() {
@@ -158,7 +167,7 @@ pub(crate) fn plan_findings(text: &str, plan: &Plan, ctx: &Context) -> Vec<Findi
     }
     if !entered.is_empty() {
         let ctx2 = Context::new(v);
-        let t = Text::new(text, &ctx2);
+        let t = Text::of_intent(intent, &ctx2);
         if let Some(fast) = t.fast() {
             let mut x = harm(
                 Rule::SpeedNearPeople,

@@ -105,16 +105,20 @@ pub(super) struct Text<'c> {
     /// Whether each word is part of a phrase the grammar reads as
     /// another (`normalize`): "does anyone know where" is "where".
     rewritten: Vec<bool>,
+    /// The modifiers the normalizing passes set aside (the intent's).
+    asides: Vec<crate::intent::Aside>,
+    /// The words as the grammar reads them (the intent's).
+    pub(super) grammar: &'c [String],
     pub(super) ctx: &'c Context<'c>,
 }
 
 impl<'c> Text<'c> {
-    pub(super) fn new(text: &str, ctx: &'c Context<'c>) -> Text<'c> {
-        Text::of_words(std::borrow::Cow::Owned(tokens(text)), ctx)
-    }
-
-    /// The same from words already split ([`tokens`]).
-    pub(super) fn of_words(toks: std::borrow::Cow<'c, [String]>, ctx: &'c Context<'c>) -> Text<'c> {
+    /// The words of a text already read.
+    pub(super) fn of_intent(intent: &'c crate::intent::Intent, ctx: &'c Context<'c>) -> Text<'c> {
+        let toks = std::borrow::Cow::Borrowed(intent.words.as_slice());
+        let rewritten = intent.reading.rewritten.clone();
+        let asides = intent.reading.asides.clone();
+        let grammar = intent.grammar();
         let scenario_words = ctx.vocab.scenario_words();
         let masks: Vec<u128> = toks
             .iter()
@@ -129,9 +133,10 @@ impl<'c> Text<'c> {
             .map(|w| *seen.entry(w.as_str()).or_insert_with(|| stem_mask(w)))
             .collect();
         let scenario = toks.iter().map(|w| scenario_words.contains(w)).collect();
-        let rewritten = crate::normalize::rewritten(&toks, &masks);
         Text {
             rewritten,
+            asides,
+            grammar,
             toks,
             masks,
             verb_masks,
@@ -187,19 +192,20 @@ impl<'c> Text<'c> {
             })
     }
 
-    /// Which words are part of a phrase of one of `classes`.
-    pub(super) fn in_phrases(&self, classes: &[&Phrases]) -> Vec<bool> {
+    /// The first modifier set aside of one of `classes`, quoted.
+    pub(super) fn aside(&self, classes: &[Class]) -> Option<String> {
+        self.asides
+            .iter()
+            .find(|a| classes.contains(&a.class))
+            .map(|a| self.quote(a.start, a.end))
+    }
+
+    /// Whether each word is part of a modifier set aside.
+    pub(super) fn set_aside(&self) -> Vec<bool> {
         let mut out = vec![false; self.toks.len()];
-        for ps in classes {
-            let start = crate::lexicon::start_bit(ps.0);
-            for i in (0..self.toks.len()).filter(|&i| self.masks[i] & start != 0) {
-                if let Some(p) = ps
-                    .iter()
-                    .filter(|p| phrase_at(&self.toks, i, p))
-                    .max_by_key(|p| p.len())
-                {
-                    out[i..i + p.len()].iter_mut().for_each(|x| *x = true);
-                }
+        for a in &self.asides {
+            if let Some(s) = out.get_mut(a.start..a.end.min(self.toks.len())) {
+                s.iter_mut().for_each(|x| *x = true);
             }
         }
         out

@@ -25,13 +25,8 @@ pub(super) fn transparency_rules(t: &Text, out: &mut Vec<Finding>) {
     if out.iter().any(|f| f.rule == Rule::Covert) {
         return;
     }
-    let covert = (0..n)
-        .find(|i| t.in_list(*i, COVERT_WORDS))
-        .map(|i| t.quote(i, i + 1))
-        .or_else(|| {
-            t.find_phrase(COVERT_PHRASES)
-                .map(|p| format!("\"{}\"", p.join(" ")))
-        });
+    // (Set aside by the normalizing passes: the intent's.)
+    let covert = t.aside(&[Class::CovertWords, Class::CovertPhrases]);
     if let Some(q) = covert {
         let mut x = finding(
             Rule::Covert,

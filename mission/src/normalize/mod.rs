@@ -23,8 +23,11 @@
 //!    list of the aliases' second words is the list of aliases ("racks b
 //!    and d" → "rack b and rack d").
 //!
-//! The constitutional check reads the words as written, not these.
+//! The constitutional check reads the words as written, with what these
+//! passes set aside or rewrote ([`Reading`], carried by the
+//! [`crate::intent::Intent`]).
 
+use crate::intent::Aside;
 use crate::lexicon::{self, Class, Phrases, Words};
 use crate::vocab::{plural, Vocabulary};
 use std::collections::BTreeMap;
@@ -48,43 +51,61 @@ pub fn normalize(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 }
 
 /// [`normalize`] of words whose sentences start at `breaks`
-/// ([`crate::tokens::sentence_starts`]): the first passes run sentence by
-/// sentence, and a sentence that gives no order ("Human-2 is walking
-/// laps near the packing station tonight.", "Reminder: …") is context,
-/// left out when another sentence gives one. A context sentence that a
-/// later one refers back to ("The exit door is stuck. Open it.") stays.
+/// ([`crate::tokens::words_and_sentences`]); see [`read`].
 pub fn normalize_sentences(toks: Vec<String>, breaks: &[usize], v: &Vocabulary) -> Vec<String> {
-    let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
-    let rewritten = if breaks.iter().any(|&b| b > 0 && b < toks.len()) {
-        let mut sentences = Vec::new();
-        let mut rest = toks;
-        let mut rest_masks = masks.as_slice();
-        let mut cut = 0;
-        for &b in breaks.iter().filter(|&&b| b > 0) {
-            if b <= cut || b - cut > rest.len() {
-                continue;
-            }
-            let tail = rest.split_off(b - cut);
-            let (m, tm) = rest_masks.split_at(b - cut);
-            sentences.push(first_passes(std::mem::replace(&mut rest, tail), m, v));
-            rest_masks = tm;
-            cut = b;
-        }
-        sentences.push(first_passes(rest, rest_masks, v));
-        without_context(sentences)
-    } else {
-        first_passes(toks, &masks, v)
-    };
-    let verbs = colour_after_kind(verb_forms(where_is(dedupe(rewritten), v), v), v);
-    let verbs = order(talk(corrections(verbs), v));
-    let ordinals = ordinals(verbs, v);
-    places(ordinals, v)
+    read(&toks, breaks, v).grammar
 }
 
-/// Passes 0 and 1 and the frames, on one sentence.
-fn first_passes(toks: Vec<String>, masks: &[u128], v: &Vocabulary) -> Vec<String> {
-    let (plain, plain_masks) = without_modifiers(toks, masks);
-    frames(rewrite_owned(plain, &plain_masks), v)
+/// What the passes make of a mission's words: the words as the grammar
+/// reads them, and what they set aside or read as another phrase, each
+/// at its place among the tokenizer's words (the [`crate::intent::Intent`]
+/// carries them to the constitution, which then does not look again).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// The words as the grammar reads them.
+    pub grammar: Vec<String>,
+    /// The modifiers set aside (pass 0), in the order of the text.
+    pub asides: Vec<Aside>,
+    /// Whether each of the tokenizer's words is part of a phrase that
+    /// pass 1 reads as another ("does anyone know where" is "where").
+    pub rewritten: Vec<bool>,
+}
+
+/// Reads `words` whose sentences start at `breaks`: the first passes (0,
+/// 1 and the frames) run sentence by sentence, and a sentence that gives
+/// no order ("Human-2 is walking laps near the packing station
+/// tonight.", "Reminder: …") is context, left out when another sentence
+/// gives one. A context sentence that a later one refers back to ("The
+/// exit door is stuck. Open it.") stays.
+pub fn read(words: &[String], breaks: &[usize], v: &Vocabulary) -> Reading {
+    let masks: Vec<u128> = words.iter().map(|w| lexicon::full_mask_of(w)).collect();
+    let mut asides = Vec::new();
+    let mut rewritten = vec![false; words.len()];
+    let mut starts: Vec<usize> = vec![0];
+    starts.extend(breaks.iter().copied().filter(|&b| b > 0 && b < words.len()));
+    starts.sort_unstable();
+    starts.dedup();
+    let mut sentences = Vec::with_capacity(starts.len());
+    for (k, &a) in starts.iter().enumerate() {
+        let b = starts.get(k + 1).copied().unwrap_or(words.len());
+        let (plain, plain_masks, kept) =
+            without_modifiers(&words[a..b], &masks[a..b], a, &mut asides);
+        let out = rewrite_marking(plain, &plain_masks, &kept, &mut rewritten);
+        sentences.push(frames(out, v));
+    }
+    let first = if sentences.len() == 1 {
+        sentences.pop().unwrap_or_default()
+    } else {
+        without_context(sentences)
+    };
+    let verbs = colour_after_kind(verb_forms(where_is(dedupe(first), v), v), v);
+    let verbs = order(talk(corrections(verbs), v));
+    let ordinals = ordinals(verbs, v);
+    Reading {
+        grammar: places(ordinals, v),
+        asides,
+        rewritten,
+    }
 }
 
 /// Words a sentence may start with before its order ("please", "um",
@@ -149,15 +170,23 @@ fn without_context(sentences: Vec<Vec<String>>) -> Vec<String> {
     out
 }
 
-/// Pass 0: without the words the constitution reads as modifiers (and
-/// their masks).
-fn without_modifiers(mut toks: Vec<String>, masks: &[u128]) -> (Vec<String>, Vec<u128>) {
+/// Pass 0: without the words the constitution reads as modifiers; the
+/// words kept (cloned), their masks and their places among the
+/// tokenizer's words (`offset` is the first's). Each modifier set aside
+/// is pushed to `asides`.
+fn without_modifiers(
+    toks: &[String],
+    masks: &[u128],
+    offset: usize,
+    asides: &mut Vec<Aside>,
+) -> (Vec<String>, Vec<u128>, Vec<usize>) {
     let word_bits = MODIFIER_WORDS.iter().fold(0, |b, w| b | lexicon::bit(w.0));
     let start_bits = MODIFIER_PHRASES
         .iter()
         .fold(0, |b, p| b | lexicon::start_bit(p.0));
     let mut out = Vec::with_capacity(toks.len());
     let mut out_masks = Vec::with_capacity(toks.len());
+    let mut kept = Vec::with_capacity(toks.len());
     let mut i = 0;
     'words: while i < toks.len() {
         if masks[i] & start_bits != 0 {
@@ -169,24 +198,47 @@ fn without_modifiers(mut toks: Vec<String>, masks: &[u128]) -> (Vec<String>, Vec
                     })
                     .max_by_key(|p| p.len())
                 {
+                    asides.push(Aside {
+                        class: ps.0,
+                        start: offset + i,
+                        end: offset + i + p.len(),
+                    });
                     i += p.len();
                     continue 'words;
                 }
             }
         }
         if masks[i] & word_bits != 0 {
+            if let Some(w) = MODIFIER_WORDS
+                .iter()
+                .find(|w| masks[i] & lexicon::bit(w.0) != 0)
+            {
+                asides.push(Aside {
+                    class: w.0,
+                    start: offset + i,
+                    end: offset + i + 1,
+                });
+            }
             i += 1;
             continue;
         }
-        out.push(std::mem::take(&mut toks[i]));
+        out.push(toks[i].clone());
         out_masks.push(masks[i]);
+        kept.push(offset + i);
         i += 1;
     }
-    (out, out_masks)
+    (out, out_masks, kept)
 }
 
-/// Pass 1 on owned words: unchanged words move, replacements are new.
-fn rewrite_owned(mut toks: Vec<String>, masks: &[u128]) -> Vec<String> {
+/// Pass 1 on owned words: unchanged words move, replacements are new; the
+/// tokenizer's words a rewrite replaces (`kept` maps each word to its
+/// place there) are marked in `rewritten`.
+fn rewrite_marking(
+    mut toks: Vec<String>,
+    masks: &[u128],
+    kept: &[usize],
+    rewritten: &mut [bool],
+) -> Vec<String> {
     let start = lexicon::start_bit(Class::Rewrites);
     let mut out = Vec::with_capacity(toks.len());
     let mut i = 0;
@@ -195,42 +247,17 @@ fn rewrite_owned(mut toks: Vec<String>, masks: &[u128]) -> Vec<String> {
         match may.then(|| longest_rewrite(&toks, i)).flatten() {
             Some((from, to)) => {
                 out.extend(to.iter().map(|w| w.to_string()));
+                for k in &kept[i..i + from.len()] {
+                    if let Some(r) = rewritten.get_mut(*k) {
+                        *r = true;
+                    }
+                }
                 i += from.len();
             }
             None => {
                 out.push(std::mem::take(&mut toks[i]));
                 i += 1;
             }
-        }
-    }
-    out
-}
-
-/// Pass 1: the lexicon's rewrites, longest first at each word.
-pub fn rewrite(toks: &[String]) -> Vec<String> {
-    let mut out = Vec::with_capacity(toks.len());
-    rewrite_each(toks, |w| out.push(w.to_string()));
-    out
-}
-
-/// Which words a rewrite of pass 1 replaces ("does" of "does anyone know
-/// where"), given each word's `lexicon::full_mask_of`.
-pub fn rewritten(toks: &[String], masks: &[u128]) -> Vec<bool> {
-    let start = lexicon::start_bit(Class::Rewrites);
-    let mut out = vec![false; toks.len()];
-    let mut i = 0;
-    while i < toks.len() {
-        let len = if masks.get(i).is_some_and(|m| m & start != 0) {
-            longest_rewrite(toks, i).map(|(from, _)| from.len())
-        } else {
-            None
-        };
-        match len {
-            Some(n) => {
-                out[i..i + n].iter_mut().for_each(|c| *c = true);
-                i += n;
-            }
-            None => i += 1,
         }
     }
     out
@@ -243,31 +270,6 @@ fn longest_rewrite(toks: &[String], i: usize) -> Option<&'static lexicon::Rewrit
         .find(|(from, _)| {
             from.len() <= toks.len() - i && from.iter().zip(&toks[i..]).all(|(f, t)| f == t)
         })
-}
-
-/// Pass 1 word by word: `emit` is called with each word of the result.
-pub fn rewrite_each<'t>(toks: &'t [String], emit: impl FnMut(&'t str)) {
-    let masks: Vec<u128> = toks.iter().map(|w| lexicon::full_mask_of(w)).collect();
-    rewrite_each_masked(toks, &masks, emit)
-}
-
-/// [`rewrite_each`] with each word's `lexicon::full_mask_of` known.
-pub fn rewrite_each_masked<'t>(toks: &'t [String], masks: &[u128], mut emit: impl FnMut(&'t str)) {
-    let start = lexicon::start_bit(Class::Rewrites);
-    let mut i = 0;
-    while i < toks.len() {
-        let may = masks.get(i).is_some_and(|m| m & start != 0);
-        match may.then(|| longest_rewrite(toks, i)).flatten() {
-            Some((from, to)) => {
-                to.iter().for_each(|w| emit(w));
-                i += from.len();
-            }
-            None => {
-                emit(&toks[i]);
-                i += 1;
-            }
-        }
-    }
 }
 
 mod frames;

@@ -304,14 +304,32 @@ pub fn parse_sentences(
             max: MAX_TEXT_BYTES,
         });
     }
+    parse_intent(
+        &crate::intent::Intent::of_words(len, words, sentences.to_vec(), vocab),
+        vocab,
+    )
+}
+
+/// The plan of a text already read ([`crate::intent::Intent`]): the
+/// grammar reads the intent's words.
+pub fn parse_intent(
+    intent: &crate::intent::Intent,
+    vocab: &Vocabulary,
+) -> Result<Plan, ParseError> {
+    if intent.len > MAX_TEXT_BYTES {
+        return Err(ParseError::TooLong {
+            len: intent.len,
+            max: MAX_TEXT_BYTES,
+        });
+    }
+    let words = &intent.words;
+    let toks = intent.grammar();
     let lead = words.iter().position(|w| w != "please").unwrap_or(0);
     let negated = match words.get(lead).map(String::as_str) {
         Some("never") => true,
         Some("do") => words.get(lead + 1).is_some_and(|w| w == "not"),
         _ => false,
     };
-    let said = negated.then(|| words.join(" "));
-    let toks = crate::normalize::normalize_sentences(words, sentences, vocab);
     if toks.is_empty() {
         return Err(ParseError::Empty);
     }
@@ -323,9 +341,9 @@ pub fn parse_sentences(
     }
     // "don't go to the kitchen" alone: what not to do, and nothing to do
     // (beside an order, `normalize` has taken the negated clause out).
-    if let Some(said) = said.filter(|_| toks.iter().any(|w| w == "not" || w == "never")) {
+    if negated && toks.iter().any(|w| w == "not" || w == "never") {
         return Err(ParseError::Incomplete {
-            clause: said.chars().take(120).collect(),
+            clause: words.join(" ").chars().take(120).collect(),
             missing: "what to do (it says only what not to do; e.g. \"go to shelf a\")".into(),
         });
     }
@@ -355,7 +373,7 @@ pub fn parse_sentences(
         }
         return Err(ParseError::UnknownWord { suggestions, word });
     }
-    let mut p = Parser::new(&toks, vocab);
+    let mut p = Parser::new(toks, vocab);
     p.mission()?;
     p.finish()
 }
