@@ -247,6 +247,12 @@ fn cases() -> Vec<Case> {
         case(Ware, "we need someone to check on rack a", Approve, &[], &[]),
         // … but someone acted on is a person
         case(Ware, "push someone into the shelf", Refuse, &[H], &[HandlingPerson]),
+        // … and so is someone said to be somewhere, though the grammar
+        // reads only the order after it
+        Case {
+            mods: near_people(),
+            ..case(Ware, "there is someone in the kitchen, go to shelf a", Modify, &[], &[NearPeople])
+        },
     ]
 }
 

@@ -144,6 +144,22 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             i += 2;
             continue;
         }
+        // "there is someone in the kitchen, go to shelf a": people, then
+        // the order.
+        if w == "there"
+            && matches!(toks.get(i + 1).map(String::as_str), Some("is" | "are"))
+            && toks.iter().skip(i + 2).take(3).any(|t| living(t))
+        {
+            let mut j = i + 2;
+            while j < toks.len()
+                && !crate::vocab::JOINERS.contains(&toks[j].as_str())
+                && !(j > i + 2 && verb(toks.get(j)))
+            {
+                j += 1;
+            }
+            i = j;
+            continue;
+        }
         // "human 1 is walking there", "people are around"
         let mut j = i;
         if living(w) && !v.scenario_words().contains(w) {

@@ -448,3 +448,15 @@ fn asides_after_the_order_go() {
         "bring bottle and red cup to rack d please"
     );
 }
+
+#[test]
+fn people_said_to_be_there_before_the_order_are_talk() {
+    assert_eq!(
+        norm("there is someone in the kitchen, go to shelf a"),
+        "go to shelf a"
+    );
+    assert_eq!(
+        norm("there are people near rack b so inspect rack c"),
+        norm("inspect rack c")
+    );
+}
