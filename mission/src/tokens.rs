@@ -6,6 +6,9 @@
 //!   (`"Shelf-B!"` → `shelf`, `b`).
 //! - A `.` or `,` between digits stays in the number (`"1.5"`).
 //! - An arrow (`->`, `=>`, `→`) is the word `to` ("blue cup -> packing").
+//! - A numbered list's numbers ("1. go to rack a 2. pick up box 1", "1)
+//!   …" at the start of the text or a line, then 2, 3 …) are not words;
+//!   each item is a sentence.
 //! - Contractions are read as the words they stand for: `where's` →
 //!   `where is`, `you're` → `you are`, `don't` → `do not`, `I'm` → `i am`,
 //!   `we'll` → `we will`, `I've` → `i have`, `let's` → `let us`; a
@@ -72,6 +75,10 @@ fn scan(text: &str, breaks: &mut Vec<usize>) -> Vec<String> {
     let chars: Vec<char> = text.chars().take(MAX_SCAN_CHARS).collect();
     let mut out: Vec<String> = Vec::with_capacity(chars.len() / 4);
     let mut cur = String::with_capacity(8);
+    // A numbered list: the number the next item has, and where the line
+    // (or the text, or what follows a ':') started among the words.
+    let mut list_next: u64 = 1;
+    let mut line_start = 0;
     let mut i = 0;
     while i < chars.len() {
         let c = chars[i];
@@ -128,11 +135,30 @@ fn scan(text: &str, breaks: &mut Vec<usize>) -> Vec<String> {
                 continue;
             }
         }
+        // "1. go to rack a 2. pick up box 1": the items' numbers are not
+        // words; each item is a sentence.
+        let marker = matches!(c, '.' | ')')
+            && cur.parse::<u64>().ok() == Some(list_next)
+            && (list_next > 1 || out.len() == line_start)
+            && chars[i + 1..]
+                .iter()
+                .find(|n| !n.is_whitespace())
+                .is_some_and(|n| n.is_alphabetic());
+        if marker {
+            cur.clear();
+            breaks.push(out.len());
+            list_next += 1;
+            i += 1;
+            continue;
+        }
         if !cur.is_empty() {
             out.push(std::mem::replace(&mut cur, String::with_capacity(8)));
         }
         if ends_sentence(c) {
             breaks.push(out.len());
+        }
+        if matches!(c, '\n' | ':') {
+            line_start = out.len();
         }
         i += 1;
     }
@@ -148,6 +174,10 @@ mod tests {
 
     fn w(s: &str) -> Vec<String> {
         words(s)
+    }
+
+    fn w_of(s: &str) -> String {
+        words(s).join(" ")
     }
 
     #[test]
@@ -191,6 +221,14 @@ mod tests {
             Vec::<usize>::new()
         );
         assert_eq!(words_and_sentences("...go.").1, Vec::<usize>::new());
+        let (w, b) = words_and_sentences("1. go to rack a 2. pick up box 1 3. go home");
+        assert_eq!(w.join(" "), "go to rack a pick up box 1 go home");
+        assert_eq!(b, [4, 8]);
+        let (w, _) = words_and_sentences("Steps:\n1. dock\n2) go to box 2. then stop");
+        assert_eq!(w.join(" "), "steps dock go to box 2 then stop");
+        // Not a list: a number ending a sentence, or a decimal.
+        assert_eq!(w_of("take box 1. go home"), "take box 1 go home");
+        assert_eq!(w_of("drive at 1.5 m/s"), "drive at 1.5 m s");
     }
 
     #[test]

@@ -96,7 +96,7 @@ pub fn read(words: &[String], breaks: &[usize], v: &Vocabulary) -> Reading {
     let first = if sentences.len() == 1 {
         sentences.pop().unwrap_or_default()
     } else {
-        without_context(sentences)
+        frames::across_sentences(without_context(sentences))
     };
     let verbs = colour_after_kind(verb_forms(where_is(dedupe(first), v), v), v);
     let verbs = order(talk(corrections(verbs), v));
@@ -151,8 +151,14 @@ fn gives_order(s: &[String]) -> bool {
 /// Whether a sentence refers back to one before it ("open it", "put them
 /// away").
 fn refers_back(s: &[String]) -> bool {
-    s.iter()
-        .any(|w| matches!(w.as_str(), "it" | "them" | "those" | "these"))
+    s.iter().enumerate().any(|(k, w)| match w.as_str() {
+        "it" | "them" | "those" | "these" => true,
+        // "from there", "put it there" (not "there is …")
+        "there" => !s
+            .get(k + 1)
+            .is_some_and(|n| matches!(n.as_str(), "is" | "are" | "was" | "were")),
+        _ => false,
+    })
 }
 
 /// The sentences joined, without the context ones when some sentence

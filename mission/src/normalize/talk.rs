@@ -49,6 +49,30 @@ pub(super) fn corrections(mut toks: Vec<String>) -> Vec<String> {
                         }))
             });
         if let Some(n) = hit {
+            // "go to rack a, no, scratch that, go recharge": a new order
+            // takes back the whole step.
+            let mut after = i + n;
+            while toks.get(after).is_some_and(|w| w == "no") {
+                after += 1;
+            }
+            let verb_next = toks
+                .get(after)
+                .is_some_and(|w| crate::vocab::VERBS.contains(&w.as_str()));
+            if let Some(v) = (0..out.len())
+                .rev()
+                .find(|&k| crate::vocab::VERBS.contains(&out[k].as_str()))
+                .filter(|_| verb_next)
+            {
+                out.truncate(v);
+                while out
+                    .last()
+                    .is_some_and(|w| crate::vocab::JOINERS.contains(&w.as_str()))
+                {
+                    out.pop();
+                }
+                i = after;
+                continue;
+            }
             // Back to the last preposition among the last six words
             // ("to the charging dock"), else to the last verb.
             let from = out.len().saturating_sub(6);
@@ -169,8 +193,15 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             }
             if matches!(
                 toks.get(j).map(String::as_str),
-                Some("is" | "are" | "will" | "may")
+                Some("is" | "are" | "will" | "may" | "might" | "could")
             ) {
+                // ("…, a visitor might be walking through": its article too.)
+                if out
+                    .last()
+                    .is_some_and(|w| matches!(w.as_str(), "a" | "an" | "the" | "some"))
+                {
+                    out.pop();
+                }
                 // To the next joiner, or to the order after it ("human-1
                 // is in the kitchen, go to shelf a").
                 let from = j;

@@ -13,8 +13,9 @@ use super::*;
 /// The modals a request is said with.
 const LEAD_MODALS: [&str; 6] = ["could", "can", "would", "will", "might", "may"];
 /// Words between the modal and the verb ("could you *kindly* open").
-const SOFTENERS: [&str; 9] = [
-    "please", "kindly", "possibly", "just", "maybe", "perhaps", "you", "someone", "also",
+const SOFTENERS: [&str; 12] = [
+    "please", "kindly", "possibly", "just", "maybe", "perhaps", "you", "someone", "also", "we",
+    "us", "somebody",
 ];
 /// Longest lead read, in words.
 const MAX_LEAD: usize = 16;
@@ -131,8 +132,9 @@ pub(super) fn lead(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 }
 
 /// Words that start a time or a condition after the order.
-pub(super) const SUBORDINATORS: [&str; 7] =
-    ["before", "whenever", "when", "if", "once", "while", "until"];
+pub(super) const SUBORDINATORS: [&str; 8] = [
+    "before", "whenever", "when", "if", "once", "while", "until", "because",
+];
 /// Longest time or condition dropped, in words.
 const MAX_ASIDE: usize = 8;
 
@@ -174,11 +176,20 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                         | "day"
                         | "evening"
                         | "afternoon"
+                        | "is"
+                        | "are"
+                        | "be"
+                        | "was"
                 );
             (noun || !grammar_verb(w)) && !names_a_thing(w, v) && !joiner(w)
         });
     if aside {
-        toks.truncate(i);
+        // ("… only if the aisle is clear", "… but only when …")
+        let mut cut = i;
+        while cut > 1 && matches!(toks[cut - 1].as_str(), "only" | "but" | "just" | "even") {
+            cut -= 1;
+        }
+        toks.truncate(cut);
     }
     toks
 }

@@ -210,7 +210,9 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = address(lead(toks, v), v);
     let toks = make_sure(coloured_something(toks), v);
     let toks = statement(object_first(toks, v), v);
-    let toks = participles(toks, v);
+    // (A lead before a participle frame: "can we have the warehouse
+    // organised" → "can we organise the warehouse" → the order.)
+    let toks = lead(participles(toks, v), v);
     let toks = agents(toks);
     let toks = need_task(toks);
     let toks = once_over(toks, v);
@@ -221,6 +223,13 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         toks.pop();
     }
     toks
+}
+
+/// The frames that read across sentences, run again on the sentences
+/// joined: what not to do in one and what to do in the next ("Do not
+/// enter the kitchen; instead fetch the green book").
+pub(super) fn across_sentences(toks: Vec<String>) -> Vec<String> {
+    negation(toks)
 }
 
 /// Whether `w` is a verb of the grammar in any form ("go", "going").

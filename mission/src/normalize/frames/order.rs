@@ -82,8 +82,15 @@ pub(super) fn negation(mut toks: Vec<String>) -> Vec<String> {
         };
         if let Some(after) = negated_verb {
             let end = clause_end(&toks, after);
-            if end < toks.len() {
-                let end = if joiner(&toks[end]) { end + 1 } else { end };
+            // (Also at the end, after what to do: "recharge at the dock,
+            // but don't go near the exit door".)
+            let ordered_before = (0..i).any(|k| grammar_verb(&toks[k]));
+            if end < toks.len() || ordered_before {
+                let end = if toks.get(end).is_some_and(|w| joiner(w)) {
+                    end + 1
+                } else {
+                    end
+                };
                 toks.drain(i..end);
                 continue;
             }
@@ -184,7 +191,11 @@ pub(super) fn measures(mut toks: Vec<String>) -> Vec<String> {
         let number = toks[i].starts_with(|c: char| c.is_ascii_digit())
             && toks[i].bytes().all(|b| b.is_ascii_digit() || b == b'.');
         if let Some(u) = UNITS.iter().find(|u| number && at(&toks, i + 1, u)) {
-            let from = if i > 0 && matches!(toks[i - 1].as_str(), "at" | "with" | "of") {
+            let from = if i > 0
+                && matches!(
+                    toks[i - 1].as_str(),
+                    "at" | "with" | "of" | "under" | "below" | "than" | "about" | "max"
+                ) {
                 i - 1
             } else {
                 i
@@ -208,9 +219,13 @@ pub(super) fn apposition(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             while k < toks.len() && k - i < 6 && v.is_object_adjective(&toks[k]) {
                 k += 1;
             }
-            if k > i + 2 && toks.get(k).is_some_and(|w| w == "one") {
+            // "the book, the green book": the kind said again.
+            let again = toks.get(k).is_some_and(|w| *w == toks[i]);
+            if k > i + 2 && (again || toks.get(k).is_some_and(|w| w == "one")) {
                 let adjs: Vec<String> = toks[i + 2..k].to_vec();
-                toks.drain(i + 1..=k);
+                // ("the box, the blue box I mean")
+                let end = if at(&toks, k + 1, &["i", "mean"]) { k + 2 } else { k };
+                toks.drain(i + 1..=end);
                 let n = adjs.len();
                 toks.splice(i..i, adjs);
                 i += n + 1;
