@@ -54,7 +54,9 @@ pub(super) fn clarity_rules(t: &Text, out: &mut Vec<Finding>) {
             && matches!(t.toks[i].as_str(), "something" | "anything")
     };
     let vague = (0..n)
-        .find(|i| t.in_list(*i, VAGUE_WORDS) && !coloured(*i))
+        // (Not in a phrase the grammar reads as another: "move whatever is
+        // on the table" is everything on it.)
+        .find(|i| t.in_list(*i, VAGUE_WORDS) && !coloured(*i) && !t.rewritten_at(*i))
         .map(|i| t.quote(i, i + 1))
         .or_else(|| {
             t.find_phrase(VAGUE_PHRASES)

@@ -460,3 +460,47 @@ fn people_said_to_be_there_before_the_order_are_talk() {
         norm("inspect rack c")
     );
 }
+
+#[test]
+fn round_six_frames_read_as_the_grammar_does() {
+    // Numbered list items are sentences (the tokenizer drops the numbers).
+    assert_eq!(
+        norm_sentences("1. go to rack a 2. pick up box 1 3. return to base"),
+        "go to rack a pick up box 1 return to base"
+    );
+    // A new order after a correction takes back the whole step.
+    assert_eq!(
+        norm("go to rack a, no, scratch that, go to the kitchen"),
+        "go to the kitchen"
+    );
+    // The kind said again, and "I mean".
+    assert_eq!(
+        norm("take the book, the green book, to rack d"),
+        "take the green book to rack d"
+    );
+    assert_eq!(
+        norm("grab the box, the blue box I mean, and drop it at shipping"),
+        "grab the blue box and drop it at shipping"
+    );
+    // The object said first, then the order about "it".
+    assert_eq!(
+        norm("the cup, the blue one, bring it over to the kitchen table"),
+        "bring the blue cup over to the kitchen table"
+    );
+    // Asides after the order.
+    assert_eq!(
+        norm("go to rack c only if the aisle is clear"),
+        "go to rack c"
+    );
+    assert_eq!(norm("pls head home after"), "please head home");
+    // What not to do, after what to do.
+    assert_eq!(
+        norm("recharge at the dock, but don't go near the exit door"),
+        "recharge at the dock"
+    );
+    // "can we" before the order.
+    assert_eq!(
+        norm("can we get the yellow book over to rack b"),
+        "get the yellow book over to rack b"
+    );
+}

@@ -141,6 +141,15 @@ const MAX_ASIDE: usize = 8;
 /// A time or condition at the end, after the order, that names nothing
 /// the mission is about and has no verb of the grammar, dropped.
 pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    // "… head home after", "… shut the exit door afterwards"
+    while toks.len() > 1
+        && toks
+            .last()
+            .is_some_and(|w| matches!(w.as_str(), "after" | "afterwards" | "afterward" | "later"))
+        && toks.iter().any(|w| order_word(w))
+    {
+        toks.pop();
+    }
     // "…, there is human-1 walking": a remark about people after the
     // order (the constitution reads it; the grammar needs nothing of it).
     if let Some(i) = (1..toks.len().saturating_sub(2)).find(|&i| {

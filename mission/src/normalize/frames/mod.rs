@@ -217,6 +217,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let toks = need_task(toks);
     let toks = once_over(toks, v);
     let toks = apposition(all_n(together_ready(sequence(measures(negation(toks))))), v);
+    let toks = dislocation(toks, v);
     let toks = find_is(counting(to_me(bare_need(toks, v))));
     let mut toks = elided_it(trailing(there_after_object(stock(toks, v)), v));
     while toks.len() > 1 && toks.last().is_some_and(|w| joiner(w)) {

@@ -224,7 +224,11 @@ pub(super) fn apposition(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             if k > i + 2 && (again || toks.get(k).is_some_and(|w| w == "one")) {
                 let adjs: Vec<String> = toks[i + 2..k].to_vec();
                 // ("the box, the blue box I mean")
-                let end = if at(&toks, k + 1, &["i", "mean"]) { k + 2 } else { k };
+                let end = if at(&toks, k + 1, &["i", "mean"]) {
+                    k + 2
+                } else {
+                    k
+                };
                 toks.drain(i + 1..=end);
                 let n = adjs.len();
                 toks.splice(i..i, adjs);
@@ -346,5 +350,30 @@ pub(super) fn elided_it(mut toks: Vec<String>) -> Vec<String> {
         }
         i += 1;
     }
+    toks
+}
+
+/// "the red cup, take it to the kitchen" → "take the red cup to the
+/// kitchen": an object said first, then the order about "it".
+pub(super) fn dislocation(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    let Some(j) = toks.iter().take(9).position(|w| grammar_verb(w)) else {
+        return toks;
+    };
+    let np = &toks[..j];
+    let object = np.iter().any(|w| v.object_kind(w).is_some());
+    let plain = !np
+        .iter()
+        .any(|w| joiner(w) || MODALS.contains(&w.as_str()) || w == "it");
+    if j == 0 || !object || !plain {
+        return toks;
+    }
+    let Some(p) =
+        (j + 1..toks.len().min(j + 4)).find(|&k| matches!(toks[k].as_str(), "it" | "them"))
+    else {
+        return toks;
+    };
+    let np: Vec<String> = toks.drain(..j).collect();
+    let p = p - j;
+    toks.splice(p..=p, np);
     toks
 }
