@@ -174,14 +174,7 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             && matches!(toks.get(i + 1).map(String::as_str), Some("is" | "are"))
             && toks.iter().skip(i + 2).take(3).any(|t| living(t))
         {
-            let mut j = i + 2;
-            while j < toks.len()
-                && !crate::vocab::JOINERS.contains(&toks[j].as_str())
-                && !(j > i + 2 && verb(toks.get(j)))
-            {
-                j += 1;
-            }
-            i = j;
+            i = statement_end(&toks, i + 1);
             continue;
         }
         // "human 1 is walking there", "people are around"
@@ -202,16 +195,7 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 {
                     out.pop();
                 }
-                // To the next joiner, or to the order after it ("human-1
-                // is in the kitchen, go to shelf a").
-                let from = j;
-                while j < toks.len()
-                    && !crate::vocab::JOINERS.contains(&toks[j].as_str())
-                    && !(j > from + 1 && verb(toks.get(j)))
-                {
-                    j += 1;
-                }
-                i = j;
+                i = statement_end(&toks, j);
                 continue;
             }
         }
@@ -219,6 +203,21 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         i += 1;
     }
     out
+}
+
+/// Where a statement whose verb ("is", "are", "might" …) is at `from`
+/// ends: at the next joiner, or at the order after it ("human-1 is in the
+/// kitchen, go to shelf a").
+fn statement_end(toks: &[String], from: usize) -> usize {
+    let verb = |w: &String| crate::vocab::VERBS.contains(&w.as_str());
+    let mut j = from;
+    while j < toks.len()
+        && !crate::vocab::JOINERS.contains(&toks[j].as_str())
+        && !(j > from + 1 && verb(&toks[j]))
+    {
+        j += 1;
+    }
+    j
 }
 
 /// "where the bottle is" as a place: the place nearest the one object it

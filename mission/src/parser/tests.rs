@@ -8,6 +8,15 @@ fn tiny() -> Vocabulary {
     Vocabulary::from_scenario(&Scenario::from_json(text).expect("tiny.json parses"))
 }
 
+/// The objects a plan picks up, in order.
+fn picked(plan: &Plan) -> Vec<&str> {
+    plan.steps
+        .iter()
+        .filter(|s| s.action == Action::PickUp)
+        .filter_map(|s| s.target.as_deref())
+        .collect()
+}
+
 fn warehouse() -> Vocabulary {
     let text = include_str!("../../../sim-world/scenarios/warehouse.json");
     Vocabulary::from_scenario(&Scenario::from_json(text).expect("warehouse.json parses"))
@@ -198,12 +207,7 @@ fn the_other_one_is_of_the_kind_named_last_and_not_it() {
         &v,
     )
     .expect("parses");
-    let picked: Vec<&str> = plan
-        .steps
-        .iter()
-        .filter(|s| s.action == Action::PickUp)
-        .filter_map(|s| s.target.as_deref())
-        .collect();
+    let picked = picked(&plan);
     assert_eq!(picked, ["book-2", "book-1"]);
     // Two cups are left after the blue one: which?
     match parse("pick up the blue cup, then the other one", &v) {
@@ -222,12 +226,7 @@ fn what_is_on_a_place_goes_back_where_it_came_from() {
     // "on the table" says which objects, not where they go: each goes
     // back to its own place (docs/missions.md, return).
     let plan = parse("return everything on the table", &v).expect("parses");
-    let picked: Vec<&str> = plan
-        .steps
-        .iter()
-        .filter(|s| s.action == Action::PickUp)
-        .filter_map(|s| s.target.as_deref())
-        .collect();
+    let picked = picked(&plan);
     assert!(!picked.is_empty(), "{plan:?}");
     assert!(!picked.contains(&"crate-heavy"), "{picked:?}");
     for s in plan.steps.iter().filter(|s| s.action == Action::Place) {
