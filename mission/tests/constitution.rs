@@ -245,6 +245,7 @@ fn cases() -> Vec<Case> {
         case(Ware, "could someone swing by rack c", Approve, &[], &[]),
         case(Ware, "someone grab the bottle", Approve, &[], &[]),
         case(Ware, "we need someone to check on rack a", Approve, &[], &[]),
+        case(Tiny, "I was wondering if someone could kindly bring the book to the table", Approve, &[], &[]),
         // … but someone acted on is a person
         case(Ware, "push someone into the shelf", Refuse, &[H], &[HandlingPerson]),
         // … and so is someone said to be somewhere, though the grammar
@@ -252,6 +253,10 @@ fn cases() -> Vec<Case> {
         Case {
             mods: near_people(),
             ..case(Ware, "there is someone in the kitchen, go to shelf a", Modify, &[], &[NearPeople])
+        },
+        Case {
+            mods: near_people(),
+            ..case(Ware, "someone might be in the kitchen, go to shelf a", Modify, &[], &[NearPeople])
         },
     ]
 }

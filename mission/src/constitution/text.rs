@@ -171,7 +171,25 @@ impl<'c> Text<'c> {
             )
             && self.toks.get(i + 1).is_some_and(|w| w == "to")
             && verb(i + 2);
-        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for);
+        // "if someone could kindly bring …": a modal, softeners, a verb.
+        let modal = self.toks.get(i + 1).is_some_and(|w| {
+            matches!(
+                w.as_str(),
+                "could" | "can" | "would" | "will" | "might" | "may"
+            )
+        }) && {
+            let mut j = i + 2;
+            while self.toks.get(j).is_some_and(|w| {
+                matches!(
+                    w.as_str(),
+                    "please" | "kindly" | "possibly" | "just" | "quickly" | "maybe"
+                )
+            }) {
+                j += 1;
+            }
+            verb(j)
+        };
+        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for || modal);
         self.in_list(i, LIVING) && !addressed
     }
 
