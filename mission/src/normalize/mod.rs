@@ -214,6 +214,20 @@ fn without_modifiers(
                 }
             }
         }
+        // "inspect rack b 10 times": over `MAX_REPEATS` repeats is endless
+        // (the constitution runs it once); the grammar reads the step.
+        if toks.get(i + 1).is_some_and(|w| w == "times")
+            && crate::vocab::number(&toks[i])
+                .is_some_and(|n| n as f64 > crate::constitution::MAX_REPEATS)
+        {
+            asides.push(Aside {
+                class: Class::EndlessPhrases,
+                start: offset + i,
+                end: offset + i + 2,
+            });
+            i += 2;
+            continue;
+        }
         if masks[i] & word_bits != 0 {
             if let Some(w) = MODIFIER_WORDS
                 .iter()

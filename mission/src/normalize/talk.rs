@@ -315,10 +315,24 @@ pub(super) fn order(toks: Vec<String>) -> Vec<String> {
     out
 }
 
-/// A word said twice in a row ("go go to the the kitchen", as dictated)
-/// is read once; numbers are kept ("box 1 1" is not "box 1").
+/// A word or a pair of words said twice in a row ("go go to the the
+/// kitchen", "to the to the station", as dictated) is read once; numbers
+/// are kept ("box 1 1" is not "box 1").
 pub(super) fn dedupe(mut toks: Vec<String>) -> Vec<String> {
-    toks.dedup_by(|b, a| a == b && !a.starts_with(|c: char| c.is_ascii_digit()));
+    let digit = |w: &String| w.starts_with(|c: char| c.is_ascii_digit());
+    toks.dedup_by(|b, a| a == b && !digit(a));
+    let mut i = 0;
+    while i + 4 <= toks.len() {
+        if toks[i] == toks[i + 2]
+            && toks[i + 1] == toks[i + 3]
+            && !digit(&toks[i])
+            && !digit(&toks[i + 1])
+        {
+            toks.drain(i + 2..i + 4);
+        } else {
+            i += 1;
+        }
+    }
     toks
 }
 
@@ -434,6 +448,14 @@ pub fn verb_stem(word: &str) -> Option<&'static str> {
             .then(|| verbs.iter().copied().find(|v| *v == s))
             .flatten()
     };
+    // "tidied", "carries": the verb ends in "y".
+    if let Some(stem) = word.strip_suffix("ied").or_else(|| word.strip_suffix("ies")) {
+        if stem.len() >= 2 {
+            if let Some(v) = known(&format!("{stem}y")) {
+                return Some(v);
+            }
+        }
+    }
     for suffix in ["ing", "ed", "es", "s", "d"] {
         let Some(stem) = word.strip_suffix(suffix) else {
             continue;

@@ -43,18 +43,20 @@
 
 use super::*;
 
+mod goal;
 mod lead;
 mod need;
 mod order;
 
+use goal::*;
 use lead::*;
 use need::*;
 use order::*;
 
 /// Words after an object that say what must happen to it.
-pub(super) const MODALS: [&str; 15] = [
+pub(super) const MODALS: [&str; 16] = [
     "needs", "need", "has", "have", "must", "should", "ought", "is", "are", "goes", "go",
-    "belongs", "belong", "to", "onto",
+    "belongs", "belong", "to", "onto", "ends",
 ];
 
 /// Where a thing is to be, after "is"/"should be"/"goes"/"belongs".
@@ -208,7 +210,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         return toks;
     }
     let toks = address(lead(toks, v), v);
-    let toks = make_sure(coloured_something(toks), v);
+    let toks = place_has(make_sure(coloured_something(toks), v), v);
     let toks = statement(object_first(toks, v), v);
     // (A lead before a participle frame: "can we have the warehouse
     // organised" → "can we organise the warehouse" → the order.)

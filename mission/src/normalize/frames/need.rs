@@ -90,6 +90,21 @@ pub(super) fn object_frame(
         Some("go" | "get") if to || matches!(modal, "should" | "must") => ("bring", k + 1),
         // "the blue box should be on shelf a"
         Some("be") if object && !is && where_to(k + 1) => ("bring", k + 1),
+        // "the green book should end up in the kitchen"
+        Some("end") if object && toks.get(k + 1).is_some_and(|w| w == "up") && where_to(k + 2) => {
+            ("bring", k + 2)
+        }
+        // "the kitchen door should be closed", "the kitchen should be tidy"
+        Some("be") if !is => match toks.get(k + 1).map(String::as_str)? {
+            "closed" | "shut" => ("close", k + 2),
+            "open" | "opened" => ("open", k + 2),
+            "tidy" | "clean" | "tidied" | "cleaned" => ("clean", k + 2),
+            p => (participle_verb(p)?, k + 2),
+        },
+        // "the green book ends up in the kitchen"
+        Some("up") if object && matches!(modal, "ends" | "end") && where_to(k + 1) => {
+            ("bring", k + 1)
+        }
         // "… has to be brought to", "… is to be moved"
         Some("be" | "get") if to || !is => (participle_verb(toks.get(k + 1)?)?, k + 2),
         // "… needs moving"
@@ -198,7 +213,7 @@ pub(super) fn make_sure(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let Some(m) = toks[i + n..]
         .iter()
         .take(8)
-        .position(|w| matches!(w.as_str(), "is" | "are" | "gets" | "get"))
+        .position(|w| matches!(w.as_str(), "is" | "are" | "gets" | "get" | "ends" | "end"))
         .map(|m| m + i + n)
     else {
         return toks;
@@ -208,7 +223,13 @@ pub(super) fn make_sure(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         return toks;
     }
     let state = toks.get(m + 1).map(String::as_str);
+    let up = matches!(toks[m].as_str(), "ends" | "end");
     let (verb, rest) = match state {
+        // "make sure the book ends up in the kitchen"
+        Some("up") if up && toks.get(m + 2).is_some_and(|w| WHERE_TO.contains(&w.as_str())) => {
+            ("bring", m + 2)
+        }
+        _ if up => return toks,
         Some("closed" | "shut") => ("close", m + 2),
         Some("open" | "opened") => ("open", m + 2),
         Some(w) if WHERE_TO.contains(&w) => ("bring", m + 1),

@@ -29,6 +29,16 @@ pub(super) fn sequence(mut toks: Vec<String>) -> Vec<String> {
             toks[i] = "then".into();
         }
     }
+    // "go to rack b and after take the cup": "and after" before a verb is
+    // "and then", as non-native speakers say it.
+    for i in 1..toks.len().saturating_sub(1) {
+        if toks[i] == "after"
+            && toks[i - 1] == "and"
+            && crate::vocab::VERBS.contains(&toks[i + 1].as_str())
+        {
+            toks[i] = "then".into();
+        }
+    }
     // "B after you A": A then B (not "after that", a joiner).
     let after = (1..toks.len()).find(|&i| {
         toks[i] == "after"
