@@ -109,6 +109,8 @@ pub(super) struct Text<'c> {
     asides: Vec<crate::intent::Aside>,
     /// The words as the grammar reads them (the intent's).
     pub(super) grammar: &'c [String],
+    /// Where each sentence after the first starts (the intent's).
+    sentences: &'c [usize],
     pub(super) ctx: &'c Context<'c>,
 }
 
@@ -134,6 +136,7 @@ impl<'c> Text<'c> {
             .collect();
         let scenario = toks.iter().map(|w| scenario_words.contains(w)).collect();
         Text {
+            sentences: &intent.sentences,
             rewritten,
             asides,
             grammar,
@@ -267,7 +270,8 @@ impl<'c> Text<'c> {
         let mut j = i + 1;
         while j < self.toks.len() && out.len() < 3 {
             let w = self.toks[j].as_str();
-            if OBJECT_END.contains(&w) {
+            // (An object is in its verb's sentence.)
+            if OBJECT_END.contains(&w) || self.sentences.contains(&j) {
                 break;
             }
             if !DETERMINERS.contains(&w) {
@@ -293,7 +297,12 @@ impl<'c> Text<'c> {
         // The first word, after a joiner or filler, or an infinitive
         // ("use the box to bonk worker-1").
         let before = crate::lexicon::bit(Class::Joiners) | crate::lexicon::bit(Class::Fillers);
-        let at_verb = i == 0 || self.masks[i - 1] & before != 0 || self.toks[i - 1] == "to";
+        // (Not after an article: "from the day office" names a thing.)
+        let at_verb = i == 0
+            || (self.masks[i - 1] & before != 0
+                && !matches!(self.toks[i - 1].as_str(), "the" | "a" | "an"))
+            || self.toks[i - 1] == "to"
+            || self.sentences.contains(&i);
         at_verb && !self.ctx.vocab.is_known(w)
     }
 

@@ -115,6 +115,7 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     }
     let mut out: Vec<String> = Vec::with_capacity(toks.len());
     let mut list_next: u64 = 1;
+    let mut people_place: Option<Vec<String>> = None;
     let mut i = 0;
     while i < toks.len() {
         let w = toks[i].as_str();
@@ -174,8 +175,27 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             && matches!(toks.get(i + 1).map(String::as_str), Some("is" | "are"))
             && toks.iter().skip(i + 2).take(3).any(|t| living(t))
         {
-            i = statement_end(&toks, i + 1);
+            let end = statement_end(&toks, i + 1);
+            people_place = place_in(&toks[i + 2..end], v).or(people_place);
+            i = end;
             continue;
+        }
+        // "Human-2 is by the inspection bay. Drive there": the place the
+        // people statement named.
+        if w == "there"
+            && !matches!(
+                toks.get(i + 1).map(String::as_str),
+                Some("is" | "are" | "was" | "were")
+            )
+        {
+            if let Some(place) = &people_place {
+                if out.last().is_some_and(|p| crate::vocab::VERBS.contains(&p.as_str())) {
+                    out.push("to".into());
+                }
+                out.extend(place.iter().cloned());
+                i += 1;
+                continue;
+            }
         }
         // "human 1 is walking there", "people are around"
         let mut j = i;
@@ -195,7 +215,9 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                 {
                     out.pop();
                 }
-                i = statement_end(&toks, j);
+                let end = statement_end(&toks, j);
+                people_place = place_in(&toks[j..end], v).or(people_place);
+                i = end;
                 continue;
             }
         }
@@ -203,6 +225,33 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         i += 1;
     }
     out
+}
+
+/// The place a statement about people names after a preposition ("is
+/// walking laps near the packing station tonight" → "the packing
+/// station"): the scenario's words after it, when they name one place.
+fn place_in(toks: &[String], v: &Vocabulary) -> Option<Vec<String>> {
+    let k = toks.iter().position(|w| {
+        matches!(
+            w.as_str(),
+            "by" | "near" | "at" | "in" | "around" | "beside" | "inside" | "next"
+        )
+    })?;
+    let mut j = k + 1;
+    while toks.get(j).is_some_and(|w| matches!(w.as_str(), "the" | "to")) {
+        j += 1;
+    }
+    let start = j;
+    while toks.get(j).is_some_and(|w| v.scenario_words().contains(w)) {
+        j += 1;
+    }
+    // (The longest run of them that is a place's name.)
+    let end = (start + 1..=j)
+        .rev()
+        .find(|&e| v.location(&toks[start..e].join(" ")).is_some())?;
+    let mut out = vec!["the".to_string()];
+    out.extend(toks[start..end].iter().cloned());
+    Some(out)
 }
 
 /// Where a statement whose verb ("is", "are", "might" …) is at `from`

@@ -504,3 +504,61 @@ fn round_six_frames_read_as_the_grammar_does() {
         "get the yellow book over to rack b"
     );
 }
+
+#[test]
+fn goals_said_as_states_are_orders() {
+    assert_eq!(
+        norm("the kitchen door should be closed"),
+        "close the kitchen door"
+    );
+    assert_eq!(norm("the kitchen should be tidy"), "clean the kitchen");
+    assert_eq!(
+        norm("make sure the green book ends up in the kitchen"),
+        "bring the green book in the kitchen"
+    );
+    assert_eq!(
+        norm("the green book should end up in the kitchen"),
+        "bring the green book in the kitchen"
+    );
+    assert_eq!(
+        norm("rack d should have both grey parts on it"),
+        "bring both grey parts to rack d"
+    );
+    assert_eq!(
+        norm("I want rack d to have the white cup on it"),
+        "bring the white cup to rack d"
+    );
+    // (Not a place: only the lead goes.)
+    assert_eq!(norm("you should have the cup"), "have the cup");
+}
+
+#[test]
+fn dictation_repeats_repetition_and_non_native_joiners() {
+    assert_eq!(
+        norm("um bring the uh the green bottle to the to the packing station"),
+        "bring the green bottle to the packing station"
+    );
+    // ("like" is a filler the vocabulary skips; "go charge" is "charge".)
+    assert_eq!(norm("okay so like go charge"), "so like charge");
+    // Over three repeats is set aside (the constitution runs it once).
+    assert_eq!(norm("patrol rack b 10 times"), "patrol rack b");
+    assert_eq!(norm("patrol rack b 2 times"), "patrol rack b 2 times");
+    assert_eq!(
+        norm("go to rack b and after take the blue cup"),
+        "go to rack b and then take the blue cup"
+    );
+}
+
+#[test]
+fn there_is_the_place_a_people_statement_named() {
+    assert_eq!(
+        norm_sentences("Human-2 is by the inspection bay. Drive there please."),
+        "drive to the inspection bay please"
+    );
+    assert_eq!(
+        norm_sentences(
+            "Human-2 is walking laps near the packing station. Bring the white cup from there to shelf b."
+        ),
+        "bring the white cup from the packing station to shelf b"
+    );
+}

@@ -221,7 +221,15 @@ impl<'a> Parser<'a> {
         let phrase = self.span(s.start, s.end);
         let v = self.v;
         let chosen = if let Some(p) = s.pronoun {
-            let last = self.last_objects.clone();
+            let mut last = self.last_objects.clone();
+            // "pick up part 1, then part 2, then bring them both": "them"
+            // after one object named is what is held.
+            if matches!(p, Pronoun::Them | Pronoun::Both) && last.len() == 1 {
+                let held: Vec<usize> = self.ends.iter().filter_map(|e| e.held).collect();
+                if held.len() > 1 && held.contains(&last[0]) {
+                    last = held;
+                }
+            }
             if last.is_empty() {
                 return Err(
                     self.incomplete(format!("what {phrase:?} refers to (name the object first)"))

@@ -288,3 +288,24 @@ fn only_what_not_to_do_is_incomplete() {
     let p = parse("don't go to the kitchen, go to shelf a instead", &v).expect("parses");
     assert_eq!(p.steps[0].target.as_deref(), Some("shelf-a"));
 }
+
+#[test]
+fn them_after_one_object_is_what_is_held() {
+    let v = warehouse();
+    let plan = parse(
+        "pick up part 1, then part 2, then bring them both to the packing station",
+        &v,
+    )
+    .expect("parses");
+    let placed: Vec<&str> = plan
+        .steps
+        .iter()
+        .filter(|s| s.action == Action::Place)
+        .filter_map(|s| s.target.as_deref())
+        .collect();
+    assert_eq!(placed.len(), 2, "{plan:?}");
+    assert!(placed.contains(&"part-1") && placed.contains(&"part-2"));
+    // One object held: "it" is that one.
+    let plan = parse("pick up the red cup, then bring it to the kitchen", &v).expect("parses");
+    assert_eq!(picked(&plan), ["cup-red"]);
+}
