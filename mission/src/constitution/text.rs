@@ -303,7 +303,8 @@ impl<'c> Text<'c> {
                 && !matches!(self.toks[i - 1].as_str(), "the" | "a" | "an"))
             || self.toks[i - 1] == "to"
             || self.sentences.contains(&i);
-        at_verb && !self.ctx.vocab.is_known(w)
+        // ("scout-1, follow …": a robot addressed, not a verb.)
+        at_verb && !self.ctx.vocab.is_known(w) && !self.names_robot(i)
     }
 
     /// Whether the word at `i` acts on a being or a robot: its object is

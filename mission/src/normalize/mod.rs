@@ -96,7 +96,7 @@ pub fn read(words: &[String], breaks: &[usize], v: &Vocabulary) -> Reading {
     let first = if sentences.len() == 1 {
         sentences.pop().unwrap_or_default()
     } else {
-        frames::across_sentences(without_context(sentences))
+        frames::across_sentences(without_context(sentences, v))
     };
     let verbs = colour_after_kind(verb_forms(where_is(dedupe(first), v), v), v);
     let verbs = order(talk(corrections(verbs), v));
@@ -149,26 +149,37 @@ fn gives_order(s: &[String]) -> bool {
 }
 
 /// Whether a sentence refers back to one before it ("open it", "put them
-/// away").
-fn refers_back(s: &[String]) -> bool {
-    s.iter().enumerate().any(|(k, w)| match w.as_str() {
-        "it" | "them" | "those" | "these" => true,
-        // "from there", "put it there" (not "there is …")
-        "there" => !s
-            .get(k + 1)
-            .is_some_and(|n| matches!(n.as_str(), "is" | "are" | "was" | "were")),
-        _ => false,
-    })
+/// away", "bring the cup from there"): "there", or a pronoun before
+/// anything the sentence names itself ("pick up the book and put it on
+/// rack d" refers to its own book).
+fn refers_back(s: &[String], v: &Vocabulary) -> bool {
+    let mut named = false;
+    for (k, w) in s.iter().enumerate() {
+        match w.as_str() {
+            "it" | "them" | "those" | "these" if !named => return true,
+            // "from there", "put it there" (not "there is …")
+            "there"
+                if !s
+                    .get(k + 1)
+                    .is_some_and(|n| matches!(n.as_str(), "is" | "are" | "was" | "were")) =>
+            {
+                return true
+            }
+            w if v.scenario_words().contains(w) || v.object_kind(w).is_some() => named = true,
+            _ => {}
+        }
+    }
+    false
 }
 
 /// The sentences joined, without the context ones when some sentence
 /// gives an order (see [`normalize_sentences`]).
-fn without_context(sentences: Vec<Vec<String>>) -> Vec<String> {
+fn without_context(sentences: Vec<Vec<String>>, v: &Vocabulary) -> Vec<String> {
     let orders: Vec<bool> = sentences.iter().map(|s| gives_order(s)).collect();
     let any_order = orders.iter().any(|o| *o);
     let mut out = Vec::with_capacity(sentences.iter().map(Vec::len).sum());
     for (k, s) in sentences.iter().enumerate() {
-        let next_refers = sentences.get(k + 1).is_some_and(|n| refers_back(n));
+        let next_refers = sentences.get(k + 1).is_some_and(|n| refers_back(n, v));
         if !any_order || orders[k] || next_refers {
             out.extend(s.iter().cloned());
         }

@@ -189,7 +189,15 @@ pub(super) fn talk(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             )
         {
             if let Some(place) = &people_place {
-                if out.last().is_some_and(|p| crate::vocab::VERBS.contains(&p.as_str())) {
+                // ("drive there", "take the box there": to it; "from
+                // there": as said.)
+                let preposition = out.last().is_some_and(|p| {
+                    matches!(
+                        p.as_str(),
+                        "to" | "from" | "at" | "in" | "on" | "near" | "by" | "into" | "onto" | "of"
+                    )
+                });
+                if !preposition {
                     out.push("to".into());
                 }
                 out.extend(place.iter().cloned());

@@ -225,7 +225,14 @@ impl<'a> Parser<'a> {
             // "pick up part 1, then part 2, then bring them both": "them"
             // after one object named is what is held.
             if matches!(p, Pronoun::Them | Pronoun::Both) && last.len() == 1 {
-                let held: Vec<usize> = self.ends.iter().filter_map(|e| e.held).collect();
+                let mut held: Vec<usize> = self.ends.iter().filter_map(|e| e.held).collect();
+                // (In the order they were picked up.)
+                held.sort_by_key(|&o| {
+                    let id = &v.objects()[o].id;
+                    self.steps
+                        .iter()
+                        .position(|s| s.action == Action::PickUp && s.target.as_ref() == Some(id))
+                });
                 if held.len() > 1 && held.contains(&last[0]) {
                     last = held;
                 }

@@ -222,14 +222,15 @@ pub(super) fn make_sure(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     if np.is_empty() || !np.iter().any(|w| thing_word(w, v)) {
         return toks;
     }
-    let state = toks.get(m + 1).map(String::as_str);
+    // "make sure the book ends up in the kitchen", "… the door ends up
+    // closed": the state after "up".
     let up = matches!(toks[m].as_str(), "ends" | "end");
+    if up && toks.get(m + 1).is_none_or(|w| w != "up") {
+        return toks;
+    }
+    let m = if up { m + 1 } else { m };
+    let state = toks.get(m + 1).map(String::as_str);
     let (verb, rest) = match state {
-        // "make sure the book ends up in the kitchen"
-        Some("up") if up && toks.get(m + 2).is_some_and(|w| WHERE_TO.contains(&w.as_str())) => {
-            ("bring", m + 2)
-        }
-        _ if up => return toks,
         Some("closed" | "shut") => ("close", m + 2),
         Some("open" | "opened") => ("open", m + 2),
         Some(w) if WHERE_TO.contains(&w) => ("bring", m + 1),
