@@ -171,7 +171,8 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         && rest.len() <= MAX_ASIDE
         && (0..i).any(|k| order_word(&toks[k]))
         && rest.iter().enumerate().all(|(k, w)| {
-            // ("before the morning shift": a verb after an article is a noun.)
+            // ("before the morning shift": a verb after an article is a
+            // noun; "before they ship": the aside's own subject's verb.)
             let noun = k > 0
                 && matches!(
                     rest[k - 1].as_str(),
@@ -189,6 +190,11 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
                         | "are"
                         | "be"
                         | "was"
+                        | "they"
+                        | "we"
+                        | "he"
+                        | "she"
+                        | "i"
                 );
             (noun || !grammar_verb(w)) && !names_a_thing(w, v) && !joiner(w)
         });

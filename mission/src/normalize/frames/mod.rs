@@ -216,7 +216,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     // organised" → "can we organise the warehouse" → the order.)
     let toks = lead(participles(toks, v), v);
     let toks = agents(toks);
-    let toks = need_task(toks);
+    let toks = need_task(toks, v);
     let toks = once_over(toks, v);
     let toks = apposition(all_n(together_ready(sequence(measures(negation(toks))))), v);
     let toks = dislocation(toks, v);

@@ -264,9 +264,16 @@ pub(super) fn participles(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> 
                 .get(p)
                 .filter(|w| *w != "put")
                 .and_then(|w| participle_verb(w));
+            // (Or a template's own noun: "have the components assembled".)
+            let template_noun = |w: &str| {
+                !matches!(w, "the" | "a" | "an" | "all" | "of" | "and" | "do" | "new")
+                    && crate::templates::TEMPLATES
+                        .iter()
+                        .any(|t| t.words.contains(&w))
+            };
             let named = toks[i + 1..p.min(toks.len())]
                 .iter()
-                .any(|w| thing_word(w, v));
+                .any(|w| thing_word(w, v) || template_noun(w));
             if let (Some(verb), true) = (verb, named && p > i + 1) {
                 // ("the parts to be assembled": the object without "to be".)
                 let mut np: Vec<String> = toks[i + 1..p].to_vec();
@@ -275,7 +282,13 @@ pub(super) fn participles(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> 
                 }
                 let mut next = vec![verb.to_string()];
                 next.extend(np);
-                toks.splice(i..=p, next);
+                // ("get the bay tidied up": the particle goes with it.)
+                let end = if toks.get(p + 1).is_some_and(|w| w == "up") {
+                    p + 1
+                } else {
+                    p
+                };
+                toks.splice(i..=end, next);
             }
         }
         i += 1;
@@ -327,10 +340,10 @@ pub(super) const TASK_NOUNS: [&str; 6] = [
 
 /// "(we need →) bring a full inventory of rack c" → "do inventory of rack
 /// c": a need of a template's work is the work.
-pub(super) fn need_task(mut toks: Vec<String>) -> Vec<String> {
+pub(super) fn need_task(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let mut i = 0;
     while i < toks.len() {
-        if toks[i] == "bring" {
+        if matches!(toks[i].as_str(), "bring" | "get" | "have") {
             let mut n = i + 1;
             while toks.get(n).is_some_and(|w| {
                 matches!(w.as_str(), "a" | "an" | "the" | "new" | "complete")
@@ -338,9 +351,14 @@ pub(super) fn need_task(mut toks: Vec<String>) -> Vec<String> {
             }) {
                 n += 1;
             }
-            if toks
-                .get(n)
-                .is_some_and(|w| TASK_NOUNS.contains(&w.as_str()))
+            // (Not a place's name: "have the inspection bay checked".)
+            let place = toks
+                .get(n..n + 2)
+                .is_some_and(|p| v.location(&p.join(" ")).is_some());
+            if !place
+                && toks
+                    .get(n)
+                    .is_some_and(|w| TASK_NOUNS.contains(&w.as_str()))
             {
                 toks.splice(i..n, ["do".to_string()]);
             }
