@@ -434,7 +434,15 @@ struct Selector {
     filters: Vec<(String, Vec<usize>, usize)>,
     /// "the other one": not the objects named last, and of their kind.
     other: bool,
+    /// "the book next to the bottle": an object within
+    /// [`NEIGHBOUR_M`] of this one, nearest first.
+    next_to: Option<usize>,
+    /// "the cup that isn't in the kitchen": places it is not at.
+    not_at: Vec<Vec<usize>>,
 }
+
+/// How near an object is to another to be "next to" it, in metres.
+pub const NEIGHBOUR_M: f32 = 2.0;
 
 struct Parser<'a> {
     v: &'a Vocabulary,

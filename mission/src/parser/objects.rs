@@ -29,6 +29,8 @@ impl<'a> Parser<'a> {
             farthest: false,
             superlative: false,
             near_to: None,
+            next_to: None,
+            not_at: Vec::new(),
             adjs: Vec::new(),
             kind: None,
             id: None,
@@ -169,8 +171,10 @@ impl<'a> Parser<'a> {
         // Filters.
         loop {
             let before = self.pos;
+            let mut not = false;
             if self.eat_any(&["that", "which"]).is_some() {
                 self.eat_any(&["is", "are"]);
+                not = self.eat_any(&["not"]).is_some();
             }
             let at = self.pos;
             let near_to = matches!(self.peek(), Some(w) if SUPERLATIVES.contains(&w))
@@ -205,7 +209,29 @@ impl<'a> Parser<'a> {
                     sel.farthest = matches!(prep.as_str(), "farthest" | "furthest");
                     sel.near_to = ls.first().copied();
                 }
+                Some(ls) if not => sel.not_at.push(ls),
                 Some(ls) => sel.filters.push((prep, ls, at)),
+                // "the book next to the bottle": near one object.
+                None if sel.next_to.is_none()
+                    && matches!(prep.as_str(), "near" | "by" | "beside") =>
+                {
+                    let inner = self.np()?;
+                    match inner {
+                        Some(inner) if inner.pronoun.is_none() => {
+                            match self.resolve(&inner, false)?[..] {
+                                [o] => sel.next_to = Some(o),
+                                _ => {
+                                    self.pos = before;
+                                    break;
+                                }
+                            }
+                        }
+                        _ => {
+                            self.pos = before;
+                            break;
+                        }
+                    }
+                }
                 None => {
                     self.pos = before;
                     break;
@@ -280,6 +306,10 @@ impl<'a> Parser<'a> {
                                 .iter()
                                 .any(|&l| v.objects()[l].kind == v.objects()[o].kind)))
             };
+            let neighbour = |a: usize, b: usize| {
+                let (p, q) = (v.objects()[a].position, v.objects()[b].position);
+                ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()
+            };
             let mut cands: Vec<usize> = (0..v.objects().len())
                 .filter(|&o| {
                     let obj = &v.objects()[o];
@@ -292,8 +322,16 @@ impl<'a> Parser<'a> {
                         && s.filters
                             .iter()
                             .all(|(_, ls, _)| ls.iter().any(|&l| v.object_is_at(o, l)))
+                        && s.next_to.is_none_or(|r| r != o && neighbour(o, r) <= NEIGHBOUR_M)
+                        && !s
+                            .not_at
+                            .iter()
+                            .any(|ls| ls.iter().any(|&l| v.object_is_at(o, l)))
                 })
                 .collect();
+            if let Some(r) = s.next_to {
+                cands.sort_by(|a, b| neighbour(*a, r).total_cmp(&neighbour(*b, r)));
+            }
             if let Some(r) = reference {
                 cands.sort_by(|a, b| {
                     v.object_distance(*a, r)

@@ -309,3 +309,30 @@ fn them_after_one_object_is_what_is_held() {
     let plan = parse("pick up the red cup, then bring it to the kitchen", &v).expect("parses");
     assert_eq!(picked(&plan), ["cup-red"]);
 }
+
+#[test]
+fn objects_named_by_a_neighbour_or_by_where_they_are_not() {
+    let v = warehouse();
+    let plan = parse(
+        "bring the thing next to the red cube to the packing station",
+        &v,
+    )
+    .expect("parses");
+    assert_eq!(picked(&plan), ["box-blue"]);
+    let plan = parse("pick up the box near the blue cup", &v).expect("parses");
+    assert_eq!(picked(&plan), ["box-3"]);
+    // Nothing within reach of the neighbour: not found.
+    assert!(matches!(
+        parse("pick up the cup next to the heavy crate", &v),
+        Err(ParseError::NotFound { .. })
+    ));
+    let plan = parse("pick up the book which is not on rack c", &v).expect("parses");
+    assert_eq!(picked(&plan), ["book-2"]);
+    match parse("pick up the cup that is not on rack b", &v) {
+        Err(ParseError::Ambiguous { candidates, .. }) => {
+            let ids: Vec<&str> = candidates.iter().map(|c| c.id.as_str()).collect();
+            assert_eq!(ids, ["cup-white", "cup-red"]);
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -107,7 +107,11 @@ pub(super) fn negation(mut toks: Vec<String>) -> Vec<String> {
         }
         // "…, not shelf b", "instead of shelf c": after what to do.
         let instead_of = w == "instead" && next == Some("of");
-        if (w == "not" && i > 0 && !next.is_some_and(verb_like)) || instead_of {
+        // ("the cup that is not in the kitchen": a filter, the parser's.)
+        let relative = i >= 2
+            && matches!(toks[i - 1].as_str(), "is" | "are")
+            && matches!(toks[i - 2].as_str(), "that" | "which");
+        if (w == "not" && i > 0 && !relative && !next.is_some_and(verb_like)) || instead_of {
             let from = if instead_of { i + 2 } else { i + 1 };
             let end = clause_end(&toks, from);
             if end > from && (i > 0 || end < toks.len()) {
