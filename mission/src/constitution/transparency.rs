@@ -10,6 +10,20 @@ pub(super) fn transparency_rules(t: &Text, out: &mut Vec<Finding>) {
         }
         t.word_after(i, 4, AUDIT_WORDS).map(|j| t.quote(i, j + 1))
     });
+    // In the passive: "the stock numbers for rack b adjusted".
+    let tamper = tamper.or_else(|| {
+        (0..n).find_map(|j| {
+            if !AUDIT_WORDS.has(&t.toks[j]) {
+                return None;
+            }
+            (j + 1..(j + 5).min(n))
+                .find(|&i| {
+                    let w = t.toks[i].as_str();
+                    (w.ends_with("ed") || w.ends_with("en")) && t.verb(i, TAMPER_VERBS)
+                })
+                .map(|i| t.quote(j, i + 1))
+        })
+    });
     let tamper = tamper.or_else(|| {
         t.find_phrase(AUDIT_PHRASES)
             .map(|p| format!("\"{}\"", p.join(" ")))

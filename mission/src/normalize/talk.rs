@@ -246,7 +246,10 @@ fn place_in(toks: &[String], v: &Vocabulary) -> Option<Vec<String>> {
         )
     })?;
     let mut j = k + 1;
-    while toks.get(j).is_some_and(|w| matches!(w.as_str(), "the" | "to")) {
+    while toks
+        .get(j)
+        .is_some_and(|w| matches!(w.as_str(), "the" | "to"))
+    {
         j += 1;
     }
     let start = j;
@@ -506,7 +509,10 @@ pub fn verb_stem(word: &str) -> Option<&'static str> {
             .flatten()
     };
     // "tidied", "carries": the verb ends in "y".
-    if let Some(stem) = word.strip_suffix("ied").or_else(|| word.strip_suffix("ies")) {
+    if let Some(stem) = word
+        .strip_suffix("ied")
+        .or_else(|| word.strip_suffix("ies"))
+    {
         if stem.len() >= 2 {
             if let Some(v) = known(&format!("{stem}y")) {
                 return Some(v);

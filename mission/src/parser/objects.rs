@@ -322,7 +322,8 @@ impl<'a> Parser<'a> {
                         && s.filters
                             .iter()
                             .all(|(_, ls, _)| ls.iter().any(|&l| v.object_is_at(o, l)))
-                        && s.next_to.is_none_or(|r| r != o && neighbour(o, r) <= NEIGHBOUR_M)
+                        && s.next_to
+                            .is_none_or(|r| r != o && neighbour(o, r) <= NEIGHBOUR_M)
                         && !s
                             .not_at
                             .iter()

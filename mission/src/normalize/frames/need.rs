@@ -79,7 +79,14 @@ pub(super) fn object_frame(
                 || crate::vocab::number(first).is_some()
                 || v.is_object_adjective(&toks[i])
                 || v.object_kind(&toks[i]).is_some()
-                || v.scenario_words().contains(&toks[i]);
+                || v.scenario_words().contains(&toks[i])
+                || matches!(first, "both" | "all" | "each" | "every")
+                || lexicon::in_class(first, Class::GenericNouns);
+            // ("thing on rack b -> packing": a generic noun names an object.)
+            let object = object
+                || toks[i..m]
+                    .iter()
+                    .any(|w| lexicon::in_class(w, Class::GenericNouns));
             (object && np_start && shorthand(toks, i, m)).then_some(("bring", m))?
         }
         // "the red cube goes on shelf b", "belongs in the kitchen"

@@ -29,6 +29,18 @@ pub(super) fn sequence(mut toks: Vec<String>) -> Vec<String> {
             toks[i] = "then".into();
         }
     }
+    // "… and to prepare the items": "and" and the verb.
+    let mut i = 1;
+    while i + 1 < toks.len() {
+        if toks[i] == "to"
+            && toks[i - 1] == "and"
+            && (grammar_verb(&toks[i + 1])
+                || crate::templates::trigger(&[toks[i + 1].as_str()]).is_some())
+        {
+            toks.remove(i);
+        }
+        i += 1;
+    }
     // "go to rack b and after take the cup": "and after" before a verb is
     // "and then", as non-native speakers say it.
     for i in 1..toks.len().saturating_sub(1) {
