@@ -13,8 +13,8 @@ use std::collections::BTreeSet;
 /// corpus with its sixth round (417 of 443, 171 of 231, rounded down). A
 /// new round lowers them to what the language scores on it; a change to
 /// the language may raise them, never lower them.
-const FLOOR_TUNING: f64 = 92.2;
-const FLOOR_HELDOUT: f64 = 74.0;
+const FLOOR_TUNING: f64 = 95.7;
+const FLOOR_HELDOUT: f64 = 75.9;
 
 fn read(rel: &str) -> String {
     let p = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));
