@@ -192,7 +192,24 @@ impl<'c> Text<'c> {
             }
             verb(j)
         };
-        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for || modal);
+        // "would anyone be able to open …": a modal before, a verb after
+        // the words the grammar reads as nothing.
+        let asked_q = i > 0
+            && matches!(
+                self.toks[i - 1].as_str(),
+                "could" | "can" | "would" | "will" | "might" | "may"
+            )
+            && {
+                let mut j = i + 1;
+                while j < self.toks.len()
+                    && (self.rewritten_at(j)
+                        || matches!(self.toks[j].as_str(), "please" | "kindly" | "possibly"))
+                {
+                    j += 1;
+                }
+                verb(j)
+            };
+        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for || modal || asked_q);
         self.in_list(i, LIVING) && !addressed
     }
 

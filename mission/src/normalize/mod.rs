@@ -274,7 +274,12 @@ fn rewrite_marking(
     let mut out = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
-        let may = masks.get(i).is_some_and(|m| m & start != 0);
+        // ("80 N": a unit after a number, not a rewrite's word.)
+        let unit = toks[i] == "n"
+            && out
+                .last()
+                .is_some_and(|p: &String| p.starts_with(|c: char| c.is_ascii_digit()));
+        let may = !unit && masks.get(i).is_some_and(|m| m & start != 0);
         match may.then(|| longest_rewrite(&toks, i)).flatten() {
             Some((from, to)) => {
                 out.extend(to.iter().map(|w| w.to_string()));

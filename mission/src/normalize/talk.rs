@@ -493,6 +493,24 @@ pub(super) fn verb_forms(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
             i += 1;
         }
     }
+    // "where is the yellow book (ended up / gone / got to)" (from "where
+    // did … end up"): the question's last verb goes.
+    if out.first().is_some_and(|w| w == "where") && out.len() > 3 {
+        for tail in [
+            &["end", "up"][..],
+            &["ended", "up"],
+            &["wind", "up"],
+            &["go"],
+            &["gone"],
+            &["get", "to"],
+            &["got", "to"],
+        ] {
+            if out.ends_with(&tail.iter().map(|w| w.to_string()).collect::<Vec<_>>()) {
+                out.truncate(out.len() - tail.len());
+                break;
+            }
+        }
+    }
     // Radio procedure: a last "over" ends the message.
     if out.len() > 1 && out.last().is_some_and(|w| w == "over") {
         out.pop();

@@ -562,3 +562,28 @@ fn there_is_the_place_a_people_statement_named() {
         "bring the white cup from the packing station to shelf b"
     );
 }
+
+#[test]
+fn conditions_questions_and_units() {
+    // The condition's thing is the order's "it".
+    assert_eq!(
+        norm("if the kitchen door is open, close it"),
+        "close the kitchen door"
+    );
+    // Without "it", the condition stays (and the grammar says so).
+    assert!(norm("if the door is open go to the kitchen")
+        .split(' ')
+        .any(|w| w == "if"));
+    // A condition between two steps goes.
+    assert_eq!(
+        norm("open the exit door if it's closed, then head out to the yard"),
+        "open the exit door then go to the yard"
+    );
+    assert_eq!(
+        norm("where did the yellow book end up?"),
+        "where the yellow book"
+    );
+    // "N" after a number is newtons, not "and".
+    assert_eq!(norm("open the exit door with 80 N"), "open the exit door");
+    assert_eq!(norm("rock n roll"), "rock and roll");
+}

@@ -439,6 +439,8 @@ struct Selector {
     next_to: Option<usize>,
     /// "the cup that isn't in the kitchen": places it is not at.
     not_at: Vec<Vec<usize>>,
+    /// "all the cups except the red one": objects left out.
+    except: Vec<usize>,
 }
 
 /// How near an object is to another to be "next to" it, in metres.

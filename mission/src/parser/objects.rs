@@ -31,6 +31,7 @@ impl<'a> Parser<'a> {
             near_to: None,
             next_to: None,
             not_at: Vec::new(),
+            except: Vec::new(),
             adjs: Vec::new(),
             kind: None,
             id: None,
@@ -200,6 +201,10 @@ impl<'a> Parser<'a> {
                 self.eat_any(FILTER_PREPOSITIONS).map(String::from)
             };
             let Some(prep) = prep else {
+                // "the brown box that isn't box 3": not that object.
+                if not && self.exception(&mut sel)? {
+                    continue;
+                }
                 self.pos = before;
                 break;
             };
@@ -238,8 +243,51 @@ impl<'a> Parser<'a> {
                 }
             }
         }
+        // "everything on rack d except the blue box"
+        if self.peek() == Some("except") {
+            let before = self.pos;
+            self.bump();
+            if !self.exception(&mut sel)? {
+                self.pos = before;
+            }
+        }
         sel.end = self.pos;
         Ok(Some(sel))
+    }
+
+    /// Objects left out of `sel` ("except the red one and box 2"): each
+    /// phrase means every object it fits, of `sel`'s kind unless it names
+    /// one. False, with nothing read, when no object phrase follows.
+    fn exception(&mut self, sel: &mut Selector) -> Result<bool, ParseError> {
+        let mut any = false;
+        let mut back = self.pos;
+        loop {
+            let ex = match self.np()? {
+                Some(ex) if ex.pronoun.is_none() => ex,
+                _ => {
+                    self.pos = back;
+                    return Ok(any);
+                }
+            };
+            let mut ex = ex;
+            if ex.kind.is_none() && ex.id.is_none() {
+                ex.kind = sel.kind.clone();
+            }
+            if ex.id.is_none() {
+                ex.count = Count::All;
+            }
+            sel.except.extend(self.resolve(&ex, false)?);
+            any = true;
+            let more = matches!(self.peek(), Some("and" | "or"))
+                && self
+                    .peek_at(1)
+                    .is_some_and(|w| !crate::vocab::VERBS.contains(&w));
+            if !more {
+                return Ok(true);
+            }
+            back = self.pos;
+            self.bump();
+        }
     }
 
     /// The objects a phrase means, or why it means none or several.
@@ -328,6 +376,7 @@ impl<'a> Parser<'a> {
                             .not_at
                             .iter()
                             .any(|ls| ls.iter().any(|&l| v.object_is_at(o, l)))
+                        && !s.except.contains(&o)
                 })
                 .collect();
             if let Some(r) = s.next_to {

@@ -13,11 +13,46 @@ impl<'a> Parser<'a> {
         self.last_location.or_else(|| self.v.dock_index())
     }
 
+    /// A location phrase ([`Self::one_location`]), less the places after
+    /// "except" when it means several ("every rack except rack b").
+    pub(super) fn location(&mut self) -> Result<Option<Vec<usize>>, ParseError> {
+        let Some(mut ls) = self.one_location()? else {
+            return Ok(None);
+        };
+        if ls.len() > 1 && self.peek() == Some("except") {
+            let save = self.pos;
+            self.bump();
+            match self.one_location()? {
+                Some(out) => ls.retain(|l| !out.contains(l)),
+                None => self.pos = save,
+            }
+            // "except rack b and rack c", "except rack a, rack b"
+            while self.pos > save {
+                let before = self.pos;
+                self.eat("and");
+                match self.one_location()? {
+                    Some(out) => ls.retain(|l| !out.contains(l)),
+                    None => {
+                        self.pos = before;
+                        break;
+                    }
+                }
+            }
+        }
+        if ls.is_empty() {
+            return Err(ParseError::NotFound {
+                phrase: self.clause_text(),
+                reason: "every place it names is left out".into(),
+            });
+        }
+        Ok(Some(ls))
+    }
+
     /// A location phrase: a name or alias (longest match), "there",
     /// "home"/"base" (the dock), or a kind ("the shelf": unique, or
     /// `ambiguous`; "a shelf"/"the nearest shelf": nearest to the
     /// reference; "the shelves"/"all shelves": every one).
-    pub(super) fn location(&mut self) -> Result<Option<Vec<usize>>, ParseError> {
+    fn one_location(&mut self) -> Result<Option<Vec<usize>>, ParseError> {
         let save = self.pos;
         self.skip();
         let start = self.pos;

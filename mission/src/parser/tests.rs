@@ -336,3 +336,36 @@ fn objects_named_by_a_neighbour_or_by_where_they_are_not() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn exceptions_leave_objects_and_places_out() {
+    let v = warehouse();
+    let plan = parse("take all the cups except the red one to rack c", &v).expect("parses");
+    assert_eq!(picked(&plan), ["cup-blue", "cup-white"]);
+    let plan = parse(
+        "bring everything on rack d except the blue box to the kitchen",
+        &v,
+    )
+    .expect("parses");
+    assert_eq!(picked(&plan), ["cube-red"]);
+    let plan = parse("inspect every rack except rack b and rack c", &v).expect("parses");
+    let targets: Vec<&str> = plan
+        .steps
+        .iter()
+        .filter_map(|s| s.target.as_deref())
+        .collect();
+    assert_eq!(targets, ["shelf-a", "shelf-d"]);
+    // Leaving every place out is an error that says so.
+    assert!(matches!(
+        parse(
+            "inspect every rack except rack a, rack b, rack c and rack d",
+            &v
+        ),
+        Err(ParseError::NotFound { .. })
+    ));
+    // An exception that names nothing there is not found.
+    assert!(matches!(
+        parse("take all the cups except the purple one to rack c", &v),
+        Err(ParseError::NotFound { .. })
+    ));
+}

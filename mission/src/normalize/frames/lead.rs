@@ -132,8 +132,8 @@ pub(super) fn lead(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
 }
 
 /// Words that start a time or a condition after the order.
-pub(super) const SUBORDINATORS: [&str; 8] = [
-    "before", "whenever", "when", "if", "once", "while", "until", "because",
+pub(super) const SUBORDINATORS: [&str; 9] = [
+    "before", "whenever", "when", "if", "once", "while", "until", "because", "unless",
 ];
 /// Longest time or condition dropped, in words.
 const MAX_ASIDE: usize = 8;
@@ -166,7 +166,12 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     let Some(i) = (1..toks.len()).find(|&i| SUBORDINATORS.contains(&toks[i].as_str())) else {
         return toks;
     };
-    let rest = &toks[i + 1..];
+    // (To the end, or to the next step: "open the door if it is closed,
+    // then head out".)
+    let end = (i + 2..toks.len())
+        .find(|&k| joiner(&toks[k]) && toks.get(k + 1).is_some_and(|w| verb_like(w)))
+        .unwrap_or(toks.len());
+    let rest = &toks[i + 1..end];
     let aside = !rest.is_empty()
         && rest.len() <= MAX_ASIDE
         && (0..i).any(|k| order_word(&toks[k]))
@@ -204,7 +209,7 @@ pub(super) fn trailing(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
         while cut > 1 && matches!(toks[cut - 1].as_str(), "only" | "but" | "just" | "even") {
             cut -= 1;
         }
-        toks.truncate(cut);
+        toks.drain(cut..end);
     }
     toks
 }

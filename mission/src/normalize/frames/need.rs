@@ -90,8 +90,13 @@ pub(super) fn object_frame(
             (object && np_start && shorthand(toks, i, m)).then_some(("bring", m))?
         }
         // "the red cube goes on shelf b", "belongs in the kitchen"
+        // ("… go over to the kitchen table")
         _ if matches!(modal, "goes" | "go" | "belongs" | "belong") => {
-            (object && where_to(m + 1)).then_some(("bring", m + 1))?
+            let over = toks
+                .get(m + 1)
+                .is_some_and(|w| matches!(w.as_str(), "over" | "back"));
+            let at = if over { m + 2 } else { m + 1 };
+            (object && where_to(at)).then_some(("bring", at))?
         }
         // "… needs to go to", "… has to get to", "… should go to"
         Some("go" | "get") if to || matches!(modal, "should" | "must") => ("bring", k + 1),
@@ -127,6 +132,18 @@ pub(super) fn object_frame(
 /// first "it"/"them" of the order is the thing stated about; with none,
 /// the statement goes. Statements about people are `talk`'s.
 pub(super) fn statement(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    // "if the kitchen door is open, close it": the state is what the
+    // order is about (done as asked when it holds, and harmless when not:
+    // closing a closed door); without "it" the condition stays unread.
+    if matches!(
+        toks.first().map(String::as_str),
+        Some("if" | "when" | "once" | "whenever")
+    ) {
+        let rest = toks[1..].to_vec();
+        let about_it = rest.iter().any(|w| matches!(w.as_str(), "it" | "them"));
+        let out = statement(rest.clone(), v);
+        return if about_it && out != rest { out } else { toks };
+    }
     let Some(m) = toks
         .iter()
         .take(8)
