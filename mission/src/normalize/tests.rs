@@ -581,7 +581,7 @@ fn conditions_questions_and_units() {
     );
     assert_eq!(
         norm("where did the yellow book end up?"),
-        "where the yellow book"
+        "where is the yellow book"
     );
     // "N" after a number is newtons, not "and".
     assert_eq!(norm("open the exit door with 80 N"), "open the exit door");
