@@ -59,6 +59,12 @@ pub const MAX_APPROACHES: u32 = 3;
 /// it) waits this long (world s) for it to be put down, then picks it up
 /// from where it lies; it fails only if it is still carried then.
 pub const HELD_WAIT_S: f64 = 180.0;
+
+/// How long a door's closing waits for a robot it would shut in (one
+/// holding an object or executing a task, cut off from the dock by the
+/// closed door) to come out, in seconds; then the step fails with the
+/// reason.
+pub const SHUT_IN_WAIT_S: f64 = 180.0;
 /// Margin kept inside the world's grasp range (m).
 pub const GRASP_MARGIN: f32 = 0.05;
 /// World seconds a pick-up waits before it believes a grasp it did not
@@ -80,6 +86,9 @@ pub struct ControlInput<'a> {
     pub traffic_on: bool,
     /// This step's traffic advice, for the goal it was computed for.
     pub traffic: Option<MyAdvice>,
+    /// The other robots executing a task now (the task table's): a door
+    /// is not closed on them.
+    pub busy: &'a [RobotId],
 }
 
 /// Where a controller is taking its robot, for the traffic layer.
@@ -638,6 +647,10 @@ struct Scripted {
     closest: f32,
     /// Since when the object has been seen in another robot's gripper.
     held_since: Option<f64>,
+    /// Since when closing the door would shut in a robot holding an
+    /// object, and the last check (time, robot).
+    shut_in_since: Option<f64>,
+    shut_in_check: Option<(f64, Option<String>)>,
     /// World time of the first snapshot this task saw.
     started: Option<f64>,
     /// Whether the step's object lay in the camera's view at the last tick.
@@ -670,6 +683,48 @@ impl Scripted {
     fn object_id(&self) -> &str {
         self.spec.target.as_deref().unwrap_or("")
     }
+
+    /// Another robot holding an object or executing a task that closing
+    /// this step's door would cut off from the dock (it can reach the dock now, and could
+    /// not with the door closed), checked at most once a second.
+    fn shut_in(&mut self, input: &ControlInput<'_>, now: f64) -> Option<String> {
+        if let Some((at, who)) = &self.shut_in_check {
+            if now - at < 1.0 {
+                return who.clone();
+            }
+        }
+        let who = shut_in_by(input, self.object_id());
+        self.shut_in_check = Some((now, who.clone()));
+        who
+    }
+}
+
+/// See [`Scripted::shut_in`].
+fn shut_in_by(input: &ControlInput<'_>, door: &str) -> Option<String> {
+    let loaded: Vec<&RobotState> = input
+        .world
+        .robots
+        .iter()
+        .filter(|r| r.id != input.me.id && (r.held.is_some() || input.busy.contains(&r.id)))
+        .collect();
+    if loaded.is_empty() {
+        return None;
+    }
+    let dock = input.scenario.location(input.scenario.battery.dock.as_str())?;
+    let dock = [dock.pose[0], dock.pose[1]];
+    let now_closed = closed_doors(input.world);
+    let mut then_closed = now_closed.clone();
+    then_closed.push(door);
+    let open = Grid::new(input.scenario, input.radius, &now_closed);
+    let closed = Grid::new(input.scenario, input.radius, &then_closed);
+    let (reach_open, reach_closed) = (open.reach_from(&[dock]), closed.reach_from(&[dock]));
+    loaded
+        .iter()
+        .find(|r| {
+            let p = [r.pose.x, r.pose.y];
+            open.reaches(&reach_open, p) && !closed.reaches(&reach_closed, p)
+        })
+        .map(|r| r.id.to_string())
 }
 
 impl Controller for Scripted {
@@ -806,6 +861,22 @@ impl Controller for Scripted {
             Action::Place => self.place(input, waited),
             Action::Open | Action::Close => {
                 let want_open = self.spec.action == Action::Open;
+                // Not on a robot that carries something for another step:
+                // it would be stuck behind the door (it waits, then fails).
+                if !want_open {
+                    if let Some(who) = self.shut_in(input, now) {
+                        let since = *self.shut_in_since.get_or_insert(now);
+                        if now - since > SHUT_IN_WAIT_S {
+                            return ControlOutput::Failed(format!(
+                                "closing {} would shut in {who}, which is carrying or working (waited {SHUT_IN_WAIT_S:.0} s)",
+                                self.object_id()
+                            ));
+                        }
+                        self.since = now;
+                        return ControlOutput::drive(Twist2::ZERO);
+                    }
+                    self.shut_in_since = None;
+                }
                 let id = self.object_id();
                 let state = input.world.doors.iter().find(|d| d.id.as_str() == id);
                 match state {
@@ -1048,6 +1119,8 @@ pub fn scripted(spec: &TaskSpec) -> Box<dyn Controller> {
         closing_since: None,
         closest: f32::INFINITY,
         held_since: None,
+        shut_in_since: None,
+        shut_in_check: None,
         started: None,
         in_view: false,
     })
@@ -1061,6 +1134,53 @@ pub fn my_state<'a>(world: &'a WorldState, id: &RobotId) -> Option<&'a RobotStat
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Closing a door waits for a robot holding an object that the door
+    /// would cut off from the dock (a robot that picked up a book in the
+    /// kitchen while another mission closes the kitchen door), and not
+    /// for one that holds nothing or stands on the dock's side.
+    #[test]
+    fn closing_a_door_does_not_shut_in_a_loaded_robot() {
+        let sc = crate::gate::testkit::tiny();
+        let me_at = [11.0, 4.0];
+        // (where the other robot is, holding, at work, shut in)
+        let cases = [
+            ([13.2, 4.0], true, false, true),
+            ([13.2, 4.0], false, false, false),
+            ([13.2, 4.0], false, true, true),
+            ([6.0, 4.0], true, true, false),
+        ];
+        for (other_at, holding, working, shut_in) in cases {
+            let mut w = crate::gate::testkit::world(&sc, me_at, &[]);
+            let other = w
+                .robots
+                .iter_mut()
+                .find(|r| r.id.as_str() != "worker-1")
+                .expect("a second robot");
+            other.pose = Pose2::new(other_at[0], other_at[1], 0.0);
+            other.held = holding
+                .then(|| flotilla_protocol::ids::ObjectId::new("cup-red").expect("an id"));
+            let other_id = other.id.to_string();
+            let busy = if working { vec![other.id.clone()] } else { vec![] };
+            let id = RobotId::new("worker-1").expect("an id");
+            let me = w.robot(&id).expect("worker-1").clone();
+            let input = ControlInput {
+                world: &w,
+                me: &me,
+                scenario: &sc,
+                radius: 0.3,
+                reach: 0.5,
+                traffic_on: false,
+                traffic: None,
+                busy: &busy,
+            };
+            assert_eq!(
+                shut_in_by(&input, "door-exit"),
+                shut_in.then_some(other_id),
+                "other at {other_at:?}, holding {holding}, working {working}"
+            );
+        }
+    }
 
     /// Kept waiting by the traffic step past its patience, a navigator
     /// drives alone for a while (a dead robot on a doorway's one cell) —
@@ -1102,6 +1222,7 @@ mod tests {
                     reach: 0.5,
                     traffic_on: true,
                     traffic: Some(MyAdvice { goal, advice: wait }),
+                    busy: &[],
                 };
                 let t = nav.step(&input).unwrap().unwrap_or(Twist2::ZERO);
                 if t.speed() > 0.05 && moved_at.is_none() {
@@ -1217,6 +1338,7 @@ mod tests {
             reach: 0.5,
             traffic_on: false,
             traffic: None,
+            busy: &[],
         })
     }
 

@@ -583,7 +583,18 @@ impl Core {
         }
         let to_dock = self.exec.current().is_none() && (low || self.exec.charging());
         let advice = self.traffic_advice(now, false);
-        match self.exec.drive(&self.view, self.params.reserve, advice) {
+        // The robots at work (the table's), for a door's closing.
+        let busy: Vec<RobotId> = self
+            .table
+            .open_entries()
+            .filter_map(|e| match &e.state {
+                TaskState::Assigned { agent, .. } if *agent != self.me.id => {
+                    Some(agent.clone())
+                }
+                _ => None,
+            })
+            .collect();
+        match self.exec.drive(&self.view, self.params.reserve, advice, &busy) {
             Drive::Move {
                 twist,
                 gripper,

@@ -350,6 +350,7 @@ impl Execution {
         view: &WorldView,
         reserve: f32,
         traffic: Option<Option<MyAdvice>>,
+        busy: &[RobotId],
     ) -> Drive {
         let (Some(world), Some(scenario)) = (view.world(), view.scenario()) else {
             return Drive::Stop;
@@ -366,6 +367,7 @@ impl Execution {
             reach,
             traffic_on: traffic.is_some(),
             traffic: traffic.flatten(),
+            busy,
         };
         if let Some(ex) = self.exec.as_mut() {
             ex.progress.tick(
@@ -681,7 +683,7 @@ mod tests {
         ex.pick_up(&table, None);
         let mut t = 1.0;
         for _ in 0..5 {
-            let _ = ex.drive(&view(true, t), 0.2, None);
+            let _ = ex.drive(&view(true, t), 0.2, None, &[]);
             t += 0.1;
         }
         assert!(ex.busy(), "keeps its task while it waits");
@@ -691,7 +693,7 @@ mod tests {
             "waits at its parking spot, movable"
         );
         // Put down: it goes for the object again.
-        let _ = ex.drive(&view(false, t), 0.2, None);
+        let _ = ex.drive(&view(false, t), 0.2, None, &[]);
         assert!(
             matches!(ex.heading(), Some((Heading::To(g), false)) if g != park),
             "{:?}",
@@ -705,7 +707,7 @@ mod tests {
         let mut t = 1.0;
         while t < 1.0 + secs {
             let v = view_at(battery, t, other_on_dock);
-            let _ = ex.drive(&v, 0.2, None);
+            let _ = ex.drive(&v, 0.2, None, &[]);
             t += 0.1;
         }
         ex.heading().map(|(h, _)| h)
@@ -732,7 +734,7 @@ mod tests {
         let mut ex = Execution::new(RobotId::new("worker-1").unwrap());
         let mut t = 1.0;
         while t < 2.0 + PARK_AFTER_S {
-            let _ = ex.drive(&view_at(0.4, t, false), 0.2, None);
+            let _ = ex.drive(&view_at(0.4, t, false), 0.2, None, &[]);
             t += 0.1;
         }
         assert!(

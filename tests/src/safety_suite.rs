@@ -1260,6 +1260,7 @@ impl Policy {
             reach: spec.reach,
             traffic_on: traffic.is_some(),
             traffic: traffic.flatten(),
+            busy: &[],
         };
         let twist = match self {
             Policy::Nav(nav) => nav.step(&input).ok().flatten().unwrap_or(Twist2::ZERO),
