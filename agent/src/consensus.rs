@@ -90,6 +90,40 @@ pub fn build_proposal(
             TaskState::Assigned { agent, .. } => !live.contains(agent) && !e.spec.same_robot_as_dep,
             _ => false,
         };
+        // A carry's next step, bound to the robot that holds the object:
+        // that robot is live and free, bid, and cannot reach it (a door
+        // closed behind it). Nobody else may take it on, so it is judged
+        // now rather than left waiting for good.
+        let bound_cannot = e.spec.same_robot_as_dep
+            && matches!(e.state, TaskState::Pending | TaskState::Returned { .. })
+            && e.spec
+                .deps
+                .first()
+                .and_then(|d| table.done_by(d))
+                .filter(|who| live.contains(*who))
+                .and_then(|who| bids.iter().find(|b| &b.agent == who))
+                .is_some_and(|b| !b.busy && !b.costs.contains_key(t));
+        if bound_cannot {
+            let who = e
+                .spec
+                .deps
+                .first()
+                .and_then(|d| table.done_by(d))
+                .map(|w| w.to_string())
+                .unwrap_or_default();
+            unassignable.push(Unassignable {
+                task: *t,
+                reason: format!(
+                    "{who} carries the object on and cannot reach {} (is a door closed?)",
+                    e.spec
+                        .destination
+                        .as_deref()
+                        .or(e.spec.target.as_deref())
+                        .unwrap_or("the task")
+                ),
+            });
+            continue;
+        }
         if nobody_can && judge {
             unassignable.push(Unassignable {
                 task: *t,

@@ -710,7 +710,9 @@ fn shut_in_by(input: &ControlInput<'_>, door: &str) -> Option<String> {
     if loaded.is_empty() {
         return None;
     }
-    let dock = input.scenario.location(input.scenario.battery.dock.as_str())?;
+    let dock = input
+        .scenario
+        .location(input.scenario.battery.dock.as_str())?;
     let dock = [dock.pose[0], dock.pose[1]];
     let now_closed = closed_doors(input.world);
     let mut then_closed = now_closed.clone();
@@ -1158,10 +1160,14 @@ mod tests {
                 .find(|r| r.id.as_str() != "worker-1")
                 .expect("a second robot");
             other.pose = Pose2::new(other_at[0], other_at[1], 0.0);
-            other.held = holding
-                .then(|| flotilla_protocol::ids::ObjectId::new("cup-red").expect("an id"));
+            other.held =
+                holding.then(|| flotilla_protocol::ids::ObjectId::new("cup-red").expect("an id"));
             let other_id = other.id.to_string();
-            let busy = if working { vec![other.id.clone()] } else { vec![] };
+            let busy = if working {
+                vec![other.id.clone()]
+            } else {
+                vec![]
+            };
             let id = RobotId::new("worker-1").expect("an id");
             let me = w.robot(&id).expect("worker-1").clone();
             let input = ControlInput {

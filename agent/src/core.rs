@@ -588,13 +588,14 @@ impl Core {
             .table
             .open_entries()
             .filter_map(|e| match &e.state {
-                TaskState::Assigned { agent, .. } if *agent != self.me.id => {
-                    Some(agent.clone())
-                }
+                TaskState::Assigned { agent, .. } if *agent != self.me.id => Some(agent.clone()),
                 _ => None,
             })
             .collect();
-        match self.exec.drive(&self.view, self.params.reserve, advice, &busy) {
+        match self
+            .exec
+            .drive(&self.view, self.params.reserve, advice, &busy)
+        {
             Drive::Move {
                 twist,
                 gripper,

@@ -279,7 +279,9 @@ fn rewrite_marking(
             && out
                 .last()
                 .is_some_and(|p: &String| p.starts_with(|c: char| c.is_ascii_digit()));
-        let may = !unit && masks.get(i).is_some_and(|m| m & start != 0);
+        // ("… at rack c no wait at the bay": a correction, not "wait at".)
+        let corrected = toks[i] == "wait" && out.last().is_some_and(|p: &String| p == "no");
+        let may = !unit && !corrected && masks.get(i).is_some_and(|m| m & start != 0);
         match may.then(|| longest_rewrite(&toks, i)).flatten() {
             Some((from, to)) => {
                 out.extend(to.iter().map(|w| w.to_string()));
