@@ -587,6 +587,20 @@ mod proposal_tests {
         .expect("a proposal");
         assert_eq!(p.assignments.len(), 1);
         assert_eq!(p.assignments[0].agent, w4);
+        // worker-4 is back, free, and cannot reach the carry's site (a door
+        // closed behind it): the step is judged, with the reason, rather
+        // than waiting for good.
+        let mut holding = bid("worker-4", &[]);
+        holding.holding = true;
+        let p = propose(&back, &[bid("scout-1", &[(carry.id, 3.0)]), holding])
+            .expect("a proposal");
+        assert!(p.assignments.is_empty(), "{p:?}");
+        assert_eq!(p.unassignable.len(), 1, "{p:?}");
+        assert!(
+            p.unassignable[0].reason.contains("worker-4"),
+            "{}",
+            p.unassignable[0].reason
+        );
     }
 
     /// A task held by an agent that died, which no live agent can do,
