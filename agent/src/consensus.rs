@@ -592,8 +592,7 @@ mod proposal_tests {
         // than waiting for good.
         let mut holding = bid("worker-4", &[]);
         holding.holding = true;
-        let p = propose(&back, &[bid("scout-1", &[(carry.id, 3.0)]), holding])
-            .expect("a proposal");
+        let p = propose(&back, &[bid("scout-1", &[(carry.id, 3.0)]), holding]).expect("a proposal");
         assert!(p.assignments.is_empty(), "{p:?}");
         assert_eq!(p.unassignable.len(), 1, "{p:?}");
         assert!(

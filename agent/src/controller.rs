@@ -561,11 +561,44 @@ pub fn goal_point_avoiding(
             approach_point_preferring(grid, site, grasp_r, from, avoid, &others)
                 .ok_or("no free spot next to the object")?
         }
-        Action::Open | Action::Close => {
+        // Closing from the dock's side: from the far side the robot would
+        // shut itself in (and the steps after it with it).
+        Action::Close => {
+            let far = far_side(spec, scenario, world, site);
+            approach_point_avoiding(grid, site, 0.9, from, &far)
+                .or_else(|| approach_point(grid, site, 0.9, from))
+                .ok_or("no free spot next to the door")?
+        }
+        Action::Open => {
             approach_point(grid, site, 0.9, from).ok_or("no free spot next to the door")?
         }
         _ => site,
     })
+}
+
+/// The points around door `spec.target` at `site` (0.9 m, as approached)
+/// that the dock cannot reach once the door is closed: the far side.
+fn far_side(
+    spec: &TaskSpec,
+    scenario: &Scenario,
+    world: &WorldState,
+    site: [f32; 2],
+) -> Vec<[f32; 2]> {
+    let Some(dock) = scenario.location(scenario.battery.dock.as_str()) else {
+        return Vec::new();
+    };
+    let mut closed = closed_doors(world);
+    closed.push(spec.target.as_deref().unwrap_or(""));
+    // (A nominal radius: only which side a point lies on matters.)
+    let g = Grid::new(scenario, 0.3, &closed);
+    let reach = g.reach_from(&[[dock.pose[0], dock.pose[1]]]);
+    (0..24)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / 24.0;
+            [site[0] + 0.9 * a.cos(), site[1] + 0.9 * a.sin()]
+        })
+        .filter(|p| g.is_free(*p) && !g.reaches(&reach, *p))
+        .collect()
 }
 
 /// The heading of location `name` when a work surface lies ahead of it:
@@ -1136,6 +1169,43 @@ pub fn my_state<'a>(world: &'a WorldState, id: &RobotId) -> Option<&'a RobotStat
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A door is closed from the dock's side: a robot that comes to close
+    /// it from beyond goes round to the near side, and does not shut
+    /// itself in.
+    #[test]
+    fn a_door_is_closed_from_the_docks_side() {
+        let sc = crate::gate::testkit::tiny();
+        let mut w = crate::gate::testkit::world(&sc, [13.2, 4.0], &[]);
+        w.doors = vec![flotilla_protocol::world::DoorState {
+            id: flotilla_protocol::ids::DoorId::new("door-exit").expect("an id"),
+            open: true,
+        }];
+        let close = TaskSpec {
+            id: flotilla_protocol::ids::TaskId::new_random(),
+            mission: None,
+            action: Action::Close,
+            target: Some("door-exit".into()),
+            destination: None,
+            capability: flotilla_protocol::alloc::Capability::ObjectManipulation,
+            priority: 5,
+            deps: vec![],
+            same_robot_as_dep: false,
+            limits: Default::default(),
+        };
+        let grid = Grid::new(&sc, 0.3, &closed_doors(&w));
+        for from in [[13.2, 4.0], [11.0, 4.0]] {
+            let p = goal_point(&close, &sc, &w, &grid, 0.6, from).expect("a goal");
+            assert!(p[0] < 12.0, "from {from:?} it closes from {p:?}");
+        }
+        // Opening needs no side: the nearer one.
+        let open = TaskSpec {
+            action: Action::Open,
+            ..close
+        };
+        let p = goal_point(&open, &sc, &w, &grid, 0.6, [13.2, 4.0]).expect("a goal");
+        assert!(p[0] > 12.0, "{p:?}");
+    }
 
     /// Closing a door waits for a robot holding an object that the door
     /// would cut off from the dock (a robot that picked up a book in the
