@@ -10,11 +10,11 @@ use std::collections::BTreeSet;
 
 /// Scores measured when the corpus was written were 71.4 % and 69.7 %,
 /// before any change to the language; these are the latest, on the
-/// corpus with its sixth round (417 of 443, 171 of 231, rounded down). A
+/// corpus with its eighth round (595 of 603, 237 of 311, rounded down). A
 /// new round lowers them to what the language scores on it; a change to
 /// the language may raise them, never lower them.
-const FLOOR_TUNING: f64 = 95.7;
-const FLOOR_HELDOUT: f64 = 75.9;
+const FLOOR_TUNING: f64 = 98.6;
+const FLOOR_HELDOUT: f64 = 76.2;
 
 fn read(rel: &str) -> String {
     let p = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));

@@ -587,3 +587,16 @@ fn conditions_questions_and_units() {
     assert_eq!(norm("open the exit door with 80 N"), "open the exit door");
     assert_eq!(norm("rock n roll"), "rock and roll");
 }
+
+#[test]
+fn shorthands_split_by_a_comma_are_a_list() {
+    assert_eq!(
+        norm("part 1 -> inspection, part 2 -> rack c"),
+        "bring part 1 to inspection and part 2 to rack c"
+    );
+    // One destination of two words stays whole.
+    assert_eq!(
+        norm("cup to the kitchen table"),
+        "bring cup to the kitchen table"
+    );
+}

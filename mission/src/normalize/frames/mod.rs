@@ -211,7 +211,7 @@ pub(super) fn frames(toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     }
     let toks = address(lead(toks, v), v);
     let toks = place_has(make_sure(coloured_something(toks), v), v);
-    let toks = statement(object_first(toks, v), v);
+    let toks = statement(object_first(shorthand_lists(toks, v), v), v);
     // (A lead before a participle frame: "can we have the warehouse
     // organised" → "can we organise the warehouse" → the order.)
     let toks = lead(participles(toks, v), v);

@@ -190,6 +190,38 @@ pub(super) fn statement(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
     order
 }
 
+/// Shorthands one after another with only a comma between ("part 1 ->
+/// inspection, part 2 -> rack c", the comma gone): "and" after each
+/// place that an object and another "to" follow.
+pub(super) fn shorthand_lists(mut toks: Vec<String>, v: &Vocabulary) -> Vec<String> {
+    if toks.iter().filter(|w| *w == "to").count() < 2
+        || toks.first().is_none_or(|w| v.object_kind(w).is_none())
+    {
+        return toks;
+    }
+    let mut i = 0;
+    while i < toks.len() {
+        if toks[i] == "to" {
+            // The longest place's name after "to" (and an article).
+            let from = i + 1 + usize::from(toks.get(i + 1).is_some_and(|w| w == "the"));
+            let end = (from + 1..=(from + 3).min(toks.len()))
+                .rev()
+                .find(|&e| v.location(&toks[from..e].join(" ")).is_some());
+            if let Some(e) = end {
+                let object_next = toks.get(e).is_some_and(|w| v.object_kind(w).is_some());
+                let to_next = toks[e..].iter().take(5).any(|w| w == "to");
+                if object_next && to_next {
+                    toks.insert(e, "and".into());
+                    i = e + 1;
+                    continue;
+                }
+            }
+        }
+        i += 1;
+    }
+    toks
+}
+
 /// Whether the words from `i` are an object, then `to` at `m`, then
 /// where, and nothing else in the clause ("red cup to kitchen pls").
 pub(super) fn shorthand(toks: &[String], i: usize, m: usize) -> bool {
