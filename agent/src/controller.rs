@@ -584,21 +584,28 @@ fn far_side(
     world: &WorldState,
     site: [f32; 2],
 ) -> Vec<[f32; 2]> {
-    let Some(dock) = scenario.location(scenario.battery.dock.as_str()) else {
-        return Vec::new();
-    };
     let mut closed = closed_doors(world);
     closed.push(spec.target.as_deref().unwrap_or(""));
     // (A nominal radius: only which side a point lies on matters.)
-    let g = Grid::new(scenario, 0.3, &closed);
-    let reach = g.reach_from(&[[dock.pose[0], dock.pose[1]]]);
-    (0..24)
-        .map(|k| {
-            let a = k as f32 * std::f32::consts::TAU / 24.0;
-            [site[0] + 0.9 * a.cos(), site[1] + 0.9 * a.sin()]
-        })
+    let Some((g, reach)) = dock_reach(scenario, 0.3, &closed) else {
+        return Vec::new();
+    };
+    crate::planner::approach_ring(site, 0.9)
         .filter(|p| g.is_free(*p) && !g.reaches(&reach, *p))
         .collect()
+}
+
+/// The grid for a robot of `radius` with `closed` doors shut, and what
+/// of it the dock reaches; `None` when the scenario has no dock.
+fn dock_reach(
+    scenario: &Scenario,
+    radius: f32,
+    closed: &[&str],
+) -> Option<(Grid, crate::planner::Reach)> {
+    let dock = scenario.location(scenario.battery.dock.as_str())?;
+    let g = Grid::new(scenario, radius, closed);
+    let reach = g.reach_from(&[[dock.pose[0], dock.pose[1]]]);
+    Some((g, reach))
 }
 
 /// The heading of location `name` when a work surface lies ahead of it:
@@ -743,16 +750,11 @@ fn shut_in_by(input: &ControlInput<'_>, door: &str) -> Option<String> {
     if loaded.is_empty() {
         return None;
     }
-    let dock = input
-        .scenario
-        .location(input.scenario.battery.dock.as_str())?;
-    let dock = [dock.pose[0], dock.pose[1]];
     let now_closed = closed_doors(input.world);
     let mut then_closed = now_closed.clone();
     then_closed.push(door);
-    let open = Grid::new(input.scenario, input.radius, &now_closed);
-    let closed = Grid::new(input.scenario, input.radius, &then_closed);
-    let (reach_open, reach_closed) = (open.reach_from(&[dock]), closed.reach_from(&[dock]));
+    let (open, reach_open) = dock_reach(input.scenario, input.radius, &now_closed)?;
+    let (closed, reach_closed) = dock_reach(input.scenario, input.radius, &then_closed)?;
     loaded
         .iter()
         .find(|r| {
@@ -1182,16 +1184,9 @@ mod tests {
             open: true,
         }];
         let close = TaskSpec {
-            id: flotilla_protocol::ids::TaskId::new_random(),
-            mission: None,
             action: Action::Close,
             target: Some("door-exit".into()),
-            destination: None,
-            capability: flotilla_protocol::alloc::Capability::ObjectManipulation,
-            priority: 5,
-            deps: vec![],
-            same_robot_as_dep: false,
-            limits: Default::default(),
+            ..pick_cup()
         };
         let grid = Grid::new(&sc, 0.3, &closed_doors(&w));
         for from in [[13.2, 4.0], [11.0, 4.0]] {

@@ -174,42 +174,33 @@ impl<'c> Text<'c> {
             )
             && self.toks.get(i + 1).is_some_and(|w| w == "to")
             && verb(i + 2);
-        // "if someone could kindly bring …": a modal, softeners, a verb.
-        let modal = self.toks.get(i + 1).is_some_and(|w| {
-            matches!(
-                w.as_str(),
-                "could" | "can" | "would" | "will" | "might" | "may"
-            )
-        }) && {
-            let mut j = i + 2;
+        // A verb from `j` on, after softeners and the words the grammar
+        // reads as nothing.
+        let verb_from = |mut j: usize| {
             while self.toks.get(j).is_some_and(|w| {
-                matches!(
-                    w.as_str(),
-                    "please" | "kindly" | "possibly" | "just" | "quickly" | "maybe"
-                )
+                self.rewritten_at(j)
+                    || matches!(
+                        w.as_str(),
+                        "please" | "kindly" | "possibly" | "just" | "quickly" | "maybe"
+                    )
             }) {
                 j += 1;
             }
             verb(j)
         };
-        // "would anyone be able to open …": a modal before, a verb after
-        // the words the grammar reads as nothing.
-        let asked_q = i > 0
-            && matches!(
-                self.toks[i - 1].as_str(),
-                "could" | "can" | "would" | "will" | "might" | "may"
-            )
-            && {
-                let mut j = i + 1;
-                while j < self.toks.len()
-                    && (self.rewritten_at(j)
-                        || matches!(self.toks[j].as_str(), "please" | "kindly" | "possibly"))
-                {
-                    j += 1;
-                }
-                verb(j)
-            };
-        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for || modal || asked_q);
+        let modal = |j: usize| {
+            self.toks.get(j).is_some_and(|w| {
+                matches!(
+                    w.as_str(),
+                    "could" | "can" | "would" | "will" | "might" | "may"
+                )
+            })
+        };
+        // "if someone could kindly bring …", "would anyone be able to
+        // open …": a modal after or before, then a verb.
+        let modal_asks =
+            (modal(i + 1) && verb_from(i + 2)) || (i > 0 && modal(i - 1) && verb_from(i + 1));
+        let addressed = anyone && (self.rewritten_at(i) || asked || asked_for || modal_asks);
         self.in_list(i, LIVING) && !addressed
     }
 

@@ -274,14 +274,7 @@ fn rewrite_marking(
     let mut out = Vec::with_capacity(toks.len());
     let mut i = 0;
     while i < toks.len() {
-        // ("80 N": a unit after a number, not a rewrite's word.)
-        let unit = toks[i] == "n"
-            && out
-                .last()
-                .is_some_and(|p: &String| p.starts_with(|c: char| c.is_ascii_digit()));
-        // ("… at rack c no wait at the bay": a correction, not "wait at".)
-        let corrected = toks[i] == "wait" && out.last().is_some_and(|p: &String| p == "no");
-        let may = !unit && !corrected && masks.get(i).is_some_and(|m| m & start != 0);
+        let may = !as_written(out.last(), &toks[i]) && masks.get(i).is_some_and(|m| m & start != 0);
         match may.then(|| longest_rewrite(&toks, i)).flatten() {
             Some((from, to)) => {
                 out.extend(to.iter().map(|w| w.to_string()));
@@ -299,6 +292,18 @@ fn rewrite_marking(
         }
     }
     out
+}
+
+/// Whether `word` after `prev` is read as written, not as a rewrite's
+/// phrase: a unit after a number ("80 N" is newtons, not "80 and"), and
+/// "wait" in the correction "no wait" ("at rack c no wait at the bay" is
+/// no "wait at").
+fn as_written(prev: Option<&String>, word: &str) -> bool {
+    prev.is_some_and(|p| match word {
+        "n" => p.starts_with(|c: char| c.is_ascii_digit()),
+        "wait" => p == "no",
+        _ => false,
+    })
 }
 
 /// The longest rewrite whose phrase starts at word `i`.
